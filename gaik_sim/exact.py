@@ -14,6 +14,8 @@ configurations (plus, for FF_combined, a cost per configuration). So each iterat
   3. keeps it if it is no worse (the incumbent is in the banks, so the cost never rises).
 On a stall the incumbent is refined by sequential linear programming (`refine.refine_cycle`); when that
 no longer pays the search restarts (from scratch, or as a kick of a few points of the best cycle).
+For A and E the first iteration's banks come from the optimum of the wrist-direction relaxation
+(`relax.relaxed_search`) instead: its arm joints with a grid of wrists each.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import numpy as np
 from .ik import arm_ik, wrap_angle, wrist_family
 from .problem import ExactProblem
 from .refine import refine_cycle
+from .relax import RELAXED_OBJECTIVES, relaxed_search
 
 __all__ = ["CycleSearch", "SearchSettings"]
 
@@ -46,7 +49,10 @@ class SearchSettings:
     1e-9 before the incumbent is refined by SLP (`refine.refine_cycle`, at most polish_lps linear
     programs); if that gains less than 1e-6 (relative) or the restart has run max_restart_iterations,
     the search restarts: from global banks, or every other time from the best cycle with a run of
-    2..kick_points consecutive points kicked to global samples (0 = never kick)."""
+    2..kick_points consecutive points kicked to global samples (0 = never kick). relaxed_directions: for
+    the angle and energy objectives the first incumbent is the optimum of the wrist-direction relaxation
+    on a grid of that many directions (`relax.relaxed_search`; 0 = start from global banks), its wrists
+    chosen by the DP among relaxed_phi_samples values of phi per point (`ik.wrist_family`)."""
 
     bank_size: int = 192
     restart_bank_size: int = 768
@@ -58,6 +64,8 @@ class SearchSettings:
     polish_lps: int = 60
     max_restart_iterations: int = 600
     kick_points: int = 4
+    relaxed_directions: int = 20000
+    relaxed_phi_samples: int = 96
 
     def __post_init__(self):
         if self.bank_size < 8 or self.local_samples < 1 or self.global_samples < 0:
@@ -66,6 +74,8 @@ class SearchSettings:
             raise ValueError(f"sigma range [{self.sigma_min_rad}, {self.sigma_max_rad}] is empty")
         if self.kick_points < 0 or self.kick_points == 1:
             raise ValueError(f"kick_points={self.kick_points}, expected 0 or >= 2")
+        if self.relaxed_directions < 0 or self.relaxed_phi_samples < 1:
+            raise ValueError(f"{self}: expected relaxed_directions >= 0, relaxed_phi_samples >= 1")
         if self.stall_iterations < 1 or self.polish_lps < 0 or self.max_restart_iterations < 1:
             raise ValueError(f"{self}: expected stall_iterations >= 1, polish_lps >= 0, max_restart_iterations >= 1")
 
@@ -216,11 +226,25 @@ class CycleSearch:
             self.evaluations += banks[-1].shape[0]
         return banks
 
-    def _dp(self, incumbent: np.ndarray | None, free: np.ndarray | None = None) -> np.ndarray:
-        """The cheapest cycle (N*6,) through fresh banks around `incumbent` (N, 6) or global ones."""
+    def _relaxed_banks(self) -> list[np.ndarray] | None:
+        """Banks from the relaxation's optimum (`relax.relaxed_search`): each point's arm joints and tool point
+        with every phi of a grid (a wrist still across points that share a direction costs nothing).
+        None if the grid holds no closed cycle (the search then starts from global banks)."""
+        s = self.settings
+        value, seed = relaxed_search(self.problem, s.relaxed_directions)
+        self.evaluations += s.relaxed_directions * self.problem.n_points
+        if not np.isfinite(value):
+            return None
+        phi = np.linspace(-np.pi, np.pi, s.relaxed_phi_samples, endpoint=False)
+        banks = [self._family(q, phi) for q in seed]
+        self.evaluations += sum(b.shape[0] for b in banks)
+        return banks if all(b.shape[0] for b in banks) else None
+
+    def _dp(self, incumbent: np.ndarray | None, free: np.ndarray | None = None, banks=None) -> np.ndarray:
+        """The cheapest cycle (N*6,) through `banks`, or fresh ones around `incumbent` (N, 6) or global ones."""
         prob = self.problem
         N = prob.n_points
-        banks = self._banks(incumbent, free)
+        banks = self._banks(incumbent, free) if banks is None else banks
         count = np.array([b.shape[0] for b in banks], dtype=np.int64)
         if np.any(count == 0):
             raise RuntimeError(f"no IK solution found for points {np.flatnonzero(count == 0) + 1}")
@@ -241,7 +265,8 @@ class CycleSearch:
         """One iteration: a DP around the incumbent; SLP refinement on a stall; a restart when that is exhausted."""
         prob, s = self.problem, self.settings
         inc = None if self._cur_x is None else self._cur_x.reshape(prob.n_points, 6)
-        x = self._dp(inc, self._free)
+        relaxed = self.generation == 0 and s.relaxed_directions > 0 and prob.objective in RELAXED_OBJECTIVES
+        x = self._dp(inc, self._free, self._relaxed_banks() if relaxed else None)
         self._free = None
         f = float(prob.evaluate(x[None])[0])
         gain = self._cur_f - f

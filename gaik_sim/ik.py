@@ -19,7 +19,10 @@ import numpy as np
 from .kinematics import link_frames, tool_points
 from .robot import Robot
 
-__all__ = ["N_ARM_BRANCHES", "arm_ik", "jacobian", "nearest_reachable", "solve_ik", "wrap_angle", "wrist_family"]
+__all__ = [
+    "N_ARM_BRANCHES", "arm_from_reach", "arm_ik", "jacobian", "nearest_reachable", "reach_length_m", "reach_vector", "solve_ik",
+    "wrap_angle", "wrist_family", "wrist_for_direction",
+]
 
 N_ARM_BRANCHES = 4  # 2 omega (facing / reaching over backwards) x 2 psi (elbow up / down)
 _AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
@@ -121,46 +124,77 @@ def nearest_reachable(
     return q_best, tool_points(robot, q_best), dist[rows, best]
 
 
-def arm_ik(robot: Robot, points_m: np.ndarray, wrist_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Closed-form omega, theta, psi placing the tool on `points_m` for wrist angles (phi, rho, epsilon).
-
-    points_m (..., 3) [m], wrist_rad (..., 3) [rad]. Returns q_rad (..., 4, 6), one row per arm branch
-    (omega branch b // 2, psi branch b % 2), and valid (..., 4): a solution exists and every joint is
-    inside its range. Invalid rows hold NaN where no solution exists.
-    """
-    p = np.asarray(points_m, dtype=float)
+def reach_vector(robot: Robot, wrist_rad: np.ndarray) -> np.ndarray:
+    """The upper arm's reach u [m] (..., 3) in the psi frame for wrist angles (phi, rho, epsilon) (..., 3):
+    u = R3 x + v, v = Rx(phi) Ry(rho) (R4 x + Rx(epsilon) t), from the psi axis to the tool point."""
     w3 = np.asarray(wrist_rad, dtype=float)
-    p, w3 = np.broadcast_arrays(p, w3)
     q3, q4, q5 = w3[..., 0], w3[..., 1], w3[..., 2]
     tx, ty, tz = robot.tool_m
-    # w = R3 x + Ry(q4) (R4 x + Rx(q5) t); u = Rx(q3) w (the upper arm's reach in the psi frame).
     vx = robot.R4_m + tx
     vy = np.cos(q5) * ty - np.sin(q5) * tz
     vz = np.sin(q5) * ty + np.cos(q5) * tz
     wx = robot.R3_m + np.cos(q4) * vx + np.sin(q4) * vz
-    wy = vy
     wz = -np.sin(q4) * vx + np.cos(q4) * vz
-    ux = wx
-    uy = np.cos(q3) * wy - np.sin(q3) * wz
-    uz = np.sin(q3) * wy + np.cos(q3) * wz
+    return np.stack([wx, np.cos(q3) * vy - np.sin(q3) * wz, np.sin(q3) * vy + np.cos(q3) * wz], axis=-1)
+
+
+def reach_length_m(robot: Robot) -> float:
+    """|R4 x + t| [m]: the distance from the wrist centre to the tool point, whatever the wrist angles."""
+    return float(np.hypot(robot.R4_m + robot.tool_m[0], np.hypot(robot.tool_m[1], robot.tool_m[2])))
+
+
+def wrist_for_direction(robot: Robot, v: np.ndarray) -> np.ndarray:
+    """Wrist angles (phi, rho, epsilon = 0) [rad] (..., 3) whose reach u - R3 x points along the unit vector
+    v (..., 3) (psi frame); rho is in its range wherever rho's range lets v point (`relax.cap_rad`)."""
+    v = np.asarray(v, dtype=float)
+    tx, ty, tz = robot.tool_m
+    n = np.array([robot.R4_m + tx, ty, tz]) / reach_length_m(robot)  # R4 x + Rx(0) t, normalised
+    rho = np.arctan2(n[2], n[0]) + np.arccos(np.clip(v[..., 0], -1.0, 1.0))  # x of Ry(rho) n equals v_x
+    my = n[1]
+    mz = -np.sin(rho) * n[0] + np.cos(rho) * n[2]
+    phi = np.arctan2(v[..., 2], v[..., 1]) - np.arctan2(mz, my)  # Rx(phi) turns (my, mz) onto (v_y, v_z)
+    return np.stack([wrap_angle(phi), wrap_angle(rho), np.zeros_like(rho)], axis=-1)
+
+
+def arm_from_reach(robot: Robot, points_m: np.ndarray, reach_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Closed-form omega, theta, psi [rad] (..., 4, 3) placing the tool on `points_m` (..., 3) [m] for the
+    upper arm's reach `reach_m` (..., 3) [m] in the psi frame (`reach_vector`), one row per arm branch
+    (omega branch b // 2, psi branch b % 2), and excess (..., 4): |cos| of the elbow angle minus 1, > 0
+    (and theta, psi NaN) where the point is out of the branch's reach. Joint ranges are not applied."""
+    p, u = np.broadcast_arrays(np.asarray(points_m, dtype=float), np.asarray(reach_m, dtype=float))
+    ux, uy, uz = u[..., 0], u[..., 1], u[..., 2]
     px, py, pz = p[..., 0], p[..., 1], p[..., 2]
+    out = np.empty(p.shape[:-1] + (N_ARM_BRANCHES, 3))
+    excess = np.empty(p.shape[:-1] + (N_ARM_BRANCHES,))
     with np.errstate(invalid="ignore"):
         rxy = np.hypot(px, py)
         s = np.arcsin(uy / rxy)
         phi0 = np.arctan2(py, px)
         m = np.hypot(ux, uz)
         beta = np.arctan2(ux, uz)
-        out = np.empty(p.shape[:-1] + (N_ARM_BRANCHES, 6))
         for b in range(N_ARM_BRANCHES):
             q0 = wrap_angle(phi0 - s if b // 2 == 0 else phi0 - np.pi + s)
             a = np.cos(q0) * px + np.sin(q0) * py - robot.R1_m
             K = (a * a + pz * pz - robot.R2_m**2 - m * m) / (2.0 * robot.R2_m)
+            excess[..., b] = np.abs(K / m) - 1.0
             c = np.arccos(K / m)
             q2 = wrap_angle((c if b % 2 == 0 else -c) - beta)
             vxz_x = np.cos(q2) * ux + np.sin(q2) * uz
             vxz_z = robot.R2_m - np.sin(q2) * ux + np.cos(q2) * uz
             q1 = wrap_angle(np.arctan2(a, pz) - np.arctan2(vxz_x, vxz_z))
-            out[..., b, :] = np.stack([q0, q1, q2, q3, q4, q5], axis=-1)
+            out[..., b, :] = np.stack([q0, q1, q2], axis=-1)
+    return out, excess
+
+
+def arm_ik(robot: Robot, points_m: np.ndarray, wrist_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Closed-form omega, theta, psi placing the tool on `points_m` for wrist angles (phi, rho, epsilon).
+    points_m (..., 3) [m], wrist_rad (..., 3) [rad]. Returns q_rad (..., 4, 6), one row per arm branch
+    (omega branch b // 2, psi branch b % 2), and valid (..., 4): a solution exists and every joint is
+    inside its range. Invalid rows hold NaN where no solution exists.
+    """
+    p, w3 = np.broadcast_arrays(np.asarray(points_m, dtype=float), np.asarray(wrist_rad, dtype=float))
+    arm, _ = arm_from_reach(robot, p, reach_vector(robot, w3))
+    out = np.concatenate([arm, np.broadcast_to(w3[..., None, :], arm.shape)], axis=-1)
     lo, hi = robot.lower_rad, robot.upper_rad
     valid = np.all((out >= lo) & (out <= hi), axis=-1)  # NaN compares False
     return out, valid
@@ -176,10 +210,8 @@ def wrist_family(robot: Robot, q_rad: np.ndarray, phi_rad: np.ndarray) -> tuple[
     q = np.asarray(q_rad, dtype=float)
     phi = np.asarray(phi_rad, dtype=float)
     tx, ty, tz = robot.tool_m
-    q3, q4, q5 = q[3], q[4], q[5]
-    vx, vy, vz = robot.R4_m + tx, np.cos(q5) * ty - np.sin(q5) * tz, np.sin(q5) * ty + np.cos(q5) * tz
-    w = np.array([robot.R3_m + np.cos(q4) * vx + np.sin(q4) * vz, vy, -np.sin(q4) * vx + np.cos(q4) * vz])
-    u = np.array([w[0], np.cos(q3) * w[1] - np.sin(q3) * w[2], np.sin(q3) * w[1] + np.cos(q3) * w[2]])
+    vx = robot.R4_m + tx
+    u = reach_vector(robot, q[3:6])
     wy = np.cos(phi) * u[1] + np.sin(phi) * u[2]  # Rx(-phi) u
     wz = -np.sin(phi) * u[1] + np.cos(phi) * u[2]
     rho_t, gamma = np.hypot(ty, tz), np.arctan2(tz, ty)

@@ -81,7 +81,7 @@ def test_cycle_search_checkpoint_resume_identical(exact_time):
 
 def test_refine_improves_and_stays_feasible(robot, points):
     prob = ExactProblem(robot, points, "energy")
-    search = CycleSearch(prob, SearchSettings(polish_lps=0, stall_iterations=1000), seed=0)
+    search = CycleSearch(prob, SearchSettings(polish_lps=0, stall_iterations=1000, relaxed_directions=0), seed=0)
     search.step()  # one DP through global banks only
     x, f, lps = refine_cycle(prob, search.best_x, iterations=30)
     assert lps > 0 and np.isfinite(f)

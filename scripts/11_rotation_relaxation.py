@@ -1,0 +1,77 @@
+"""The wrist-direction relaxation on the paper's points: its grid optimum, and what seeding the search with it buys.
+
+    python scripts/11_rotation_relaxation.py [--directions 2000 6000 20000] [--budget-s 60] [--seeds 0 1]
+
+1. `relax.relaxed_search` on grids of increasing size: the cheapest closed cycle of a superset of the exact
+   formulation (a wrist motion charged only the angle v turns, never more than its rotation), exact on the
+   grid, with the direction spacing [deg] and the wall time.
+2. The exact search (`exact.CycleSearch`, default settings) for the angle objective with and without the
+   relaxed seed, --budget-s each, per seed: the best A [rad] reached (issue 3's target: <= 21.0 rad).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+import numpy as np
+
+from gaik_sim.exact import CycleSearch, SearchSettings
+from gaik_sim.problem import ExactProblem
+from gaik_sim.relax import cap_rad, relaxed_search
+from gaik_sim.robot import load_robot
+from gaik_sim.solution import load_points
+
+TARGET_A_RAD = 21.0
+
+
+def grid_study(problem: ExactProblem, directions: list[int]) -> list[dict]:
+    rows = []
+    area = 2 * np.pi * (1 - np.cos(cap_rad(problem.robot)))
+    for n in directions:
+        started = time.perf_counter()
+        value, _ = relaxed_search(problem, n)
+        rows.append({"directions": n, "spacing_deg": float(np.degrees(np.sqrt(area / n))), "relaxed_A_rad": value,
+                     "wall_s": time.perf_counter() - started})
+        r = rows[-1]
+        print(f"  {n:>7} directions (spacing {r['spacing_deg']:.2f} deg): relaxed optimum {value:.4f} rad "
+              f"in {r['wall_s']:.1f} s", flush=True)
+    return rows
+
+
+def search_study(problem: ExactProblem, budget_s: float, seeds: list[int]) -> dict:
+    out = {}
+    for label, settings in (("relaxed seed", SearchSettings()),
+                            ("IK branches only", dataclasses.replace(SearchSettings(), relaxed_directions=0))):
+        for seed in seeds:
+            search = CycleSearch(problem, settings, seed=seed)
+            started = time.perf_counter()
+            while time.perf_counter() - started < budget_s:
+                search.step()
+            out[(label, seed)] = search.best_fitness
+            print(f"  {label:<17} seed {seed}: A = {search.best_fitness:.4f} rad after {budget_s:.0f} s "
+                  f"({search.generation} iterations, {search.restarts} restarts)", flush=True)
+    return out
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--directions", type=int, nargs="+", default=[2000, 6000, 20000])
+    ap.add_argument("--budget-s", type=float, default=60.0, help="wall time per search run [s] (0: skip part 2)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
+    args = ap.parse_args(argv)
+    problem = ExactProblem(load_robot(), load_points(), "angle")
+    print("1. relaxation (a superset of the exact formulation), exact on its grid:")
+    grid = grid_study(problem, args.directions)
+    result = {"grid": grid}
+    if args.budget_s > 0:
+        print(f"2. exact search, angle objective, {args.budget_s:.0f} s per run:")
+        result["search"] = search_study(problem, args.budget_s, args.seeds)
+        best = min(result["search"].values())
+        print(f"best A {best:.4f} rad; target <= {TARGET_A_RAD} rad: {'met' if best <= TARGET_A_RAD else 'not met'}")
+    return result
+
+
+if __name__ == "__main__":
+    main()
