@@ -63,14 +63,23 @@ def relaxed_cost(problem: ExactProblem, q_rad: np.ndarray) -> float:
     return float((np.abs(nxt[:, :3] - q[:, :3]) @ w_arm).sum() + w_wrist * _angle(v, np.roll(v, -1, axis=0)).sum())
 
 
-def fibonacci_directions(n: int, cap: float) -> np.ndarray:
-    """About n unit directions (M, 3), evenly spread over the cap of angle `cap` [rad] around x."""
+def fibonacci_directions(n: int, cap: float, around: np.ndarray | None = None) -> np.ndarray:
+    """About n unit directions (M, 3), evenly spread over the cap of angle `cap` [rad] around x (or, given
+    `around` (3,), around that unit vector)."""
     total = int(np.ceil(n * 2.0 / (1.0 - np.cos(cap))))
     i = np.arange(total) + 0.5
     x = 1.0 - 2.0 * i / total
     r = np.sqrt(1.0 - x * x)
     g = np.pi * (1.0 + 5.0**0.5) * i
-    return np.stack([x, r * np.cos(g), r * np.sin(g)], -1)[x >= np.cos(cap)]
+    v = np.stack([x, r * np.cos(g), r * np.sin(g)], -1)[x >= np.cos(cap)]
+    if around is None:
+        return v
+    a = np.asarray(around, dtype=float)
+    # An orthonormal basis whose first axis is `around`: x maps onto it.
+    helper = np.array([0.0, 0.0, 1.0]) if abs(a[2]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e2 = np.cross(helper, a)
+    e2 /= np.linalg.norm(e2)
+    return v @ np.stack([a, e2, np.cross(a, e2)])
 
 
 def feasible_samples(problem: ExactProblem, j: int, n: int, sigma_rad: float = 0.02, rng: int = 0) -> np.ndarray:
@@ -123,17 +132,18 @@ def _forward(F, limit, arm_a, v_a, arm_b, v_b, w_arm, w_wrist, first):
 
 
 def relaxed_search(
-    problem: ExactProblem, directions: int = 20000, *, out_of_reach_samples: int = 128, limit: float = np.inf
+    problem: ExactProblem, directions: int | np.ndarray = 20000, *, out_of_reach_samples: int = 128,
+    limit: float = np.inf,
 ) -> tuple[float, np.ndarray]:
-    """The cheapest closed cycle of the relaxation with each reachable point's v on
-    `fibonacci_directions(directions)` (every arm branch inside the ranges) and each out-of-reach point at
-    one of `feasible_samples`: exact over that grid (not a bound: the continuous minimum may lie between
+    """The cheapest closed cycle of the relaxation with each reachable point's v on a grid (every arm branch
+    inside the ranges; `directions`: a count for `fibonacci_directions` over the cap, or the unit
+    directions (M, 3) themselves) and each out-of-reach point at one of `feasible_samples`: exact over that grid (not a bound: the continuous minimum may lie between
     grid points). Returns (relaxed cost, cycle (N, 6) [rad]) whose wrists give the chosen directions
     (`ik.wrist_for_direction`; choose among their `ik.wrist_family` for the true cost). limit: cycles
     above it are not followed. (inf, empty) if no cycle is below it, or some point has no grid state."""
     robot = problem.robot
     w_arm, w_wrist = relaxed_weights(problem)
-    V = fibonacci_directions(directions, cap_rad(robot))
+    V = fibonacci_directions(directions, cap_rad(robot)) if np.ndim(directions) == 0 else np.asarray(directions, float)
     reach_m = np.array([robot.R3_m, 0.0, 0.0]) + reach_length_m(robot) * V
     arms, dirs, confs = [], [], []
     for j in range(problem.n_points):

@@ -98,6 +98,11 @@ def test_fibonacci_directions_cover_the_cap(robot, rng):
     nearest = np.arccos(np.clip(probe @ v.T, -1, 1)).min(axis=1)
     spacing = np.sqrt(2 * np.pi * (1 - np.cos(cap)) / len(v))  # sqrt of the area per direction
     assert nearest.max() < spacing
+    centre = np.array([0.6, -0.48, 0.64])
+    local = fibonacci_directions(500, np.radians(5.0), around=centre)
+    np.testing.assert_allclose(np.linalg.norm(local, axis=1), 1.0)
+    angles = np.degrees(np.arccos(np.clip(local @ centre, -1, 1)))
+    assert 450 <= len(local) <= 550 and angles.max() <= 5.0 + 1e-9 and angles.min() < 0.2
 
 
 def test_relaxed_cost_never_exceeds_the_criterion(robot, points, rng, angle_problem):
@@ -191,8 +196,10 @@ def test_search_starts_from_the_relaxation(robot, angle_problem):
 def test_relaxation_script_with_tiny_budgets(capsys):
     from conftest import load_script
 
-    res = load_script("11_rotation_relaxation.py").main(["--directions", "300", "--budget-s", "0.1", "--seeds", "0"])
+    res = load_script("11_rotation_relaxation.py").main(["--directions", "300", "--budget-s", "0.1", "--seeds", "0",
+                                                          "--local", "3", "300", "16"])
     text = capsys.readouterr().out
-    assert "relaxed optimum" in text and "target <= 21.0 rad" in text
+    assert "relaxed optimum" in text and "target <= 21.0 rad" in text and "within 3 deg of gaik-angle's" in text
+    assert res["local"]["directions"] >= 250 and res["local"]["relaxed_A_rad"] > 20.5
     assert res["grid"][0]["directions"] == 300 and np.isfinite(res["grid"][0]["relaxed_A_rad"])
     assert set(res["search"]) == {("relaxed seed", 0), ("IK branches only", 0)}
