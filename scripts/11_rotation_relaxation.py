@@ -29,13 +29,17 @@ from gaik_sim.solution import load_points, load_solution
 TARGET_A_RAD = 21.0
 
 
+def spacing_deg(cap: float, n: int) -> float:
+    """Square root of the area per direction [deg] of n directions spread over a cap of angle `cap` [rad]."""
+    return float(np.degrees(np.sqrt(2 * np.pi * (1 - np.cos(cap)) / n)))
+
+
 def grid_study(problem: ExactProblem, directions: list[int]) -> list[dict]:
     rows = []
-    area = 2 * np.pi * (1 - np.cos(cap_rad(problem.robot)))
     for n in directions:
         started = time.perf_counter()
         value, _ = relaxed_search(problem, n)
-        rows.append({"directions": n, "spacing_deg": float(np.degrees(np.sqrt(area / n))), "relaxed_A_rad": value,
+        rows.append({"directions": n, "spacing_deg": spacing_deg(cap_rad(problem.robot), n), "relaxed_A_rad": value,
                      "wall_s": time.perf_counter() - started})
         r = rows[-1]
         print(f"  {n:>7} directions (spacing {r['spacing_deg']:.2f} deg): relaxed optimum {value:.4f} rad "
@@ -64,8 +68,8 @@ def local_study(problem: ExactProblem, radius_deg: float, n: int, samples: int) 
     V = fibonacci_directions(n, np.radians(radius_deg), around=centre)
     started = time.perf_counter()
     value, _ = relaxed_search(problem, V, out_of_reach_samples=samples)
-    spacing = np.degrees(np.sqrt(2 * np.pi * (1 - np.cos(np.radians(radius_deg))) / len(V)))
-    row = {"radius_deg": radius_deg, "directions": len(V), "spacing_deg": float(spacing), "samples": samples,
+    spacing = spacing_deg(np.radians(radius_deg), len(V))
+    row = {"radius_deg": radius_deg, "directions": len(V), "spacing_deg": spacing, "samples": samples,
            "relaxed_A_rad": value, "wall_s": time.perf_counter() - started}
     print(f"3. relaxation on {len(V)} directions within {radius_deg:g} deg of gaik-angle's (spacing {spacing:.3f} deg), "
           f"P9 at {samples} configurations: optimum {value:.4f} rad in {row['wall_s']:.0f} s (gaik-angle: "
