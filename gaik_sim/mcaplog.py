@@ -5,8 +5,9 @@ Channels (Foxglove well-known schemas, protobuf, from `foxglove-schemas-protobuf
     /scene                   foxglove.SceneUpdate      link geoms (from the MJCF), points P1..PN, tool path;
                                                        at t = 0, at every segment start and at the end
     /joint_states            foxglove.JointStates      simulated position/velocity/acceleration/effort
-    /joint_states_reference  foxglove.JointStates      ruckig reference; effort = inverse-dynamics torque
-    /events                  foxglove.Log              segments, arrivals, torque-limit saturation, totals
+    /joint_states_reference  foxglove.JointStates      the reference (ruckig or topp); effort = inverse-dynamics torque
+    /events                  foxglove.Log              segments, arrivals, torque-limit saturation, totals;
+                                                       a topp run: each phase's limiting joint and limit
     /joint_metrics           gaik_sim.JointMetrics     (JSON schema) per-joint and total power, tracking
                                                        error, energy drawn: JointStates has no power field
 Every message's log time, publish time and `timestamp` is the same integer: EPOCH_NS plus the simulated
@@ -343,7 +344,8 @@ def _sample_index(trace: CycleTrace, t_s) -> np.ndarray:
 
 
 def _events(trace: CycleTrace, arrival_error_m: np.ndarray, drawn_Ws: np.ndarray) -> list[tuple[float, int, str]]:
-    """(time [s], Log level, message) of segment starts/ends, arrivals, saturation and final figures."""
+    """(time [s], Log level, message) of segment starts/ends, arrivals, saturation and final figures
+    (the phases of a topp run: `_phase_events`)."""
     n, names = trace.points_m.shape[0], trace.joint_names
     ev = []
     for j in range(n):
@@ -484,9 +486,21 @@ def _scene_messages(trace: CycleTrace, prims: Sequence[GeomPrimitive], frames: S
     return out
 
 
-def _event_messages(trace: CycleTrace, arrival_error_m: np.ndarray, drawn_Ws: np.ndarray) -> list[Message]:
+def _phase_events(summary: Mapping | None) -> list[tuple[float, int, str]]:
+    """(time [s], Log level, message) of each phase of a torque-limited (topp) run: which limit of which
+    joint sets the speed (summary.json's segments[].topp.phases; none for a ruckig run)."""
+    ev = []
+    for j, seg in enumerate((summary or {}).get("segments", [])):
+        for ph in seg.get("topp", {}).get("phases", []):
+            ev.append((ph["start_s"], Log.INFO, f"segment {j + 1} {seg['label']}: {ph['limit']}-limited by {ph['joint']} "
+                       f"for {ph['end_s'] - ph['start_s']:.3f} s (peak {ph['ratio']:.3f} of its limit)"))
+    return ev
+
+
+def _event_messages(trace: CycleTrace, arrival_error_m: np.ndarray, drawn_Ws: np.ndarray,
+                    summary: Mapping | None = None) -> list[Message]:
     out = []
-    for t, level, text in _events(trace, arrival_error_m, drawn_Ws):
+    for t, level, text in _events(trace, arrival_error_m, drawn_Ws) + _phase_events(summary):
         t_ns = int(stamp_ns(t))
         out.append((t_ns, "/events", Log(timestamp=_timestamp(t_ns), level=level, message=text, name=LOG_NAME).SerializeToString()))
     return out
@@ -565,7 +579,7 @@ def write_cycle_mcap(
     bits = int(mantissa_bits)
     messages = (_tf_messages(trace, frames, stamps, ts, bits) + _joint_messages(trace, drawn, stamps, ts, bits)
                 + _scene_messages(trace, model_primitives(model, frames), frames, arrival_error, stamps, ts, bits)
-                + _event_messages(trace, arrival_error, drawn))
+                + _event_messages(trace, arrival_error, drawn, summary))
     settings = {**(settings or {}), "recording_rate_hz": 1.0 / trace.sample_dt_s, "mantissa_bits": bits}
     data = _encode(messages, _metadata(robot, solution, settings, summary), _attachments(robot, solution, mjcf_files))
     return atomic_write_bytes(path, data)

@@ -17,7 +17,7 @@ from ruckig import InputParameter, Result, Ruckig, RuckigError, Trajectory
 from .errors import GaikError
 from .robot import Robot
 
-__all__ = ["CycleMotion", "MotionError", "plan_cycle", "plan_segment", "segment_label"]
+__all__ = ["CycleMotion", "MotionError", "PathMotion", "Phase", "plan_cycle", "plan_segment", "segment_label"]
 
 N_PHASES = 7
 
@@ -51,21 +51,10 @@ def plan_segment(robot: Robot, q_start_rad: np.ndarray, q_end_rad: np.ndarray) -
     return trajectory
 
 
-@dataclass(frozen=True)
-class CycleMotion:
-    """A closed cycle's reference motion. Arrays over segments N, joints 6 and phase knots 8.
+class _SegmentTimeline:
+    """Segment timing shared by the motion types: needs `duration_seg_s` [s], (N,)."""
 
-    knot_t_s[j, i, k] is the start of phase k of joint i in segment j (local time); knot_p/v/a are the
-    position [rad], velocity [rad/s], acceleration [rad/s^2] there and jerk_rad_s3[j, i, k] the
-    constant jerk of phase k (k < 7)."""
-
-    joints_rad: np.ndarray  # (N, 6) the cycle's configurations
-    duration_seg_s: np.ndarray  # (N,)
-    knot_t_s: np.ndarray  # (N, 6, 8)
-    knot_p_rad: np.ndarray  # (N, 6, 8)
-    knot_v_rad_s: np.ndarray  # (N, 6, 8)
-    knot_a_rad_s2: np.ndarray  # (N, 6, 8)
-    jerk_rad_s3: np.ndarray  # (N, 6, 7)
+    duration_seg_s: np.ndarray
 
     @property
     def n_segments(self) -> int:
@@ -88,6 +77,23 @@ class CycleMotion:
         """Segment index of each cycle time [s] (times past the end belong to the last segment)."""
         t = np.asarray(t_s, dtype=float)
         return np.clip(np.searchsorted(self.end_s, t, side="right"), 0, self.n_segments - 1)
+
+
+@dataclass(frozen=True)
+class CycleMotion(_SegmentTimeline):
+    """A closed cycle's reference motion. Arrays over segments N, joints 6 and phase knots 8.
+
+    knot_t_s[j, i, k] is the start of phase k of joint i in segment j (local time); knot_p/v/a are the
+    position [rad], velocity [rad/s], acceleration [rad/s^2] there and jerk_rad_s3[j, i, k] the
+    constant jerk of phase k (k < 7)."""
+
+    joints_rad: np.ndarray  # (N, 6) the cycle's configurations
+    duration_seg_s: np.ndarray  # (N,)
+    knot_t_s: np.ndarray  # (N, 6, 8)
+    knot_p_rad: np.ndarray  # (N, 6, 8)
+    knot_v_rad_s: np.ndarray  # (N, 6, 8)
+    knot_a_rad_s2: np.ndarray  # (N, 6, 8)
+    jerk_rad_s3: np.ndarray  # (N, 6, 7)
 
     def sample(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Reference at cycle times `t_s` [s], (T,): q [rad], qd [rad/s], qdd [rad/s^2], jerk [rad/s^3],
@@ -141,3 +147,56 @@ def plan_cycle(robot: Robot, joints_rad: np.ndarray) -> CycleMotion:
             kp[j, i], kv[j, i], ka[j, i] = prof.p, prof.v, prof.a
             jerk[j, i] = prof.j
     return CycleMotion(q.copy(), duration, kt, kp, kv, ka, jerk)
+
+
+@dataclass(frozen=True)
+class Phase:
+    """A stretch of a segment whose speed one limit sets: `limit` "torque" or "velocity" of `joint`;
+    start_s/end_s are cycle times [s]; `ratio` is the largest |torque| / limit (or |velocity| / limit)
+    of that joint over the phase."""
+
+    segment: int
+    start_s: float
+    end_s: float
+    limit: str
+    joint: str
+    ratio: float
+
+    def describe(self) -> str:
+        return f"{self.limit}-limited by {self.joint} ({self.ratio:.3f} of its limit)"
+
+
+@dataclass(frozen=True)
+class PathMotion(_SegmentTimeline):
+    """A closed cycle along the straight joint-space line of each segment, q = q_j + s (q_{j+1} - q_j)
+    with the path parameter s in [0, 1], rest to rest. Each segment is K pieces of constant path
+    acceleration (so each joint's acceleration is piecewise constant and its jerk zero inside a piece).
+    Arrays over segments N and knots K + 1 (local times; a segment that does not move takes 0 s)."""
+
+    joints_rad: np.ndarray  # (N, 6) the cycle's configurations
+    duration_seg_s: np.ndarray  # (N,)
+    knot_t_s: np.ndarray  # (N, K+1) local time of each knot
+    knot_s: np.ndarray  # (N, K+1) path parameter at each knot
+    knot_sd_1_s: np.ndarray  # (N, K+1) path speed s' [1/s] at each knot
+    sdd_1_s2: np.ndarray  # (N, K) constant path acceleration s'' [1/s^2] of each piece
+    phases: tuple[Phase, ...] = ()  # the limiting constraint of each stretch, in time order
+
+    def sample(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Reference at cycle times `t_s` [s], (T,): q [rad], qd [rad/s], qdd [rad/s^2], jerk [rad/s^3]
+        (zero: the acceleration only jumps between pieces), each (T, 6). Outside [0, end] the arm
+        rests on P_1."""
+        t = np.clip(np.asarray(t_s, dtype=float), 0.0, self.duration_s)
+        seg = self.segment_of(t)
+        local = np.minimum(t - self.start_s[seg], self.duration_seg_s[seg])
+        n_pieces = self.sdd_1_s2.shape[1]
+        # Knot times made global and non-decreasing, one search for every sample's piece.
+        piece_start = (self.knot_t_s[:, :-1] + self.start_s[:, None]).ravel()
+        flat = np.clip(np.searchsorted(piece_start, t, side="right") - 1, seg * n_pieces, seg * n_pieces + n_pieces - 1)
+        k = flat - seg * n_pieces
+        dt = np.minimum(local - self.knot_t_s[seg, k], self.knot_t_s[seg, k + 1] - self.knot_t_s[seg, k])
+        sd0, sdd = self.knot_sd_1_s[seg, k], self.sdd_1_s2.ravel()[flat]
+        s = self.knot_s[seg, k] + dt * (sd0 + 0.5 * sdd * dt)
+        sd = sd0 + sdd * dt
+        q0 = self.joints_rad[seg]
+        dq = np.roll(self.joints_rad, -1, axis=0)[seg] - q0
+        return q0 + s[:, None] * dq, sd[:, None] * dq, sdd[:, None] * dq, np.zeros_like(dq)

@@ -1,6 +1,8 @@
 """Simulation in the loop: a cycle's ruckig motion through the MuJoCo model of the arm.
 
-Two views of the same motion (`motion.plan_cycle`):
+The reference is ruckig's jerk-limited motion (`motion.plan_cycle`) or, with motion="topp", the
+torque-limited time-optimal motion along the same straight joint-space lines (`topp.plan_topp`).
+Two views of the same motion:
 - inverse dynamics along the exact reference (`mj_inverse`): the motor torque the motion needs;
   the balancing spring is a passive joint force, so it is never part of a motor torque;
 - forward simulation: the model's servo actuators (PD, `mjcf`) plus a feed-forward motor fed with
@@ -20,11 +22,13 @@ drawn = integral of max(tau * omega, 0) dt (no recovery), net = integral of tau 
     model             {data_file, data_sha256, mjcf_sha256, balancing, balancing_joint,
                        balancing_stiffness_Nm_per_rad, torque_limit_Nm[6], rated_torque_Nm[6]}
     settings          {timestep_s, sample_rate_hz, integrator, servo_bandwidth_hz, servo_damping_ratio,
-                       feedforward_interval_s}
+                       feedforward_interval_s, motion "ruckig" | "topp"}
     versions          {gaik_sim, mujoco, ruckig, numpy, python}
     segments[N]       {label "P1->P2", start_s, end_s,
                        analytic {T_p2p_s, A_rad, E_Ws},
-                       ruckig {duration_s, ratio_to_T_p2p},
+                       ruckig {duration_s, ratio_to_T_p2p} (always planned, also beside a topp run),
+                       topp (topp runs) {duration_s, ratio_to_T_p2p, ratio_to_ruckig,
+                           phases [{start_s, end_s (cycle time), limit "torque" | "velocity", joint, ratio}]},
                        simulated / inverse_dynamics {energy_drawn_Ws, energy_net_Ws, energy_drawn_joint_Ws[6],
                            energy_net_joint_Ws[6], peak_torque_joint_Nm[6], peak_torque_ratio_joint[6],
                            torque_margin_joint_Nm[6], peak_power_W (all joints), peak_power_joint_W[6]},
@@ -33,6 +37,7 @@ drawn = integral of max(tau * omega, 0) dt (no recovery), net = integral of tau 
                        D_analytic_m, D_simulated_m, simulated_minus_analytic_m}
                       (P1's simulated position is taken at the end of the cycle, on the return)
     totals            {analytic {T_s, A_rad, E_Ws, E_Wh, D_tr_m}, ruckig {duration_s, ratio_to_T},
+                       topp (topp runs) {duration_s, ratio_to_T, ratio_to_ruckig, grid_intervals},
                        simulated and inverse_dynamics {the per-segment keys, summed (energies) or
                            maximised (peaks) over segments, plus energy_drawn_Wh, peak_torque_ratio},
                        simulated also {D_tr_m, tracking_error_max_rad, tracking_error_max_joint_rad[6],
@@ -57,8 +62,9 @@ from .criteria import WS_PER_WH, evaluate_cycle
 from .errors import GaikError, InputError
 from .kinematics import LINK_FRAME_NAMES, tool_points
 from .mjcf import SERVO_BANDWIDTH_HZ, SERVO_DAMPING_RATIO, compile_robot, data_fingerprint, robot_mjcf
-from .motion import CycleMotion, MotionError, plan_cycle, segment_label
+from .motion import CycleMotion, MotionError, PathMotion, plan_cycle, segment_label
 from .robot import Robot
+from .topp import plan_topp
 from .trace import CycleTrace
 
 __all__ = [
@@ -69,9 +75,11 @@ __all__ = [
     "SUMMARY_FORMAT",
     "FEEDFORWARD_INTERVAL_S",
     "MAX_TIMESTEP_S",
+    "MOTIONS",
 ]
 
 SUMMARY_FORMAT = "gaik-sim/simulation@1"
+MOTIONS = ("ruckig", "topp")
 FEEDFORWARD_INTERVAL_S = 0.01
 # Explicit (Euler) servo damping is stable for timestep * max eigenvalue(M^-1 Kv) < 2. Along the paper
 # cycles that eigenvalue reaches 417 1/s (the coupled theta-psi inertia is smaller than its diagonal),
@@ -277,12 +285,16 @@ class SimulationResult:
 
 
 def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *, timestep_s: float = 0.001,
-                   sample_rate_hz: float = 100.0, balancing: bool = True) -> SimulationResult:
+                   sample_rate_hz: float = 100.0, balancing: bool = True, motion: str = "ruckig") -> SimulationResult:
     """Simulate one closed cycle through `joints_rad` [rad], (N, 6), aimed at `points_m` [m], (N, 3).
 
     timestep_s: physics step [s]; sample_rate_hz: trace sample rate [Hz] (its interval must be a
-    multiple of the timestep); balancing: keep the axis-2 balancing spring.
-    Raises MotionError (ruckig) or SimulationError (unstable, warnings), both naming the segment."""
+    multiple of the timestep); balancing: keep the axis-2 balancing spring; motion: the reference the
+    servo follows, "ruckig" (jerk-limited) or "topp" (torque-limited time-optimal, `topp`).
+    Raises MotionError (ruckig or topp) or SimulationError (unstable, warnings), both naming the segment."""
+    if motion not in MOTIONS:
+        raise InputError(f"motion={motion!r}, expected one of {', '.join(MOTIONS)}")
+    motion_type = motion
     q_cycle = np.asarray(joints_rad, dtype=float)
     points = np.asarray(points_m, dtype=float)
     crit = evaluate_cycle(robot, q_cycle, points)
@@ -293,7 +305,8 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
     if stride < 1 or abs(stride_f - stride) > 1e-6 * stride_f:
         raise InputError(f"sample interval 1/{sample_rate_hz:g} Hz is not a multiple of the timestep {timestep_s:g} s")
     plant = _Plant(robot, timestep_s, balancing)
-    motion = plan_cycle(robot, q_cycle)
+    ruckig_motion = plan_cycle(robot, q_cycle)
+    motion = ruckig_motion if motion_type == "ruckig" else plan_topp(plant, q_cycle)
     n, dt = motion.n_segments, plant.dt
     # Whole sample intervals, so that the trace's last sample is at rest after the motion's end.
     nstep = (int(np.ceil(motion.duration_s / (stride * dt) - 1e-9))) * stride + 1
@@ -370,8 +383,8 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
             "start_s": float(motion.start_s[j]),
             "end_s": float(motion.end_s[j]),
             "analytic": {"T_p2p_s": T_p2p, "A_rad": float(crit.A_seg_rad[j]), "E_Ws": float(crit.E_seg_Ws[j])},
-            "ruckig": {"duration_s": float(motion.duration_seg_s[j]),
-                       "ratio_to_T_p2p": float(motion.duration_seg_s[j] / T_p2p) if T_p2p > 0 else None},
+            "ruckig": {"duration_s": float(ruckig_motion.duration_seg_s[j]),
+                       "ratio_to_T_p2p": float(ruckig_motion.duration_seg_s[j] / T_p2p) if T_p2p > 0 else None},
             "simulated": sim_seg[j],
             "inverse_dynamics": id_seg[j],
         })
@@ -408,6 +421,7 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
             "servo_bandwidth_hz": SERVO_BANDWIDTH_HZ,
             "servo_damping_ratio": SERVO_DAMPING_RATIO,
             "feedforward_interval_s": FEEDFORWARD_INTERVAL_S,
+            "motion": motion_type,
         },
         "versions": _versions(),
         "segments": segments,
@@ -415,12 +429,32 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
         "totals": {
             "analytic": {"T_s": T_total, "A_rad": float(crit.A_rad), "E_Ws": float(crit.E_Ws),
                          "E_Wh": float(crit.E_Ws / WS_PER_WH), "D_tr_m": float(crit.D_tr_m)},
-            "ruckig": {"duration_s": motion.duration_s, "ratio_to_T": motion.duration_s / T_total if T_total > 0 else None},
+            "ruckig": {"duration_s": ruckig_motion.duration_s,
+                       "ratio_to_T": ruckig_motion.duration_s / T_total if T_total > 0 else None},
             "simulated": sim_tot,
             "inverse_dynamics": _totals(id_seg, limit),
         },
     }
+    if motion_type == "topp":
+        _add_topp(summary, motion, ruckig_motion, crit)
     return SimulationResult(trace=trace, summary=summary)
+
+
+def _add_topp(summary: dict, motion: PathMotion, ruckig_motion: CycleMotion, crit) -> None:
+    """summary's `topp` blocks: per segment the torque-limited duration beside ruckig's and eq. (5)'s,
+    and its phases (which limit of which joint sets the speed, cycle times [s])."""
+    def ratio(x: float, y: float) -> float | None:
+        return float(x / y) if y > 0 else None
+
+    for j, seg in enumerate(summary["segments"]):
+        d = float(motion.duration_seg_s[j])
+        seg["topp"] = {"duration_s": d, "ratio_to_T_p2p": ratio(d, float(crit.T_seg_s[j])),
+                       "ratio_to_ruckig": ratio(d, float(ruckig_motion.duration_seg_s[j])),
+                       "phases": [{"start_s": p.start_s, "end_s": p.end_s, "limit": p.limit, "joint": p.joint,
+                                   "ratio": p.ratio} for p in motion.phases if p.segment == j]}
+    summary["totals"]["topp"] = {"duration_s": motion.duration_s, "ratio_to_T": ratio(motion.duration_s, float(crit.T_s)),
+                                 "ratio_to_ruckig": ratio(motion.duration_s, ruckig_motion.duration_s),
+                                 "grid_intervals": int(motion.sdd_1_s2.shape[1])}
 
 
 def _versions() -> dict:

@@ -11,7 +11,8 @@ from ..fileio import write_json
 from ..mcaplog import write_cycle_mcap
 from ..mjcf import check_committed, robot_mjcf, scene_mjcf
 from ..robot import MODELS_DIR, load_robot
-from ..simulate import SimulationResult, simulate_cycle
+from ..errors import InputError
+from ..simulate import MOTIONS, SimulationResult, simulate_cycle
 from ..solution import load_solution
 from .common import ArgumentParser, positive_float, positive_int, run
 
@@ -28,6 +29,9 @@ def build_parser() -> ArgumentParser:
     p.add_argument("--timestep", type=positive_float, default=0.001, help="physics timestep [s] (default 0.001)")
     p.add_argument("--sample-rate", type=positive_float, default=100.0, help="trace sample rate [Hz] (default 100)")
     p.add_argument("--no-balancing", action="store_true", help="remove the axis-2 balancing spring")
+    p.add_argument("--motion", choices=MOTIONS, default="ruckig",
+                   help="reference motion: ruckig (jerk-limited, default) or topp (torque-limited time-optimal "
+                        "along the same straight joint-space lines)")
     p.add_argument("--robot", default=None, help="robot data file (default: models/irb6400fhd.toml; the "
                                                  "committed-model staleness check applies to the default only)")
     p.add_argument("--no-mcap", action="store_true", help="do not write the Foxglove recording cycle.mcap")
@@ -69,6 +73,26 @@ def format_table(summary: dict) -> str:
     lines.append(f"inverse dynamics drawn {i['energy_drawn_Ws']:.1f} W*s; "
                  f"tracking error max {s['tracking_error_max_rad']:.2e} rad; saturated {100 * s['saturated_fraction']:.1f} % of steps; "
                  f"balancing {'on' if summary['model']['balancing'] else 'off'}")
+    if "topp" in tot:
+        lines += [format_topp(summary)]
+    return "\n".join(lines)
+
+
+def format_topp(summary: dict) -> str:
+    """Per segment: eq. (5), ruckig and torque-limited durations and the limits of the phases in order."""
+    lines = [f"{'segment':<10} {'T_p2p [s]':>9} {'ruckig [s]':>10} {'topp [s]':>9} {'topp/ruckig':>11}  limited by"]
+    for seg in summary["segments"]:
+        t = seg["topp"]
+        ratio = f"{t['ratio_to_ruckig']:>11.3f}" if t["ratio_to_ruckig"] is not None else f"{'-':>11}"
+        phases = " > ".join(f"{p['limit']} {p['joint']}" for p in t["phases"]) or "at rest"
+        lines.append(f"{seg['label']:<10} {seg['analytic']['T_p2p_s']:>9.3f} {seg['ruckig']['duration_s']:>10.3f} "
+                     f"{t['duration_s']:>9.3f} {ratio}  {phases}")
+    tot = summary["totals"]
+    lines.append(f"{'total':<10} {tot['analytic']['T_s']:>9.3f} {tot['ruckig']['duration_s']:>10.3f} "
+                 f"{tot['topp']['duration_s']:>9.3f} {tot['topp']['ratio_to_ruckig']:>11.3f}")
+    lines.append(f"topp reference: inverse-dynamics peak torque / limit {tot['inverse_dynamics']['peak_torque_ratio']:.3f}; "
+                 f"forward run: peak {tot['simulated']['peak_torque_ratio']:.3f}, "
+                 f"tracking error max {tot['simulated']['tracking_error_max_rad']:.2e} rad")
     return "\n".join(lines)
 
 
@@ -79,12 +103,14 @@ def write_run(run_dir: Path, result: SimulationResult) -> Path:
 
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
+    if args.report and args.motion != "ruckig":
+        raise InputError("--report describes ruckig motions; use it with --motion ruckig")
     robot = load_robot(args.robot)
     if args.robot is None:
         check_committed(robot, MODEL_DIR)
     solution = load_solution(args.solution, robot)
     result = simulate_cycle(robot, solution.joints_clipped(robot), solution.points_m, timestep_s=args.timestep,
-                            sample_rate_hz=args.sample_rate, balancing=not args.no_balancing)
+                            sample_rate_hz=args.sample_rate, balancing=not args.no_balancing, motion=args.motion)
     result.summary["solution"] = str(args.solution)
     run_dir = Path(args.out) if args.out else fresh_run_dir(Path(args.solution))
     written = []

@@ -1,0 +1,202 @@
+"""Torque-limited time-optimal motions along each segment's straight joint-space line (TOPP as one LP).
+
+Segment j moves on q(s) = q_j + s dq, dq = q_{j+1} - q_j, s in [0, 1], rest to rest. Along it the motor
+torque is affine in the path acceleration s'' and the squared path speed x = s'^2, plus the viscous term:
+
+    tau(s) = a(s) s'' + b(s) x + d s' + c(s),   a = M(q) dq (armature included), b = dq^T C(q) dq,
+    d = damping * dq (joint damping, a passive force), c = gravity - balancing spring.
+
+a, b and c come from the model's inverse dynamics at three (q, qd, qdd) per knot: (q, 0, 0), (q, 0, dq)
+and (q, dq, 0) (minus d, read from the model's joint damping). On a uniform grid of K pieces, piece i
+has constant s'' = (x_{i+1} - x_i) / (2 ds) (x linear in s: toppra's "ParametrizeConstAccel"), and the
+torque limits |tau_j| <= tau_max_j are imposed at both ends of every piece with that piece's s''; the
+velocity limits |dq_j| s' <= v_j bound x from above. s' = sqrt(x) is concave, so the viscous term is
+bounded conservatively: from above by its tangent at the velocity limit (exact there), from below by
+the chord to the velocity limit. Every constraint couples two neighbouring x (with opposite signs
+when the grid is fine), so the feasible profiles have a pointwise maximum: maximising sum x (one
+HiGHS LP for all segments of a cycle) gives the time-optimal profile on the grid.
+
+Between knots the torque follows a(s), b(s), c(s) of the path; the planned motion's inverse dynamics
+on a 10 x finer grid exceeds a limit by at most TORQUE_TOLERANCE (tests/test_topp.py checks it).
+Why not toppra's JointTorqueConstraint: it takes inv_dyn(q, qs, qss) - c as the coefficient of s'^2,
+which charges viscous friction as d s'^2 instead of d s' (half the friction at s' = 0.5 1/s).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import mujoco
+import numpy as np
+from scipy import sparse
+from scipy.optimize import linprog
+
+from .motion import MotionError, PathMotion, Phase, segment_label
+
+__all__ = ["GRID_INTERVALS", "TORQUE_TOLERANCE", "plan_topp", "plan_topp_cycle", "path_torque"]
+
+GRID_INTERVALS = 50  # pieces per segment (100 shortens the paper's cycles by 0.3 %, at twice the cost)
+# Largest |torque| / limit - 1 of the planned motion's inverse dynamics between the knots
+# (tests/test_topp.py, 10 x finer grid, the paper's and our cycles).
+TORQUE_TOLERANCE = 0.01
+_STILL_RAD = 1e-9  # a segment whose joints all move less than this takes no time
+_MIN_SPEED = 1e-9  # of the velocity-limited speed: an interior knot slower than this cannot be passed
+
+InverseDynamics = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+
+def _coefficients(inverse_dynamics: InverseDynamics, q0: np.ndarray, dq: np.ndarray, s: np.ndarray,
+                  damping: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """a, b, c (M, K+1, n) and d (M, 1, n) of tau = a s'' + b s'^2 + d s' + c on the grid s, for M
+    segments starting at q0 (M, n) moving by dq (M, n)."""
+    m, n = dq.shape
+    q = q0[:, None, :] + s[None, :, None] * dq[:, None, :]
+    rate = np.broadcast_to(dq[:, None, :], q.shape)
+    zero = np.zeros_like(q)
+    # One batched call: (q, 0, 0), (q, 0, dq), (q, dq, 0).
+    tau = inverse_dynamics(np.concatenate([q, q, q]).reshape(-1, n), np.concatenate([zero, zero, rate]).reshape(-1, n),
+                           np.concatenate([zero, rate, zero]).reshape(-1, n)).reshape(3, m, -1, n)
+    d = (damping * dq)[:, None, :]
+    c = tau[0]
+    return tau[1] - c, tau[2] - c - d, c, d
+
+
+def path_torque(a, b, c, d, sdd, sd) -> np.ndarray:
+    """Motor torque [N*m] from the path coefficients, path acceleration s'' and speed s' (broadcast)."""
+    return a * sdd + b * sd**2 + d * sd + c
+
+
+def plan_topp_cycle(joints_rad: np.ndarray, *, inverse_dynamics: InverseDynamics, velocity_rad_s: np.ndarray,
+                    torque_limit_Nm: np.ndarray, damping_Nms_per_rad: np.ndarray, joint_names: Sequence[str],
+                    intervals: int = GRID_INTERVALS) -> PathMotion:
+    """Torque- and velocity-limited time-optimal rest-to-rest motions of the closed cycle through
+    `joints_rad` [rad], (N, n), each segment on its straight joint-space line.
+
+    inverse_dynamics(q, qd, qdd) -> motor torque [N*m], all (T, n); velocity_rad_s, torque_limit_Nm,
+    damping_Nms_per_rad: (n,) limits and the joints' viscous damping (the part of the inverse dynamics
+    linear in qd); intervals: pieces per segment. Raises MotionError naming the segment when no motion
+    within the torque limits exists (or the planner cannot find one)."""
+    q_cycle = np.asarray(joints_rad, dtype=float)
+    if q_cycle.ndim != 2 or q_cycle.shape[0] < 2:
+        raise ValueError(f"joints_rad.shape={q_cycle.shape}, expected (N >= 2, n)")
+    n_seg, n = q_cycle.shape
+    vmax, tmax = np.asarray(velocity_rad_s, dtype=float), np.asarray(torque_limit_Nm, dtype=float)
+    if not np.all(np.isfinite(q_cycle)):
+        bad = int(np.flatnonzero(~np.isfinite(q_cycle).all(axis=1))[0])
+        raise MotionError(f"segment {segment_label(bad, n_seg)}: a configuration is not finite")
+    K = int(intervals)
+    s = np.linspace(0.0, 1.0, K + 1)
+    ds = 1.0 / K
+    dq_all = np.roll(q_cycle, -1, axis=0) - q_cycle
+    moving = np.flatnonzero(np.abs(dq_all).max(axis=1) > _STILL_RAD)
+    knot_t = np.zeros((n_seg, K + 1))
+    knot_sd = np.zeros((n_seg, K + 1))
+    sdd = np.zeros((n_seg, K))
+    phases: list[Phase] = []
+    if moving.size:
+        q0, dq = q_cycle[moving], dq_all[moving]
+        a, b, c, d = _coefficients(inverse_dynamics, q0, dq, s, np.asarray(damping_Nms_per_rad, dtype=float))
+        _check_rest(c, tmax, moving, s, joint_names, n_seg)
+        r = np.min(vmax / np.maximum(np.abs(dq), 1e-300), axis=1)  # velocity-limited path speed [1/s], (M,)
+        x = _solve(a, b, c, d, r, tmax, ds)
+        sd_m = np.sqrt(x)
+        slow = sd_m[:, 1:-1] < _MIN_SPEED * r[:, None]
+        if slow.any():
+            m_bad, k_bad = np.argwhere(slow)[0]
+            raise MotionError(f"segment {segment_label(int(moving[m_bad]), n_seg)}: no motion within the torque "
+                              f"limits passes s = {s[k_bad + 1]:.3f} of the path")
+        knot_sd[moving] = sd_m
+        sdd[moving] = np.diff(x, axis=1) / (2 * ds)
+        knot_t[moving, 1:] = np.cumsum(2 * ds / (sd_m[:, 1:] + sd_m[:, :-1]), axis=1)
+    duration = knot_t[:, -1].copy()
+    start = np.concatenate([[0.0], np.cumsum(duration)[:-1]])
+    if moving.size:
+        phases = _phases(a, b, c, d, x, r, dq, vmax, tmax, knot_t[moving] + start[moving, None], moving, joint_names)
+    return PathMotion(q_cycle.copy(), duration, knot_t, np.broadcast_to(s, (n_seg, K + 1)).copy(), knot_sd, sdd,
+                      tuple(phases))
+
+
+def _check_rest(c: np.ndarray, tmax: np.ndarray, moving: np.ndarray, s: np.ndarray, names: Sequence[str],
+                n_seg: int) -> None:
+    """MotionError if holding some pose of the path at rest already needs more than a joint's limit."""
+    over = np.abs(c) > tmax
+    if over.any():
+        m, k, j = np.argwhere(over)[0]
+        raise MotionError(f"segment {segment_label(int(moving[m]), n_seg)}: {names[j]} needs {abs(c[m, k, j]):.0f} N*m "
+                          f"at rest at s = {s[k]:.3f} of the path, above its limit {tmax[j]:.0f} N*m")
+
+
+def _solve(a, b, c, d, r, tmax, ds) -> np.ndarray:
+    """The maximal squared path speed x (M, K+1) [1/s^2] satisfying every torque and velocity limit."""
+    M, K1, n = a.shape
+    K = K1 - 1
+    R = r**2  # x = R y, y in [0, 1] (velocity limit)
+    dpos, dneg = np.maximum(d, 0.0), np.minimum(d, 0.0)
+    rr = r[:, None, None]
+    # Conservative linear bounds on d s' (s' = sqrt(x) is concave): above by the tangent at the velocity
+    # limit r, below by the chord to it: upper = d_+ (x / 2r + r / 2) + d_- x / r, lower = d_+ x / r + d_- (x / 2r + r / 2).
+    # (Re-linearising at the solution's speed shortened the paper's cycles by 0.04 % at twice the cost.)
+    b_up, c_up = b + dpos / (2 * rr) + dneg / rr, c + dpos * rr / 2
+    b_lo, c_lo = b + dpos / rr + dneg / (2 * rr), c + dneg * rr / 2
+    # Row (end, side, segment, piece, joint): coefficients on y_i and y_{i+1} of piece i, the torque taken
+    # at the piece's left (end 0) or right (end 1) knot, divided by the limit.
+    scale = R[:, None, None] / tmax
+    left, right, rhs = [], [], []
+    for end in (0, 1):
+        k = np.arange(K) + end
+        ak = a[:, k] / (2 * ds)
+        for sign, bb, cc in ((1.0, b_up, c_up), (-1.0, b_lo, c_lo)):
+            left.append(sign * (-ak + (end == 0) * bb[:, k]) * scale)
+            right.append(sign * (ak + (end == 1) * bb[:, k]) * scale)
+            rhs.append(1.0 - sign * cc[:, k] / tmax)
+    left, right, rhs = (np.stack(v).ravel() for v in (left, right, rhs))
+    var = np.broadcast_to((np.arange(M)[:, None] * K1 + np.arange(K))[None, :, :, None], (4, M, K, n)).ravel()
+    # A row that holds everywhere in the box 0 <= y <= 1 cannot bind: leave it out.
+    keep = np.flatnonzero(np.maximum(left, 0.0) + np.maximum(right, 0.0) > rhs)
+    ids = np.arange(keep.size)
+    A = sparse.csr_matrix((np.concatenate([left[keep], right[keep]]), (np.concatenate([ids, ids]),
+                           np.concatenate([var[keep], var[keep] + 1]))), shape=(keep.size, M * K1))
+    bounds = np.zeros((M, K1, 2))
+    bounds[:, 1:-1, 1] = 1.0
+    res = linprog(-np.ones(M * K1), A_ub=A, b_ub=rhs[keep], bounds=bounds.reshape(-1, 2), method="highs-ds",
+                  options={"presolve": False})
+    if res.status != 0:
+        raise MotionError(f"cycle: the time-optimal planner's LP failed ({res.message})")
+    return np.clip(res.x.reshape(M, K1), 0.0, 1.0) * R[:, None]
+
+
+def _phases(a, b, c, d, x, r, dq, vmax, tmax, knot_t_cycle, moving, names) -> list[Phase]:
+    """Per piece the limit closest to binding (torque of a joint at either end, or the velocity limit),
+    merged into phases of consecutive pieces with the same limit."""
+    sd = np.sqrt(x)
+    u = np.diff(x, axis=1) * (x.shape[1] - 1) / 2  # s'' per piece (ds = 1/K)
+    tau_l = path_torque(a[:, :-1], b[:, :-1], c[:, :-1], d, u[..., None], sd[:, :-1, None])
+    tau_r = path_torque(a[:, 1:], b[:, 1:], c[:, 1:], d, u[..., None], sd[:, 1:, None])
+    torque_ratio = np.maximum(np.abs(tau_l), np.abs(tau_r)) / tmax  # (M, K, n)
+    vel_ratio = np.maximum(sd[:, :-1], sd[:, 1:])[..., None] * np.abs(dq)[:, None, :] / vmax  # (M, K, n)
+    both = np.concatenate([torque_ratio, vel_ratio], axis=2)  # (M, K, 2n)
+    which = np.argmax(both, axis=2)
+    out = []
+    for m in range(x.shape[0]):
+        w = which[m]
+        cuts = np.flatnonzero(np.diff(w)) + 1
+        for lo, hi in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [len(w)]])):
+            kind, j = ("torque", w[lo]) if w[lo] < len(names) else ("velocity", w[lo] - len(names))
+            out.append(Phase(segment=int(moving[m]), start_s=float(knot_t_cycle[m, lo]), end_s=float(knot_t_cycle[m, hi]),
+                             limit=kind, joint=names[j], ratio=float(both[m, lo:hi, w[lo]].max())))
+    return out
+
+
+def plan_topp(plant, joints_rad: np.ndarray, intervals: int = GRID_INTERVALS) -> PathMotion:
+    """`plan_topp_cycle` on a `simulate._Plant`: its inverse dynamics (mj_inverse; sensors off while
+    planning, the torque needs none), torque limits and joint damping, the robot's velocity limits."""
+    model = plant.model
+    flags = model.opt.disableflags
+    model.opt.disableflags = flags | mujoco.mjtDisableBit.mjDSBL_SENSOR
+    try:
+        return plan_topp_cycle(joints_rad, inverse_dynamics=plant.inverse_dynamics,
+                               velocity_rad_s=plant.robot.velocity_rad_s, torque_limit_Nm=plant.limit_Nm,
+                               damping_Nms_per_rad=model.dof_damping.copy(), joint_names=plant.robot.joint_names,
+                               intervals=intervals)
+    finally:
+        model.opt.disableflags = flags
