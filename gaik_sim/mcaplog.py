@@ -492,8 +492,9 @@ def _phase_events(summary: Mapping | None) -> list[tuple[float, int, str]]:
     ev = []
     for j, seg in enumerate((summary or {}).get("segments", [])):
         for ph in seg.get("topp", {}).get("phases", []):
+            bound = "positive" if ph["sign"] >= 0 else "negative"
             ev.append((ph["start_s"], Log.INFO, f"segment {j + 1} {seg['label']}: {ph['limit']}-limited by {ph['joint']} "
-                       f"for {ph['end_s'] - ph['start_s']:.3f} s (peak {ph['ratio']:.3f} of its limit)"))
+                       f"({bound} bound) for {ph['end_s'] - ph['start_s']:.3f} s (peak {ph['ratio']:.3f} of its limit)"))
     return ev
 
 

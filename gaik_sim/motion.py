@@ -151,19 +151,22 @@ def plan_cycle(robot: Robot, joints_rad: np.ndarray) -> CycleMotion:
 
 @dataclass(frozen=True)
 class Phase:
-    """A stretch of a segment whose speed one limit sets: `limit` "torque" or "velocity" of `joint`;
-    start_s/end_s are cycle times [s]; `ratio` is the largest |torque| / limit (or |velocity| / limit)
-    of that joint over the phase."""
+    """A stretch of a segment whose speed one limit sets: `limit` "torque" or "velocity" of `joint`, at
+    its positive or negative bound (`sign` +1 / -1); start_s/end_s are cycle times [s]; `ratio` is the
+    largest |torque| / limit (or |velocity| / limit) of that joint over the phase."""
 
     segment: int
     start_s: float
     end_s: float
     limit: str
     joint: str
+    sign: int
     ratio: float
 
-    def describe(self) -> str:
-        return f"{self.limit}-limited by {self.joint} ({self.ratio:.3f} of its limit)"
+    @property
+    def label(self) -> str:
+        """'+torque omega', '-velocity psi'."""
+        return f"{'+' if self.sign >= 0 else '-'}{self.limit} {self.joint}"
 
 
 @dataclass(frozen=True)

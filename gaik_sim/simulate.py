@@ -28,7 +28,8 @@ drawn = integral of max(tau * omega, 0) dt (no recovery), net = integral of tau 
                        analytic {T_p2p_s, A_rad, E_Ws},
                        ruckig {duration_s, ratio_to_T_p2p} (always planned, also beside a topp run),
                        topp (topp runs) {duration_s, ratio_to_T_p2p, ratio_to_ruckig,
-                           phases [{start_s, end_s (cycle time), limit "torque" | "velocity", joint, ratio}]},
+                           phases [{start_s, end_s (cycle time), limit "torque" | "velocity", joint, sign +1 | -1
+                           (the limit's positive or negative bound), ratio (peak |value| / limit)}]},
                        simulated / inverse_dynamics {energy_drawn_Ws, energy_net_Ws, energy_drawn_joint_Ws[6],
                            energy_net_joint_Ws[6], peak_torque_joint_Nm[6], peak_torque_ratio_joint[6],
                            torque_margin_joint_Nm[6], peak_power_W (all joints), peak_power_joint_W[6]},
@@ -451,7 +452,7 @@ def _add_topp(summary: dict, motion: PathMotion, ruckig_motion: CycleMotion, cri
         seg["topp"] = {"duration_s": d, "ratio_to_T_p2p": ratio(d, float(crit.T_seg_s[j])),
                        "ratio_to_ruckig": ratio(d, float(ruckig_motion.duration_seg_s[j])),
                        "phases": [{"start_s": p.start_s, "end_s": p.end_s, "limit": p.limit, "joint": p.joint,
-                                   "ratio": p.ratio} for p in motion.phases if p.segment == j]}
+                                   "sign": p.sign, "ratio": p.ratio} for p in motion.phases if p.segment == j]}
     summary["totals"]["topp"] = {"duration_s": motion.duration_s, "ratio_to_T": ratio(motion.duration_s, float(crit.T_s)),
                                  "ratio_to_ruckig": ratio(motion.duration_s, ruckig_motion.duration_s),
                                  "grid_intervals": int(motion.sdd_1_s2.shape[1])}

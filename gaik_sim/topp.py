@@ -40,7 +40,10 @@ GRID_INTERVALS = 50  # pieces per segment (100 shortens the paper's cycles by 0.
 # (tests/test_topp.py, 10 x finer grid, the paper's and our cycles).
 TORQUE_TOLERANCE = 0.01
 _STILL_RAD = 1e-9  # a segment whose joints all move less than this takes no time
-_MIN_SPEED = 1e-9  # of the velocity-limited speed: an interior knot slower than this cannot be passed
+_MIN_SPEED = 1e-9
+# A limit binds in a piece when within this fraction of it: the LP holds the linear bound on the viscous
+# term, which lies above the true one by up to half the damping torque at the velocity limit (< 1 %).
+_BINDING_SLACK = 0.02  # of the velocity-limited speed: an interior knot slower than this cannot be passed
 
 InverseDynamics = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
@@ -81,8 +84,9 @@ def plan_topp_cycle(joints_rad: np.ndarray, *, inverse_dynamics: InverseDynamics
         raise ValueError(f"joints_rad.shape={q_cycle.shape}, expected (N >= 2, n)")
     n_seg, n = q_cycle.shape
     vmax, tmax = np.asarray(velocity_rad_s, dtype=float), np.asarray(torque_limit_Nm, dtype=float)
-    if not np.all(np.isfinite(q_cycle)):
-        bad = int(np.flatnonzero(~np.isfinite(q_cycle).all(axis=1))[0])
+    finite = np.isfinite(q_cycle).all(axis=1)
+    if not finite.all():
+        bad = int(np.flatnonzero(~(finite & np.roll(finite, -1)))[0])
         raise MotionError(f"segment {segment_label(bad, n_seg)}: a configuration is not finite")
     K = int(intervals)
     s = np.linspace(0.0, 1.0, K + 1)
@@ -166,24 +170,34 @@ def _solve(a, b, c, d, r, tmax, ds) -> np.ndarray:
 
 
 def _phases(a, b, c, d, x, r, dq, vmax, tmax, knot_t_cycle, moving, names) -> list[Phase]:
-    """Per piece the limit closest to binding (torque of a joint at either end, or the velocity limit),
-    merged into phases of consecutive pieces with the same limit."""
+    """Per piece the limit closest to binding (a joint's torque at either end of the piece, with its
+    sign, or a joint's velocity), merged into phases of consecutive pieces with the same limit."""
+    n = len(names)
     sd = np.sqrt(x)
     u = np.diff(x, axis=1) * (x.shape[1] - 1) / 2  # s'' per piece (ds = 1/K)
     tau_l = path_torque(a[:, :-1], b[:, :-1], c[:, :-1], d, u[..., None], sd[:, :-1, None])
     tau_r = path_torque(a[:, 1:], b[:, 1:], c[:, 1:], d, u[..., None], sd[:, 1:, None])
-    torque_ratio = np.maximum(np.abs(tau_l), np.abs(tau_r)) / tmax  # (M, K, n)
+    tau = np.where(np.abs(tau_l) >= np.abs(tau_r), tau_l, tau_r)  # (M, K, n)
     vel_ratio = np.maximum(sd[:, :-1], sd[:, 1:])[..., None] * np.abs(dq)[:, None, :] / vmax  # (M, K, n)
-    both = np.concatenate([torque_ratio, vel_ratio], axis=2)  # (M, K, 2n)
+    both = np.concatenate([np.abs(tau) / tmax, vel_ratio], axis=2)  # (M, K, 2n)
     which = np.argmax(both, axis=2)
+    sign = np.where(which < n, np.sign(np.take_along_axis(tau, np.minimum(which, n - 1)[..., None], 2)[..., 0]),
+                    np.sign(dq[np.arange(len(dq))[:, None], np.maximum(which - n, 0)]))
+    # A piece where no limit binds (the one in which a phase ends: the switch falls inside it) joins the
+    # phase before it (the first binding phase, at a segment's start).
+    binding = both.max(axis=2) >= 1.0 - _BINDING_SLACK
+    last = np.maximum.accumulate(np.where(binding, np.arange(binding.shape[1]), -1), axis=1)
+    src = np.where(last >= 0, last, np.argmax(binding, axis=1)[:, None])
+    which, sign = np.take_along_axis(which, src, 1), np.take_along_axis(sign, src, 1)
+    key = which * 2 + (sign < 0)
     out = []
     for m in range(x.shape[0]):
-        w = which[m]
-        cuts = np.flatnonzero(np.diff(w)) + 1
-        for lo, hi in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [len(w)]])):
-            kind, j = ("torque", w[lo]) if w[lo] < len(names) else ("velocity", w[lo] - len(names))
+        cuts = np.flatnonzero(np.diff(key[m])) + 1
+        for lo, hi in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [key.shape[1]]])):
+            w = which[m, lo]
             out.append(Phase(segment=int(moving[m]), start_s=float(knot_t_cycle[m, lo]), end_s=float(knot_t_cycle[m, hi]),
-                             limit=kind, joint=names[j], ratio=float(both[m, lo:hi, w[lo]].max())))
+                             limit="torque" if w < n else "velocity", joint=names[w % n], sign=int(sign[m, lo]),
+                             ratio=float(both[m, lo:hi, w].max())))
     return out
 
 

@@ -6,6 +6,7 @@ import shutil
 import pytest
 
 from gaik_sim.cli import simulate as cli
+from gaik_sim.mcaplog import read_cycle
 from gaik_sim.robot import MODELS_DIR
 
 PAPER_ENERGY = MODELS_DIR / "solutions" / "paper-energy.json"
@@ -49,6 +50,9 @@ def test_fresh_run_dir_counts_up(tmp_path):
         (["--solution", str(PAPER_ENERGY), "--timestep", "0.01"], "timestep 0.01 s is outside"),
         (["--solution", str(PAPER_ENERGY), "--sample-rate", "300"], "not a multiple of the timestep"),
         (["--solution", str(PAPER_ENERGY), "--timestep", "-1"], "expected a positive finite number"),
+        (["--solution", str(PAPER_ENERGY), "--motion", "warp"], "invalid choice: 'warp'"),
+        (["--solution", str(PAPER_ENERGY), "--motion", "topp", "--no-balancing"], "needs 5911 N*m at rest"),
+        (["--solution", str(PAPER_ENERGY), "--motion", "topp", "--report"], "--report describes ruckig motions"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, capsys, args, message):
@@ -77,3 +81,33 @@ def test_stale_model_is_refused(tmp_path, capsys, monkeypatch):
     assert "irb6400fhd.xml: stale" in err and "generate-model" in err
     assert not out.exists()
 
+
+
+def test_topp_run_records_each_phase_and_its_limit(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert cli.main(["--solution", str(PAPER_ENERGY), "--out", str(out), "--motion", "topp"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["settings"]["motion"] == "topp"
+    tot = summary["totals"]
+    # Torque-limited: slower than eq. (5) (no acceleration there), faster than ruckig's guessed limits.
+    assert tot["analytic"]["T_s"] < tot["topp"]["duration_s"] < tot["ruckig"]["duration_s"]
+    assert tot["inverse_dynamics"]["peak_torque_ratio"] <= 1.0 + 1e-3
+    assert tot["simulated"]["peak_torque_ratio"] <= 1.02
+    names = summary["joint_names"]
+    phases = []
+    for seg in summary["segments"]:
+        ph = seg["topp"]["phases"]
+        assert ph[0]["start_s"] == pytest.approx(seg["start_s"]) and ph[-1]["end_s"] == pytest.approx(seg["end_s"])
+        assert all(a["end_s"] == b["start_s"] for a, b in zip(ph, ph[1:]))
+        assert all(p["limit"] in ("torque", "velocity") and p["joint"] in names and p["ratio"] > 0.98 for p in ph)
+        assert seg["topp"]["duration_s"] == pytest.approx(seg["end_s"] - seg["start_s"])
+        phases += ph
+    assert sum(s["topp"]["duration_s"] for s in summary["segments"]) == pytest.approx(tot["topp"]["duration_s"])
+    text = capsys.readouterr().out
+    assert "topp [s]" in text and "tracking error max" in text and "+torque" in text
+    # The recording: the same channels, and one /events line per phase naming its joint and limit.
+    rec = read_cycle(out / "cycle.mcap")
+    logged = [m for _, _, m in rec.events if "-limited by" in m]
+    assert len(logged) == len(phases)
+    assert all(f"{p['limit']}-limited by {p['joint']}" in m for p, m in zip(phases, logged))
+    assert rec.time_s[-1] == pytest.approx(tot["topp"]["duration_s"], abs=0.01)

@@ -84,7 +84,7 @@ def format_topp(summary: dict) -> str:
     for seg in summary["segments"]:
         t = seg["topp"]
         ratio = f"{t['ratio_to_ruckig']:>11.3f}" if t["ratio_to_ruckig"] is not None else f"{'-':>11}"
-        phases = " > ".join(f"{p['limit']} {p['joint']}" for p in t["phases"]) or "at rest"
+        phases = " > ".join(f"{'+' if p['sign'] >= 0 else '-'}{p['limit']} {p['joint']}" for p in t["phases"]) or "at rest"
         lines.append(f"{seg['label']:<10} {seg['analytic']['T_p2p_s']:>9.3f} {seg['ruckig']['duration_s']:>10.3f} "
                      f"{t['duration_s']:>9.3f} {ratio}  {phases}")
     tot = summary["totals"]
