@@ -10,6 +10,9 @@ Two views of the same motion:
   lives in the model, so the whole run is one open-loop control sequence for `mujoco.rollout`
   (a C loop; several MjData in threads for batches). The feed-forward is the inverse dynamics on a
   FEEDFORWARD_INTERVAL_S grid, interpolated linearly to every physics step; the PD absorbs the rest.
+  A topp reference gets its feed-forward at every physics step instead: its acceleration jumps between
+  pieces, and the 10 ms interpolation smears each jump (paper-combined: 10 mrad tracking error, 19 % of
+  steps at a torque limit; at every 1 ms step 0.4 mrad and 5 %).
 
 The trace's simulated acceleration is the finite difference of the simulated velocity over one step.
 
@@ -134,26 +137,27 @@ class _Plant:
         """Physics steps covering [0, duration]: step k starts at k * dt, the last one at or after the end."""
         return int(np.ceil(duration_s / self.dt - 1e-9)) + 1
 
-    def controls(self, motion: CycleMotion, nstep: int):
-        """Open-loop controls (nstep, 12) = [feed-forward torque (6), servo setpoint (6)] and the reference.
+    def controls(self, motion: CycleMotion, nstep: int, interval_s: float = FEEDFORWARD_INTERVAL_S):
+        """Open-loop controls (nstep, 12) = [feed-forward torque (6), servo setpoint (6)] and the reference;
+        the feed-forward on a grid of `interval_s` [s], interpolated linearly to the steps.
 
         Returns ctrl, (q, qd, qdd) on the step grid, and (t, tau) of the feed-forward grid."""
         t_step = np.arange(nstep) * self.dt
         q, qd, qdd, _ = motion.sample(t_step)
-        t_ff, qf, qdf, tau_ff = self.reference_dynamics(motion, t_step[-1])
+        t_ff, qf, qdf, tau_ff = self.reference_dynamics(motion, t_step[-1], interval_s)
         ctrl = np.empty((nstep, 12))
         # Linear interpolation on the uniform feed-forward grid (t_ff[-1] >= t_step[-1]).
-        x = t_step / FEEDFORWARD_INTERVAL_S
+        x = t_step / interval_s
         k = np.minimum(x.astype(int), len(t_ff) - 2) if len(t_ff) > 1 else np.zeros(nstep, dtype=int)
         w = (x - k)[:, None] if len(t_ff) > 1 else np.zeros((nstep, 1))
         ctrl[:, :6] = tau_ff[k] * (1 - w) + tau_ff[np.minimum(k + 1, len(t_ff) - 1)] * w
         ctrl[:, 6:] = q + self.kv_over_kp * qd
         return ctrl, (q, qd, qdd), (t_ff, qf, qdf, tau_ff)
 
-    def reference_dynamics(self, motion: CycleMotion, until_s: float):
-        """Inverse dynamics along the reference on the FEEDFORWARD_INTERVAL_S grid covering [0, until_s]:
+    def reference_dynamics(self, motion: CycleMotion, until_s: float, interval_s: float = FEEDFORWARD_INTERVAL_S):
+        """Inverse dynamics along the reference on a grid of `interval_s` [s] covering [0, until_s]:
         times [s], q [rad], qd [rad/s], motor torque [N*m]."""
-        t_ff = np.arange(int(np.ceil(until_s / FEEDFORWARD_INTERVAL_S - 1e-9)) + 1) * FEEDFORWARD_INTERVAL_S
+        t_ff = np.arange(int(np.ceil(until_s / interval_s - 1e-9)) + 1) * interval_s
         qf, qdf, qddf, _ = motion.sample(t_ff)
         return t_ff, qf, qdf, self.inverse_dynamics(qf, qdf, qddf)
 
@@ -189,9 +193,9 @@ class _Plant:
         }
 
 
-def _grid_weights(t_s: np.ndarray, end_s: float) -> np.ndarray:
-    """Left-Riemann weights [s] of a uniform grid, clipped to the motion's end."""
-    return np.diff(np.minimum(np.append(t_s, t_s[-1] + FEEDFORWARD_INTERVAL_S), end_s))
+def _grid_weights(t_s: np.ndarray, end_s: float, interval_s: float = FEEDFORWARD_INTERVAL_S) -> np.ndarray:
+    """Left-Riemann weights [s] of a uniform grid of `interval_s` [s], clipped to the motion's end."""
+    return np.diff(np.minimum(np.append(t_s, t_s[-1] + interval_s), end_s))
 
 
 def _split_state(initial: np.ndarray, states: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -311,7 +315,8 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
     n, dt = motion.n_segments, plant.dt
     # Whole sample intervals, so that the trace's last sample is at rest after the motion's end.
     nstep = (int(np.ceil(motion.duration_s / (stride * dt) - 1e-9))) * stride + 1
-    ctrl, (q_ref, qd_ref, qdd_ref), (t_ff, q_ff, qd_ff, tau_ff) = plant.controls(motion, nstep)
+    ff_interval = FEEDFORWARD_INTERVAL_S if motion_type == "ruckig" else dt
+    ctrl, (q_ref, qd_ref, qdd_ref), (t_ff, q_ff, qd_ff, tau_ff) = plant.controls(motion, nstep, ff_interval)
     initial = plant.initial_state(q_cycle[0])
     states, sensors, warnings = plant.run(initial[None], ctrl[None])
     states, sensors = states[0], sensors[0]
@@ -330,13 +335,15 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
         lo, hi = bounds[j], bounds[j + 1]
         s["tracking_error_max_joint_rad"] = tracking[lo:hi].max(axis=0).tolist() if hi > lo else [0.0] * 6
         s["saturated_fraction_joint"] = saturated[lo:hi].mean(axis=0).tolist() if hi > lo else [0.0] * 6
-    id_seg = _energy(tau_ff, qd_ff, _grid_weights(t_ff, motion.duration_s), motion.segment_of(t_ff), n, limit)
+    id_seg = _energy(tau_ff, qd_ff, _grid_weights(t_ff, motion.duration_s, ff_interval), motion.segment_of(t_ff), n, limit)
 
     # Trace at the sample rate.
     idx = np.arange(0, nstep, stride)
     t_s = t_step[idx]
-    if stride * dt == FEEDFORWARD_INTERVAL_S and np.allclose(t_ff[: len(idx)], t_s):
+    if stride * dt == ff_interval and np.allclose(t_ff[: len(idx)], t_s):
         tau_id = tau_ff[: len(idx)]
+    elif ff_interval == dt:
+        tau_id = tau_ff[idx]
     else:
         tau_id = plant.inverse_dynamics(q_ref[idx], qd_ref[idx], qdd_ref[idx])
     qdd_sim = np.diff(qvel_all, axis=0) / dt
@@ -421,7 +428,7 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
             "integrator": mujoco.mjtIntegrator(plant.model.opt.integrator).name,
             "servo_bandwidth_hz": SERVO_BANDWIDTH_HZ,
             "servo_damping_ratio": SERVO_DAMPING_RATIO,
-            "feedforward_interval_s": FEEDFORWARD_INTERVAL_S,
+            "feedforward_interval_s": ff_interval,
             "motion": motion_type,
         },
         "versions": _versions(),

@@ -1,0 +1,139 @@
+"""The cycle time the arm can really achieve: torque-limited time-optimal motions beside ruckig and eq. (5).
+
+    python scripts/22_topp_cycle_time.py [--repeats 7] [--forward] [--grids 50,100,200]
+
+1. Planning speed: wall and CPU time (time.process_time) to plan the paper's energy cycle (10 segments)
+   under the torque limits (`topp.plan_topp`, default grid), split into the inverse dynamics that give
+   the path coefficients and the LP; the best of `--repeats` (target <= 50 ms).
+2. Per cycle (the paper's four and every committed gaik-*.json): eq. (5)'s T, the ruckig time and its
+   peak inverse-dynamics torque / limit, the torque-limited time, and the share of the torque-limited
+   time each kind of limit (torque, velocity) and each joint sets.
+3. Grid: the torque-limited time of the paper's energy cycle on finer grids (the discretisation bias).
+4. With --forward: the MuJoCo forward run of each cycle following ruckig and the torque-limited motion:
+   peak torque / limit, steps with a joint at its limit, largest tracking error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from gaik_sim.criteria import evaluate_cycle
+from gaik_sim.motion import plan_cycle
+from gaik_sim.robot import MODELS_DIR, load_robot
+from gaik_sim.simulate import _Plant, simulate_cycle
+from gaik_sim.solution import load_solution
+from gaik_sim.topp import GRID_INTERVALS, plan_topp
+
+SOLUTIONS = MODELS_DIR / "solutions"
+PAPER = ("time", "angle", "energy", "combined")
+
+
+def cycles() -> list:
+    """(name, path) of the paper's four cycles and every committed gaik-*.json."""
+    return [(f"paper-{n}", SOLUTIONS / f"paper-{n}.json") for n in PAPER] + \
+        [(p.stem, p) for p in sorted(SOLUTIONS.glob("gaik-*.json"))]
+
+
+def planning_time(robot, plant, q, repeats: int) -> dict:
+    """Best wall and CPU time [s] of plan_topp over `repeats`, and the part spent in inverse dynamics."""
+    spent = {"wall": 0.0, "cpu": 0.0}
+    inverse = plant.inverse_dynamics
+
+    def timed(*args):
+        w, c = time.perf_counter(), time.process_time()
+        out = inverse(*args)
+        spent["wall"] += time.perf_counter() - w
+        spent["cpu"] += time.process_time() - c
+        return out
+
+    plant.inverse_dynamics = timed
+    best = None
+    try:
+        for _ in range(repeats):
+            spent.update(wall=0.0, cpu=0.0)
+            w, c = time.perf_counter(), time.process_time()
+            plan_topp(plant, q)
+            run = {"wall_s": time.perf_counter() - w, "cpu_s": time.process_time() - c,
+                   "id_wall_s": spent["wall"], "id_cpu_s": spent["cpu"]}
+            if best is None or run["cpu_s"] < best["cpu_s"]:
+                best = run
+    finally:
+        del plant.inverse_dynamics
+    return best
+
+
+def limit_shares(motion, names) -> tuple[dict, dict]:
+    """Share of the motion time each limit kind and each joint sets."""
+    kind, joint = {"torque": 0.0, "velocity": 0.0}, dict.fromkeys(names, 0.0)
+    for p in motion.phases:
+        kind[p.limit] += p.end_s - p.start_s
+        joint[p.joint] += p.end_s - p.start_s
+    total = motion.duration_s
+    return {k: v / total for k, v in kind.items()}, {k: v / total for k, v in joint.items()}
+
+
+def cycle_row(robot, plant, name, path) -> dict:
+    sol = load_solution(path, robot)
+    q = sol.joints_clipped(robot)
+    ruckig = plan_cycle(robot, q)
+    _, _, _, tau = plant.reference_dynamics(ruckig, ruckig.duration_s)
+    topp = plan_topp(plant, q)
+    kind, joint = limit_shares(topp, robot.joint_names)
+    return {"name": name, "T_eq5_s": float(evaluate_cycle(robot, q, sol.points_m).T_s), "ruckig_s": ruckig.duration_s,
+            "ruckig_peak": float((np.abs(tau) / plant.limit_Nm).max()), "topp_s": topp.duration_s,
+            "torque_share": kind["torque"], "joint_share": joint}
+
+
+def forward_row(robot, path) -> dict:
+    sol = load_solution(path, robot)
+    out = {}
+    for motion in ("ruckig", "topp"):
+        s = simulate_cycle(robot, sol.joints_clipped(robot), sol.points_m, motion=motion).summary["totals"]["simulated"]
+        out[motion] = (s["peak_torque_ratio"], s["saturated_fraction"], s["tracking_error_max_rad"])
+    return out
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--repeats", type=int, default=7, help="planning-time repeats (best is printed)")
+    p.add_argument("--forward", action="store_true", help="also run the forward simulations (about 2 s per cycle)")
+    p.add_argument("--grids", default="50,100,200", help="pieces per segment for the grid study")
+    args = p.parse_args(argv)
+    robot = load_robot()
+    plant = _Plant(robot, 0.001, True)
+    q_energy = load_solution(SOLUTIONS / "paper-energy.json", robot).joints_clipped(robot)
+
+    t = planning_time(robot, plant, q_energy, max(1, args.repeats))
+    print(f"planning the paper energy cycle (10 segments, {GRID_INTERVALS} pieces each), best of {args.repeats}: "
+          f"{t['wall_s'] * 1e3:.1f} ms wall, {t['cpu_s'] * 1e3:.1f} ms CPU (target <= 50 ms); "
+          f"inverse dynamics {t['id_cpu_s'] * 1e3:.1f} ms CPU, LP and the rest {(t['cpu_s'] - t['id_cpu_s']) * 1e3:.1f} ms CPU")
+
+    names = robot.joint_names
+    print(f"\n{'cycle':<22} {'eq.(5) [s]':>10} {'ruckig [s]':>10} {'ruckig peak':>11} {'topp [s]':>9} "
+          f"{'/ruckig':>7} {'/eq.(5)':>7} {'torque-ltd':>10}  time share set by joint ({', '.join(names)})")
+    for name, path in cycles():
+        r = cycle_row(robot, plant, name, path)
+        share = " ".join(f"{r['joint_share'][n]:.2f}" for n in names)
+        print(f"{name:<22} {r['T_eq5_s']:>10.3f} {r['ruckig_s']:>10.3f} {r['ruckig_peak']:>11.3f} {r['topp_s']:>9.3f} "
+              f"{r['topp_s'] / r['ruckig_s']:>7.3f} {r['topp_s'] / r['T_eq5_s']:>7.3f} {r['torque_share']:>10.2f}  {share}")
+
+    grids = [int(g) for g in args.grids.split(",") if g]
+    times = [plan_topp(plant, q_energy, intervals=k).duration_s for k in grids]
+    print("\npaper energy cycle, torque-limited time by pieces per segment: "
+          + ", ".join(f"{k}: {t:.4f} s" for k, t in zip(grids, times)))
+
+    if args.forward:
+        print(f"\nforward run (1 ms)       {'ruckig: peak/lim  saturated  tracking [rad]':>44}   {'topp: peak/lim  saturated  tracking [rad]':>42}")
+        for name, path in cycles():
+            f = forward_row(robot, path)
+            cols = "   ".join(f"{pk:>10.3f} {100 * sat:>9.1f} % {tr:>10.2e}" for pk, sat, tr in (f["ruckig"], f["topp"]))
+            print(f"{name:<22} {cols}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
