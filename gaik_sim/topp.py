@@ -29,7 +29,7 @@ from collections.abc import Callable, Sequence
 import mujoco
 import numpy as np
 from scipy import sparse
-from scipy.optimize import linprog
+from scipy.optimize import Bounds, LinearConstraint, milp
 
 from .motion import MotionError, PathMotion, Phase, segment_label
 
@@ -135,35 +135,35 @@ def _solve(a, b, c, d, r, tmax, ds) -> np.ndarray:
     M, K1, n = a.shape
     K = K1 - 1
     R = r**2  # x = R y, y in [0, 1] (velocity limit)
-    dpos, dneg = np.maximum(d, 0.0), np.minimum(d, 0.0)
     rr = r[:, None, None]
-    # Conservative linear bounds on d s' (s' = sqrt(x) is concave): above by the tangent at the velocity
-    # limit r, below by the chord to it: upper = d_+ (x / 2r + r / 2) + d_- x / r, lower = d_+ x / r + d_- (x / 2r + r / 2).
-    # (Re-linearising at the solution's speed shortened the paper's cycles by 0.04 % at twice the cost.)
-    b_up, c_up = b + dpos / (2 * rr) + dneg / rr, c + dpos * rr / 2
-    b_lo, c_lo = b + dpos / rr + dneg / (2 * rr), c + dneg * rr / 2
-    # Row (end, side, segment, piece, joint): coefficients on y_i and y_{i+1} of piece i, the torque taken
-    # at the piece's left (end 0) or right (end 1) knot, divided by the limit.
+    # d s' with s' = sqrt(x) concave, on 0 <= x <= r^2: d x / 2r lies between d s' and d s' - |d| r / 2
+    # (the tangent and the chord through 0 of s' / 2r). One linear row per limit, both bounds tightened.
+    b_lin = b + d / (2 * rr)
+    up = tmax - c - np.maximum(d, 0.0) * rr / 2
+    lo = -tmax - c - np.minimum(d, 0.0) * rr / 2
+    # Row (end, segment, piece, joint): coefficients on y_i and y_{i+1} of piece i, the torque taken at the
+    # piece's left (end 0) or right (end 1) knot, divided by the limit.
     scale = R[:, None, None] / tmax
-    left, right, rhs = [], [], []
+    left, right, upper, lower = [], [], [], []
     for end in (0, 1):
         k = np.arange(K) + end
         ak = a[:, k] / (2 * ds)
-        for sign, bb, cc in ((1.0, b_up, c_up), (-1.0, b_lo, c_lo)):
-            left.append(sign * (-ak + (end == 0) * bb[:, k]) * scale)
-            right.append(sign * (ak + (end == 1) * bb[:, k]) * scale)
-            rhs.append(1.0 - sign * cc[:, k] / tmax)
-    left, right, rhs = (np.stack(v).ravel() for v in (left, right, rhs))
-    var = np.broadcast_to((np.arange(M)[:, None] * K1 + np.arange(K))[None, :, :, None], (4, M, K, n)).ravel()
+        left.append((-ak + (end == 0) * b_lin[:, k]) * scale)
+        right.append((ak + (end == 1) * b_lin[:, k]) * scale)
+        upper.append(up[:, k] / tmax)
+        lower.append(lo[:, k] / tmax)
+    left, right, upper, lower = (np.stack(v).ravel() for v in (left, right, upper, lower))
+    var = np.broadcast_to((np.arange(M)[:, None] * K1 + np.arange(K))[None, :, :, None], (2, M, K, n)).ravel()
     # A row that holds everywhere in the box 0 <= y <= 1 cannot bind: leave it out.
-    keep = np.flatnonzero(np.maximum(left, 0.0) + np.maximum(right, 0.0) > rhs)
+    keep = np.flatnonzero((np.maximum(left, 0.0) + np.maximum(right, 0.0) > upper)
+                          | (np.minimum(left, 0.0) + np.minimum(right, 0.0) < lower))
     ids = np.arange(keep.size)
     A = sparse.csr_matrix((np.concatenate([left[keep], right[keep]]), (np.concatenate([ids, ids]),
                            np.concatenate([var[keep], var[keep] + 1]))), shape=(keep.size, M * K1))
-    bounds = np.zeros((M, K1, 2))
-    bounds[:, 1:-1, 1] = 1.0
-    res = linprog(-np.ones(M * K1), A_ub=A, b_ub=rhs[keep], bounds=bounds.reshape(-1, 2), method="highs-ds",
-                  options={"presolve": False})
+    ub = np.zeros((M, K1))
+    ub[:, 1:-1] = 1.0
+    res = milp(-np.ones(M * K1), constraints=LinearConstraint(A, lower[keep], upper[keep]),
+               bounds=Bounds(0.0, ub.ravel()), options={"presolve": False})
     if res.status != 0:
         raise MotionError(f"cycle: the time-optimal planner's LP failed ({res.message})")
     return np.clip(res.x.reshape(M, K1), 0.0, 1.0) * R[:, None]
