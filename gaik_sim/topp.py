@@ -10,16 +10,21 @@ a, b and c come from the model's inverse dynamics at three (q, qd, qdd) per knot
 and (q, dq, 0) (minus d, read from the model's joint damping). On a uniform grid of K pieces, piece i
 has constant s'' = (x_{i+1} - x_i) / (2 ds) (x linear in s: toppra's "ParametrizeConstAccel"), and the
 torque limits |tau_j| <= tau_max_j are imposed at both ends of every piece with that piece's s''; the
-velocity limits |dq_j| s' <= v_j bound x from above. s' = sqrt(x) is concave, so the viscous term is
-bounded conservatively: from above by its tangent at the velocity limit (exact there), from below by
-the chord to the velocity limit. Every constraint couples two neighbouring x (with opposite signs
-when the grid is fine), so the feasible profiles have a pointwise maximum: maximising sum x (one
-HiGHS LP for all segments of a cycle) gives the time-optimal profile on the grid.
+velocity limits |dq_j| s' <= v_j bound x from above (x <= r^2). s' = sqrt(x) is concave, so the viscous
+term is replaced by d x / 2r, which lies within |d| r / 2 of it on [0, r^2]; each limit is tightened by
+the side that matters (one two-sided row per limit, joint and knot). Every row couples two neighbouring
+x (with opposite signs when the grid is fine), so the feasible profiles have a pointwise maximum:
+maximising sum x (one HiGHS LP for all segments of a cycle, scipy's milp) gives the time-optimal profile
+on the grid.
 
 Between knots the torque follows a(s), b(s), c(s) of the path; the planned motion's inverse dynamics
-on a 10 x finer grid exceeds a limit by at most TORQUE_TOLERANCE (tests/test_topp.py checks it).
-Why not toppra's JointTorqueConstraint: it takes inv_dyn(q, qs, qss) - c as the coefficient of s'^2,
-which charges viscous friction as d s'^2 instead of d s' (half the friction at s' = 0.5 1/s).
+on a 10 x finer grid stays within TORQUE_TOLERANCE of the limits (tests/test_topp.py, every committed
+cycle; measured: never above them). The time is conservative: on a single joint it lies within 2e-3
+of the analytic optimum on the default grid (the piece in which a phase ends cannot switch inside).
+Why not toppra (0.6.10): its JointTorqueConstraint takes inv_dyn(q, qs, qss) - c as the coefficient of
+s'^2, which charges viscous friction as d s'^2 instead of d s'; with our own coefficients in a toppra
+constraint (TOPPRA, seidel, ParametrizeConstAccel) the paper energy cycle took 10.517 s, but its
+inverse dynamics reached 1.055 x a torque limit between the knots.
 """
 
 from __future__ import annotations
@@ -36,14 +41,14 @@ from .motion import MotionError, PathMotion, Phase, segment_label
 __all__ = ["GRID_INTERVALS", "TORQUE_TOLERANCE", "plan_topp", "plan_topp_cycle", "path_torque"]
 
 GRID_INTERVALS = 50  # pieces per segment (100 shortens the paper's cycles by 0.3 %, at twice the cost)
-# Largest |torque| / limit - 1 of the planned motion's inverse dynamics between the knots
-# (tests/test_topp.py, 10 x finer grid, the paper's and our cycles).
-TORQUE_TOLERANCE = 0.01
+# Stated bound on |torque| / limit - 1 of the planned motion's inverse dynamics between the knots
+# (tests/test_topp.py, 10 x finer grid, the paper's and our cycles; measured: below 1e-12).
+TORQUE_TOLERANCE = 1e-3
 _STILL_RAD = 1e-9  # a segment whose joints all move less than this takes no time
-_MIN_SPEED = 1e-9
-# A limit binds in a piece when within this fraction of it: the LP holds the linear bound on the viscous
-# term, which lies above the true one by up to half the damping torque at the velocity limit (< 1 %).
-_BINDING_SLACK = 0.02  # of the velocity-limited speed: an interior knot slower than this cannot be passed
+_MIN_SPEED = 1e-9  # of the velocity-limited speed: an interior knot slower than this cannot be passed
+# A limit binds in a piece when within this fraction of it: the LP's rows are tightened by up to half the
+# damping torque at the velocity limit (under 1 % of a torque limit here).
+_BINDING_SLACK = 0.02
 
 InverseDynamics = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
