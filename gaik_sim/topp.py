@@ -38,7 +38,7 @@ from scipy.optimize import Bounds, LinearConstraint, milp
 
 from .motion import MotionError, PathMotion, Phase, segment_label
 
-__all__ = ["GRID_INTERVALS", "TORQUE_TOLERANCE", "plan_topp", "plan_topp_cycle", "path_torque"]
+__all__ = ["GRID_INTERVALS", "TORQUE_TOLERANCE", "path_torque", "plan_topp", "plan_topp_cycle"]
 
 GRID_INTERVALS = 50  # pieces per segment (100 shortens the paper's cycles by 0.3 %, at twice the cost)
 # Stated bound on |torque| / limit - 1 of the planned motion's inverse dynamics between the knots
@@ -89,6 +89,12 @@ def plan_topp_cycle(joints_rad: np.ndarray, *, inverse_dynamics: InverseDynamics
         raise ValueError(f"joints_rad.shape={q_cycle.shape}, expected (N >= 2, n)")
     n_seg, n = q_cycle.shape
     vmax, tmax = np.asarray(velocity_rad_s, dtype=float), np.asarray(torque_limit_Nm, dtype=float)
+    damping = np.asarray(damping_Nms_per_rad, dtype=float)
+    for name, v in (("velocity_rad_s", vmax), ("torque_limit_Nm", tmax), ("damping_Nms_per_rad", damping)):
+        if v.shape != (n,) or not np.all(np.isfinite(v)) or (v is not damping and not np.all(v > 0)):
+            raise ValueError(f"{name}={v.tolist()}, expected {n} finite{'' if v is damping else ' positive'} values")
+    if len(joint_names) != n:
+        raise ValueError(f"joint_names has {len(joint_names)} names, expected {n}")
     finite = np.isfinite(q_cycle).all(axis=1)
     if not finite.all():
         bad = int(np.flatnonzero(~(finite & np.roll(finite, -1)))[0])
@@ -104,7 +110,7 @@ def plan_topp_cycle(joints_rad: np.ndarray, *, inverse_dynamics: InverseDynamics
     phases: list[Phase] = []
     if moving.size:
         q0, dq = q_cycle[moving], dq_all[moving]
-        a, b, c, d = _coefficients(inverse_dynamics, q0, dq, s, np.asarray(damping_Nms_per_rad, dtype=float))
+        a, b, c, d = _coefficients(inverse_dynamics, q0, dq, s, damping)
         _check_rest(c, tmax, moving, s, joint_names, n_seg)
         r = np.min(vmax / np.maximum(np.abs(dq), 1e-300), axis=1)  # velocity-limited path speed [1/s], (M,)
         x = _solve(a, b, c, d, r, tmax, ds)

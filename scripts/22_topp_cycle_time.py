@@ -89,11 +89,12 @@ def cycle_row(robot, plant, name, path) -> dict:
 
 
 def forward_row(robot, path) -> dict:
+    """Per motion: peak torque / limit, saturated fraction, largest tracking error [rad], energy drawn [W*s]."""
     sol = load_solution(path, robot)
     out = {}
     for motion in ("ruckig", "topp"):
         s = simulate_cycle(robot, sol.joints_clipped(robot), sol.points_m, motion=motion).summary["totals"]["simulated"]
-        out[motion] = (s["peak_torque_ratio"], s["saturated_fraction"], s["tracking_error_max_rad"])
+        out[motion] = (s["peak_torque_ratio"], s["saturated_fraction"], s["tracking_error_max_rad"], s["energy_drawn_Ws"])
     return out
 
 
@@ -127,10 +128,11 @@ def main(argv=None) -> int:
           + ", ".join(f"{k}: {t:.4f} s" for k, t in zip(grids, times)))
 
     if args.forward:
-        print(f"\nforward run (1 ms)       {'ruckig: peak/lim  saturated  tracking [rad]':>44}   {'topp: peak/lim  saturated  tracking [rad]':>42}")
+        head = "peak/lim  saturated  tracking [rad]  drawn [W*s]"
+        print(f"\nforward run (1 ms)     ruckig: {head}   topp: {head}")
         for name, path in cycles():
             f = forward_row(robot, path)
-            cols = "   ".join(f"{pk:>10.3f} {100 * sat:>9.1f} % {tr:>10.2e}" for pk, sat, tr in (f["ruckig"], f["topp"]))
+            cols = "   ".join(f"{pk:>16.3f} {100 * sat:>8.1f} % {tr:>14.2e} {e:>12.0f}" for pk, sat, tr, e in (f["ruckig"], f["topp"]))
             print(f"{name:<22} {cols}")
     return 0
 

@@ -121,3 +121,15 @@ def test_a_segment_that_does_not_move_takes_no_time(robot, plant):
     motion = plan_topp(plant, q)
     assert motion.duration_seg_s[1] == 0.0 and not [p for p in motion.phases if p.segment == 1]
     np.testing.assert_allclose(np.delete(motion.duration_seg_s, 1), plan_topp(plant, q_cycle).duration_seg_s, rtol=1e-9)
+
+
+def test_benchmark_script_runs(robot, plant):
+    from conftest import load_script
+
+    bench = load_script("22_topp_cycle_time.py")
+    q = load_solution(MODELS_DIR / "solutions" / "paper-energy.json", robot).joints_clipped(robot)
+    t = bench.planning_time(robot, plant, q, repeats=1)
+    assert 0 < t["id_cpu_s"] <= t["cpu_s"]
+    assert plant.inverse_dynamics.__func__ is _Plant.inverse_dynamics  # the timing wrapper is gone again
+    row = bench.cycle_row(robot, plant, "paper-energy", MODELS_DIR / "solutions" / "paper-energy.json")
+    assert row["T_eq5_s"] < row["topp_s"] < row["ruckig_s"] and sum(row["joint_share"].values()) == pytest.approx(1.0)

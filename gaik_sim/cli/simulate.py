@@ -7,11 +7,11 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from ..errors import InputError
 from ..fileio import write_json
 from ..mcaplog import write_cycle_mcap
 from ..mjcf import check_committed, robot_mjcf, scene_mjcf
 from ..robot import MODELS_DIR, load_robot
-from ..errors import InputError
 from ..simulate import MOTIONS, SimulationResult, simulate_cycle
 from ..solution import load_solution
 from .common import ArgumentParser, positive_float, positive_int, run
