@@ -297,6 +297,15 @@ def test_cli_refuses_simulation_options_with_a_run_folder(tmp_path, extra, capsy
     assert code == 2 and "apply only with --solution" in out.err and len(out.err.strip().splitlines()) == 1
 
 
+def test_cli_refuses_a_topp_run_folder(tmp_path, capsys):
+    run = tmp_path / "run"
+    code, out = _exit(simulate_main, ["--solution", PAPER_ENERGY, "--out", run, "--motion", "topp"], capsys)
+    assert code == 0, out.err
+    code, out = _exit(report_main, ["--run", run, "--candidates", 0], capsys)
+    assert code == 2 and "a --motion topp run" in out.err and len(out.err.strip().splitlines()) == 1
+    assert not (run / "report.html").exists()
+
+
 # --------------------------------------------------------------------------- the screenshot
 
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian chromium not installed")

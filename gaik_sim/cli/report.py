@@ -106,6 +106,9 @@ def _main(argv: Sequence[str] | None) -> int:
             return code
     run_dir = Path(args.run) if args.run else out
     run_input = load_run(run_dir, robot)
+    motion = run_input.summary.get("settings", {}).get("motion", "ruckig")
+    if motion != "ruckig":
+        raise InputError(f"{run_dir}: a --motion {motion} run; the energy report describes ruckig motions")
     out = out or run_dir
     if explicit is not None and explicit.shape[1] != run_input.joints_rad.shape[0]:
         raise InputError(f"{args.population}: population cycles have {explicit.shape[1]} points, the run has "
