@@ -133,3 +133,8 @@ def test_benchmark_script_runs(robot, plant):
     assert plant.inverse_dynamics.__func__ is _Plant.inverse_dynamics  # the timing wrapper is gone again
     row = bench.cycle_row(robot, plant, "paper-energy", MODELS_DIR / "solutions" / "paper-energy.json")
     assert row["T_eq5_s"] < row["topp_s"] < row["ruckig_s"] and sum(row["joint_share"].values()) == pytest.approx(1.0)
+    sol = load_solution(MODELS_DIR / "solutions" / "gaik-time.json", robot)
+    study = bench.ranking(robot, plant, sol.points_m, sol.joints_clipped(robot), n=4, seed=0, resamples=20)
+    for g in study.values():
+        assert g["n"] + g["failed"] == 4 and np.all(g["eq5_s"] < g["topp_s"])
+        assert -1 <= g["eq5"]["spearman_rho"] <= 1 and 1 <= g["eq5"]["analytic_best_sim_rank"] <= g["n"]
