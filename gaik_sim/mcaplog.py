@@ -122,7 +122,7 @@ METRICS_SCHEMA = {
 }
 VERSIONED_PACKAGES = (
     "gaik-sim", "mujoco", "ruckig", "numpy", "mcap", "mcap-protobuf-support", "foxglove-schemas-protobuf",
-    "protobuf", "zstandard",
+    "protobuf", "zstandard", "scipy",
 )
 # Point marker colours (RGBA): not yet visited, reached within REACHED_TOL_M, missed.
 PENDING_RGBA = (0.6, 0.6, 0.6, 0.8)
@@ -449,7 +449,7 @@ def _tf_messages(trace: CycleTrace, frames: Sequence[str], stamps: list[int], ts
 
 def _joint_messages(trace: CycleTrace, drawn_Ws: np.ndarray, stamps: list[int], ts: list[Timestamp],
                     bits: int) -> list[Message]:
-    """/joint_states (simulated), /joint_states_reference (ruckig, inverse-dynamics effort), /joint_metrics."""
+    """/joint_states (simulated), /joint_states_reference (the reference, inverse-dynamics effort), /joint_metrics."""
     names, power = trace.joint_names, trace.power_W
     sim = zip(*(_quantized(a, bits).tolist() for a in (trace.q_rad, trace.qd_rad_s, trace.qdd_rad_s2, trace.torque_Nm)))
     ref = zip(*(_quantized(a, bits).tolist()

@@ -26,7 +26,7 @@ drawn = integral of max(tau * omega, 0) dt (no recovery), net = integral of tau 
                        balancing_stiffness_Nm_per_rad, torque_limit_Nm[6], rated_torque_Nm[6]}
     settings          {timestep_s, sample_rate_hz, integrator, servo_bandwidth_hz, servo_damping_ratio,
                        feedforward_interval_s, motion "ruckig" | "topp"}
-    versions          {gaik_sim, mujoco, ruckig, numpy, python}
+    versions          {gaik_sim, mujoco, ruckig, numpy, scipy (the topp planner's LP), python}
     segments[N]       {label "P1->P2", start_s, end_s,
                        analytic {T_p2p_s, A_rad, E_Ws},
                        ruckig {duration_s, ratio_to_T_p2p} (always planned, also beside a topp run),
@@ -59,6 +59,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 import ruckig
+import scipy
 from mujoco import rollout
 
 from . import __version__
@@ -467,7 +468,7 @@ def _add_topp(summary: dict, motion: PathMotion, ruckig_motion: CycleMotion, cri
 
 def _versions() -> dict:
     return {"gaik_sim": __version__, "mujoco": mujoco.__version__, "ruckig": getattr(ruckig, "__version__", "unknown"),
-            "numpy": np.__version__, "python": platform.python_version()}
+            "numpy": np.__version__, "scipy": scipy.__version__, "python": platform.python_version()}
 
 
 class BatchSimulator:
