@@ -92,7 +92,8 @@ def test_within_the_limits_between_the_knots(robot, plant, path):
 @pytest.mark.parametrize("name", ["paper-time", "paper-energy", "gaik-energy"])
 def test_not_slower_than_a_ruckig_motion_within_the_torque_limits(robot, plant, name):
     """Where ruckig's motion needs no more than the torque limits, the torque-limited optimum (velocity and
-    torque limits only, no acceleration or jerk limit) is at least as fast, segment by segment."""
+    torque limits only, no acceleration or jerk limit) is at least as fast, segment by segment (a measured
+    comparison: ruckig's joints leave the straight line, so the paths differ slightly)."""
     q_cycle = load_solution(MODELS_DIR / "solutions" / f"{name}.json", robot).joints_clipped(robot)
     ruckig = plan_cycle(robot, q_cycle)
     t, _, _, tau = plant.reference_dynamics(ruckig, ruckig.duration_s)
