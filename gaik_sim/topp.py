@@ -126,7 +126,7 @@ def plan_topp_cycle(joints_rad: np.ndarray, *, inverse_dynamics: InverseDynamics
     duration = knot_t[:, -1].copy()
     start = np.concatenate([[0.0], np.cumsum(duration)[:-1]])
     if moving.size:
-        phases = _phases(a, b, c, d, x, r, dq, vmax, tmax, knot_t[moving] + start[moving, None], moving, joint_names)
+        phases = _phases(a, b, c, d, x, dq, vmax, tmax, knot_t[moving] + start[moving, None], moving, joint_names)
     return PathMotion(q_cycle.copy(), duration, knot_t, np.broadcast_to(s, (n_seg, K + 1)).copy(), knot_sd, sdd,
                       tuple(phases))
 
@@ -147,8 +147,8 @@ def _solve(a, b, c, d, r, tmax, ds) -> np.ndarray:
     K = K1 - 1
     R = r**2  # x = R y, y in [0, 1] (velocity limit)
     rr = r[:, None, None]
-    # d s' with s' = sqrt(x) concave, on 0 <= x <= r^2: d x / 2r lies between d s' and d s' - |d| r / 2
-    # (the tangent and the chord through 0 of s' / 2r). One linear row per limit, both bounds tightened.
+    # On 0 <= s' <= r: x / 2r <= s' <= x / 2r + r / 2 (x = s'^2), so d s' lies between d x / 2r and
+    # d x / 2r + d r / 2. One linear row per limit, its upper and lower bound tightened by that band.
     b_lin = b + d / (2 * rr)
     up = tmax - c - np.maximum(d, 0.0) * rr / 2
     lo = -tmax - c - np.minimum(d, 0.0) * rr / 2
@@ -180,7 +180,7 @@ def _solve(a, b, c, d, r, tmax, ds) -> np.ndarray:
     return np.clip(res.x.reshape(M, K1), 0.0, 1.0) * R[:, None]
 
 
-def _phases(a, b, c, d, x, r, dq, vmax, tmax, knot_t_cycle, moving, names) -> list[Phase]:
+def _phases(a, b, c, d, x, dq, vmax, tmax, knot_t_cycle, moving, names) -> list[Phase]:
     """Per piece the limit closest to binding (a joint's torque at either end of the piece, with its
     sign, or a joint's velocity), merged into phases of consecutive pieces with the same limit."""
     n = len(names)
