@@ -1,17 +1,40 @@
-"""Atomic file output and canonical JSON: nothing is ever left half-written under its final name."""
+"""File input and output. Inputs: bounded reads of regular files only, strict JSON and TOML (no duplicate
+keys, no huge integers), every failure one InputError line. Outputs: atomic files and whole run folders, so
+nothing is ever left half-written under its final name; canonical JSON."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
+import shutil
+import stat
 import tempfile
+import tomllib
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 from .errors import InputError
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "dumps_json", "read_json", "write_json"]
+__all__ = [
+    "MAX_INPUT_BYTES",
+    "MAX_INT_DIGITS",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "dumps_json",
+    "read_input_bytes",
+    "read_json",
+    "read_toml",
+    "staged_folder",
+    "write_json",
+]
+
+# gaik-sim's inputs are kilobytes (a GA checkpoint of the paper's 240 x 60 population: about 0.5 MB).
+MAX_INPUT_BYTES = 32 * 1024 * 1024
+# The largest integers a gaik-sim file holds are the 128-bit words of a numpy PCG64 state (39 digits).
+MAX_INT_DIGITS = 40
 
 
 def _umask() -> int:
@@ -69,20 +92,134 @@ def write_json(path: str | os.PathLike, obj: Any) -> Path:
     return atomic_write_text(path, dumps_json(obj))
 
 
-def read_json(path: str | os.PathLike, what: str = "file") -> Any:
-    """Read a JSON file, turning every failure into a one-line InputError naming the file."""
+def read_input_bytes(path: str | os.PathLike, what: str = "file", max_bytes: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of a regular file (symlinks followed) of at most `max_bytes`; anything else (missing,
+    a folder, a device, a FIFO, a socket, too large, unreadable) is one InputError line naming the file."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        # O_NONBLOCK: opening a FIFO must not wait for a writer; the fstat below refuses it.
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0))
     except FileNotFoundError:
         raise InputError(f"{path}: {what} not found") from None
     except IsADirectoryError:
         raise InputError(f"{path}: is a directory, expected a {what}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read {what} ({exc})") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read {what} ({exc.strerror or exc})") from None
+    with os.fdopen(fd, "rb") as fh:
+        info = os.fstat(fd)
+        if stat.S_ISDIR(info.st_mode):
+            raise InputError(f"{path}: is a directory, expected a {what}")
+        if not stat.S_ISREG(info.st_mode):
+            raise InputError(f"{path}: not a regular file (a device, FIFO or socket), expected a {what}")
+        if info.st_size > max_bytes:
+            raise InputError(f"{path}: {info.st_size} bytes, a {what} holds at most {max_bytes}")
+        try:
+            data = fh.read(max_bytes + 1)
+        except OSError as exc:
+            raise InputError(f"{path}: cannot read {what} ({exc.strerror or exc})") from None
+    if len(data) > max_bytes:
+        raise InputError(f"{path}: more than {max_bytes} bytes, a {what} holds at most {max_bytes}")
+    return data
+
+
+def _input_text(path: Path, what: str) -> str:
     try:
-        return json.loads(text, parse_constant=lambda c: float(c))
+        return read_input_bytes(path, what).decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text, expected a {what} (byte {exc.start})") from None
+
+
+class _Refused(ValueError):
+    """A parse-time refusal (duplicate key, huge integer) carried out of the JSON parser."""
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict:
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise _Refused(f"duplicate key {key!r}")
+        out[key] = value
+    return out
+
+
+def _bounded_int(text: str) -> int:
+    if len(text.lstrip("-")) > MAX_INT_DIGITS:
+        raise _Refused(f"an integer of {len(text.lstrip('-'))} digits (at most {MAX_INT_DIGITS})")
+    return int(text)
+
+
+def read_json(path: str | os.PathLike, what: str = "file") -> Any:
+    """Read a JSON file strictly (see the module docstring); every failure is one InputError naming the file.
+    NaN and Infinity are read as floats: the loaders refuse them where a number must be finite."""
+    path = Path(path)
+    text = _input_text(path, what)
+    try:
+        return json.loads(text, parse_constant=float, parse_int=_bounded_int, object_pairs_hook=_no_duplicates)
+    except _Refused as exc:
+        raise InputError(f"{path}: {what} holds {exc}") from None
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
     except RecursionError:
         raise InputError(f"{path}: not valid JSON (nested too deeply)") from None
+
+
+def _huge_int(value: Any, where: str = "") -> str | None:
+    """The key path of the first integer with more than MAX_INT_DIGITS digits, None if there is none."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        return where or "the document" if abs(value) >= 10**MAX_INT_DIGITS else None
+    items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
+    for key, item in items:
+        found = _huge_int(item, f"{where}.{key}" if isinstance(key, str) else f"{where}[{key}]")
+        if found:
+            return found
+    return None
+
+
+def read_toml(path: str | os.PathLike, what: str = "file") -> dict:
+    """Read a TOML file strictly (see the module docstring); every failure is one InputError naming the file."""
+    path = Path(path)
+    text = _input_text(path, what)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML ({exc})") from None
+    except (ValueError, RecursionError) as exc:  # e.g. an integer beyond Python's 4,300-digit conversion limit
+        raise InputError(f"{path}: not valid TOML ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
+    found = _huge_int(data)
+    if found:
+        raise InputError(f"{path}: {what} holds an integer of more than {MAX_INT_DIGITS} digits at {found.lstrip('.')}")
+    return data
+
+
+@contextlib.contextmanager
+def staged_folder(final: str | os.PathLike, last: Sequence[str] = ()) -> Iterator[Path]:
+    """A hidden folder beside `final` to write a run folder's files into; on success it becomes `final`.
+
+    If `final` does not exist the staged folder is renamed onto it (the folder appears whole); if it
+    exists its files are replaced one by one (each rename atomic, the names in `last` last, other files
+    of `final` kept). On an exception the staged folder is removed. A process killed midway leaves only
+    `.<name>.partial-*` beside `final`, never a partial file under `final`."""
+    final = Path(final)
+    if final.exists() and not final.is_dir():
+        raise InputError(f"{final}: exists and is not a folder")
+    try:
+        final.parent.mkdir(parents=True, exist_ok=True)
+        stage = Path(tempfile.mkdtemp(prefix=f".{final.name}.partial-", dir=final.parent))
+    except OSError as exc:
+        raise InputError(f"{final}: cannot write ({exc.strerror or exc})") from None
+    try:
+        yield stage
+        os.chmod(stage, 0o777 & ~_umask())
+        try:
+            os.rename(stage, final)  # fails if `final` exists and is not empty
+            return
+        except OSError:
+            if not final.is_dir():
+                raise
+        names = sorted(p.name for p in stage.iterdir())
+        for name in [n for n in names if n not in last] + [n for n in last if n in names]:
+            os.replace(stage / name, final / name)
+        stage.rmdir()
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise

@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import math
-import tomllib
+import re
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
-from .errors import ModelError
+from .errors import InputError, ModelError
+from .fileio import read_toml
 
 __all__ = ["Joint", "Link", "Robot", "load_robot", "MODELS_DIR", "DEFAULT_ROBOT_PATH", "GRAVITY_M_S2"]
 
@@ -145,68 +146,121 @@ class Robot:
         return sum(link.mass_kg for link in self.links) + self.payload.mass_kg
 
 
-def _need(table: dict, key: str, where: str, kind=float):
+# Plausible ranges of every number in the data file: [low, high], `open` excludes low. Generous (an arm of
+# a few metres and tonnes), but they keep non-physical values (1e300, 1e308 W*s/deg) out of the criteria
+# and the MJCF. A new per-axis key is one row here and one field in Joint.
+_JOINT_NUMBERS = {  # key: (low, high, low open, default; None = required)
+    "min_deg": (-720.0, 720.0, False, None),
+    "max_deg": (-720.0, 720.0, False, None),
+    "velocity_deg_s": (0.0, 3600.0, True, None),
+    "rated_output_W": (0.0, 1e6, True, None),
+    "energy_Ws_per_deg": (0.0, 1e6, True, None),
+    "accel_deg_s2": (0.0, 1e6, True, None),
+    "jerk_deg_s3": (0.0, 1e8, True, None),
+    "peak_torque_factor": (1.0, 100.0, False, None),
+    "armature_kgm2": (0.0, 1e5, False, 0.0),
+    "damping_Nms_per_rad": (0.0, 1e6, False, 0.0),
+}
+LENGTH_MAX_M = 10.0
+MASS_MAX_KG = 1e5
+INERTIA_MAX_KGM2 = 1e6
+SPRING_MAX = 1e7  # [N*m/rad] and [N*m]
+# MJCF names: joints and links become body, joint, actuator, sensor and default-class names (`<joint>_servo`,
+# `<link>_pos`, ...); a conservative identifier keeps them valid and unambiguous in the XML.
+NAME_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}")
+ROBOT_NAME_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_]*(?:[-.][A-Za-z0-9_]+)*")
+RESERVED_NAMES = frozenset({"world", "payload", "tool", "visual", "collision", "main"})
+
+
+def _show(value) -> str:
+    """repr of a found value, shortened to keep the error on one readable line."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _kind(value) -> str:
+    return "a table" if isinstance(value, dict) else "a list" if isinstance(value, list) else _show(value)
+
+
+def _number(table: dict, key: str, where: str, low: float = -math.inf, high: float = math.inf,
+            low_open: bool = False, default: float | None = None) -> float:
+    """table[key] as a float within [low, high] (low excluded if low_open); absent: `default`, or refused if None."""
+    if key not in table:
+        if default is None:
+            raise ModelError(f"{where}: missing key '{key}'")
+        return default
+    value = table[key]
+    try:
+        number = float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else math.nan
+    except OverflowError:
+        number = math.nan
+    if not math.isfinite(number):
+        raise ModelError(f"{where}.{key}: expected a finite number, found {_show(value)}")
+    if number < low or (low_open and number == low):
+        raise ModelError(f"{where}.{key}: expected {'>' if low_open else '>='} {low:g}, found {number:g}")
+    if number > high:
+        raise ModelError(f"{where}.{key}: expected <= {high:g}, found {number:g}")
+    return number
+
+
+def _vector(table: dict, key: str, where: str, length: int = 3, low: float = -LENGTH_MAX_M,
+            high: float = LENGTH_MAX_M, low_open: bool = False) -> tuple[float, ...]:
+    """table[key] as `length` floats, each within the bounds of `_number`."""
     if key not in table:
         raise ModelError(f"{where}: missing key '{key}'")
     value = table[key]
-    if kind is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ModelError(f"{where}.{key}: expected a finite number, found {value!r}")
-        return float(value)
-    if kind is str:
-        if not isinstance(value, str) or not value:
-            raise ModelError(f"{where}.{key}: expected a non-empty string, found {value!r}")
-        return value
-    raise TypeError(kind)
+    if not isinstance(value, list) or len(value) != length:
+        raise ModelError(f"{where}.{key}: expected a list of {length} numbers, found {_show(value)}")
+    return tuple(_number({f"{key}[{i}]": v}, f"{key}[{i}]", where, low, high, low_open) for i, v in enumerate(value))
 
 
-def _positive(table: dict, key: str, where: str) -> float:
-    value = _need(table, key, where)
-    if value <= 0:
-        raise ModelError(f"{where}.{key}: expected > 0, found {value}")
-    return value
-
-
-def _vector(table: dict, key: str, where: str, length: int | None = 3, positive: bool = False) -> tuple[float, ...]:
+def _string(table: dict, key: str, where: str, choices: tuple[str, ...] | None = None, default: str | None = None,
+            pattern: re.Pattern | None = None) -> str:
+    """table[key] as a non-empty string, one of `choices` or matching `pattern` if given."""
+    if key not in table and default is not None:
+        return default
     if key not in table:
         raise ModelError(f"{where}: missing key '{key}'")
     value = table[key]
-    if not isinstance(value, list) or (length is not None and len(value) != length):
-        raise ModelError(f"{where}.{key}: expected a list of {length or 'some'} numbers, found {value!r}")
-    out = []
-    for i, v in enumerate(value):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ModelError(f"{where}.{key}[{i}]: expected a finite number, found {v!r}")
-        if positive and v <= 0:
-            raise ModelError(f"{where}.{key}[{i}]: expected > 0, found {v}")
-        out.append(float(v))
-    return tuple(out)
-
-
-def _optional_nonnegative(table: dict, key: str, where: str) -> float:
-    if key not in table:
-        return 0.0
-    value = _need(table, key, where)
-    if value < 0:
-        raise ModelError(f"{where}.{key}: expected >= 0, found {value}")
+    if not isinstance(value, str) or not value:
+        raise ModelError(f"{where}.{key}: expected a non-empty string, found {_show(value)}")
+    if choices is not None and value not in choices:
+        raise ModelError(f"{where}.{key}: expected {', '.join(repr(c) for c in choices)}, found {_show(value)}")
+    if pattern is not None and not pattern.fullmatch(value):
+        raise ModelError(f"{where}.{key}: {_show(value)} is not a plain identifier (expected {pattern.pattern})")
     return value
 
 
-def _link(table: dict, where: str) -> Link:
-    shape = table.get("shape", "box")
-    if shape not in ("box", "cylinder"):
-        raise ModelError(f"{where}.shape: expected 'box' or 'cylinder', found {shape!r}")
-    axis = table.get("shape_axis", "x")
-    if axis not in ("x", "y", "z"):
-        raise ModelError(f"{where}.shape_axis: expected 'x', 'y' or 'z', found {axis!r}")
-    size = _vector(table, "size_m", where, length=3 if shape == "box" else 2, positive=True)
-    inertia = _vector(table, "inertia_kgm2", where, positive=True)
+def _subtable(table: dict, key: str, where: str) -> dict:
+    value = table.get(key)
+    if not isinstance(value, dict):
+        found = "it is missing" if value is None else f"found {_kind(value)}"
+        raise ModelError(f"{where}: expected a table [{key}], {found}")
+    return value
+
+
+def _tables(table: dict, key: str, where: str, count: int) -> list[dict]:
+    """table[key] as `count` tables ([[key]] entries)."""
+    value = table.get(key)
+    if not isinstance(value, list) or len(value) != count or not all(isinstance(v, dict) for v in value):
+        found = ("none" if value is None else f"{len(value)} entries" if isinstance(value, list) else _kind(value))
+        if isinstance(value, list) and len(value) == count:
+            found = "entries that are not tables"
+        raise ModelError(f"{where}: expected {count} [[{key}]] tables, found {found}")
+    return value
+
+
+def _link(table: dict, where: str, name: str | None = None) -> Link:
+    shape = _string(table, "shape", where, ("box", "cylinder"), default="box")
+    axis = _string(table, "shape_axis", where, ("x", "y", "z"), default="x")
+    size = _vector(table, "size_m", where, length=3 if shape == "box" else 2, low=0.0, high=LENGTH_MAX_M, low_open=True)
+    inertia = _vector(table, "inertia_kgm2", where, low=0.0, high=INERTIA_MAX_KGM2, low_open=True)
     a, b, c = sorted(inertia)
     if a + b < c * (1 - 1e-9):
         raise ModelError(f"{where}.inertia_kgm2: {inertia} violates the triangle inequality")
     return Link(
-        name=table.get("name", where),
-        mass_kg=_positive(table, "mass_kg", where),
+        name=name or _string(table, "name", where, pattern=NAME_PATTERN),
+        mass_kg=_number(table, "mass_kg", where, 0.0, MASS_MAX_KG, low_open=True),
         com_m=_vector(table, "com_m", where),
         inertia_kgm2=inertia,
         shape=shape,
@@ -215,83 +269,60 @@ def _link(table: dict, where: str) -> Link:
     )
 
 
+def _joint(table: dict, where: str) -> Joint:
+    numbers = {key: _number(table, key, where, lo, hi, low_open, default)
+               for key, (lo, hi, low_open, default) in _JOINT_NUMBERS.items()}
+    if not numbers["min_deg"] < numbers["max_deg"]:
+        raise ModelError(f"{where}: min_deg {numbers['min_deg']} must be below max_deg {numbers['max_deg']}")
+    return Joint(name=_string(table, "name", where, pattern=NAME_PATTERN),
+                 axis=_string(table, "axis", where, ("x", "y", "z")), **numbers)
+
+
+def _unique_names(where: str, robot_name: str, names: list[str]) -> None:
+    seen = {robot_name}
+    for name in names:
+        if name in seen or name in RESERVED_NAMES:
+            why = "is reserved" if name in RESERVED_NAMES else "is used twice (joint and link names must all differ)"
+            raise ModelError(f"{where}: name {name!r} {why}")
+        seen.add(name)
+
+
 def load_robot(path: str | Path | None = None) -> Robot:
-    """Load and validate a robot data file (default: `models/irb6400fhd.toml`)."""
+    """Load and validate a robot data file (default: `models/irb6400fhd.toml`); every defect is one ModelError line."""
     path = Path(path) if path is not None else DEFAULT_ROBOT_PATH
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ModelError(f"{path}: robot data file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ModelError(f"{path}: cannot read robot data file ({exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"{path}: not valid TOML ({exc})") from None
+        data = read_toml(path, "robot data file")
+    except InputError as exc:
+        raise ModelError(str(exc)) from None
     where = path.name
     if data.get("format") != ROBOT_FORMAT:
-        raise ModelError(f"{where}: format must be '{ROBOT_FORMAT}', found {data.get('format')!r}")
-    kin = data.get("kinematics")
-    if not isinstance(kin, dict):
-        raise ModelError(f"{where}: missing table [kinematics]")
-    lengths = {k: _positive(kin, k, f"{where}[kinematics]") for k in ("R1_m", "R2_m", "R3_m", "R4_m")}
+        raise ModelError(f"{where}: format must be '{ROBOT_FORMAT}', found {_show(data.get('format'))}")
+    name = _string(data, "name", where, pattern=ROBOT_NAME_PATTERN)
+    if len(name) > 64:
+        raise ModelError(f"{where}.name: at most 64 characters, found {len(name)}")
+    kin = _subtable(data, "kinematics", where)
+    lengths = {k: _number(kin, k, f"{where}[kinematics]", 0.0, LENGTH_MAX_M, low_open=True)
+               for k in ("R1_m", "R2_m", "R3_m", "R4_m")}
     tool = _vector(kin, "tool_m", f"{where}[kinematics]")
 
-    raw_joints = data.get("joints")
-    if not isinstance(raw_joints, list) or len(raw_joints) != N_JOINTS:
-        raise ModelError(f"{where}: expected {N_JOINTS} [[joints]] entries, found {len(raw_joints or [])}")
-    joints = []
-    for i, jt in enumerate(raw_joints):
-        w = f"{where}[joints][{i}]"
-        name = _need(jt, "name", w, str)
-        axis = _need(jt, "axis", w, str)
-        if axis not in ("x", "y", "z"):
-            raise ModelError(f"{w}.axis: expected 'x', 'y' or 'z', found {axis!r}")
-        lo, hi = _need(jt, "min_deg", w), _need(jt, "max_deg", w)
-        if not lo < hi:
-            raise ModelError(f"{w}: min_deg {lo} must be below max_deg {hi}")
-        joint = Joint(
-            name=name,
-            axis=axis,
-            min_deg=lo,
-            max_deg=hi,
-            velocity_deg_s=_positive(jt, "velocity_deg_s", w),
-            rated_output_W=_positive(jt, "rated_output_W", w),
-            energy_Ws_per_deg=_positive(jt, "energy_Ws_per_deg", w),
-            accel_deg_s2=_positive(jt, "accel_deg_s2", w),
-            jerk_deg_s3=_positive(jt, "jerk_deg_s3", w),
-            peak_torque_factor=_positive(jt, "peak_torque_factor", w),
-            armature_kgm2=_optional_nonnegative(jt, "armature_kgm2", w),
-            damping_Nms_per_rad=_optional_nonnegative(jt, "damping_Nms_per_rad", w),
-        )
-        if joint.peak_torque_factor < 1:
-            raise ModelError(f"{w}.peak_torque_factor: expected >= 1, found {joint.peak_torque_factor}")
-        joints.append(joint)
+    joints = [_joint(jt, f"{where}[joints][{i}]") for i, jt in enumerate(_tables(data, "joints", where, N_JOINTS))]
     if [j.axis for j in joints] != ["z", "y", "y", "x", "y", "x"]:
         raise ModelError(f"{where}: joint axes must be z,y,y,x,y,x (Table 2), found {[j.axis for j in joints]}")
+    links = tuple(_link(lk, f"{where}[links][{i}]") for i, lk in enumerate(_tables(data, "links", where, N_JOINTS)))
+    _unique_names(where, name, [j.name for j in joints] + [lk.name for lk in links])
+    payload = _link(dict(_subtable(data, "payload", where), shape="box"), f"{where}[payload]", name="payload")
 
-    raw_links = data.get("links")
-    if not isinstance(raw_links, list) or len(raw_links) != N_JOINTS:
-        raise ModelError(f"{where}: expected {N_JOINTS} [[links]] entries, found {len(raw_links or [])}")
-    links = tuple(_link(lk, f"{where}[links][{i}]") for i, lk in enumerate(raw_links))
-    if "payload" not in data:
-        raise ModelError(f"{where}: missing table [payload]")
-    payload_table = dict(data["payload"], name="payload", shape="box")
-    payload = _link(payload_table, f"{where}[payload]")
-
-    bal = data.get("balancing")
-    if not isinstance(bal, dict):
-        raise ModelError(f"{where}: missing table [balancing]")
-    bal_joint = _need(bal, "axis", f"{where}[balancing]", str)
+    bal = _subtable(data, "balancing", where)
+    bal_joint = _string(bal, "axis", f"{where}[balancing]")
     if bal_joint not in [j.name for j in joints]:
-        raise ModelError(f"{where}[balancing].axis: {bal_joint!r} is not a joint name")
-    stiffness = _need(bal, "stiffness_Nm_per_rad", f"{where}[balancing]")
-    if stiffness < 0:
-        raise ModelError(f"{where}[balancing].stiffness_Nm_per_rad: expected >= 0, found {stiffness}")
-    preload = _need(bal, "torque_at_zero_Nm", f"{where}[balancing]") if "torque_at_zero_Nm" in bal else 0.0
+        raise ModelError(f"{where}[balancing].axis: {_show(bal_joint)} is not a joint name")
+    stiffness = _number(bal, "stiffness_Nm_per_rad", f"{where}[balancing]", 0.0, SPRING_MAX)
+    preload = _number(bal, "torque_at_zero_Nm", f"{where}[balancing]", -SPRING_MAX, SPRING_MAX, default=0.0)
     if stiffness == 0 and preload != 0:
         raise ModelError(f"{where}[balancing].torque_at_zero_Nm: a spring of zero stiffness cannot exert {preload} N*m")
 
     return Robot(
-        name=_need(data, "name", where, str),
+        name=name,
         source=path,
         tool_m=tool,
         joints=tuple(joints),

@@ -8,7 +8,6 @@ optimizer's record. Every defect is reported as one InputError line naming the f
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -16,7 +15,7 @@ import numpy as np
 
 from .criteria import OBJECTIVES, Weights, evaluate_cycle
 from .errors import InputError
-from .fileio import read_json, write_json
+from .fileio import read_json, read_toml, write_json
 from .robot import MODELS_DIR, Robot
 
 __all__ = [
@@ -30,6 +29,7 @@ __all__ = [
     "DEFAULT_POINTS_PATH",
     "PAPER_ROUNDING_TOL_RAD",
     "FORMULATIONS",
+    "POINT_MAX_M",
 ]
 
 SOLUTION_FORMAT = "gaik-sim/solution@1"
@@ -37,8 +37,11 @@ POINTS_FORMAT = "gaik-sim/points@1"
 DEFAULT_POINTS_PATH = MODELS_DIR / "points-paper.toml"
 FORMULATIONS = ("paper", "exact", "printed")
 # The paper prints joint tables to 3 decimals: half a unit of the last digit. Its -0.489 for psi sits
-# 0.0003 rad below the -28 deg limit (FINDINGS.md); no file may claim a larger tolerance.
+# 0.0003 rad below the -28 deg limit (tests/test_solution.py); no file may claim a larger tolerance.
 PAPER_ROUNDING_TOL_RAD = 0.0005
+# Operating points farther than this from the base [m] are refused: the arm reaches about 3 m, and
+# coordinates like 1e300 would only turn the criteria into inf.
+POINT_MAX_M = 100.0
 
 
 @dataclass(frozen=True)
@@ -64,7 +67,8 @@ class Solution:
         return np.clip(self.joints_rad, robot.lower_rad, robot.upper_rad)
 
 
-def _matrix(value, name: str, where: str, cols: int, labels: tuple[str, ...]) -> np.ndarray:
+def _matrix(value, name: str, where: str, cols: int, labels: tuple[str, ...], bound: float = math.inf) -> np.ndarray:
+    """A non-empty list of rows of `cols` finite numbers, each of magnitude <= bound, as an (N, cols) array."""
     if not isinstance(value, list) or not value:
         raise InputError(f"{where}: '{name}' must be a non-empty list of rows of {cols} numbers")
     out = np.empty((len(value), cols))
@@ -74,29 +78,28 @@ def _matrix(value, name: str, where: str, cols: int, labels: tuple[str, ...]) ->
             raise InputError(f"{where}: {name} P{r + 1} has {got}, expected {cols}")
         for c, v in enumerate(row):
             if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise InputError(f"{where}: {name} P{r + 1} {labels[c]} is {v!r}, expected a number")
-            if not math.isfinite(v):
-                raise InputError(f"{where}: {name} P{r + 1} {labels[c]} is {v}, expected a finite number")
-            out[r, c] = v
+                shown = repr(v) if len(repr(v)) <= 40 else repr(v)[:37] + "..."
+                raise InputError(f"{where}: {name} P{r + 1} {labels[c]} is {shown}, expected a number")
+            try:
+                x = float(v)
+            except OverflowError:
+                x = math.inf
+            if not math.isfinite(x):
+                raise InputError(f"{where}: {name} P{r + 1} {labels[c]} is {x}, expected a finite number")
+            if abs(x) > bound:
+                raise InputError(f"{where}: {name} P{r + 1} {labels[c]} is {x:g}, expected within +-{bound:g}")
+            out[r, c] = x
     return out
 
 
 def load_points(path: str | Path | None = None) -> np.ndarray:
     """Operating points [m], shape (N, 3), from a `gaik-sim/points@1` TOML or JSON file."""
     path = Path(path) if path is not None else DEFAULT_POINTS_PATH
-    if path.suffix == ".toml":
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise InputError(f"{path}: points file not found") from None
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-            raise InputError(f"{path}: cannot read points file ({exc})") from None
-    else:
-        data = read_json(path, "points file")
+    data = read_toml(path, "points file") if path.suffix == ".toml" else read_json(path, "points file")
     if not isinstance(data, dict) or data.get("format") != POINTS_FORMAT:
         found = data.get("format") if isinstance(data, dict) else type(data).__name__
         raise InputError(f"{path}: format must be '{POINTS_FORMAT}', found {found!r}")
-    points = _matrix(data.get("points_m"), "points_m", str(path), 3, ("x", "y", "z"))
+    points = _matrix(data.get("points_m"), "points_m", str(path), 3, ("x", "y", "z"), POINT_MAX_M)
     if len(points) < 2:
         raise InputError(f"{path}: a cycle needs at least 2 points, found {len(points)}")
     return points
@@ -113,7 +116,7 @@ def load_solution(path: str | Path, robot: Robot) -> Solution:
         raise InputError(f"{where}: format must be '{SOLUTION_FORMAT}', found {data.get('format')!r}")
     if data.get("robot") != robot.name:
         raise InputError(f"{where}: robot is {data.get('robot')!r}, this model is '{robot.name}'")
-    points = _matrix(data.get("points_m"), "points_m", where, 3, ("x", "y", "z"))
+    points = _matrix(data.get("points_m"), "points_m", where, 3, ("x", "y", "z"), POINT_MAX_M)
     joints = _matrix(data.get("joints_rad"), "joints_rad", where, 6, robot.joint_names)
     if joints.shape[0] != points.shape[0]:
         raise InputError(f"{where}: joints_rad has {joints.shape[0]} points, points_m has {points.shape[0]}")

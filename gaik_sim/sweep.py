@@ -32,7 +32,6 @@ import json
 import re
 import tempfile
 import time
-import tomllib
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field, fields
@@ -42,7 +41,7 @@ from pathlib import Path
 from .criteria import OBJECTIVES, Weights
 from .errors import InputError
 from .executor import EXECUTORS, ExecutorError, connect_ray, error_line, import_ray
-from .fileio import atomic_write_bytes, atomic_write_text, read_json, write_json
+from .fileio import atomic_write_bytes, atomic_write_text, read_json, read_toml, write_json
 from .ga import GASettings
 from .problem import ENERGY_MODELS
 
@@ -68,6 +67,8 @@ _TOP_KEYS = ("format", "objectives", "formulations", "seeds", "generations", "ti
              "points", "ga", "weights")
 _NAME = re.compile(r"^[A-Za-z0-9_]+(?:-[A-Za-z0-9_]+)*$")
 Runner = Callable[[dict, str], dict]
+POPULATION_MAX = 10_000  # [ga] population_size: 40 x the paper's 240; larger ones only exhaust memory
+SEED_MAX = 2**63 - 1
 
 
 @dataclass(frozen=True)
@@ -143,6 +144,24 @@ def _table(source: str, data: dict, key: str) -> dict:
     return value
 
 
+def _check_fields(source: str, where: str, values: dict, cls, int_ranges: dict[str, tuple[int, int]]) -> None:
+    """Each given field of dataclass `cls` has its default's type: a string, a finite number >= 0, or an
+    integer within `int_ranges` (fields defaulting to None). Raises one InputError naming the key."""
+    for f in fields(cls):
+        if f.name not in values:
+            continue
+        value, shown = values[f.name], repr(values[f.name])[:40]
+        if f.name in int_ranges:
+            lo, hi = int_ranges[f.name]
+            if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+                raise InputError(f"{source}: [{where}] {f.name} = {shown}, expected an integer from {lo} to {hi}")
+        elif isinstance(f.default, str):
+            if not isinstance(value, str):
+                raise InputError(f"{source}: [{where}] {f.name} = {shown}, expected a string")
+        elif isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < float("inf"):
+            raise InputError(f"{source}: [{where}] {f.name} = {shown}, expected a finite number >= 0")
+
+
 def _weight_sets(source: str, data: dict) -> dict[str, dict]:
     sets = _table(source, data, "weights") or {"paper": {}}
     allowed = tuple(f.name for f in fields(Weights))
@@ -153,6 +172,7 @@ def _weight_sets(source: str, data: dict) -> dict[str, dict]:
         if not isinstance(values, dict):
             raise InputError(f"{source}: weights.{name} must be a table ([weights.{name}]), found {values!r}")
         _unknown(source, f"in [weights.{name}] ", values, allowed)
+        _check_fields(source, f"weights.{name}", values, Weights, {})
         try:
             out[name] = Weights(**values).as_dict()
         except (TypeError, ValueError) as exc:
@@ -163,6 +183,7 @@ def _weight_sets(source: str, data: dict) -> dict[str, dict]:
 def _ga_settings(source: str, data: dict) -> dict:
     values = _table(source, data, "ga")
     _unknown(source, "in [ga] ", values, tuple(f.name for f in fields(GASettings)))
+    _check_fields(source, "ga", values, GASettings, {"population_size": (4, POPULATION_MAX)})
     try:
         GASettings(**values)
     except (TypeError, ValueError) as exc:
@@ -199,8 +220,8 @@ def parse_sweep(data: dict, source: str = "sweep", base: Path | None = None) -> 
         raise InputError(f"{source}: energy_model = 'simulated' needs objectives = [\"energy\"], found {objectives!r}")
     seeds = data.get("seeds", [0])
     if (not isinstance(seeds, list) or not seeds
-            or any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in seeds)):
-        raise InputError(f"{source}: seeds = {seeds!r}, expected a non-empty list of non-negative integers")
+            or any(isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= SEED_MAX for s in seeds)):
+        raise InputError(f"{source}: seeds = {repr(seeds)[:60]}, expected a non-empty list of non-negative integers below 2**63")
     if len(set(seeds)) != len(seeds):
         raise InputError(f"{source}: 'seeds' lists a value twice: {seeds!r}")
     common = {
@@ -221,14 +242,7 @@ def parse_sweep(data: dict, source: str = "sweep", base: Path | None = None) -> 
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep TOML file."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{path}: sweep file not found") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, expected a sweep file") from None
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise InputError(f"{path}: cannot read sweep file ({exc})") from None
+    data = read_toml(path, "sweep file")
     sweep = parse_sweep(data, str(path), path.parent)
     return Sweep(path=path, entries=sweep.entries)
 

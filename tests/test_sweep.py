@@ -55,6 +55,16 @@ def test_the_example_sweep_expands_to_every_combination():
         ({"objectives": ["time"], "weights": {"a b": {}}}, r"weight set name 'a b'"),
         ({"objectives": ["time"], "ga": {"crossover": "two-point"}}, r"\[ga\]: crossover='two-point', expected one of"),
         ({"objectives": ["time"], "format": "gaik-sim/sweep@9"}, r"format must be 'gaik-sim/sweep@1'"),
+        # values that used to pass validation and fail only when the entry ran (issue 15)
+        ({"objectives": ["time"], "ga": {"population_size": 4.5}}, r"\[ga\] population_size = 4.5, expected an integer from 4"),
+        ({"objectives": ["time"], "ga": {"population_size": 10**9}}, r"\[ga\] population_size = 1000000000, expected an integer"),
+        ({"objectives": ["time"], "ga": {"population_size": "x"}}, r"\[ga\] population_size = 'x', expected an integer"),
+        ({"objectives": ["time"], "ga": {"mutation_rate": float("nan")}}, r"\[ga\] mutation_rate = nan, expected a finite number"),
+        ({"objectives": ["time"], "ga": {"crossover": 3}}, r"\[ga\] crossover = 3, expected a string"),
+        ({"objectives": ["time"], "weights": {"w": {"beta": "x"}}}, r"\[weights\.w\] beta = 'x', expected a finite number >= 0"),
+        ({"objectives": ["time"], "weights": {"w": {"beta": float("inf")}}}, r"\[weights\.w\] beta = inf, expected a finite number"),
+        ({"objectives": ["time"], "weights": {"w": {"gamma": -1}}}, r"\[weights\.w\] gamma = -1, expected a finite number >= 0"),
+        ({"objectives": ["time"], "seeds": [2**64]}, r"seeds = \[18446744073709551616\], expected a non-empty list"),
     ],
 )
 def test_a_bad_sweep_is_one_error_naming_the_key_and_the_choices(data, message):
@@ -67,7 +77,7 @@ def test_unreadable_sweep_files_name_the_file(tmp_path):
         load_sweep(tmp_path / "missing.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("objectives = [time]\n")
-    with pytest.raises(InputError, match=r"bad\.toml: cannot read sweep file \(Invalid value"):
+    with pytest.raises(InputError, match=r"bad\.toml: not valid TOML \(Invalid value"):
         load_sweep(bad)
 
 
