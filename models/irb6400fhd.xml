@@ -8,96 +8,92 @@
      Balancing: passive torsion spring on theta_joint, 5900 N*m/rad, -2140 N*m at 0 (joint stiffness, springref).
      Servo: 8 Hz, damping ratio 1 on the home-pose joint inertia. -->
 <mujoco model="abb-irb6400fhd">
-  <compiler angle="radian" autolimits="true"/>
-
+  <compiler angle="radian" autolimits="true" />
   <option timestep="0.001" integrator="Euler" gravity="0 0 -9.81">
-    <flag contact="disable"/>
+    <flag contact="disable" />
   </option>
-
   <default>
     <default class="abb-irb6400fhd">
       <default class="visual">
-        <geom contype="0" conaffinity="0" group="2"/>
+        <geom contype="0" conaffinity="0" group="2" />
       </default>
       <default class="collision">
-        <geom group="3"/>
+        <geom group="3" />
       </default>
-      <site size="0.02" group="4" rgba="1 0 0 1"/>
+      <site size="0.02" group="4" rgba="1 0 0 1" />
       <default class="omega">
-        <joint axis="0 0 1" range="-3.141592653589793 3.141592653589793" armature="60.0" damping="56.7" stiffness="0" actuatorfrcrange="-5347.606087887683 5347.606087887683"/>
-        <motor ctrlrange="-5347.606087887683 5347.606087887683"/>
-        <position kp="1810000.0" kv="71900.0"/>
+        <joint axis="0 0 1" range="-3.141592653589793 3.141592653589793" armature="60.0" damping="56.7" stiffness="0" actuatorfrcrange="-5347.606087887683 5347.606087887683" />
+        <motor ctrlrange="-5347.606087887683 5347.606087887683" />
+        <position kp="1810000.0" kv="71900.0" />
       </default>
       <default class="theta">
-        <joint axis="0 1 0" range="-1.2217304763960306 1.2217304763960306" armature="60.0" damping="38.5" stiffness="5900.0" springref="-0.36271186440677966" actuatorfrcrange="-5443.099053742821 5443.099053742821"/>
-        <motor ctrlrange="-5443.099053742821 5443.099053742821"/>
-        <position kp="2920000.0" kv="116000.0"/>
+        <joint axis="0 1 0" range="-1.2217304763960306 1.2217304763960306" armature="60.0" damping="38.5" stiffness="5900.0" springref="-0.36271186440677966" actuatorfrcrange="-5443.099053742821 5443.099053742821" />
+        <motor ctrlrange="-5443.099053742821 5443.099053742821" />
+        <position kp="2920000.0" kv="116000.0" />
       </default>
       <default class="psi">
-        <joint axis="0 1 0" range="-0.4886921905584123 1.8325957145940461" armature="60.0" damping="48.6" stiffness="0" actuatorfrcrange="-4583.662361046586 4583.662361046586"/>
-        <motor ctrlrange="-4583.662361046586 4583.662361046586"/>
-        <position kp="1320000.0" kv="52700.0"/>
+        <joint axis="0 1 0" range="-0.4886921905584123 1.8325957145940461" armature="60.0" damping="48.6" stiffness="0" actuatorfrcrange="-4583.662361046586 4583.662361046586" />
+        <motor ctrlrange="-4583.662361046586 4583.662361046586" />
+        <position kp="1320000.0" kv="52700.0" />
       </default>
       <default class="phi">
-        <joint axis="1 0 0" range="-5.235987755982989 5.235987755982989" armature="6.0" damping="11.4" stiffness="0" actuatorfrcrange="-1432.3944878270581 1432.3944878270581"/>
-        <motor ctrlrange="-1432.3944878270581 1432.3944878270581"/>
-        <position kp="23500.0" kv="935.0"/>
+        <joint axis="1 0 0" range="-5.235987755982989 5.235987755982989" armature="6.0" damping="11.4" stiffness="0" actuatorfrcrange="-1432.3944878270581 1432.3944878270581" />
+        <motor ctrlrange="-1432.3944878270581 1432.3944878270581" />
+        <position kp="23500.0" kv="935.0" />
       </default>
       <default class="rho">
-        <joint axis="0 1 0" range="-2.0943951023931953 2.0943951023931953" armature="6.0" damping="6.84" stiffness="0" actuatorfrcrange="-859.4366926962348 859.4366926962348"/>
-        <motor ctrlrange="-859.4366926962348 859.4366926962348"/>
-        <position kp="86300.0" kv="3430.0"/>
+        <joint axis="0 1 0" range="-2.0943951023931953 2.0943951023931953" armature="6.0" damping="6.84" stiffness="0" actuatorfrcrange="-859.4366926962348 859.4366926962348" />
+        <motor ctrlrange="-859.4366926962348 859.4366926962348" />
+        <position kp="86300.0" kv="3430.0" />
       </default>
       <default class="epsilon">
-        <joint axis="1 0 0" range="-5.235987755982989 5.235987755982989" armature="1.5" damping="2.27" stiffness="0" actuatorfrcrange="-452.33510141907095 452.33510141907095"/>
-        <motor ctrlrange="-452.33510141907095 452.33510141907095"/>
-        <position kp="10200.0" kv="405.0"/>
+        <joint axis="1 0 0" range="-5.235987755982989 5.235987755982989" armature="1.5" damping="2.27" stiffness="0" actuatorfrcrange="-452.33510141907095 452.33510141907095" />
+        <motor ctrlrange="-452.33510141907095 452.33510141907095" />
+        <position kp="10200.0" kv="405.0" />
       </default>
     </default>
   </default>
-
   <asset>
-    <material name="abb_orange" rgba="0.93 0.55 0.14 1"/>
-    <material name="steel" rgba="0.75 0.75 0.78 1"/>
-    <material name="dark" rgba="0.2 0.2 0.2 1"/>
-    <material name="load" rgba="0.3 0.45 0.8 1"/>
+    <material name="abb_orange" rgba="0.93 0.55 0.14 1" />
+    <material name="steel" rgba="0.75 0.75 0.78 1" />
+    <material name="dark" rgba="0.2 0.2 0.2 1" />
+    <material name="load" rgba="0.3 0.45 0.8 1" />
   </asset>
-
   <worldbody>
     <body name="link1" childclass="abb-irb6400fhd">
-      <inertial pos="0.05 0 -0.25" mass="600.0" diaginertia="50.0 68.0 82.0"/>
-      <joint name="omega_joint" class="omega"/>
-      <geom class="visual" type="box" size="0.5 0.4 0.3" pos="0.05 0 -0.25" material="abb_orange"/>
-      <geom class="collision" type="box" size="0.5 0.4 0.3" pos="0.05 0 -0.25"/>
+      <inertial pos="0.05 0 -0.25" mass="600.0" diaginertia="50.0 68.0 82.0" />
+      <joint name="omega_joint" class="omega" />
+      <geom class="visual" type="box" size="0.5 0.4 0.3" pos="0.05 0 -0.25" material="abb_orange" />
+      <geom class="collision" type="box" size="0.5 0.4 0.3" pos="0.05 0 -0.25" />
       <body name="link2" pos="0.188 0 0">
-        <inertial pos="0 0 0.5875" mass="220.0" diaginertia="27.5 27.5 4.4"/>
-        <joint name="theta_joint" class="theta"/>
-        <geom class="visual" type="cylinder" size="0.2 0.5875" pos="0 0 0.5875" material="abb_orange"/>
-        <geom class="collision" type="cylinder" size="0.2 0.5875" pos="0 0 0.5875"/>
+        <inertial pos="0 0 0.5875" mass="220.0" diaginertia="27.5 27.5 4.4" />
+        <joint name="theta_joint" class="theta" />
+        <geom class="visual" type="cylinder" size="0.2 0.5875" pos="0 0 0.5875" material="abb_orange" />
+        <geom class="collision" type="cylinder" size="0.2 0.5875" pos="0 0 0.5875" />
         <body name="link3" pos="0 0 1.175">
-          <inertial pos="-0.35 0 0" mass="180.0" diaginertia="7.5 9.15 9.15"/>
-          <joint name="psi_joint" class="psi"/>
-          <geom class="visual" type="box" size="0.3 0.25 0.25" pos="-0.35 0 0" material="abb_orange"/>
-          <geom class="collision" type="box" size="0.3 0.25 0.25" pos="-0.35 0 0"/>
+          <inertial pos="-0.35 0 0" mass="180.0" diaginertia="7.5 9.15 9.15" />
+          <joint name="psi_joint" class="psi" />
+          <geom class="visual" type="box" size="0.3 0.25 0.25" pos="-0.35 0 0" material="abb_orange" />
+          <geom class="collision" type="box" size="0.3 0.25 0.25" pos="-0.35 0 0" />
           <body name="link4">
-            <inertial pos="0.65 0 0" mass="90.0" diaginertia="0.648 7.82 7.82"/>
-            <joint name="phi_joint" class="phi"/>
-            <geom class="visual" type="cylinder" size="0.12 0.5" pos="0.65 0 0" quat="0.7071067811865476 0 0.7071067811865476 0" material="steel"/>
-            <geom class="collision" type="cylinder" size="0.12 0.5" pos="0.65 0 0" quat="0.7071067811865476 0 0.7071067811865476 0"/>
+            <inertial pos="0.65 0 0" mass="90.0" diaginertia="0.648 7.82 7.82" />
+            <joint name="phi_joint" class="phi" />
+            <geom class="visual" type="cylinder" size="0.12 0.5" pos="0.65 0 0" quat="0.7071067811865476 0 0.7071067811865476 0" material="steel" />
+            <geom class="collision" type="cylinder" size="0.12 0.5" pos="0.65 0 0" quat="0.7071067811865476 0 0.7071067811865476 0" />
             <body name="link5" pos="1.3 0 0">
-              <inertial pos="0.1 0 0" mass="25.0" diaginertia="0.125 0.146 0.146"/>
-              <joint name="rho_joint" class="rho"/>
-              <geom class="visual" type="cylinder" size="0.1 0.1" pos="0.1 0 0" quat="0.7071067811865476 0 0.7071067811865476 0" material="abb_orange"/>
-              <geom class="collision" type="cylinder" size="0.1 0.1" pos="0.1 0 0" quat="0.7071067811865476 0 0.7071067811865476 0"/>
+              <inertial pos="0.1 0 0" mass="25.0" diaginertia="0.125 0.146 0.146" />
+              <joint name="rho_joint" class="rho" />
+              <geom class="visual" type="cylinder" size="0.1 0.1" pos="0.1 0 0" quat="0.7071067811865476 0 0.7071067811865476 0" material="abb_orange" />
+              <geom class="collision" type="cylinder" size="0.1 0.1" pos="0.1 0 0" quat="0.7071067811865476 0 0.7071067811865476 0" />
               <body name="link6" pos="0.2 0 0">
-                <inertial pos="0.025 0 0" mass="5.0" diaginertia="0.025 0.0135 0.0135"/>
-                <joint name="epsilon_joint" class="epsilon"/>
-                <geom class="visual" type="cylinder" size="0.1 0.025" pos="0.025 0 0" quat="0.7071067811865476 0 0.7071067811865476 0" material="dark"/>
-                <geom class="collision" type="cylinder" size="0.1 0.025" pos="0.025 0 0" quat="0.7071067811865476 0 0.7071067811865476 0"/>
-                <site name="tool" pos="0.3 0 -0.1"/>
+                <inertial pos="0.025 0 0" mass="5.0" diaginertia="0.025 0.0135 0.0135" />
+                <joint name="epsilon_joint" class="epsilon" />
+                <geom class="visual" type="cylinder" size="0.1 0.025" pos="0.025 0 0" quat="0.7071067811865476 0 0.7071067811865476 0" material="dark" />
+                <geom class="collision" type="cylinder" size="0.1 0.025" pos="0.025 0 0" quat="0.7071067811865476 0 0.7071067811865476 0" />
+                <site name="tool" pos="0.3 0 -0.1" />
                 <body name="payload" pos="0.3 0 -0.1">
-                  <inertial pos="0 0 0" mass="100.0" diaginertia="1.5 1.5 1.5"/>
-                  <geom class="visual" type="box" size="0.15 0.15 0.15" material="load"/>
+                  <inertial pos="0 0 0" mass="100.0" diaginertia="1.5 1.5 1.5" />
+                  <geom class="visual" type="box" size="0.15 0.15 0.15" material="load" />
                 </body>
               </body>
             </body>
@@ -106,46 +102,43 @@
       </body>
     </body>
   </worldbody>
-
   <actuator>
-    <motor class="omega" name="omega" joint="omega_joint"/>
-    <motor class="theta" name="theta" joint="theta_joint"/>
-    <motor class="psi" name="psi" joint="psi_joint"/>
-    <motor class="phi" name="phi" joint="phi_joint"/>
-    <motor class="rho" name="rho" joint="rho_joint"/>
-    <motor class="epsilon" name="epsilon" joint="epsilon_joint"/>
-    <position class="omega" name="omega_servo" joint="omega_joint"/>
-    <position class="theta" name="theta_servo" joint="theta_joint"/>
-    <position class="psi" name="psi_servo" joint="psi_joint"/>
-    <position class="phi" name="phi_servo" joint="phi_joint"/>
-    <position class="rho" name="rho_servo" joint="rho_joint"/>
-    <position class="epsilon" name="epsilon_servo" joint="epsilon_joint"/>
+    <motor class="omega" name="omega" joint="omega_joint" />
+    <motor class="theta" name="theta" joint="theta_joint" />
+    <motor class="psi" name="psi" joint="psi_joint" />
+    <motor class="phi" name="phi" joint="phi_joint" />
+    <motor class="rho" name="rho" joint="rho_joint" />
+    <motor class="epsilon" name="epsilon" joint="epsilon_joint" />
+    <position class="omega" name="omega_servo" joint="omega_joint" />
+    <position class="theta" name="theta_servo" joint="theta_joint" />
+    <position class="psi" name="psi_servo" joint="psi_joint" />
+    <position class="phi" name="phi_servo" joint="phi_joint" />
+    <position class="rho" name="rho_servo" joint="rho_joint" />
+    <position class="epsilon" name="epsilon_servo" joint="epsilon_joint" />
   </actuator>
-
   <sensor>
-    <jointactuatorfrc name="omega_torque" joint="omega_joint"/>
-    <jointactuatorfrc name="theta_torque" joint="theta_joint"/>
-    <jointactuatorfrc name="psi_torque" joint="psi_joint"/>
-    <jointactuatorfrc name="phi_torque" joint="phi_joint"/>
-    <jointactuatorfrc name="rho_torque" joint="rho_joint"/>
-    <jointactuatorfrc name="epsilon_torque" joint="epsilon_joint"/>
-    <framepos name="link1_pos" objtype="xbody" objname="link1"/>
-    <framequat name="link1_quat" objtype="xbody" objname="link1"/>
-    <framepos name="link2_pos" objtype="xbody" objname="link2"/>
-    <framequat name="link2_quat" objtype="xbody" objname="link2"/>
-    <framepos name="link3_pos" objtype="xbody" objname="link3"/>
-    <framequat name="link3_quat" objtype="xbody" objname="link3"/>
-    <framepos name="link4_pos" objtype="xbody" objname="link4"/>
-    <framequat name="link4_quat" objtype="xbody" objname="link4"/>
-    <framepos name="link5_pos" objtype="xbody" objname="link5"/>
-    <framequat name="link5_quat" objtype="xbody" objname="link5"/>
-    <framepos name="link6_pos" objtype="xbody" objname="link6"/>
-    <framequat name="link6_quat" objtype="xbody" objname="link6"/>
-    <framepos name="tool_pos" objtype="site" objname="tool"/>
-    <framequat name="tool_quat" objtype="site" objname="tool"/>
+    <jointactuatorfrc name="omega_torque" joint="omega_joint" />
+    <jointactuatorfrc name="theta_torque" joint="theta_joint" />
+    <jointactuatorfrc name="psi_torque" joint="psi_joint" />
+    <jointactuatorfrc name="phi_torque" joint="phi_joint" />
+    <jointactuatorfrc name="rho_torque" joint="rho_joint" />
+    <jointactuatorfrc name="epsilon_torque" joint="epsilon_joint" />
+    <framepos name="link1_pos" objtype="xbody" objname="link1" />
+    <framequat name="link1_quat" objtype="xbody" objname="link1" />
+    <framepos name="link2_pos" objtype="xbody" objname="link2" />
+    <framequat name="link2_quat" objtype="xbody" objname="link2" />
+    <framepos name="link3_pos" objtype="xbody" objname="link3" />
+    <framequat name="link3_quat" objtype="xbody" objname="link3" />
+    <framepos name="link4_pos" objtype="xbody" objname="link4" />
+    <framequat name="link4_quat" objtype="xbody" objname="link4" />
+    <framepos name="link5_pos" objtype="xbody" objname="link5" />
+    <framequat name="link5_quat" objtype="xbody" objname="link5" />
+    <framepos name="link6_pos" objtype="xbody" objname="link6" />
+    <framequat name="link6_quat" objtype="xbody" objname="link6" />
+    <framepos name="tool_pos" objtype="site" objname="tool" />
+    <framequat name="tool_quat" objtype="site" objname="tool" />
   </sensor>
-
   <keyframe>
-    <key name="home" qpos="0 0 0 0 0 0" ctrl="0 0.2 -2139.8 0 -526.1 0 0 0 0 0 0 0"/>
+    <key name="home" qpos="0 0 0 0 0 0" ctrl="0 0.2 -2139.8 0 -526.1 0 0 0 0 0 0 0" />
   </keyframe>
 </mujoco>

@@ -9,34 +9,30 @@
      Balancing: passive torsion spring on theta_joint, 5900 N*m/rad, -2140 N*m at 0 (joint stiffness, springref).
      Servo: 8 Hz, damping ratio 1 on the home-pose joint inertia. -->
 <mujoco model="abb-irb6400fhd scene">
-  <include file="irb6400fhd.xml"/>
-
-  <statistic center="0 0 0.5" extent="4"/>
-
+  <include file="irb6400fhd.xml" />
+  <statistic center="0 0 0.5" extent="4" />
   <visual>
-    <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
-    <global azimuth="120" elevation="-20"/>
+    <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0" />
+    <global azimuth="120" elevation="-20" />
   </visual>
-
   <asset>
-    <texture type="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0" width="512" height="3072"/>
-    <texture type="2d" name="groundplane" builtin="checker" mark="edge" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" markrgb="0.8 0.8 0.8" width="300" height="300"/>
-    <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="5 5" reflectance="0.2"/>
+    <texture type="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0" width="512" height="3072" />
+    <texture type="2d" name="groundplane" builtin="checker" mark="edge" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" markrgb="0.8 0.8 0.8" width="300" height="300" />
+    <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="5 5" reflectance="0.2" />
   </asset>
-
   <worldbody>
-    <light pos="0 0 4.4" dir="0 0 -1" directional="true"/>
-    <geom name="floor" pos="0 0 -1.6" size="0 0 0.05" type="plane" material="groundplane"/>
-    <geom name="pedestal" type="cylinder" size="0.45 0.525" pos="0 0 -1.0750000000000002" rgba="0.3 0.3 0.3 1" contype="0" conaffinity="0" group="2"/>
-    <site name="P1" pos="2.25 1.1 0.25" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2"/>
-    <site name="P2" pos="0.9 1.5 0.25" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2"/>
-    <site name="P3" pos="-0.85 1.14 2.22" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2"/>
-    <site name="P4" pos="-1.8 1.25 1.17" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2"/>
-    <site name="P5" pos="1.8 1.25 1.17" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2"/>
-    <site name="P6" pos="-1.25 -1.1 0.25" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2"/>
-    <site name="P7" pos="-2.25 -1.48 0.25" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2"/>
-    <site name="P8" pos="0.45 -1.14 2.22" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2"/>
-    <site name="P9" pos="0.8 -1.25 2.35" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2"/>
-    <site name="P10" pos="0.8 -1.25 -1.35" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2"/>
+    <light pos="0 0 5.45" dir="0 0 -1" directional="true" />
+    <geom name="floor" pos="0 0 -0.55" size="0 0 0.05" type="plane" material="groundplane" />
+    <geom name="pedestal" type="cylinder" size="0.45 0.02" pos="0 0 -0.53" rgba="0.3 0.3 0.3 1" contype="0" conaffinity="0" group="2" />
+    <site name="P1" pos="2.25 1.1 0.25" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2" />
+    <site name="P2" pos="0.9 1.5 0.25" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2" />
+    <site name="P3" pos="-0.85 1.14 2.22" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2" />
+    <site name="P4" pos="-1.8 1.25 1.17" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2" />
+    <site name="P5" pos="1.8 1.25 1.17" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2" />
+    <site name="P6" pos="-1.25 -1.1 0.25" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2" />
+    <site name="P7" pos="-2.25 -1.48 0.25" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2" />
+    <site name="P8" pos="0.45 -1.14 2.22" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2" />
+    <site name="P9" pos="0.8 -1.25 2.35" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2" />
+    <site name="P10" pos="0.8 -1.25 -1.35" size="0.04" rgba="0.1 0.8 0.2 0.8" group="2" />
   </worldbody>
 </mujoco>

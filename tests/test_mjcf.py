@@ -1,6 +1,8 @@
 """The generated MJCF: fresh, faithful to the kinematics and the data file, and it steps without warnings."""
 
+import dataclasses
 import re
+import xml.etree.ElementTree as ET
 
 import mujoco
 import numpy as np
@@ -9,7 +11,7 @@ import pytest
 from gaik_sim.cli.generate_model import main as generate_main
 from gaik_sim.errors import ModelError
 from gaik_sim.kinematics import link_frames, tool_points
-from gaik_sim.mjcf import ROBOT_XML_PATH, SCENE_XML_PATH, check_committed, compile_robot
+from gaik_sim.mjcf import ROBOT_XML_PATH, SCENE_XML_PATH, base_foot_z, check_committed, compile_robot
 from gaik_sim.robot import DEFAULT_ROBOT_PATH, load_robot
 
 
@@ -102,12 +104,48 @@ def test_home_keyframe_holds_the_arm(robot, model):
     assert np.abs(hold).max() > 100  # not trivially zero: gravity needs holding
 
 
-def test_scene_has_operating_point_sites(points):
+def test_scene_has_operating_point_sites(robot, points):
     scene = mujoco.MjModel.from_xml_path(str(SCENE_XML_PATH))
     sites = np.array([scene.site(f"P{j + 1}").pos for j in range(len(points))])
     np.testing.assert_array_equal(sites, points)
-    floor = scene.geom("floor")
-    assert floor.pos[2] < points[:, 2].min()
+    assert scene.geom("floor").pos[2] == base_foot_z(robot)
+
+
+CELLS = {  # issue 15: a cell above the base could not be simulated (the pedestal got a negative height)
+    "above": [[1.6, 0.2, 0.3], [1.5, -0.4, 0.6], [1.4, 0.5, 1.0]],
+    "below": [[1.6, 0.2, -1.3], [1.5, -0.4, -1.0], [1.4, 0.5, -0.9]],
+    "around": [[1.6, 0.2, -1.3], [1.5, -0.4, 0.0], [1.4, 0.5, 2.0]],
+}
+
+
+@pytest.mark.parametrize("cell", sorted(CELLS))
+def test_the_scene_follows_the_robot_not_the_points(robot, tmp_path, capsys, cell):
+    """Floor and base plate sit at the base's foot for points above, below and around the base."""
+    points = tmp_path / f"points-{cell}.toml"
+    points.write_text(f'format = "gaik-sim/points@1"\npoints_m = {CELLS[cell]}\n')
+    assert generate_main(["--points", str(points), "--out", str(tmp_path)]) == 0, capsys.readouterr().err
+    scene = mujoco.MjModel.from_xml_path(str(tmp_path / SCENE_XML_PATH.name))
+    foot = base_foot_z(robot)
+    assert scene.geom("floor").pos[2] == foot == robot.links[0].com_m[2] - robot.links[0].size_m[2] / 2
+    plate = scene.geom("pedestal")
+    assert plate.size[1] > 0 and plate.pos[2] - plate.size[1] == pytest.approx(foot)
+    np.testing.assert_array_equal([scene.site(f"P{j + 1}").pos for j in range(3)], CELLS[cell])
+
+
+def test_names_cannot_inject_markup(tmp_path):
+    """Robot names are validated at load; and whatever text reaches the generator is escaped by ElementTree."""
+    bad = tmp_path / "robot.toml"
+    bad.write_text(DEFAULT_ROBOT_PATH.read_text().replace('name = "link2"', 'name = "<a&\\"b>"'))
+    with pytest.raises(ModelError, match="not a plain identifier"):
+        load_robot(bad)
+    robot = load_robot()
+    sneaky = dataclasses.replace(robot, links=(dataclasses.replace(robot.links[0], name='x"/><include file="/etc/passwd'),)
+                                 + robot.links[1:])
+    from gaik_sim.mjcf import _robot_xml
+
+    xml = _robot_xml(sneaky, np.ones(6), np.ones(6), np.zeros(6))
+    assert "<include" not in xml and "&lt;include" in xml
+    assert ET.fromstring(xml).find(".//body").get("name") == sneaky.links[0].name
 
 
 def test_scene_steps_without_warnings():

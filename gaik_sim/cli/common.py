@@ -41,10 +41,23 @@ def positive_int(text: str) -> int:
     return value
 
 
+def _mujoco_warnings():
+    """gaik_sim.mjcf's collected MuJoCo warnings, or an empty list if MuJoCo was never imported."""
+    return getattr(sys.modules.get("gaik_sim.mjcf"), "MUJOCO_WARNINGS", [])
+
+
 def run(main: Callable[[Sequence[str] | None], int | None], argv: Sequence[str] | None = None, prog: str = "") -> int:
-    """Run a command body; a GaikError becomes one stderr line and exit 2, Ctrl-C exit 130."""
+    """Run a command body; a GaikError becomes one stderr line and exit 2, Ctrl-C exit 130. MuJoCo's
+    warnings (collected by gaik_sim.mjcf) never reach stderr on their own: a run that succeeds despite
+    them ends with one note line."""
+    _mujoco_warnings().clear()  # only this command's
     try:
-        return int(main(argv) or 0)
+        code = int(main(argv) or 0)
+        warned = _mujoco_warnings()
+        if warned:
+            print(f"{prog or 'gaik-sim'}: note: MuJoCo warned {len(warned)} time(s), first: {warned[0]}", file=sys.stderr)
+            warned.clear()
+        return code
     except GaikError as exc:
         print(f"{prog or 'gaik-sim'}: error: {exc}", file=sys.stderr)
         return EXIT_INPUT
