@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..errors import InputError
+from ..fileio import staged_folder
 from ..robot import MODELS_DIR, load_robot
 from .common import ArgumentParser, positive_float, run
 
@@ -114,9 +115,10 @@ def _main(argv: Sequence[str] | None) -> int:
         raise InputError(f"{args.population}: population cycles have {explicit.shape[1]} points, the run has "
                          f"{run_input.joints_rad.shape[0]}")
     population, source = _population(args, run_input, explicit)
-    doc = build_report(robot, run_input.result, run_input.joints_rad, out, label=run_input.label,
-                       solutions_dir=args.solutions_dir, candidates=args.candidates, seed=args.seed,
-                       population_rad=population, population_source=source)
+    with staged_folder(out, last=("report.html",)) as stage:  # the page lands last, never figures without it
+        doc = build_report(robot, run_input.result, run_input.joints_rad, stage, label=run_input.label,
+                           solutions_dir=args.solutions_dir, candidates=args.candidates, seed=args.seed,
+                           population_rad=population, population_source=source)
     for line in doc["verdict"]:
         print(f"- {line}")
     print(f"wrote {out / 'report.html'}, report.md, report.json and {len(doc['figures'])} figures "

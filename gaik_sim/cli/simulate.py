@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..errors import InputError
-from ..fileio import write_json
+from ..fileio import staged_folder, write_json
 from ..mcaplog import write_cycle_mcap
 from ..mjcf import check_committed, robot_mjcf, scene_mjcf
 from ..robot import MODELS_DIR, load_robot
@@ -58,21 +58,22 @@ def _ratio(value: float | None) -> str:
 
 def format_table(summary: dict) -> str:
     """Per segment: analytic T and E beside ruckig's duration and the simulated energy and peak torque."""
-    lines = [f"{'segment':<10} {'T_p2p [s]':>9} {'ruckig [s]':>10} {'x T_p2p':>7} {'E_eq3 [W*s]':>11} {'E_sim [W*s]':>11} "
+    lines = [f"{'segment':<10} {'T_p2p [s]':>9} {'ruckig [s]':>10} {'x T_p2p':>7} {'E_paper [W*s]':>13} {'E_sim [W*s]':>11} "
              f"{'E_net [W*s]':>11} {'peak/lim':>8} {'D_sim [m]':>9}"]
     for seg, pt in zip(summary["segments"], summary["points"][1:] + summary["points"][:1]):
         sim = seg["simulated"]
         lines.append(f"{seg['label']:<10} {seg['analytic']['T_p2p_s']:>9.3f} {seg['ruckig']['duration_s']:>10.3f} "
-                     f"{_ratio(seg['ruckig']['ratio_to_T_p2p'])} {seg['analytic']['E_Ws']:>11.1f} {sim['energy_drawn_Ws']:>11.1f} "
+                     f"{_ratio(seg['ruckig']['ratio_to_T_p2p'])} {seg['analytic']['E_Ws']:>13.1f} {sim['energy_drawn_Ws']:>11.1f} "
                      f"{sim['energy_net_Ws']:>11.1f} {max(sim['peak_torque_ratio_joint']):>8.3f} {pt['D_simulated_m']:>9.4f}")
     tot = summary["totals"]
     a, s, i = tot["analytic"], tot["simulated"], tot["inverse_dynamics"]
     lines.append(f"{'total':<10} {a['T_s']:>9.3f} {tot['ruckig']['duration_s']:>10.3f} {_ratio(tot['ruckig']['ratio_to_T'])} "
-                 f"{a['E_Ws']:>11.1f} {s['energy_drawn_Ws']:>11.1f} {s['energy_net_Ws']:>11.1f} {s['peak_torque_ratio']:>8.3f} "
+                 f"{a['E_Ws']:>13.1f} {s['energy_drawn_Ws']:>11.1f} {s['energy_net_Ws']:>11.1f} {s['peak_torque_ratio']:>8.3f} "
                  f"{s['D_tr_m']:>9.4f}")
     lines.append(f"inverse dynamics drawn {i['energy_drawn_Ws']:.1f} W*s; "
                  f"tracking error max {s['tracking_error_max_rad']:.2e} rad; saturated {100 * s['saturated_fraction']:.1f} % of steps; "
                  f"balancing {'on' if summary['model']['balancing'] else 'off'}")
+    lines.append("E_paper: the paper's energy, eq. (3) per segment and eq. (4) in total; E_sim / E_net: simulated energy drawn / net")
     if "topp" in tot:
         lines += [format_topp(summary)]
     return "\n".join(lines)
@@ -97,7 +98,7 @@ def format_topp(summary: dict) -> str:
 
 
 def write_run(run_dir: Path, result: SimulationResult) -> Path:
-    """Write the run folder's files. Hook: further outputs of the same run (MCAP log, report) go here."""
+    """Write the run folder's summary.json (the last file of a run folder)."""
     return write_json(run_dir / "summary.json", result.summary)
 
 
@@ -113,23 +114,26 @@ def _main(argv: Sequence[str] | None) -> int:
                             sample_rate_hz=args.sample_rate, balancing=not args.no_balancing, motion=args.motion)
     result.summary["solution"] = str(args.solution)
     run_dir = Path(args.out) if args.out else fresh_run_dir(Path(args.solution))
-    written = []
-    if not args.no_mcap:  # before summary.json: a failed recording leaves no summary either
-        mjcf_files = {"scene.xml": scene_mjcf(robot, solution.points_m, Path(args.solution).name),
-                      "irb6400fhd.xml": robot_mjcf(robot)}
-        written.append(write_cycle_mcap(run_dir / "cycle.mcap", result.trace, robot=robot, solution=solution,
-                                        mjcf_files=mjcf_files, rate_hz=args.mcap_rate,
-                                        settings=result.summary["settings"], summary=result.summary))
-    path = write_run(run_dir, result)
-    if args.report:
-        from ..report import build_report
+    names = []
+    # Written into a hidden staging folder that becomes the run folder at the end (fileio.staged_folder):
+    # a run that fails or is killed leaves no partial run folder and no temporary files in one.
+    with staged_folder(run_dir, last=("summary.json",)) as stage:
+        if not args.no_mcap:
+            mjcf_files = {"scene.xml": scene_mjcf(robot, solution.points_m, Path(args.solution).name),
+                          "irb6400fhd.xml": robot_mjcf(robot)}
+            names.append(write_cycle_mcap(stage / "cycle.mcap", result.trace, robot=robot, solution=solution,
+                                          mjcf_files=mjcf_files, rate_hz=args.mcap_rate,
+                                          settings=result.summary["settings"], summary=result.summary).name)
+        if args.report:
+            from ..report import build_report
 
-        build_report(robot, result, solution.joints_clipped(robot), run_dir, label=Path(args.solution).stem,
-                     candidates=args.report_candidates)
-        written.append(run_dir / "report.html")
+            build_report(robot, result, solution.joints_clipped(robot), stage, label=Path(args.solution).stem,
+                         candidates=args.report_candidates)
+            names.append("report.html")
+        names.append(write_run(stage, result).name)
     print(format_table(result.summary))
-    for p in written + [path]:
-        print(f"wrote {p}")
+    for name in names:
+        print(f"wrote {run_dir / name}")
     return 0
 
 
