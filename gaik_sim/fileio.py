@@ -105,14 +105,14 @@ def read_input_bytes(path: str | os.PathLike, what: str = "file", max_bytes: int
         raise InputError(f"{path}: is a directory, expected a {what}") from None
     except OSError as exc:
         raise InputError(f"{path}: cannot read {what} ({exc.strerror or exc})") from None
+    info = os.fstat(fd)
+    problem = (f"is a directory, expected a {what}" if stat.S_ISDIR(info.st_mode)
+               else f"not a regular file (a device, FIFO or socket), expected a {what}" if not stat.S_ISREG(info.st_mode)
+               else f"{info.st_size} bytes, a {what} holds at most {max_bytes}" if info.st_size > max_bytes else None)
+    if problem:
+        os.close(fd)
+        raise InputError(f"{path}: {problem}")
     with os.fdopen(fd, "rb") as fh:
-        info = os.fstat(fd)
-        if stat.S_ISDIR(info.st_mode):
-            raise InputError(f"{path}: is a directory, expected a {what}")
-        if not stat.S_ISREG(info.st_mode):
-            raise InputError(f"{path}: not a regular file (a device, FIFO or socket), expected a {what}")
-        if info.st_size > max_bytes:
-            raise InputError(f"{path}: {info.st_size} bytes, a {what} holds at most {max_bytes}")
         try:
             data = fh.read(max_bytes + 1)
         except OSError as exc:

@@ -69,6 +69,10 @@ _NAME = re.compile(r"^[A-Za-z0-9_]+(?:-[A-Za-z0-9_]+)*$")
 Runner = Callable[[dict, str], dict]
 POPULATION_MAX = 10_000  # [ga] population_size: 40 x the paper's 240; larger ones only exhaust memory
 SEED_MAX = 2**63 - 1
+GA_NUMBER_MAX = 10.0  # [ga] rates, fractions, pressure and ranges are all of order 1
+WEIGHT_MAX = 1e6  # [weights.*]: the paper's are 5 to 20
+GENERATIONS_MAX = 10**9  # 1,333 x the paper's 750,000
+TIME_LIMIT_MAX_S = 1e7  # 116 days
 
 
 @dataclass(frozen=True)
@@ -126,14 +130,14 @@ def _choices(source: str, data: dict, key: str, allowed: tuple[str, ...], defaul
     return value
 
 
-def _positive(source: str, data: dict, key: str, kind: type) -> float | int | None:
+def _positive(source: str, data: dict, key: str, kind: type, high: float) -> float | int | None:
     value = data.get(key)
     if value is None:
         return None
     ok_type = isinstance(value, int) if kind is int else isinstance(value, (int, float))
-    if isinstance(value, bool) or not ok_type or not value > 0 or value == float("inf"):
+    if isinstance(value, bool) or not ok_type or not 0 < value <= high:
         expected = "a positive integer" if kind is int else "a positive finite number"
-        raise InputError(f"{source}: {key} = {value!r}, expected {expected}")
+        raise InputError(f"{source}: {key} = {repr(value)[:40]}, expected {expected} up to {high:g}")
     return kind(value)
 
 
@@ -144,8 +148,9 @@ def _table(source: str, data: dict, key: str) -> dict:
     return value
 
 
-def _check_fields(source: str, where: str, values: dict, cls, int_ranges: dict[str, tuple[int, int]]) -> None:
-    """Each given field of dataclass `cls` has its default's type: a string, a finite number >= 0, or an
+def _check_fields(source: str, where: str, values: dict, cls, int_ranges: dict[str, tuple[int, int]],
+                  high: float) -> None:
+    """Each given field of dataclass `cls` has its default's type: a string, a number in [0, high], or an
     integer within `int_ranges` (fields defaulting to None). Raises one InputError naming the key."""
     for f in fields(cls):
         if f.name not in values:
@@ -158,8 +163,8 @@ def _check_fields(source: str, where: str, values: dict, cls, int_ranges: dict[s
         elif isinstance(f.default, str):
             if not isinstance(value, str):
                 raise InputError(f"{source}: [{where}] {f.name} = {shown}, expected a string")
-        elif isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < float("inf"):
-            raise InputError(f"{source}: [{where}] {f.name} = {shown}, expected a finite number >= 0")
+        elif isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= high:
+            raise InputError(f"{source}: [{where}] {f.name} = {shown}, expected a finite number from 0 to {high:g}")
 
 
 def _weight_sets(source: str, data: dict) -> dict[str, dict]:
@@ -172,7 +177,7 @@ def _weight_sets(source: str, data: dict) -> dict[str, dict]:
         if not isinstance(values, dict):
             raise InputError(f"{source}: weights.{name} must be a table ([weights.{name}]), found {values!r}")
         _unknown(source, f"in [weights.{name}] ", values, allowed)
-        _check_fields(source, f"weights.{name}", values, Weights, {})
+        _check_fields(source, f"weights.{name}", values, Weights, {}, WEIGHT_MAX)
         try:
             out[name] = Weights(**values).as_dict()
         except (TypeError, ValueError) as exc:
@@ -183,7 +188,7 @@ def _weight_sets(source: str, data: dict) -> dict[str, dict]:
 def _ga_settings(source: str, data: dict) -> dict:
     values = _table(source, data, "ga")
     _unknown(source, "in [ga] ", values, tuple(f.name for f in fields(GASettings)))
-    _check_fields(source, "ga", values, GASettings, {"population_size": (4, POPULATION_MAX)})
+    _check_fields(source, "ga", values, GASettings, {"population_size": (4, POPULATION_MAX)}, GA_NUMBER_MAX)
     try:
         GASettings(**values)
     except (TypeError, ValueError) as exc:
@@ -225,8 +230,8 @@ def parse_sweep(data: dict, source: str = "sweep", base: Path | None = None) -> 
     if len(set(seeds)) != len(seeds):
         raise InputError(f"{source}: 'seeds' lists a value twice: {seeds!r}")
     common = {
-        "generations": _positive(source, data, "generations", int),
-        "time_limit_s": _positive(source, data, "time_limit_s", float),
+        "generations": _positive(source, data, "generations", int, GENERATIONS_MAX),
+        "time_limit_s": _positive(source, data, "time_limit_s", float, TIME_LIMIT_MAX_S),
         "energy_model": energy_model,
         "points_m": _points(source, data, base),
         "ga": _ga_settings(source, data),

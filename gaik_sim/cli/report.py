@@ -15,6 +15,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import InputError
 from ..fileio import staged_folder
 from ..robot import MODELS_DIR, load_robot
@@ -58,7 +60,7 @@ def build_parser() -> ArgumentParser:
     return p
 
 
-def _population(args, run_input, explicit):
+def _population(args, run_input, explicit, robot):
     """(population (P, N, 6) or None, its file name): --population (already loaded), else the checkpoint
     beside the solution file if it holds a GA population."""
     from ..report import checkpoint_beside, load_population
@@ -71,9 +73,20 @@ def _population(args, run_input, explicit):
     if path is None:
         return None, None
     try:
-        return load_population(path, n), path.name
+        population = load_population(path, n)
     except InputError:  # a checkpoint without a GA population (exact formulation): nothing to add
         return None, None
+    return _check_ranges(population, robot, str(path)), path.name
+
+
+def _check_ranges(population, robot, name: str):
+    """The population itself, if every angle lies within the robot's joint ranges; else one InputError."""
+    bad = np.argwhere((population < robot.lower_rad) | (population > robot.upper_rad))
+    if bad.size:
+        p, j, c = bad[0]
+        raise InputError(f"{name}: population cycle {p + 1} P{j + 1} joint {robot.joint_names[c]} = "
+                         f"{population[p, j, c]:.6g} rad is outside its range")
+    return population
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -92,7 +105,7 @@ def _main(argv: Sequence[str] | None) -> int:
         from ..solution import load_solution
 
         n = load_solution(args.solution, robot).n_points if args.solution else None
-        explicit = load_population(args.population, n)
+        explicit = _check_ranges(load_population(args.population, n), robot, args.population)
     out = Path(args.out) if args.out else None
     if args.solution:  # simulate-cycle first: the output folder becomes a complete run folder
         from .simulate import fresh_run_dir
@@ -114,7 +127,7 @@ def _main(argv: Sequence[str] | None) -> int:
     if explicit is not None and explicit.shape[1] != run_input.joints_rad.shape[0]:
         raise InputError(f"{args.population}: population cycles have {explicit.shape[1]} points, the run has "
                          f"{run_input.joints_rad.shape[0]}")
-    population, source = _population(args, run_input, explicit)
+    population, source = _population(args, run_input, explicit, robot)
     with staged_folder(out, last=("report.html",)) as stage:  # the page lands last, never figures without it
         doc = build_report(robot, run_input.result, run_input.joints_rad, stage, label=run_input.label,
                            solutions_dir=args.solutions_dir, candidates=args.candidates, seed=args.seed,
