@@ -7,7 +7,7 @@ Segment j runs from point j to point (j + 1) mod N, so the return P_N -> P_1 is 
     A_p2p = sum_i |dq_i [rad]|                               [rad]    eq. (7)
     E_p2p = sum_i |dq_i [deg]| * EP_r,i [W*s/deg]            [W*s]    eq. (3)
 The weighted objectives (10)-(13) need a unit for D and E that the paper never states; see
-`Weights` and FINDINGS.md.
+`Weights` and tests/test_criteria.py.
 """
 
 from __future__ import annotations
@@ -82,7 +82,7 @@ class Weights:
 
     The paper prints beta = 20, gamma = 15, delta = 20 and FF_combined = D + 5E + 10T + 5A, with no
     unit for D or E. With D in metres and E in W*s the positioning term vanishes and the optimum
-    is to hardly move (FINDINGS.md, tests/test_criteria.py); with D in millimetres and E in W*h
+    is to hardly move (tests/test_criteria.py); with D in millimetres and E in W*h
     (eq. (4) gives 9.2 W*h for Table 7, the paper prints 8.6 "Ws") the weights balance as the
     paper describes: one second of cycle time is worth 20 mm of positioning error.
     """

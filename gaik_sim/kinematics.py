@@ -1,6 +1,7 @@
 """Forward kinematics of the paper's chain, vectorised over any leading shape.
 
-Convention (the one that reproduces the paper's Table 3, see FINDINGS.md and tests/test_kinematics.py):
+Convention (the one that reproduces the paper's Table 3, see runs/paper/reproduction.md from
+scripts/01_reproduce_paper.py, and tests/test_kinematics.py):
     TM = A(omega) B(R1) C(theta) D(R2) E(psi) F(phi) G(R3) H(rho) I(R4) J(epsilon),
     tool point = TM @ [0.3, 0, -0.1, 1].
 Eq. (15) of the paper stops at I, which leaves epsilon (matrix J) without effect on the tool, and

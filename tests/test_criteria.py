@@ -59,7 +59,8 @@ def _printed_energy_fit(paper, paper_joints, name):
 
 
 def test_printed_energy_rows_follow_one_linear_law_not_table1(robot, paper, paper_joints):
-    """A new finding (FINDINGS.md says no per-joint scaling fits: that holds only without the row shift).
+    """A finding: read as printed, no per-joint linear law fits the printed energy rows; with their row
+    shift undone, one does.
     With the shift, the printed energy rows of Tables 6, 8 and 10 are a per-joint linear function of
     |delta| to print precision, with one coefficient vector (up to a per-table scale) that is not Table 1's."""
     fits = {name: _printed_energy_fit(paper, paper_joints, name) for name in ("angle", "energy", "combined")}
@@ -79,7 +80,7 @@ def _static_cycle(paper_joints, n):
 
 
 def test_in_metres_and_watt_seconds_not_moving_wins(robot, paper_joints, points):
-    """FINDINGS: with D in m (or E in W*s) the weights make a cycle that does not move beat the paper's own."""
+    """Finding: with D in m (or E in W*s) the weights make a cycle that does not move beat the paper's own."""
     still = evaluate_cycle(robot, _static_cycle(paper_joints, len(points)), points)
     table3 = evaluate_cycle(robot, paper_joints["time"], points)
     table7 = evaluate_cycle(robot, paper_joints["energy"], points)

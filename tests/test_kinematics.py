@@ -1,4 +1,4 @@
-"""Forward kinematics: the convention that reproduces Table 3 (FINDINGS.md), and the link frames."""
+"""Forward kinematics: the convention that reproduces Table 3 (runs/paper/reproduction.md), and the link frames."""
 
 import dataclasses
 

@@ -391,3 +391,17 @@ def test_report_warns_when_the_drives_saturate(robot, paper_joints, points, smal
     caution = [line for line in doc["verdict"] if line.startswith("Caution")]
     assert len(caution) == 1 and "different motion" in caution[0]
     assert "which is all friction" not in doc["verdict"][0]
+
+
+def test_the_readme_quotes_the_pages_eq4_comparison_of_the_energy_winners(robot):
+    """The README's '1.6 % less (28.98 against 29.46 kW*s)' is what the page computes from the solution files."""
+    from gaik_sim.report import _change
+    from gaik_sim.solution import load_solution
+
+    solutions = ROOT / "models" / "solutions"
+    E = {name: float(evaluate_cycle(robot, s.joints_rad, s.points_m).E_Ws)
+         for name in ("gaik-energy", "gaik-energy-simulated")
+         for s in [load_solution(solutions / f"{name}.json", robot)]}
+    a, s = E["gaik-energy"], E["gaik-energy-simulated"]
+    quoted = f"rates {_change(a, s)} ({a / 1e3:.2f} against {s / 1e3:.2f} kW*s"
+    assert quoted in " ".join((ROOT / "README.md").read_text().split()), quoted

@@ -31,7 +31,7 @@ def test_axis_rotation_column_contradicts_ranges_for_psi_and_rho(paper):
 
 
 def test_energy_per_degree_is_rated_output_over_velocity(robot):
-    """FINDINGS: EP_r,i = rated output / rated velocity, printed truncated to one decimal (26.67 -> 26.6)."""
+    """Finding: EP_r,i = rated output / rated velocity, printed truncated to one decimal (26.67 -> 26.6)."""
     for joint in robot.joints:
         exact = joint.rated_output_W / joint.velocity_deg_s
         assert math.floor(exact * 10 + 1e-9) / 10 == pytest.approx(joint.energy_Ws_per_deg)

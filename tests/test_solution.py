@@ -30,7 +30,7 @@ def test_paper_solutions_are_the_printed_tables(paper, name):
 
 
 def test_rounding_tolerance_is_needed_for_psi_at_its_limit(tmp_path):
-    """FINDINGS: the printed -0.489 lies 0.0003 rad below psi's -28 deg limit; without the tolerance it is refused."""
+    """Finding: the printed -0.489 lies 0.0003 rad below psi's -28 deg limit; without the tolerance it is refused."""
     doc = copy.deepcopy(ENERGY_DOC)
     del doc["joint_range_tolerance_rad"]
     path = tmp_path / "strict.json"
