@@ -1,6 +1,6 @@
 """The one exception root of gaik-sim: every error a user can cause derives from GaikError."""
 
-__all__ = ["GaikError", "InputError", "ModelError"]
+__all__ = ["GaikError", "InputError", "ModelError", "shown"]
 
 
 class GaikError(Exception):
@@ -13,3 +13,9 @@ class InputError(GaikError):
 
 class ModelError(GaikError):
     """The robot data file or a generated model is invalid or stale."""
+
+
+def shown(value, limit: int = 60) -> str:
+    """repr of a value found in a file, shortened so that an error about it stays one readable line."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, ModelError
+from .errors import InputError, ModelError, shown
 from .fileio import read_toml
 
 __all__ = ["Joint", "Link", "Robot", "load_robot", "MODELS_DIR", "DEFAULT_ROBOT_PATH", "GRAVITY_M_S2"]
@@ -172,14 +172,8 @@ ROBOT_NAME_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_]*(?:[-.][A-Za-z0-9_]+)*")
 RESERVED_NAMES = frozenset({"world", "payload", "tool", "visual", "collision", "main"})
 
 
-def _show(value) -> str:
-    """repr of a found value, shortened to keep the error on one readable line."""
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
 def _kind(value) -> str:
-    return "a table" if isinstance(value, dict) else "a list" if isinstance(value, list) else _show(value)
+    return "a table" if isinstance(value, dict) else "a list" if isinstance(value, list) else shown(value)
 
 
 def _number(table: dict, key: str, where: str, low: float = -math.inf, high: float = math.inf,
@@ -195,7 +189,7 @@ def _number(table: dict, key: str, where: str, low: float = -math.inf, high: flo
     except OverflowError:
         number = math.nan
     if not math.isfinite(number):
-        raise ModelError(f"{where}.{key}: expected a finite number, found {_show(value)}")
+        raise ModelError(f"{where}.{key}: expected a finite number, found {shown(value)}")
     if number < low or (low_open and number == low):
         raise ModelError(f"{where}.{key}: expected {'>' if low_open else '>='} {low:g}, found {number:g}")
     if number > high:
@@ -210,7 +204,7 @@ def _vector(table: dict, key: str, where: str, length: int = 3, low: float = -LE
         raise ModelError(f"{where}: missing key '{key}'")
     value = table[key]
     if not isinstance(value, list) or len(value) != length:
-        raise ModelError(f"{where}.{key}: expected a list of {length} numbers, found {_show(value)}")
+        raise ModelError(f"{where}.{key}: expected a list of {length} numbers, found {shown(value)}")
     return tuple(_number({f"{key}[{i}]": v}, f"{key}[{i}]", where, low, high, low_open) for i, v in enumerate(value))
 
 
@@ -223,11 +217,11 @@ def _string(table: dict, key: str, where: str, choices: tuple[str, ...] | None =
         raise ModelError(f"{where}: missing key '{key}'")
     value = table[key]
     if not isinstance(value, str) or not value:
-        raise ModelError(f"{where}.{key}: expected a non-empty string, found {_show(value)}")
+        raise ModelError(f"{where}.{key}: expected a non-empty string, found {shown(value)}")
     if choices is not None and value not in choices:
-        raise ModelError(f"{where}.{key}: expected {', '.join(repr(c) for c in choices)}, found {_show(value)}")
+        raise ModelError(f"{where}.{key}: expected {', '.join(repr(c) for c in choices)}, found {shown(value)}")
     if pattern is not None and not pattern.fullmatch(value):
-        raise ModelError(f"{where}.{key}: {_show(value)} is not a plain identifier (expected {pattern.pattern})")
+        raise ModelError(f"{where}.{key}: {shown(value)} is not a plain identifier (expected {pattern.pattern})")
     return value
 
 
@@ -296,7 +290,7 @@ def load_robot(path: str | Path | None = None) -> Robot:
         raise ModelError(str(exc)) from None
     where = path.name
     if data.get("format") != ROBOT_FORMAT:
-        raise ModelError(f"{where}: format must be '{ROBOT_FORMAT}', found {_show(data.get('format'))}")
+        raise ModelError(f"{where}: format must be '{ROBOT_FORMAT}', found {shown(data.get('format'))}")
     name = _string(data, "name", where, pattern=ROBOT_NAME_PATTERN)
     if len(name) > 64:
         raise ModelError(f"{where}.name: at most 64 characters, found {len(name)}")
@@ -315,7 +309,7 @@ def load_robot(path: str | Path | None = None) -> Robot:
     bal = _subtable(data, "balancing", where)
     bal_joint = _string(bal, "axis", f"{where}[balancing]")
     if bal_joint not in [j.name for j in joints]:
-        raise ModelError(f"{where}[balancing].axis: {_show(bal_joint)} is not a joint name")
+        raise ModelError(f"{where}[balancing].axis: {shown(bal_joint)} is not a joint name")
     stiffness = _number(bal, "stiffness_Nm_per_rad", f"{where}[balancing]", 0.0, SPRING_MAX)
     preload = _number(bal, "torque_at_zero_Nm", f"{where}[balancing]", -SPRING_MAX, SPRING_MAX, default=0.0)
     if stiffness == 0 and preload != 0:

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .criteria import OBJECTIVES, Weights, evaluate_cycle
-from .errors import InputError
+from .errors import InputError, shown
 from .fileio import read_json, read_toml, write_json
 from .robot import MODELS_DIR, Robot
 
@@ -78,8 +78,7 @@ def _matrix(value, name: str, where: str, cols: int, labels: tuple[str, ...], bo
             raise InputError(f"{where}: {name} P{r + 1} has {got}, expected {cols}")
         for c, v in enumerate(row):
             if isinstance(v, bool) or not isinstance(v, (int, float)):
-                shown = repr(v) if len(repr(v)) <= 40 else repr(v)[:37] + "..."
-                raise InputError(f"{where}: {name} P{r + 1} {labels[c]} is {shown}, expected a number")
+                raise InputError(f"{where}: {name} P{r + 1} {labels[c]} is {shown(v)}, expected a number")
             try:
                 x = float(v)
             except OverflowError:
@@ -98,7 +97,7 @@ def load_points(path: str | Path | None = None) -> np.ndarray:
     data = read_toml(path, "points file") if path.suffix == ".toml" else read_json(path, "points file")
     if not isinstance(data, dict) or data.get("format") != POINTS_FORMAT:
         found = data.get("format") if isinstance(data, dict) else type(data).__name__
-        raise InputError(f"{path}: format must be '{POINTS_FORMAT}', found {found!r}")
+        raise InputError(f"{path}: format must be '{POINTS_FORMAT}', found {shown(found)}")
     points = _matrix(data.get("points_m"), "points_m", str(path), 3, ("x", "y", "z"), POINT_MAX_M)
     if len(points) < 2:
         raise InputError(f"{path}: a cycle needs at least 2 points, found {len(points)}")
@@ -113,9 +112,9 @@ def load_solution(path: str | Path, robot: Robot) -> Solution:
     if not isinstance(data, dict):
         raise InputError(f"{where}: expected a JSON object, found {type(data).__name__}")
     if data.get("format") != SOLUTION_FORMAT:
-        raise InputError(f"{where}: format must be '{SOLUTION_FORMAT}', found {data.get('format')!r}")
+        raise InputError(f"{where}: format must be '{SOLUTION_FORMAT}', found {shown(data.get('format'))}")
     if data.get("robot") != robot.name:
-        raise InputError(f"{where}: robot is {data.get('robot')!r}, this model is '{robot.name}'")
+        raise InputError(f"{where}: robot is {shown(data.get('robot'))}, this model is '{robot.name}'")
     points = _matrix(data.get("points_m"), "points_m", where, 3, ("x", "y", "z"), POINT_MAX_M)
     joints = _matrix(data.get("joints_rad"), "joints_rad", where, 6, robot.joint_names)
     if joints.shape[0] != points.shape[0]:
@@ -137,7 +136,7 @@ def load_solution(path: str | Path, robot: Robot) -> Solution:
         value = data.get(key)
         allowed = OBJECTIVES if key == "objective" else FORMULATIONS
         if value is not None and value not in allowed:
-            raise InputError(f"{where}: {key} is {value!r}, expected one of {', '.join(allowed)} or null")
+            raise InputError(f"{where}: {key} is {shown(value)}, expected one of {', '.join(allowed)} or null")
     optimizer = data.get("optimizer", {})
     if not isinstance(optimizer, dict):
         raise InputError(f"{where}: optimizer must be an object, found {type(optimizer).__name__}")

@@ -39,9 +39,15 @@ from itertools import product
 from pathlib import Path
 
 from .criteria import OBJECTIVES, Weights
-from .errors import InputError
+from .errors import InputError, shown
 from .executor import EXECUTORS, ExecutorError, connect_ray, error_line, import_ray
-from .fileio import atomic_write_bytes, atomic_write_text, read_json, read_toml, write_json
+from .fileio import (
+    atomic_write_bytes,
+    atomic_write_text,
+    read_json,
+    read_toml,
+    write_json,
+)
 from .ga import GASettings
 from .problem import ENERGY_MODELS
 
@@ -137,7 +143,7 @@ def _positive(source: str, data: dict, key: str, kind: type, high: float) -> flo
     ok_type = isinstance(value, int) if kind is int else isinstance(value, (int, float))
     if isinstance(value, bool) or not ok_type or not 0 < value <= high:
         expected = "a positive integer" if kind is int else "a positive finite number"
-        raise InputError(f"{source}: {key} = {repr(value)[:40]}, expected {expected} up to {high:g}")
+        raise InputError(f"{source}: {key} = {shown(value, 40)}, expected {expected} up to {high:g}")
     return kind(value)
 
 
@@ -155,16 +161,16 @@ def _check_fields(source: str, where: str, values: dict, cls, int_ranges: dict[s
     for f in fields(cls):
         if f.name not in values:
             continue
-        value, shown = values[f.name], repr(values[f.name])[:40]
+        value, found = values[f.name], shown(values[f.name], 40)
         if f.name in int_ranges:
             lo, hi = int_ranges[f.name]
             if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-                raise InputError(f"{source}: [{where}] {f.name} = {shown}, expected an integer from {lo} to {hi}")
+                raise InputError(f"{source}: [{where}] {f.name} = {found}, expected an integer from {lo} to {hi}")
         elif isinstance(f.default, str):
             if not isinstance(value, str):
-                raise InputError(f"{source}: [{where}] {f.name} = {shown}, expected a string")
+                raise InputError(f"{source}: [{where}] {f.name} = {found}, expected a string")
         elif isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= high:
-            raise InputError(f"{source}: [{where}] {f.name} = {shown}, expected a finite number from 0 to {high:g}")
+            raise InputError(f"{source}: [{where}] {f.name} = {found}, expected a finite number from 0 to {high:g}")
 
 
 def _weight_sets(source: str, data: dict) -> dict[str, dict]:
@@ -226,7 +232,7 @@ def parse_sweep(data: dict, source: str = "sweep", base: Path | None = None) -> 
     seeds = data.get("seeds", [0])
     if (not isinstance(seeds, list) or not seeds
             or any(isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= SEED_MAX for s in seeds)):
-        raise InputError(f"{source}: seeds = {repr(seeds)[:60]}, expected a non-empty list of non-negative integers below 2**63")
+        raise InputError(f"{source}: seeds = {shown(seeds)}, expected a non-empty list of non-negative integers below 2**63")
     if len(set(seeds)) != len(seeds):
         raise InputError(f"{source}: 'seeds' lists a value twice: {seeds!r}")
     common = {

@@ -338,13 +338,13 @@ def test_a_hostile_run_folder_is_refused(name, kind, sandbox, capfd, run_folder)
 
 def _robot_text(old: str, new: str) -> str:
     text = DEFAULT_ROBOT_PATH.read_text()
-    assert re.search(old, text, flags=re.M), old
-    return re.sub(old, new, text, count=1, flags=re.M)
+    assert re.search(old, text, flags=re.MULTILINE), old
+    return re.sub(old, new, text, count=1, flags=re.MULTILINE)
 
 
 def _without_tables(name: str) -> str:
     """The robot file without its [[name]] / [name] tables (each runs to the next header)."""
-    return re.sub(rf"^\[\[?{name}\]\]?\n(?:(?!\[).*\n)*", "", DEFAULT_ROBOT_PATH.read_text(), flags=re.M)
+    return re.sub(rf"^\[\[?{name}\]\]?\n(?:(?!\[).*\n)*", "", DEFAULT_ROBOT_PATH.read_text(), flags=re.MULTILINE)
 
 
 ROBOT_CASES = {
@@ -415,10 +415,9 @@ def test_reads_are_bounded_and_regular_files_only(tmp_path):
 
 def test_a_failed_or_killed_run_folder_leaves_nothing_under_its_name(tmp_path):
     final = tmp_path / "run"
-    with pytest.raises(RuntimeError):
-        with staged_folder(final) as stage:
-            (stage / "cycle.mcap").write_bytes(b"x")
-            raise RuntimeError("killed")
+    with pytest.raises(RuntimeError), staged_folder(final) as stage:
+        (stage / "cycle.mcap").write_bytes(b"x")
+        raise RuntimeError("killed")
     assert list(tmp_path.iterdir()) == []
     with staged_folder(final, last=("summary.json",)) as stage:
         (stage / "summary.json").write_text("{}")
@@ -478,7 +477,7 @@ def test_mujoco_warnings_stay_off_stderr_and_disk(sandbox, capfd):
         mujoco.MjModel.from_xml_string('<mujoco><worldbody><body pos="0 0 nan"><geom size="1"/></body></worldbody></mujoco>')
         return 0
 
-    code, out, err = call(lambda argv: run(ok, argv, "cmd"), [], capfd)
+    code, _, err = call(lambda argv: run(ok, argv, "cmd"), [], capfd)
     assert code == 0 and err == "cmd: note: MuJoCo warned 1 time(s), first: XML contains a 'NaN'. Please check it carefully.\n"
     assert _snapshot(sandbox) == before
 
@@ -492,6 +491,25 @@ def test_a_cell_above_the_base_simulates(robot, tmp_path, capfd):
     q, _, distance = nearest_reachable(robot, points, seeds=8, rng=0)
     assert distance.max() < 1e-6
     path = save_solution(tmp_path / "above.json", solution_document(robot, q, points, objective=None, formulation=None))
-    code, out, err = call(simulate.main, ["--solution", path, "--out", tmp_path / "run"], capfd)
+    code, _, err = call(simulate.main, ["--solution", path, "--out", tmp_path / "run"], capfd)
     assert code == 0, err
     assert (tmp_path / "run" / "summary.json").is_file() and (tmp_path / "run" / "cycle.mcap").is_file()
+
+
+def test_a_hostile_file_among_the_compared_solutions_is_refused(sandbox, capfd, run_folder):
+    """energy-report loads the side-by-side solutions while it builds the page: a bad one fails the
+    report and leaves no half-written output (the page is staged), and with --solution no run folder."""
+    folder = sandbox / "solutions"
+    folder.mkdir()
+    (folder / "paper-time.json").write_text(SOLUTION.read_text().replace("{", '{"format": "x",', 1))
+    before = _snapshot(sandbox)
+    for argv in (["--run", run_folder, "--out", sandbox / "out"], ["--solution", SOLUTION, "--out", sandbox / "out"]):
+        err = assert_refused(report.main, argv + ["--solutions-dir", folder, "--candidates", "0"], capfd, sandbox, before)
+        assert "duplicate key 'format'" in err
+
+
+def test_a_file_name_with_a_line_break_still_gives_one_line(sandbox, capfd):
+    path = sandbox / "two\nlines.json"
+    before = _snapshot(sandbox)
+    err = assert_refused(evaluate.main, ["--solution", path], capfd, sandbox, before)
+    assert "two | lines.json: solution file not found" in err

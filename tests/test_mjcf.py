@@ -11,7 +11,13 @@ import pytest
 from gaik_sim.cli.generate_model import main as generate_main
 from gaik_sim.errors import ModelError
 from gaik_sim.kinematics import link_frames, tool_points
-from gaik_sim.mjcf import ROBOT_XML_PATH, SCENE_XML_PATH, base_foot_z, check_committed, compile_robot
+from gaik_sim.mjcf import (
+    ROBOT_XML_PATH,
+    SCENE_XML_PATH,
+    base_foot_z,
+    check_committed,
+    compile_robot,
+)
 from gaik_sim.robot import DEFAULT_ROBOT_PATH, load_robot
 
 
@@ -171,3 +177,15 @@ def test_scene_steps_without_warnings():
 def test_compile_error_is_a_model_error(robot):
     with pytest.raises(ModelError, match="does not compile"):
         compile_robot(robot, "<mujoco><worldbody><body></mujoco>")
+
+
+def test_a_file_name_cannot_close_the_header_comment(robot, points):
+    """The scene's header names the points' file (a solution file's name with simulate-cycle): '-->' in it
+    must not end the comment and let the rest become markup."""
+    from gaik_sim.mjcf import robot_mjcf, scene_mjcf
+
+    name = 'x--><include file="/etc/passwd"/><!--.json'
+    xml = scene_mjcf(robot, points, name)
+    assert xml.count("-->") == 1 and 'include file="/etc/passwd"' not in xml.split("-->", 1)[1]
+    scene = mujoco.MjModel.from_xml_string(xml, assets={ROBOT_XML_PATH.name: robot_mjcf(robot).encode()})
+    assert scene.nsite == len(points) + 1  # the operating points and the tool

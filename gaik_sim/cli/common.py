@@ -8,7 +8,7 @@ from collections.abc import Callable, Sequence
 
 from ..errors import GaikError
 
-__all__ = ["ArgumentParser", "run", "positive_float", "positive_int", "EXIT_INPUT", "EXIT_INTERRUPTED"]
+__all__ = ["ArgumentParser", "run", "one_line", "positive_float", "positive_int", "EXIT_INPUT", "EXIT_INTERRUPTED"]
 
 EXIT_INPUT = 2
 EXIT_INTERRUPTED = 130
@@ -18,7 +18,12 @@ class ArgumentParser(argparse.ArgumentParser):
     """argparse, but a usage error is one line on stderr and exit code 2."""
 
     def error(self, message: str):  # noqa: D401 - argparse API
-        self.exit(EXIT_INPUT, f"{self.prog}: error: {message} (see --help)\n")
+        self.exit(EXIT_INPUT, f"{self.prog}: error: {one_line(message)} (see --help)\n")
+
+
+def one_line(text: str) -> str:
+    """`text` on one line: line breaks (a MuJoCo compiler message, a file name holding one) become ' | '."""
+    return " | ".join(part.strip() for part in text.splitlines() if part.strip())
 
 
 def positive_float(text: str) -> float:
@@ -59,7 +64,7 @@ def run(main: Callable[[Sequence[str] | None], int | None], argv: Sequence[str] 
             warned.clear()
         return code
     except GaikError as exc:
-        print(f"{prog or 'gaik-sim'}: error: {exc}", file=sys.stderr)
+        print(f"{prog or 'gaik-sim'}: error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_INPUT
     except KeyboardInterrupt:
         print(f"{prog or 'gaik-sim'}: interrupted", file=sys.stderr)

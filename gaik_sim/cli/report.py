@@ -89,6 +89,23 @@ def _check_ranges(population, robot, name: str):
     return population
 
 
+class _Failed(Exception):
+    """simulate-cycle failed (its one error line already printed) with this exit code."""
+
+
+def _simulated(args, folder: Path) -> Path:
+    """simulate-cycle of --solution into `folder` (empty); raises _Failed with its exit code."""
+    from .simulate import main as simulate_cycle
+
+    argv = ["--solution", args.solution, "--out", str(folder), "--timestep", repr(args.timestep or 0.001)]
+    argv += (["--no-balancing"] if args.no_balancing else []) + (["--robot", args.robot] if args.robot else [])
+    with contextlib.redirect_stdout(io.StringIO()):  # its table; errors still go to stderr
+        code = simulate_cycle(argv)
+    if code:
+        raise _Failed(code)
+    return folder
+
+
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
     started = time.perf_counter()
@@ -106,29 +123,24 @@ def _main(argv: Sequence[str] | None) -> int:
 
         n = load_solution(args.solution, robot).n_points if args.solution else None
         explicit = _check_ranges(load_population(args.population, n), robot, args.population)
-    out = Path(args.out) if args.out else None
-    if args.solution:  # simulate-cycle first: the output folder becomes a complete run folder
+    if args.solution:
         from .simulate import fresh_run_dir
-        from .simulate import main as simulate_cycle
 
-        out = out or fresh_run_dir(Path(args.solution))
-        argv = ["--solution", args.solution, "--out", str(out), "--timestep", repr(args.timestep or 0.001)]
-        argv += (["--no-balancing"] if args.no_balancing else []) + (["--robot", args.robot] if args.robot else [])
-        with contextlib.redirect_stdout(io.StringIO()):  # its table; errors still go to stderr
-            code = simulate_cycle(argv)
-        if code:
-            return code
-    run_dir = Path(args.run) if args.run else out
-    run_input = load_run(run_dir, robot)
-    motion = run_input.summary.get("settings", {}).get("motion", "ruckig")
-    if motion != "ruckig":
-        raise InputError(f"{run_dir}: a --motion {motion} run; the energy report describes ruckig motions")
-    out = out or run_dir
-    if explicit is not None and explicit.shape[1] != run_input.joints_rad.shape[0]:
-        raise InputError(f"{args.population}: population cycles have {explicit.shape[1]} points, the run has "
-                         f"{run_input.joints_rad.shape[0]}")
-    population, source = _population(args, run_input, explicit, robot)
-    with staged_folder(out, last=("report.html",)) as stage:  # the page lands last, never figures without it
+        out = Path(args.out) if args.out else fresh_run_dir(Path(args.solution))
+    else:
+        out = Path(args.out) if args.out else Path(args.run)
+    # One staged folder for the whole output (fileio.staged_folder): with --solution the run folder
+    # and its report appear together or not at all, and the page lands last.
+    with staged_folder(out, last=("summary.json", "report.html")) as stage:
+        run_dir = _simulated(args, stage) if args.solution else Path(args.run)
+        run_input = load_run(run_dir, robot)
+        motion = run_input.summary.get("settings", {}).get("motion", "ruckig")
+        if motion != "ruckig":
+            raise InputError(f"{run_dir}: a --motion {motion} run; the energy report describes ruckig motions")
+        if explicit is not None and explicit.shape[1] != run_input.joints_rad.shape[0]:
+            raise InputError(f"{args.population}: population cycles have {explicit.shape[1]} points, the run has "
+                             f"{run_input.joints_rad.shape[0]}")
+        population, source = _population(args, run_input, explicit, robot)
         doc = build_report(robot, run_input.result, run_input.joints_rad, stage, label=run_input.label,
                            solutions_dir=args.solutions_dir, candidates=args.candidates, seed=args.seed,
                            population_rad=population, population_source=source)
@@ -139,8 +151,15 @@ def _main(argv: Sequence[str] | None) -> int:
     return 0
 
 
+def _main_or_failed(argv: Sequence[str] | None) -> int:
+    try:
+        return _main(argv)
+    except _Failed as exc:
+        return exc.args[0]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    return run(_main, argv, PROG)
+    return run(_main_or_failed, argv, PROG)
 
 
 if __name__ == "__main__":
