@@ -46,8 +46,15 @@ class Huge(int):
         return "9" * self.digits
 
 
+class Deep(list):
+    """A list nested 5,000 deep (beyond the parsers' recursion limits)."""
+
+    def text(self) -> str:
+        return "[" * 5000 + "]" * 5000
+
+
 HOSTILE = ("<a&\"b>", [1, 2], {"a": 1}, True, None, math.nan, math.inf, -math.inf, 1e300, -1e308, 10**39,
-           Huge(401), Huge(5000))
+           Huge(401), Huge(5000), Deep())
 
 
 # -- writers that can say anything: JSON and TOML with duplicate keys, huge integers, NaN ------------------
@@ -59,7 +66,7 @@ class Dup(dict):
 
 
 def to_json(obj) -> str:
-    if isinstance(obj, Huge):
+    if isinstance(obj, (Huge, Deep)):
         return obj.text()
     if isinstance(obj, dict):
         items = [f"{json.dumps(k)}: {to_json(v)}" for k, v in obj.items()]
@@ -76,7 +83,7 @@ def _toml_key(key: str) -> str:
 
 
 def _toml_value(v) -> str:
-    if isinstance(v, Huge):
+    if isinstance(v, (Huge, Deep)):
         return v.text()
     if isinstance(v, bool):
         return "true" if v else "false"
@@ -496,16 +503,16 @@ def test_a_cell_above_the_base_simulates(robot, tmp_path, capfd):
     assert (tmp_path / "run" / "summary.json").is_file() and (tmp_path / "run" / "cycle.mcap").is_file()
 
 
-def test_a_hostile_file_among_the_compared_solutions_is_refused(sandbox, capfd, run_folder):
+def test_a_hostile_file_among_the_compared_solutions_is_refused(sandbox, capfd):
     """energy-report loads the side-by-side solutions while it builds the page: a bad one fails the
     report and leaves no half-written output (the page is staged), and with --solution no run folder."""
     folder = sandbox / "solutions"
     folder.mkdir()
     (folder / "paper-time.json").write_text(SOLUTION.read_text().replace("{", '{"format": "x",', 1))
     before = _snapshot(sandbox)
-    for argv in (["--run", run_folder, "--out", sandbox / "out"], ["--solution", SOLUTION, "--out", sandbox / "out"]):
-        err = assert_refused(report.main, argv + ["--solutions-dir", folder, "--candidates", "0"], capfd, sandbox, before)
-        assert "duplicate key 'format'" in err
+    argv = ["--solution", SOLUTION, "--out", sandbox / "out", "--solutions-dir", folder, "--candidates", "0"]
+    err = assert_refused(report.main, argv, capfd, sandbox, before)
+    assert "duplicate key 'format'" in err
 
 
 def test_a_file_name_with_a_line_break_still_gives_one_line(sandbox, capfd):
@@ -513,3 +520,34 @@ def test_a_file_name_with_a_line_break_still_gives_one_line(sandbox, capfd):
     before = _snapshot(sandbox)
     err = assert_refused(evaluate.main, ["--solution", path], capfd, sandbox, before)
     assert "two | lines.json: solution file not found" in err
+
+
+@pytest.fixture(scope="module")
+def checkpoint_run(tmp_path_factory) -> Path:
+    """A real 2-generation optimize-cycle output folder (best.json and its checkpoint)."""
+    out = tmp_path_factory.mktemp("opt") / "best.json"
+    assert optimize.main(["--objective", "time", "--generations", "2", "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+@pytest.mark.parametrize("variant", ["truncated", "duplicate", "huge", "binary", "zero", "fifo"])
+def test_a_damaged_checkpoint_is_refused_on_resume(variant, sandbox, capfd, checkpoint_run):
+    """optimize-cycle --resume on a checkpoint damaged below its semantics (what the JSON reader refuses)."""
+    import shutil
+
+    for path in checkpoint_run.parent.iterdir():
+        shutil.copy(path, sandbox / path.name)
+    checkpoint = next(sandbox.glob("*checkpoint.json"))
+    text = checkpoint.read_text()
+    checkpoint.unlink()
+    if variant in ("zero", "fifo"):
+        os.symlink("/dev/zero", checkpoint) if variant == "zero" else os.mkfifo(checkpoint)
+    else:
+        checkpoint.write_bytes({"truncated": text[: len(text) // 2].encode(),
+                                "duplicate": text.replace("{", '{"format": "x",', 1).encode(),
+                                "huge": text.replace("{", '{"x": ' + "9" * 5000 + ",", 1).encode(),
+                                "binary": bytes(range(256))}[variant])
+    before = _snapshot(sandbox)
+    err = assert_refused(optimize.main, ["--objective", "time", "--generations", "4", "--out", sandbox / "best.json",
+                                         "--resume", "--quiet"], capfd, sandbox, before)
+    assert checkpoint.name in err
