@@ -551,3 +551,17 @@ def test_a_damaged_checkpoint_is_refused_on_resume(variant, sandbox, capfd, chec
     err = assert_refused(optimize.main, ["--objective", "time", "--generations", "4", "--out", sandbox / "best.json",
                                          "--resume", "--quiet"], capfd, sandbox, before)
     assert checkpoint.name in err
+
+
+@pytest.mark.parametrize("main, argv", [
+    (simulate.main, ["--timestep", "1e-300"]),  # ValueError: maximum allowed size exceeded
+    (simulate.main, ["--sample-rate", "1e-300"]),  # IndexError in the sampling
+    (simulate.main, ["--mcap-rate", "1e-300"]),  # TypeError in the decimation
+    (simulate.main, ["--report", "--report-candidates", "1000000000"]),
+    (report.main, ["--candidates", "1000000000000"]),  # 5 PiB of random wrists
+    (report.main, ["--timestep", "1e-300"]),
+    (report.main, ["--seed", str(2**64)]),
+], ids=lambda v: " ".join(v) if isinstance(v, list) else v.__module__.rsplit(".", 1)[-1])
+def test_option_values_that_used_to_fail_at_run_time(main, argv, sandbox, capfd):
+    before = _snapshot(sandbox)
+    assert_refused(main, ["--solution", SOLUTION, "--out", sandbox / "out"] + argv, capfd, sandbox, before)

@@ -8,10 +8,14 @@ from collections.abc import Callable, Sequence
 
 from ..errors import GaikError
 
-__all__ = ["ArgumentParser", "run", "one_line", "positive_float", "positive_int", "EXIT_INPUT", "EXIT_INTERRUPTED"]
+__all__ = ["ArgumentParser", "run", "one_line", "positive_float", "positive_int", "float_at_least", "int_between",
+           "EXIT_INPUT", "EXIT_INTERRUPTED", "MIN_TIMESTEP_S", "MIN_RATE_HZ", "MAX_CANDIDATES"]
 
 EXIT_INPUT = 2
 EXIT_INTERRUPTED = 130
+MIN_TIMESTEP_S = 1e-5  # --timestep: 100 kHz physics; the simulation itself refuses steps above 2 ms
+MIN_RATE_HZ = 1.0  # --sample-rate, --mcap-rate
+MAX_CANDIDATES = 100_000  # the energy report's ranking study: about 10 ms each
 
 
 class ArgumentParser(argparse.ArgumentParser):
@@ -49,6 +53,34 @@ def positive_int(text: str) -> int:
 def _mujoco_warnings():
     """gaik_sim.mjcf's collected MuJoCo warnings, or an empty list if MuJoCo was never imported."""
     return getattr(sys.modules.get("gaik_sim.mjcf"), "MUJOCO_WARNINGS", [])
+
+
+def float_at_least(low: float, unit: str = ""):
+    """An argparse type: a finite number >= low (a positive number far below any sensible value, 1e-300 s
+    or Hz, would otherwise reach the simulation and overflow an array size there)."""
+
+    def number(text: str) -> float:
+        value = positive_float(text)
+        if value < low:
+            raise argparse.ArgumentTypeError(f"expected at least {low:g}{unit}, found {text!r}")
+        return value
+
+    return number
+
+
+def int_between(low: int, high: int):
+    """An argparse type: an integer from low to high."""
+
+    def integer(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, found {text!r}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"expected an integer from {low} to {high:,}, found {text!r}")
+        return value
+
+    return integer
 
 
 def run(main: Callable[[Sequence[str] | None], int | None], argv: Sequence[str] | None = None, prog: str = "") -> int:

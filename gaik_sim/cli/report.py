@@ -20,22 +20,10 @@ import numpy as np
 from ..errors import InputError
 from ..fileio import staged_folder
 from ..robot import MODELS_DIR, load_robot
-from .common import ArgumentParser, positive_float, run
+from .common import MAX_CANDIDATES, MIN_TIMESTEP_S, ArgumentParser, float_at_least, int_between, run
 
 PROG = "energy-report"
 DEFAULT_CANDIDATES = 300
-
-
-def _count(text: str) -> int:
-    import argparse
-
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, found {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected 0 or more, found {text!r}")
-    return value
 
 
 def build_parser() -> ArgumentParser:
@@ -46,15 +34,15 @@ def build_parser() -> ArgumentParser:
     src.add_argument("--solution", help="solution file to simulate and report on (gaik-sim/solution@1)")
     p.add_argument("--out", default=None,
                    help="output folder (default: the run folder; with --solution a fresh runs/sim-<name>-NNN)")
-    p.add_argument("--candidates", type=_count, default=DEFAULT_CANDIDATES,
+    p.add_argument("--candidates", type=int_between(0, MAX_CANDIDATES), default=DEFAULT_CANDIDATES,
                    help=f"candidate cycles simulated for the ranking study (default {DEFAULT_CANDIDATES}; 0 = none)")
-    p.add_argument("--seed", type=_count, default=0, help="seed of the random candidate cycles (default 0)")
+    p.add_argument("--seed", type=int_between(0, 2**63 - 1), default=0, help="seed of the random candidate cycles (default 0)")
     p.add_argument("--solutions-dir", default=str(MODELS_DIR / "solutions"),
                    help="folder of the paper's and our solution files compared side by side (default models/solutions)")
     p.add_argument("--population", default=None, metavar="CHECKPOINT",
                    help="optimize-cycle checkpoint whose final GA population joins the candidates (default: the "
                         "checkpoint beside the solution file, if it holds a population)")
-    p.add_argument("--timestep", type=positive_float, default=None, help="physics timestep with --solution [s] (default 0.001)")
+    p.add_argument("--timestep", type=float_at_least(MIN_TIMESTEP_S, " s"), default=None, help="physics timestep with --solution [s] (default 0.001)")
     p.add_argument("--no-balancing", action="store_true", help="with --solution: remove the axis-2 balancing spring")
     p.add_argument("--robot", default=None, help="robot data file (default: models/irb6400fhd.toml)")
     return p

@@ -14,7 +14,7 @@ from ..mjcf import check_committed, robot_mjcf, scene_mjcf
 from ..robot import MODELS_DIR, load_robot
 from ..simulate import MOTIONS, SimulationResult, simulate_cycle
 from ..solution import load_solution
-from .common import ArgumentParser, positive_float, positive_int, run
+from .common import MAX_CANDIDATES, MIN_RATE_HZ, MIN_TIMESTEP_S, ArgumentParser, float_at_least, int_between, run
 
 PROG = "simulate-cycle"
 RUNS_DIR = Path("runs")
@@ -26,8 +26,8 @@ def build_parser() -> ArgumentParser:
                                               "forward dynamics) and compare with the paper's analytic criteria.")
     p.add_argument("--solution", required=True, help="solution file (gaik-sim/solution@1)")
     p.add_argument("--out", default=None, help="run folder (default: a fresh runs/sim-<solution>-NNN)")
-    p.add_argument("--timestep", type=positive_float, default=0.001, help="physics timestep [s] (default 0.001)")
-    p.add_argument("--sample-rate", type=positive_float, default=100.0, help="trace sample rate [Hz] (default 100)")
+    p.add_argument("--timestep", type=float_at_least(MIN_TIMESTEP_S, " s"), default=0.001, help="physics timestep [s] (default 0.001)")
+    p.add_argument("--sample-rate", type=float_at_least(MIN_RATE_HZ, " Hz"), default=100.0, help="trace sample rate [Hz] (default 100)")
     p.add_argument("--no-balancing", action="store_true", help="remove the axis-2 balancing spring")
     p.add_argument("--motion", choices=MOTIONS, default="ruckig",
                    help="reference motion: ruckig (jerk-limited, default) or topp (torque-limited time-optimal "
@@ -35,10 +35,10 @@ def build_parser() -> ArgumentParser:
     p.add_argument("--robot", default=None, help="robot data file (default: models/irb6400fhd.toml; the "
                                                  "committed-model staleness check applies to the default only)")
     p.add_argument("--no-mcap", action="store_true", help="do not write the Foxglove recording cycle.mcap")
-    p.add_argument("--mcap-rate", type=positive_float, default=100.0, metavar="HZ",
+    p.add_argument("--mcap-rate", type=float_at_least(MIN_RATE_HZ, " Hz"), default=100.0, metavar="HZ",
                    help="cycle.mcap sample rate [Hz], must divide --sample-rate (default 100)")
     p.add_argument("--report", action="store_true", help="also write the energy report (report.html, energy-report) into the run folder")
-    p.add_argument("--report-candidates", type=positive_int, default=300, metavar="N",
+    p.add_argument("--report-candidates", type=int_between(1, MAX_CANDIDATES), default=300, metavar="N",
                    help="candidate cycles of the report's ranking study (default 300)")
     return p
 
