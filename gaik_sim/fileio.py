@@ -13,6 +13,7 @@ import stat
 import tempfile
 import tomllib
 from collections.abc import Iterator, Sequence
+from glob import escape as glob_escape
 from pathlib import Path
 from typing import Any
 
@@ -191,6 +192,21 @@ def read_toml(path: str | os.PathLike, what: str = "file") -> dict:
     return data
 
 
+def _remove_dead_stages(final: Path) -> None:
+    """Remove the staging folders of `final` left by processes that no longer run (killed ones)."""
+    prefix = f".{final.name}.partial-"
+    for stage in final.parent.glob(f"{glob_escape(prefix)}*"):
+        pid = stage.name[len(prefix):].split("-", 1)[0]
+        if not pid.isdigit() or not stage.is_dir():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            shutil.rmtree(stage, ignore_errors=True)
+        except OSError:  # alive, another user's
+            pass
+
+
 @contextlib.contextmanager
 def staged_folder(final: str | os.PathLike, last: Sequence[str] = ()) -> Iterator[Path]:
     """A hidden folder beside `final` to write a run folder's files into; on success it becomes `final`.
@@ -198,13 +214,15 @@ def staged_folder(final: str | os.PathLike, last: Sequence[str] = ()) -> Iterato
     If `final` does not exist the staged folder is renamed onto it (the folder appears whole); if it
     exists its files are replaced one by one (each rename atomic, the names in `last` last, other files
     of `final` kept). On an exception the staged folder is removed. A process killed midway leaves only
-    `.<name>.partial-*` beside `final`, never a partial file under `final`."""
+    `.<name>.partial-<pid>-*` beside `final`, never a partial file under `final`; the next staging of the
+    same folder removes it once that process is gone."""
     final = Path(final)
     if final.exists() and not final.is_dir():
         raise InputError(f"{final}: exists and is not a folder")
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
-        stage = Path(tempfile.mkdtemp(prefix=f".{final.name}.partial-", dir=final.parent))
+        _remove_dead_stages(final)
+        stage = Path(tempfile.mkdtemp(prefix=f".{final.name}.partial-{os.getpid()}-", dir=final.parent))
     except OSError as exc:
         raise InputError(f"{final}: cannot write ({exc.strerror or exc})") from None
     try:

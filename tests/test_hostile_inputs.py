@@ -464,7 +464,10 @@ def test_a_killed_simulate_cycle_leaves_no_run_folder(tmp_path):
         if proc.poll() is None:
             proc.kill()
     assert not out.exists()
-    assert [p.name.startswith(".run.partial-") for p in tmp_path.iterdir()] == [True]
+    assert [p.name.startswith(f".run.partial-{proc.pid}-") for p in tmp_path.iterdir()] == [True]
+    # The next run into the same folder removes what the killed one left.
+    assert simulate.main(["--solution", str(SOLUTION), "--out", str(out), "--no-mcap"]) == 0
+    assert [p.name for p in tmp_path.iterdir()] == ["run"]
 
 
 def test_mujoco_warnings_stay_off_stderr_and_disk(sandbox, capfd):
