@@ -67,7 +67,9 @@ class InverseDynamics:
         if tau.shape[0]:
             # Transposed views: columns are states, as rneaInParallel takes them (no copy).
             pinocchio.rneaInParallel(self.threads, self.pool, flat[0].T, flat[1].T, flat[2].T, tau.T)
-        tau += self.damping * flat[1] + self.stiffness * (flat[0] - self.springref)
+        tau += self.damping * flat[1]
+        for i in np.flatnonzero(self.stiffness):  # the balancing spring: one joint
+            tau[:, i] += self.stiffness[i] * (flat[0][:, i] - self.springref[i])
         return tau.reshape(q.shape)
 
     def _check(self, model: mujoco.MjModel) -> None:

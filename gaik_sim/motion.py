@@ -124,17 +124,26 @@ class CycleMotion(_SegmentTimeline):
 @numba.njit(cache=True, nogil=True)
 def _sample_kernel(start, end, total, dur, kt, kp, kv, ka, jk, cand, t, q, qd, qdd, jerk):
     n = dur.shape[1]
+    phase = np.zeros(6, dtype=np.intp)
+    seg, c_prev, x_prev = 0, -1, np.inf
     for s in range(t.shape[0]):
         c = cand[s]
         x = min(max(t[s], 0.0), total[c])
-        seg = 0
+        # Sorted times of one motion (a grid) resume the searches where the last sample left them.
+        seg0 = seg
+        if c != c_prev or not x >= x_prev:
+            seg = 0
         while seg < n - 1 and end[c, seg] <= x:  # = clip(searchsorted(end, x, "right"), 0, n - 1)
             seg += 1
+        if seg != seg0 or c != c_prev or not x >= x_prev:
+            phase[:] = 0
+        c_prev, x_prev = c, x
         local = min(x - start[c, seg], dur[c, seg])
         for i in range(6):
-            k = 0
+            k = phase[i]
             while k < N_PHASES - 1 and kt[c, seg, i, k + 1] <= local:
                 k += 1
+            phase[i] = k
             dt, j, a, v = local - kt[c, seg, i, k], jk[c, seg, i, k], ka[c, seg, i, k], kv[c, seg, i, k]
             q[s, i] = kp[c, seg, i, k] + dt * (v + dt * (a / 2 + dt * j / 6))
             qd[s, i] = v + dt * (a + dt * j / 2)

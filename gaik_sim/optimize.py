@@ -348,5 +348,6 @@ def optimize(robot: Robot, points_m: np.ndarray, run: RunSettings, out: str | Pa
     })
     if progress is not None:
         progress.write(_progress_line(problem, search, elapsed()) + "\n")
-    message = f"{stop}: best {f:.6g} after {search.generation} generations; {out}: {why}"
+    rate = f" ({gens / wall:.4g} generations/s)" if wall > 0 else ""
+    message = f"{stop}: best {f:.6g} after {search.generation} generations{rate}; {out}: {why}"
     return RunResult(document=doc, written=written, stop=stop, wall_time_s=wall, message=message)

@@ -572,25 +572,25 @@ class BatchSimulator:
         offsets = np.zeros(q.shape[0] + 1, dtype=np.intp)
         offsets[planned + 1] = np.diff(offs)
         offsets = np.cumsum(offsets)
-        finite = np.isfinite(tau).all(axis=1) & np.isfinite(qd).all(axis=1)
         ok = motions.ok.copy()
-        if planned.size:
-            ok[planned] = np.logical_and.reduceat(finite, offs[:-1])
+        if planned.size:  # a sum over a candidate's samples is finite iff every sample is (torques stay far from 1e308)
+            ok[planned] = np.isfinite(np.add.reduceat(tau + qd, offs[:-1], axis=0)).all(axis=1)
         return ReferenceSamples(ok=ok, motion_time_s=np.where(motions.ok, motions.duration_s, np.nan), offsets=offsets,
                                 t_s=t, dt_s=dt, q_rad=qs, qd_rad_s=qd, qdd_rad_s2=qdd, torque_Nm=tau)
 
     def _reduce(self, ref: ReferenceSamples) -> dict[str, np.ndarray]:
+        # Reductions over samples first (axis 0 of (S, 6)), then over the 6 joints of (P, 6).
         power = ref.torque_Nm * ref.qd_rad_s * ref.dt_s[:, None]
-        ok = ref.ok
+        peak = ref.per_candidate(np.abs(ref.torque_Nm), np.maximum)  # max |tau| / limit = (max |tau|) / limit
         out = {
-            "energy_drawn_Ws": ref.per_candidate(np.maximum(power, 0.0).sum(axis=1)),
-            "energy_net_Ws": ref.per_candidate(power.sum(axis=1)),
+            "energy_drawn_Ws": ref.per_candidate(np.maximum(power, 0.0)).sum(axis=1),
+            "energy_net_Ws": ref.per_candidate(power).sum(axis=1),
             "motion_time_s": ref.motion_time_s.copy(),
-            "peak_torque_ratio": ref.per_candidate((np.abs(ref.torque_Nm) / self.plant.limit_Nm).max(axis=1), np.maximum),
+            "peak_torque_ratio": (peak / self.plant.limit_Nm).max(axis=1),
         }
         for v in out.values():
-            v[~ok] = np.nan
-        out["ok"] = ok.copy()
+            v[~ref.ok] = np.nan
+        out["ok"] = ref.ok.copy()
         return out
 
     @staticmethod

@@ -1,15 +1,24 @@
-"""Benchmark the simulation: real-time factor of one cycle, the `simulate-cycle` command, the batch evaluator.
+"""Benchmark the simulation: the batch inverse path against a per-sample mj_inverse loop, the
+simulated-energy GA, real-time factor of one cycle, the `simulate-cycle` command, the batch modes.
 
-    python scripts/20_bench_simulation.py [--candidates 128] [--repeats 3]
+    python scripts/20_bench_simulation.py [--candidates 240] [--repeats 3] [--ga-generations 5] [--skip-cycles]
 
-Prints, for the four paper cycles (Tables 3, 5, 7, 9, clipped into range):
-- simulated seconds per wall second at 1 ms: the MuJoCo forward run alone (`mujoco.rollout`) and the
-  whole `simulate_cycle` (ruckig, inverse dynamics, forward run, bookkeeping, trace);
-- wall time of the `simulate-cycle` command, start to finish, in a fresh process (MCAP included);
-- candidate cycles per second of `BatchSimulator` ("inverse" and "forward" modes) on perturbed paper
-  cycles, and how far each agrees with the 1 ms forward simulation's energy drawn.
+Prints:
+- candidate cycles per second of `BatchSimulator(mode="inverse")` (Pinocchio, both cores) on
+  `--candidates` perturbed paper-energy cycles (10 points, N(0, 0.05 rad), 10 ms grid), beside a bare
+  Python loop calling `mj_inverse` once per sample of the same references (`_Plant.inverse_dynamics`,
+  references sampled beforehand, not timed), and the ratio; then the batch path's parts by CPU time:
+  ruckig planning, sampling, dynamics on 1 and 2 threads, energy reductions;
+- the simulated-energy GA's generations per second (`optimize-cycle --objective energy --energy-model
+  simulated`, 240 cycles per generation, the survivors memoised);
+- for the four paper cycles (Tables 3, 5, 7, 9, clipped into range) simulated seconds per wall second
+  at 1 ms: the MuJoCo forward run alone (`mujoco.rollout`) and the whole `simulate_cycle` (ruckig,
+  inverse dynamics, forward run, bookkeeping, trace); the wall time of the `simulate-cycle` command in
+  a fresh process (MCAP included) [skipped with --skip-cycles];
+- candidate cycles per second of each batch mode ("inverse", "forward" at 2 ms and 1 ms) on perturbed
+  paper cycles, and how far each agrees with the 1 ms forward simulation's energy drawn.
 Best of `--repeats` runs; other processes on the machine slow every wall-clock figure down (the load
-average is printed), the CPU-time column is what the simulation itself costs.
+average is printed), the CPU-time figures are what the simulation itself costs.
 """
 
 from __future__ import annotations
@@ -20,13 +29,13 @@ import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
-from gaik_sim.motion import plan_cycle
+from gaik_sim.motion import plan_cycle, plan_cycles
+from gaik_sim.optimize import RunSettings, build_search
 from gaik_sim.robot import MODELS_DIR, load_robot
-from gaik_sim.simulate import BatchSimulator, _Plant, simulate_cycle
+from gaik_sim.simulate import FEEDFORWARD_INTERVAL_S, BatchSimulator, _Plant, simulate_cycle
 from gaik_sim.solution import load_solution
 
 PAPER = ("time", "angle", "energy", "combined")
@@ -48,6 +57,70 @@ def best_of(fn, repeats: int, cpu: bool = False) -> float:
         fn()
         best = min(best, clock() - t0)
     return best
+
+
+def best_of_both(fn, repeats: int) -> tuple[float, float]:
+    """Smallest wall time and smallest CPU time of this process (all its threads) [s] of `repeats` calls."""
+    wall = cpu = np.inf
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        wall, cpu = min(wall, time.perf_counter() - t0), min(cpu, time.process_time() - c0)
+    return wall, cpu
+
+
+def perturbed(robot, cycles: np.ndarray, n: int, seed: int = 1, sigma_rad: float = 0.05) -> np.ndarray:
+    """(n, N, 6) [rad]: cycles drawn from `cycles` (K, N, 6) plus N(0, sigma) noise, inside the joint ranges."""
+    rng = np.random.default_rng(seed)
+    return np.clip(cycles[rng.integers(0, len(cycles), n)] + rng.normal(0, sigma_rad, (n,) + cycles.shape[1:]),
+                   robot.lower_rad, robot.upper_rad)
+
+
+def inverse_speed(robot, candidates: np.ndarray, repeats: int, loop_candidates: int = 48) -> dict:
+    """Candidates per second of the batch inverse path and of a per-sample mj_inverse loop on the same
+    references (its first `loop_candidates`), wall and CPU, their ratio, and the batch path's parts in
+    CPU milliseconds per candidate."""
+    P = len(candidates)
+    batch = BatchSimulator(robot, threads=2)
+    batch.evaluate(candidates[:2])  # compiled sampler loaded, pools started
+    wall, cpu = best_of_both(lambda: batch.evaluate(candidates), repeats)
+    motions = plan_cycles(robot, candidates)
+    cand, t, _ = motions.grid(FEEDFORWARD_INTERVAL_S, np.arange(P))
+    q, qd, qdd, _ = motions.sample(cand, t)
+    n_loop = min(P, loop_candidates)
+    m = int(np.searchsorted(cand, n_loop))
+    plant = _Plant(robot, 0.002, True)
+    loop_wall, loop_cpu = best_of_both(lambda: plant.inverse_dynamics(q[:m], qd[:m], qdd[:m]), repeats)
+    ref = batch.reference_samples(candidates)
+    dyn = {th: best_of_both(lambda th=th: BatchSimulator(robot, threads=th).dynamics.torque(q, qd, qdd), repeats)
+           for th in (1, 2)}
+    ms = 1e3 / P
+    return {
+        "candidates": P, "samples": len(t),
+        "batch_per_s": P / wall, "batch_cpu_ms": cpu * ms,
+        "loop_per_s": n_loop / loop_wall, "loop_cpu_ms": 1e3 * loop_cpu / n_loop,
+        "ratio": (P / wall) / (n_loop / loop_wall), "ratio_cpu": (1e3 * loop_cpu / n_loop) / (cpu * ms),
+        "mj_inverse_us": 1e6 * loop_wall / m, "pinocchio_us": {th: 1e6 * dyn[th][0] / len(t) for th in dyn},
+        "parts_cpu_ms": {
+            "plan (ruckig)": best_of_both(lambda: plan_cycles(robot, candidates), repeats)[1] * ms,
+            "sample": best_of_both(lambda: motions.sample(cand, t), repeats)[1] * ms,
+            "dynamics, 1 thread": dyn[1][1] * ms,
+            "dynamics, 2 threads": dyn[2][1] * ms,
+            "reductions": best_of_both(lambda: batch._reduce(ref), repeats)[1] * ms,
+        },
+    }
+
+
+def ga_speed(robot, points: np.ndarray, generations: int) -> dict:
+    """Generations per second of the simulated-energy GA (paper formulation), after its first generation."""
+    _, search = build_search(robot, points, RunSettings(objective="energy", formulation="paper", energy_model="simulated",
+                                                         seed=0))
+    search.step()
+    t0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(generations):
+        search.step()
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return {"generations": generations, "per_s": generations / wall, "cpu_s_per_generation": cpu / generations}
 
 
 def realtime_factors(robot, q: np.ndarray, points: np.ndarray, repeats: int) -> list[dict]:
@@ -82,38 +155,55 @@ def command_wall_s(repeats: int) -> float:
 def batch_figures(robot, q: np.ndarray, points: np.ndarray, n_candidates: int, repeats: int, seed: int = 1) -> list[dict]:
     """Candidates per second of each batch mode, and the largest relative difference of its energy drawn
     from the 1 ms forward simulation over the four paper cycles."""
-    rng = np.random.default_rng(seed)
-    candidates = np.clip(q[rng.integers(0, len(q), n_candidates)] + rng.normal(0, 0.05, (n_candidates,) + q.shape[1:]),
-                         robot.lower_rad, robot.upper_rad)
+    candidates = perturbed(robot, q, n_candidates, seed)
     reference = np.array([simulate_cycle(robot, c, points).summary["totals"]["simulated"]["energy_drawn_Ws"] for c in q])
     out = []
     for mode, dt in (("inverse", 0.002), ("forward", 0.002), ("forward", 0.001)):
         batch = BatchSimulator(robot, mode=mode, timestep_s=dt, threads=2)
-        wall = best_of(lambda: batch.evaluate(candidates), repeats)
+        wall, cpu = best_of_both(lambda: batch.evaluate(candidates), repeats)
         energy = batch.evaluate(q)["energy_drawn_Ws"]
         out.append({"mode": mode, "timestep_s": dt, "candidates_per_s": n_candidates / wall,
-                    "max_rel_diff_vs_1ms": float(np.max(np.abs(energy / reference - 1)))})
+                    "cpu_ms": 1e3 * cpu / n_candidates, "max_rel_diff_vs_1ms": float(np.max(np.abs(energy / reference - 1)))})
     return out
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--candidates", type=int, default=128)
+    p.add_argument("--candidates", type=int, default=240)
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--ga-generations", type=int, default=5)
+    p.add_argument("--forward-candidates", type=int, default=32, help="candidates of the batch modes table")
+    p.add_argument("--skip-cycles", action="store_true", help="skip the per-cycle real-time factors and the command")
     args = p.parse_args(argv)
     robot = load_robot()
     q, points = paper_cycles(robot)
     print(f"cores: {os.cpu_count()}, load average: {os.getloadavg()[0]:.2f}")
-    print(f"{'cycle':<10} {'motion [s]':>10} {'rollout [x RT]':>15} {'simulate_cycle [x RT]':>22} {'[ms]':>7} "
-          f"{'by CPU time [x RT]':>19}")
-    for r in realtime_factors(robot, q, points, args.repeats):
-        print(f"{r['cycle']:<10} {r['motion_s']:>10.2f} {r['rollout_x']:>15.0f} {r['simulate_cycle_x']:>22.0f} "
-              f"{1000 * r['simulate_cycle_s']:>7.1f} {r['simulate_cycle_cpu_x']:>19.0f}")
-    print(f"simulate-cycle --solution models/solutions/paper-energy.json: {command_wall_s(args.repeats):.2f} s wall "
-          f"(new process, MCAP included)")
-    print(f"{'batch mode':<10} {'timestep [s]':>12} {'candidates/s':>13} {'energy vs 1 ms forward':>23}")
-    for r in batch_figures(robot, q, points, args.candidates, args.repeats):
-        print(f"{r['mode']:<10} {r['timestep_s']:>12.3f} {r['candidates_per_s']:>13.1f} {100 * r['max_rel_diff_vs_1ms']:>22.3f}%")
+    r = inverse_speed(robot, perturbed(robot, q[2:3], args.candidates), args.repeats)
+    print(f"inverse dynamics, {r['candidates']} perturbed paper-energy cycles ({r['samples']:,} samples at 10 ms):")
+    print(f"  batch path (Pinocchio, 2 threads): {r['batch_per_s']:8.1f} candidates/s wall, {r['batch_cpu_ms']:.3f} ms CPU each")
+    print(f"  per-sample mj_inverse loop:        {r['loop_per_s']:8.1f} candidates/s wall, {r['loop_cpu_ms']:.3f} ms CPU each "
+          f"({r['mj_inverse_us']:.2f} us per call)")
+    print(f"  ratio: {r['ratio']:.1f} x by wall time, {r['ratio_cpu']:.1f} x by CPU time; Pinocchio "
+          f"{r['pinocchio_us'][1]:.2f} us per sample on 1 thread, {r['pinocchio_us'][2]:.2f} on 2 (wall)")
+    print("  parts of the batch path [ms CPU per candidate]: "
+          + ", ".join(f"{k} {v:.3f}" for k, v in r["parts_cpu_ms"].items()))
+    load = os.getloadavg()[0]
+    g = ga_speed(robot, points, args.ga_generations)
+    print(f"simulated-energy GA (240 per generation): {g['per_s']:.2f} generations/s wall, "
+          f"{g['cpu_s_per_generation']:.3f} s CPU per generation; load average {load:.2f}")
+    if not args.skip_cycles:
+        print(f"{'cycle':<10} {'motion [s]':>10} {'rollout [x RT]':>15} {'simulate_cycle [x RT]':>22} {'[ms]':>7} "
+              f"{'by CPU time [x RT]':>19}")
+        for r in realtime_factors(robot, q, points, args.repeats):
+            print(f"{r['cycle']:<10} {r['motion_s']:>10.2f} {r['rollout_x']:>15.0f} {r['simulate_cycle_x']:>22.0f} "
+                  f"{1000 * r['simulate_cycle_s']:>7.1f} {r['simulate_cycle_cpu_x']:>19.0f}")
+        print(f"simulate-cycle --solution models/solutions/paper-energy.json: {command_wall_s(args.repeats):.2f} s wall "
+              f"(new process, MCAP included)")
+    print(f"{'batch mode':<10} {'timestep [s]':>12} {'candidates/s':>13} {'ms CPU each':>12} {'energy vs 1 ms forward':>23}")
+    for r in batch_figures(robot, q, points, args.forward_candidates, args.repeats):
+        print(f"{r['mode']:<10} {r['timestep_s']:>12.3f} {r['candidates_per_s']:>13.1f} {r['cpu_ms']:>12.2f} "
+              f"{100 * r['max_rel_diff_vs_1ms']:>22.3f}%")
+    print(f"load average at the end: {os.getloadavg()[0]:.2f}")
     return 0
 
 
