@@ -479,7 +479,7 @@ class ReferenceSamples:
     grid (the samples `simulate_cycle` integrates), candidate after candidate: candidate p's samples are
     offsets[p]:offsets[p + 1] (none where ok[p] is False).
 
-    ok (P,): planned, with finite dynamics; motion_time_s (P,) [s] (NaN where not planned);
+    ok (P,): within the joint ranges, planned, with finite dynamics; motion_time_s (P,) [s] (NaN where not ok);
     t_s (S,) cycle time [s]; dt_s (S,) weight [s] of each sample in the energy integrals (left Riemann,
     clipped to the motion's end); q_rad, qd_rad_s, qdd_rad_s2, torque_Nm (S, 6)."""
 
@@ -503,7 +503,8 @@ class ReferenceSamples:
 
 class BatchSimulator:
     """Many candidate cycles at once, for the GA and the report. A candidate whose motion or simulation
-    fails scores NaN with ok = False; `evaluate` never raises for a bad candidate.
+    fails, or that leaves the joint ranges, scores NaN with ok = False; `evaluate` never raises for a
+    bad candidate.
 
     mode "inverse" (default): energy and torque from inverse dynamics along each ruckig reference on
     the FEEDFORWARD_INTERVAL_S grid, no forward run: all motions planned (`motion.plan_cycles`) and
@@ -547,7 +548,7 @@ class BatchSimulator:
             return {k: np.concatenate([part[k] for part in parts]) for k in parts[0]} if parts else self._empty(0)
         out = self._empty(q.shape[0])
         motions = plan_cycles(self.robot, q)
-        keys = np.flatnonzero(motions.ok).tolist()
+        keys = np.flatnonzero(motions.ok & self._in_range(q)).tolist()
         for lo in range(0, len(keys), self.chunk):
             self._forward(out, q, motions, keys[lo: lo + self.chunk])
         return out
@@ -558,7 +559,7 @@ class BatchSimulator:
             raise InputError("reference_samples needs mode='inverse'")
         q = self._joints(joints_rad)
         motions = plan_cycles(self.robot, q)
-        planned = np.flatnonzero(motions.ok)
+        planned = np.flatnonzero(motions.ok & self._in_range(q))
         cand, t, offs = motions.grid(FEEDFORWARD_INTERVAL_S, planned)
         qs, qd, qdd, _ = motions.sample(cand, t)
         tau = self.dynamics.torque(qs, qd, qdd)
@@ -572,10 +573,10 @@ class BatchSimulator:
         offsets = np.zeros(q.shape[0] + 1, dtype=np.intp)
         offsets[planned + 1] = np.diff(offs)
         offsets = np.cumsum(offsets)
-        ok = motions.ok.copy()
+        ok = np.zeros(q.shape[0], dtype=bool)
         if planned.size:  # a sum over a candidate's samples is finite iff every sample is (torques stay far from 1e308)
             ok[planned] = np.isfinite(np.add.reduceat(tau + qd, offs[:-1], axis=0)).all(axis=1)
-        return ReferenceSamples(ok=ok, motion_time_s=np.where(motions.ok, motions.duration_s, np.nan), offsets=offsets,
+        return ReferenceSamples(ok=ok, motion_time_s=np.where(ok, motions.duration_s, np.nan), offsets=offsets,
                                 t_s=t, dt_s=dt, q_rad=qs, qd_rad_s=qd, qdd_rad_s2=qdd, torque_Nm=tau)
 
     def _reduce(self, ref: ReferenceSamples) -> dict[str, np.ndarray]:
@@ -592,6 +593,10 @@ class BatchSimulator:
             v[~ref.ok] = np.nan
         out["ok"] = ref.ok.copy()
         return out
+
+    def _in_range(self, q: np.ndarray) -> np.ndarray:
+        """(P,) bool: every configuration within the joint ranges (no joint-limit forces along the path)."""
+        return np.all((q >= self.robot.lower_rad) & (q <= self.robot.upper_rad), axis=(1, 2))
 
     @staticmethod
     def _empty(P: int) -> dict[str, np.ndarray]:
