@@ -581,11 +581,14 @@ class BatchSimulator:
 
     def _reduce(self, ref: ReferenceSamples) -> dict[str, np.ndarray]:
         # Reductions over samples first (axis 0 of (S, 6)), then over the 6 joints of (P, 6).
-        power = ref.torque_Nm * ref.qd_rad_s * ref.dt_s[:, None]
-        peak = ref.per_candidate(np.abs(ref.torque_Nm), np.maximum)  # max |tau| / limit = (max |tau|) / limit
+        power = ref.torque_Nm * ref.qd_rad_s
+        power *= ref.dt_s[:, None]
+        net = ref.per_candidate(power).sum(axis=1)
+        drawn = ref.per_candidate(np.maximum(power, 0.0, out=power)).sum(axis=1)
+        peak = ref.per_candidate(np.abs(ref.torque_Nm, out=power), np.maximum)  # max |tau| / limit = (max |tau|) / limit
         out = {
-            "energy_drawn_Ws": ref.per_candidate(np.maximum(power, 0.0)).sum(axis=1),
-            "energy_net_Ws": ref.per_candidate(power).sum(axis=1),
+            "energy_drawn_Ws": drawn,
+            "energy_net_Ws": net,
             "motion_time_s": ref.motion_time_s.copy(),
             "peak_torque_ratio": (peak / self.plant.limit_Nm).max(axis=1),
         }
