@@ -574,8 +574,9 @@ class BatchSimulator:
         offsets[planned + 1] = np.diff(offs)
         offsets = np.cumsum(offsets)
         ok = np.zeros(q.shape[0], dtype=bool)
-        if planned.size:  # a sum over a candidate's samples is finite iff every sample is (torques stay far from 1e308)
-            ok[planned] = np.isfinite(np.add.reduceat(tau + qd, offs[:-1], axis=0)).all(axis=1)
+        if planned.size:  # a sum over a candidate's torques is finite iff every one is (they stay far from 1e308);
+            # qd is a polynomial in finite knots of a motion within the joint ranges, so finite
+            ok[planned] = np.isfinite(np.add.reduceat(tau, offs[:-1], axis=0)).all(axis=1)
         return ReferenceSamples(ok=ok, motion_time_s=np.where(ok, motions.duration_s, np.nan), offsets=offsets,
                                 t_s=t, dt_s=dt, q_rad=qs, qd_rad_s=qd, qdd_rad_s2=qdd, torque_Nm=tau)
 
