@@ -4,7 +4,13 @@ import numpy as np
 import pytest
 
 from gaik_sim.criteria import evaluate_cycle
-from gaik_sim.motion import MotionError, plan_cycle, plan_segment, segment_label
+from gaik_sim.motion import (
+    MotionError,
+    plan_cycle,
+    plan_cycles,
+    plan_segment,
+    segment_label,
+)
 
 DT = 0.001
 TOL = 1e-9
@@ -81,3 +87,32 @@ def test_bad_configuration_names_the_segment(robot, paper_joints):
     with pytest.raises(MotionError, match=r"segment P3->P4"):
         plan_cycle(robot, q)
     assert segment_label(9, 10) == "P10->P1"
+
+
+def test_batch_planning_equals_ruckig_and_single_cycles(robot, paper_joints):
+    """plan_cycles: knots integrated in numpy equal ruckig's own profile values; a bad cycle is marked,
+    not raised, and leaves the others as plan_cycle plans them; grid sampling equals CycleMotion.sample."""
+    good = np.stack([np.clip(paper_joints[k], robot.lower_rad, robot.upper_rad) for k in ("time", "energy")])
+    bad = good[:1].copy()
+    bad[0, 4, 2] = np.nan
+    batch = plan_cycles(robot, np.concatenate([good[:1], bad, good[1:]]))
+    assert batch.ok.tolist() == [True, False, True]
+    assert batch.error[1] == "segment P4->P5: a configuration is not finite"
+    n = good.shape[1]
+    for p, q in ((0, good[0]), (2, good[1])):
+        single = plan_cycle(robot, q)
+        for field in ("duration_seg_s", "knot_t_s", "knot_p_rad", "knot_v_rad_s", "knot_a_rad_s2", "jerk_rad_s3"):
+            np.testing.assert_array_equal(getattr(batch.motion(p), field), getattr(single, field))
+        for j in (0, n - 1):
+            for i, prof in enumerate(plan_segment(robot, q[j], q[(j + 1) % n]).profiles[0]):
+                np.testing.assert_allclose(batch.knot_p_rad[p, j, i], prof.p, rtol=0, atol=1e-12)
+                np.testing.assert_allclose(batch.knot_v_rad_s[p, j, i], prof.v, rtol=0, atol=1e-12)
+                np.testing.assert_allclose(batch.knot_a_rad_s2[p, j, i], prof.a, rtol=0, atol=1e-12)
+    cand, t, offsets = batch.grid(0.01, np.array([0, 2]))
+    sampled = batch.sample(cand, t)
+    for b, p in enumerate((0, 2)):
+        rows = slice(offsets[b], offsets[b + 1])
+        expected = np.arange(int(np.ceil(batch.duration_s[p] / 0.01 - 1e-9)) + 1) * 0.01
+        np.testing.assert_array_equal(t[rows], expected)
+        for got, want in zip(sampled, batch.motion(p).sample(expected)):
+            np.testing.assert_array_equal(got[rows], want)
