@@ -477,7 +477,7 @@ def _versions() -> dict:
 class ReferenceSamples:
     """Inverse dynamics along the ruckig references of P candidate cycles on the FEEDFORWARD_INTERVAL_S
     grid (the samples `simulate_cycle` integrates), candidate after candidate: candidate p's samples are
-    offsets[p]:offsets[p + 1] (none where ok[p] is False).
+    offsets[p]:offsets[p + 1] (none for a candidate that could not be planned or leaves the ranges).
 
     ok (P,): within the joint ranges, planned, with finite dynamics; motion_time_s (P,) [s] (NaN where not ok);
     t_s (S,) cycle time [s]; dt_s (S,) weight [s] of each sample in the energy integrals (left Riemann,
