@@ -25,7 +25,8 @@ from dataclasses import asdict, dataclass
 import numba
 import numpy as np
 
-from .ik import arm_ik, wrap_angle, wrist_family
+from .checkpoint import count, restore_rng, vector
+from .ik import N_ARM_BRANCHES, arm_ik, wrap_angle, wrist_family
 from .problem import ExactProblem
 from .refine import refine_cycle
 from .relax import RELAXED_OBJECTIVES, relaxed_search
@@ -33,6 +34,8 @@ from .relax import RELAXED_OBJECTIVES, relaxed_search
 __all__ = ["CycleSearch", "SearchSettings"]
 
 TWO_PI = 2.0 * np.pi
+RELAXED_OUT_OF_REACH_SAMPLES = 128  # configurations per point out of reach in the relaxation
+RELAXATION_BUDGET_BYTES = 2 * 2**30  # e.g. when every point is reachable and the relaxation's tables grow as directions^2
 # Twins: (2 pi shifts of phi, of epsilon, wrist flip) for every combination.
 _TWIN_SHIFT = np.array([(ka, kc, f) for f in (0, 1) for ka in (-1, 0, 1) for kc in (-1, 0, 1)], dtype=float)
 # Non-empty subsets of the three wrist angles (phi, rho, epsilon) a neighbour-copy sample takes over.
@@ -150,6 +153,7 @@ class CycleSearch:
         self.generation = 0
         self.evaluations = 0
         self.restarts = 0
+        self.bank_fallbacks = 0  # banks that came out empty and were refilled (`_fallback_bank`)
         self.best_x: np.ndarray | None = None  # (N*6,) best joint cycle so far [rad]
         self.best_fitness = np.inf
         self._cur_x: np.ndarray | None = None  # the current restart's incumbent
@@ -160,6 +164,13 @@ class CycleSearch:
         robot = problem.robot
         self._lo, self._hi = robot.lower_rad, robot.upper_rad
         self._w = np.array(problem.segment_weights, dtype=float)
+
+    @staticmethod
+    def working_bytes(n_points: int, settings: SearchSettings = SearchSettings()) -> int:
+        """Estimated peak memory [bytes] of an iteration: the DP's segment-cost table (N, K, K) doubles
+        for K = the largest bank, and as much again for banks and temporaries."""
+        k = max(settings.bank_size, settings.restart_bank_size)
+        return 2 * n_points * k * k * 8
 
     # -- banks ------------------------------------------------------------------------------------
     def _twins(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -222,16 +233,42 @@ class CycleSearch:
             elif cycle is None or is_free:
                 parts[j].append(self._family(prob.nearest_q_rad[j], shared[:, 0]))
             cap = s.bank_size if cycle is not None or j == 0 else s.restart_bank_size
-            banks.append(np.concatenate(parts[j])[:cap])
+            bank = np.concatenate(parts[j])[:cap]
+            banks.append(bank if bank.shape[0] else self._fallback_bank(j)[:cap])
             self.evaluations += banks[-1].shape[0]
         return banks
+
+    def _fallback_bank(self, j: int) -> np.ndarray:
+        """A bank for point j when its own came out empty (a kicked point gets only the few shared wrists, and
+        at P10 four in five wrists admit no arm solution): restart_bank_size fresh wrists, or if none of them
+        fits either, the point's nearest configuration and its twins (never empty)."""
+        prob = self.problem
+        self.bank_fallbacks += 1
+        wrists = self.rng.uniform(self._lo[3:], self._hi[3:], size=(self.settings.restart_bank_size, 3))
+        if prob.reachable[j]:
+            sol, valid = arm_ik(prob.robot, prob.targets_m[j], wrists)
+            found = sol[valid]
+        else:
+            found = self._family(prob.nearest_q_rad[j], wrists[:, 0])
+        if found.shape[0] == 0:
+            twins, ok = self._twins(prob.nearest_q_rad[j])
+            found = np.concatenate([prob.nearest_q_rad[j][None], twins[ok]])
+        return found
 
     def _relaxed_banks(self) -> list[np.ndarray] | None:
         """Banks from the relaxation's optimum (`relax.relaxed_search`): each point's arm joints and tool point
         with every phi of a grid (a wrist still across points that share a direction costs nothing).
-        None if the grid holds no closed cycle (the search then starts from global banks)."""
-        s = self.settings
-        value, seed = relaxed_search(self.problem, s.relaxed_directions)
+        None if the grid holds no closed cycle, or the relaxation would need more than
+        RELAXATION_BUDGET_BYTES (the search then starts from global banks)."""
+        s, prob = self.settings, self.problem
+        # relaxed_search keeps N + 1 tables of (states at a point) x (states at its start point) doubles:
+        # the start is the point with the fewest states (128 samples when some point is out of reach,
+        # else up to 4 branches x every direction). Beyond the budget, start from global banks instead.
+        states = N_ARM_BRANCHES * s.relaxed_directions
+        start_states = RELAXED_OUT_OF_REACH_SAMPLES if not np.all(prob.reachable) else states
+        if (prob.n_points + 1) * states * start_states * 8 > RELAXATION_BUDGET_BYTES:
+            return None
+        value, seed = relaxed_search(prob, s.relaxed_directions, out_of_reach_samples=RELAXED_OUT_OF_REACH_SAMPLES)
         self.evaluations += s.relaxed_directions * self.problem.n_points
         if not np.isfinite(value):
             return None
@@ -246,7 +283,7 @@ class CycleSearch:
         N = prob.n_points
         banks = self._banks(incumbent, free) if banks is None else banks
         count = np.array([b.shape[0] for b in banks], dtype=np.int64)
-        if np.any(count == 0):
+        if np.any(count == 0):  # only banks passed in (the relaxation's); `_banks` never leaves one empty
             raise RuntimeError(f"no IK solution found for points {np.flatnonzero(count == 0) + 1}")
         K = int(count.max())
         bank = np.zeros((N, K, 6))
@@ -321,6 +358,7 @@ class CycleSearch:
             "generation": self.generation,
             "evaluations": self.evaluations,
             "restarts": self.restarts,
+            "bank_fallbacks": self.bank_fallbacks,
             "best_x": vec(self.best_x),
             "best_fitness": num(self.best_fitness),
             "current_x": vec(self._cur_x),
@@ -332,26 +370,39 @@ class CycleSearch:
         }
 
     def load_state_dict(self, state: dict) -> None:
-        """Restore `state_dict()` output (ValueError/KeyError/TypeError on a malformed one)."""
-        n = self.problem.n_points * 6
-
-        def vec(v):
-            if v is None:
-                return None
-            a = np.asarray(v, dtype=float)
-            if a.shape != (n,):
-                raise ValueError(f"cycle shape {a.shape}, expected ({n},)")
-            return a
-
-        rng = np.random.default_rng()
-        rng.bit_generator.state = state["rng"]
-        self.best_x, self._cur_x = vec(state["best_x"]), vec(state["current_x"])
-        self.best_fitness = np.inf if state["best_fitness"] is None else float(state["best_fitness"])
-        self._cur_f = np.inf if state["current_fitness"] is None else float(state["current_fitness"])
-        self.generation, self.evaluations = int(state["generation"]), int(state["evaluations"])
-        self.restarts, self._stall, self._age = int(state["restarts"]), int(state["stall"]), int(state["age"])
+        """Restore `state_dict()` output; ValueError/KeyError/TypeError/OverflowError on a malformed one
+        (shapes, non-finite or out-of-range joints, counts out of range, a fitness its cycle does not have)."""
+        s, prob = self.settings, self.problem
+        n = prob.n_points * 6
+        best_x = vector(state["best_x"], (n,), "best_x", prob.lower, prob.upper)
+        cur_x = vector(state["current_x"], (n,), "current_x", prob.lower, prob.upper)
+        best_f = self._checked_fitness(best_x, state["best_fitness"], "best", required=True)
+        cur_f = self._checked_fitness(cur_x, state["current_fitness"], "current", required=False)
+        generation, evaluations = count(state, "generation"), count(state, "evaluations")
+        if evaluations < generation or (best_x is None and cur_x is not None):
+            raise ValueError(f"generation {generation}, evaluations {evaluations}: not a state the search reaches")
+        restarts, fallbacks = count(state, "restarts"), count(state, "bank_fallbacks")
+        stall, age = count(state, "stall", s.stall_iterations), count(state, "age", s.max_restart_iterations)
         free = state["free"]
-        if free is not None and len(free) != self.problem.n_points:
-            raise ValueError(f"free has {len(free)} entries, expected {self.problem.n_points}")
+        if free is not None and (not isinstance(free, list) or len(free) != prob.n_points
+                                 or not all(isinstance(v, bool) for v in free)):
+            raise ValueError(f"free is not a list of {prob.n_points} booleans")
+        rng = restore_rng(state["rng"])
+        self.best_x, self._cur_x, self.best_fitness, self._cur_f = best_x, cur_x, best_f, cur_f
+        self.generation, self.evaluations, self.restarts, self._stall, self._age = generation, evaluations, restarts, stall, age
+        self.bank_fallbacks = fallbacks
         self._free = None if free is None else np.array(free, dtype=bool)
         self.rng = rng
+
+    def _checked_fitness(self, x: np.ndarray | None, stored, what: str, required: bool) -> float:
+        """The stored fitness of cycle x (inf for None), refused unless it is x's true, finite fitness
+        (`required`: a cycle must carry one; otherwise None is allowed, as after a kick)."""
+        f = np.inf if stored is None else float(stored)
+        if x is None or (stored is None and not required):
+            if x is None and stored is not None:
+                raise ValueError(f"{what}_fitness = {f} without a cycle")
+            return f
+        true = float(self.problem.evaluate(x[None])[0])
+        if not np.isfinite(true) or not abs(f - true) <= 1e-9 * abs(true):
+            raise ValueError(f"{what}_fitness = {f}, but its cycle's fitness is {true:.9g}")
+        return f

@@ -22,6 +22,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .checkpoint import count, restore_rng, vector
+
 __all__ = ["CROSSOVERS", "MUTATIONS", "REINSERTIONS", "GASettings", "GeneticAlgorithm"]
 
 CROSSOVERS = ("intermediate", "line", "uniform")
@@ -98,6 +100,12 @@ class GeneticAlgorithm:
         n = self.population_size
         # Linear ranking: position 0 = worst; sums to n.
         self._rank_fitness = 2.0 - p + 2.0 * (p - 1.0) * np.arange(n) / (n - 1)
+
+    @staticmethod
+    def working_bytes(n_genes: int, settings: GASettings = GASettings()) -> int:
+        """Estimated peak memory [bytes] of a generation: the population and about six arrays of its size
+        (parents, children, random draws; measured with tracemalloc, tests/test_ga.py), 8 of them in all."""
+        return 8 * (settings.population_size or 4 * n_genes) * n_genes * 8
 
     # -- ask / tell -------------------------------------------------------------------------------
     def ask(self) -> np.ndarray:
@@ -196,20 +204,33 @@ class GeneticAlgorithm:
         }
 
     def load_state_dict(self, state: dict) -> None:
-        """Restore `state_dict()` output (raises ValueError/KeyError/TypeError on a malformed one)."""
-        pop = None if state["population"] is None else np.asarray(state["population"], dtype=float)
-        if pop is not None and pop.shape != (self.population_size, self.n_genes):
-            raise ValueError(f"population shape {pop.shape}, expected {(self.population_size, self.n_genes)}")
-        fit = None if state["fitness"] is None else np.array([np.inf if v is None else v for v in state["fitness"]], dtype=float)
-        if (pop is None) != (fit is None) or (fit is not None and fit.shape != (self.population_size,)):
+        """Restore `state_dict()` output; ValueError/KeyError/TypeError/OverflowError on a malformed one
+        (shapes, non-finite or out-of-bounds genes, a best above the population's, counts that do not add up)."""
+        n, g = self.population_size, self.n_genes
+        pop = vector(state["population"], (n, g), "population", self.lower, self.upper)
+        fit = state["fitness"]
+        if (pop is None) != (fit is None):
             raise ValueError("fitness does not match population")
-        best_x = None if state["best_x"] is None else np.asarray(state["best_x"], dtype=float)
-        if best_x is not None and best_x.shape != (self.n_genes,):
-            raise ValueError(f"best_x shape {best_x.shape}, expected ({self.n_genes},)")
-        rng = np.random.default_rng()
-        rng.bit_generator.state = state["rng"]
-        self.population, self.fitness, self.best_x = pop, fit, best_x
-        self.best_fitness = np.inf if state["best_fitness"] is None else float(state["best_fitness"])
-        self.generation, self.evaluations = int(state["generation"]), int(state["evaluations"])
+        if fit is not None:
+            if not isinstance(fit, list) or len(fit) != n:
+                raise ValueError(f"fitness has {len(fit) if isinstance(fit, list) else 'no'} entries, expected {n}")
+            # None stands for inf (a failed evaluation); every other entry must be finite
+            told_inf = np.array([v is None for v in fit])
+            fit = vector([0.0 if v is None else v for v in fit], (n,), "fitness")
+            fit[told_inf] = np.inf
+        best_x = vector(state["best_x"], (g,), "best_x", self.lower, self.upper)
+        best = state["best_fitness"]
+        best = np.inf if best is None else float(best)
+        if (best_x is None) != (best == np.inf) or np.isnan(best) or best == -np.inf:
+            raise ValueError(f"best_fitness = {best} does not fit best_x")
+        if fit is not None and best > fit.min():
+            raise ValueError(f"best_fitness = {best} is above the population's best {fit.min()}")
+        generation, evaluations = count(state, "generation"), count(state, "evaluations")
+        told = 0 if pop is None else n + generation * self.n_children
+        if evaluations != told or (pop is None and generation):
+            raise ValueError(f"generation {generation} and evaluations {evaluations} do not add up (expected {told})")
+        rng = restore_rng(state["rng"])
+        self.population, self.fitness, self.best_x, self.best_fitness = pop, fit, best_x, best
+        self.generation, self.evaluations = generation, evaluations
         self.rng = rng
         self._pending = None

@@ -4,12 +4,17 @@ Files beside the output `DIR/NAME.json`:
   DIR/NAME.json             the best solution (`gaik-sim/solution@1`); deterministic: same seed, settings
                             and --generations give the same bytes (no wall time in it),
   DIR/NAME.checkpoint.json  the search state, rewritten atomically every `checkpoint_interval_s`,
-  DIR/NAME.run.json         wall time, generations per second, why the run stopped (not deterministic).
+  DIR/NAME.run.json         wall time, generations per second, why the run stopped (not deterministic),
+  DIR/NAME.lock             held (fcntl.flock) for the whole run: a second run on the same output is refused.
 An existing NAME.json is only replaced by a better complete result (or a partial one by a better partial one).
+A run that fails inside the search still writes its best so far (complete: false) and its checkpoint.
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
+import os
 import signal
 import sys
 import tempfile
@@ -22,7 +27,7 @@ from typing import TextIO
 import numpy as np
 
 from .criteria import OBJECTIVES, Weights
-from .errors import InputError
+from .errors import GaikError, InputError
 from .exact import CycleSearch, SearchSettings
 from .executor import ExecutorProblem
 from .fileio import read_json, write_json
@@ -31,12 +36,16 @@ from .problem import ENERGY_MODELS, ExactProblem, PaperProblem, SimulatedEnergyP
 from .robot import Robot
 from .solution import load_solution, save_solution, solution_document
 
-__all__ = ["CHECKPOINT_FORMAT", "FORMULATIONS", "GASearch", "RunResult", "RunSettings", "build_problem", "build_search", "optimize", "sidecar_paths"]
+__all__ = ["CHECKPOINT_FORMAT", "FORMULATIONS", "GASearch", "RunResult", "SearchFailed", "RunSettings", "build_problem", "build_search", "optimize", "sidecar_paths"]
 
 FORMULATIONS = ("paper", "exact")
 CHECKPOINT_FORMAT = "gaik-sim/optimize-checkpoint@1"
 PAPER_GENERATIONS = 750_000  # the paper's protocol
 EXACT_TIME_LIMIT_S = 300.0
+# A checkpoint claiming more generations per second of wall time than this is refused (the GA makes
+# about 2,700/s here, the exact search a few hundred: 40 x the fastest).
+MAX_GENERATIONS_PER_S = 1e5
+MEMORY_BUDGET_BYTES = 2 * 2**30  # a search estimated to need more (GeneticAlgorithm / CycleSearch.working_bytes) is refused
 
 
 @dataclass(frozen=True)
@@ -69,6 +78,8 @@ class RunSettings:
             raise InputError(f"energy model {self.energy_model!r} is unknown, expected one of {', '.join(ENERGY_MODELS)}")
         if self.energy_model == "simulated" and self.objective != "energy":
             raise InputError(f"--energy-model simulated needs --objective energy, found {self.objective}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or not 0 <= self.seed < 2**63:
+            raise InputError(f"seed must be an integer in [0, 2**63), found {self.seed!r}")
         if self.generations is not None and self.generations <= 0:
             raise InputError(f"generations must be positive, found {self.generations}")
         if self.time_limit_s is not None and not self.time_limit_s > 0:
@@ -127,7 +138,19 @@ class GASearch:
         return self.ga.state_dict()
 
     def load_state_dict(self, state: dict) -> None:
+        """Restore a state; its fitness values must be those of its genes (re-evaluated; for the simulated
+        energy model only the best, one simulation, not the whole population)."""
         self.ga.load_state_dict(state)
+        ga = self.ga
+        if ga.best_x is not None:
+            true = float(self.problem.evaluate(ga.best_x[None])[0])
+            if not abs(ga.best_fitness - true) <= 1e-9 * abs(true):
+                raise ValueError(f"best_fitness = {ga.best_fitness}, but best_x's fitness is {true:.9g}")
+        if ga.population is not None and not hasattr(self.problem, "simulated"):  # simulated energy: slow
+            true = self.problem.evaluate(ga.population)
+            true = np.where(np.isfinite(true), true, np.inf)
+            if not np.allclose(ga.fitness, true, rtol=1e-9, atol=0.0):
+                raise ValueError("the population's fitness values are not those of its genes")
 
 
 def build_problem(robot: Robot, points_m: np.ndarray, run: RunSettings):
@@ -139,9 +162,25 @@ def build_problem(robot: Robot, points_m: np.ndarray, run: RunSettings):
     return SimulatedEnergyProblem(problem) if run.energy_model == "simulated" else problem
 
 
+def _check_memory(n_points: int, run: RunSettings) -> None:
+    """Refuse a number of points whose search would not fit in MEMORY_BUDGET_BYTES (before building anything:
+    the GA's population grows as points^2, the exact DP's table as points x bank^2)."""
+    def need(n: int) -> int:
+        if run.formulation == "paper":
+            return GeneticAlgorithm.working_bytes(6 * n, run.ga)
+        return CycleSearch.working_bytes(n, run.search)
+
+    if need(n_points) > MEMORY_BUDGET_BYTES:
+        most = next((n for n in range(n_points, 0, -1) if need(n) <= MEMORY_BUDGET_BYTES), 0)
+        raise InputError(f"{n_points} points: the {run.formulation} search would need about {need(n_points) / 2**30:.1f} GiB "
+                         f"(budget {MEMORY_BUDGET_BYTES / 2**30:.0f} GiB); it holds at most {most} points")
+
+
 def build_search(robot: Robot, points_m: np.ndarray, run: RunSettings, executor=None):
     """(problem, search) for a run. With an executor (paper formulation only: the GA evaluates whole
-    populations, the exact search one cycle at a time) the GA's populations are evaluated on it."""
+    populations, the exact search one cycle at a time) the GA's populations are evaluated on it.
+    InputError if the search would need more than MEMORY_BUDGET_BYTES for these points."""
+    _check_memory(len(points_m), run)
     problem = build_problem(robot, points_m, run)
     if run.formulation == "paper":
         ga_problem = problem if executor is None else ExecutorProblem(problem, executor)
@@ -161,7 +200,7 @@ def sidecar_paths(out: Path) -> tuple[Path, Path]:
 class RunResult:
     document: dict
     written: bool  # whether best.json was (re)written
-    stop: str  # "generations", "time-limit" or "interrupted"
+    stop: str  # "generations", "time-limit", "interrupted" or "failed"
     wall_time_s: float
     message: str
 
@@ -192,10 +231,18 @@ def _load_checkpoint(path: Path, fingerprint: dict, search) -> float:
         diff = [k for k in keys if not isinstance(stored, dict) or stored.get(k) != fingerprint.get(k)]
         raise InputError(f"{path}: checkpoint belongs to a different run ({', '.join(diff) or 'run'} differ)")
     try:
-        search.load_state_dict(data["state"])
-        return float(data.get("elapsed_s", 0.0))
-    except (KeyError, TypeError, ValueError, IndexError) as exc:
-        raise InputError(f"{path}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
+        elapsed = data["elapsed_s"]
+        if isinstance(elapsed, bool) or not isinstance(elapsed, (int, float)) or not 0 <= elapsed < 1e12:
+            raise ValueError(f"elapsed_s = {str(elapsed)[:40]}, expected a non-negative number of seconds")
+        state = data["state"]
+        if not isinstance(state, dict):
+            raise TypeError("state is not an object")
+        search.load_state_dict(state)
+        if search.generation > MAX_GENERATIONS_PER_S * max(float(elapsed), 1.0):
+            raise ValueError(f"{search.generation} generations in {float(elapsed):.3g} s of wall time")
+        return float(elapsed)
+    except (KeyError, TypeError, ValueError, IndexError, OverflowError) as exc:
+        raise InputError(f"{path}: corrupt checkpoint ({type(exc).__name__}: {str(exc)[:200]})") from None
 
 
 def _existing(out: Path, robot: Robot, run: RunSettings, problem) -> tuple[float, bool] | None:
@@ -219,7 +266,7 @@ def _progress_line(problem, search, elapsed: float) -> str:
             f"A {float(c.A_rad):.3f} rad  E {float(c.E_Ws):.0f} W*s  {elapsed:6.0f} s")
 
 
-def _document(robot: Robot, problem, search, run: RunSettings, stop: str) -> dict:
+def _document(robot: Robot, problem, search, run: RunSettings, stop: str, failure: str | None = None) -> dict:
     s = run.stop_generations
     optimizer = {
         "name": "paper-ga" if run.formulation == "paper" else "ik-branch-dp",
@@ -228,11 +275,13 @@ def _document(robot: Robot, problem, search, run: RunSettings, stop: str) -> dic
         "generations": search.generation,
         "evaluations": search.evaluations,
         "stop": stop,
-        "complete": stop != "interrupted",
+        "complete": stop not in ("interrupted", "failed"),
         "fitness": float(search.best_fitness),
         "generations_requested": s,
         "energy_model": run.energy_model,
     }
+    if failure is not None:
+        optimizer["failure"] = failure
     if run.energy_model == "simulated":
         energy, ratio = problem.simulated(search.best_x[None])
         optimizer["simulated_energy_drawn_Ws"] = float(energy[0])
@@ -256,12 +305,71 @@ def _document(robot: Robot, problem, search, run: RunSettings, stop: str) -> dic
                              formulation=run.formulation, optimizer=optimizer, weights=weights, notes=notes)
 
 
+class SearchFailed(Exception):
+    """The search raised mid-run; the best cycle so far and a resumable checkpoint were saved.
+
+    `result` is the run's RunResult (stop "failed"), or None if no feasible cycle had been found yet."""
+
+    def __init__(self, message: str, result: RunResult | None):
+        super().__init__(message)
+        self.result = result
+
+
+@contextlib.contextmanager
+def _output_lock(out: Path):
+    """Hold an exclusive lock on the output for a whole run (`fcntl.flock` on NAME.lock beside it): a second
+    run on the same output is refused with an InputError, creating nothing. The lock file is removed on exit."""
+    path = out.with_name(out.stem + ".lock")
+    for _ in range(5):
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise InputError(f"{path}: cannot write ({exc.strerror or exc})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            raise InputError(f"{out}: another optimize-cycle run is writing it ({path.name} is locked); "
+                             "wait for it or choose another --out") from None
+        # The holder before us may have removed the file between our open and our lock: lock the live one.
+        try:
+            if os.stat(path).st_ino == os.fstat(fd).st_ino:
+                break
+        except FileNotFoundError:
+            pass
+        os.close(fd)
+    else:
+        raise InputError(f"{path}: lock file keeps changing; is another run starting on {out}?")
+    try:
+        yield
+    finally:
+        path.unlink(missing_ok=True)
+        os.close(fd)
+
+
 def optimize(robot: Robot, points_m: np.ndarray, run: RunSettings, out: str | Path, *, resume: bool = False,
              progress: TextIO | None = sys.stderr, progress_interval_s: float | None = None, executor=None) -> RunResult:
     """Run a search to its stopping rule (or Ctrl-C), with checkpoints; write the best solution by the output policy.
-    `executor` (gaik_sim.executor, paper formulation only) evaluates the GA's populations; the caller closes it."""
+    `executor` (gaik_sim.executor, paper formulation only) evaluates the GA's populations; the caller closes it.
+
+    Only one run at a time writes an output (a second is refused, InputError). An InputError leaves no file
+    this run created. An exception inside the search ends the run as "failed": the best so far (complete:
+    false, optimizer.failure) and the checkpoint are still written, then SearchFailed is raised."""
     out = Path(out)
     _check_writable(out)
+    with _output_lock(out):
+        checkpoint, record = sidecar_paths(out)
+        new_files = [p for p in (out, checkpoint, record) if not p.exists()]
+        try:
+            return _optimize_locked(robot, points_m, run, out, resume, progress, progress_interval_s, executor)
+        except GaikError:
+            for p in new_files:
+                p.unlink(missing_ok=True)
+            raise
+
+
+def _optimize_locked(robot, points_m, run: RunSettings, out: Path, resume: bool, progress, progress_interval_s,
+                     executor) -> RunResult:
     checkpoint, record = sidecar_paths(out)
     problem, search = build_search(robot, points_m, run, executor)
     existing = _existing(out, robot, run, problem)
@@ -284,7 +392,7 @@ def optimize(robot: Robot, points_m: np.ndarray, run: RunSettings, out: str | Pa
     def save_checkpoint() -> None:
         write_json(checkpoint, {"format": CHECKPOINT_FORMAT, "run": fingerprint, "state": search.state_dict(), "elapsed_s": elapsed()})
 
-    stop = "generations"
+    stop, failure = "generations", None
     # The first Ctrl-C lets the current generation finish (the state stays consistent for the
     # checkpoint); a second one interrupts at once and the unfinished generation is dropped.
     pressed: list[bool] = []
@@ -316,17 +424,23 @@ def optimize(robot: Robot, points_m: np.ndarray, run: RunSettings, out: str | Pa
     except KeyboardInterrupt:
         search.discard_step()
         pressed.append(True)
+    except Exception as exc:  # noqa: BLE001 - whatever breaks inside the search, the best so far is kept
+        search.discard_step()
+        stop = "failed"
+        failure = f"{type(exc).__name__} at generation {search.generation}: {(str(exc).splitlines() or [''])[0]}"
     finally:
         if in_main:
             signal.signal(signal.SIGINT, previous)
-    if pressed:
+    if pressed and failure is None:
         stop = "interrupted"
     save_checkpoint()
     wall = time.perf_counter() - t0
     if search.best_x is None:
+        if failure is not None:
+            raise SearchFailed(f"search failed ({failure}) before any feasible cycle; {checkpoint.name} written", None)
         raise InputError("no feasible cycle found before the run stopped")
-    doc = _document(robot, problem, search, run, stop)
-    complete = stop != "interrupted"
+    doc = _document(robot, problem, search, run, stop, failure)
+    complete = stop not in ("interrupted", "failed")
     f = float(search.best_fitness)
     if existing is None:
         written, why = True, "written"
@@ -344,10 +458,14 @@ def optimize(robot: Robot, points_m: np.ndarray, run: RunSettings, out: str | Pa
         "solution": out.name, "stop": stop, "written": written, "wall_time_s": wall, "wall_time_total_s": spent + wall,
         "generations": search.generation, "generations_this_run": gens,
         "generations_per_s": gens / wall if wall > 0 else None, "evaluations": search.evaluations,
-        "fitness": f, "resumed": resume,
+        "fitness": f, "resumed": resume, "failure": failure,
     })
     if progress is not None:
         progress.write(_progress_line(problem, search, elapsed()) + "\n")
     rate = f" ({gens / wall:.4g} generations/s)" if wall > 0 else ""
     message = f"{stop}: best {f:.6g} after {search.generation} generations{rate}; {out}: {why}"
-    return RunResult(document=doc, written=written, stop=stop, wall_time_s=wall, message=message)
+    result = RunResult(document=doc, written=written, stop=stop, wall_time_s=wall, message=message)
+    if failure is not None:
+        raise SearchFailed(f"search failed ({failure}); best so far {f:.6g}, {out}: {why} (incomplete); "
+                           f"{checkpoint.name} written, continue with --resume", result)
+    return result

@@ -161,3 +161,157 @@ def test_benchmark_script_with_tiny_budgets(capsys):
     exact = res[("time", "exact")][0]
     assert exact["D_tr_m"] <= 0.0523 and exact["T_s"] == exact["fitness"]
     assert len([k for k in res if k[0] == "operators"]) == 6
+
+
+def _files(folder):
+    return sorted(p.name for p in folder.iterdir())
+
+
+def test_negative_seed_refused_in_one_line(tmp_path, capsys):
+    assert run_cli("--objective", "time", "--seed", "-1", "--generations", "3", "--out", str(tmp_path / "best.json")) == 2
+    err = capsys.readouterr().err.strip()
+    assert "seed must be an integer" in err and len(err.splitlines()) == 1
+    assert _files(tmp_path) == []
+
+
+def test_no_feasible_cycle_leaves_nothing(tmp_path, capsys):
+    out = tmp_path / "r" / "best.json"
+    assert run_cli("--objective", "time", "--formulation", "exact", "--time-limit", "1e-9", "--out", str(out)) == 2
+    err = capsys.readouterr().err.strip()
+    assert "no feasible cycle" in err and len(err.splitlines()) == 1
+    assert _files(out.parent) == []
+
+
+def test_second_run_on_one_output_refused(tmp_path, capsys):
+    from gaik_sim.optimize import _output_lock
+
+    out = tmp_path / "best.json"
+    with _output_lock(out):  # the first run, holding the output
+        assert run_cli("--objective", "time", "--generations", "3", "--out", str(out)) == 2
+        err = capsys.readouterr().err.strip()
+        assert "another optimize-cycle run is writing it" in err and len(err.splitlines()) == 1
+        assert _files(tmp_path) == ["best.lock"]
+    assert _files(tmp_path) == []  # released and removed
+    assert run_cli("--objective", "time", "--generations", "3", "--out", str(out)) == 0
+    assert _files(tmp_path) == ["best.checkpoint.json", "best.json", "best.run.json"]
+
+
+def test_second_process_on_one_output_refused(tmp_path):
+    out = tmp_path / "best.json"
+    cmd = [sys.executable, "-m", "gaik_sim.cli.optimize", "--objective", "time", "--time-limit", "60", "--out", str(out)]
+    first = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    try:
+        assert first.stderr.readline().startswith("gen")  # running, and holding the lock
+        second = subprocess.run([*cmd, "--seed", "1", "--quiet"], capture_output=True, text=True, timeout=120)
+        assert second.returncode == 2 and len(second.stderr.strip().splitlines()) == 1, second.stderr
+        assert "another optimize-cycle run" in second.stderr
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.communicate(timeout=60)
+    assert first.returncode == 130 and json.loads(out.read_text())["optimizer"]["seed"] == 0
+
+
+@pytest.mark.parametrize("formulation", ["paper", "exact"])
+def test_forged_checkpoints_refused(tmp_path, capsys, formulation):
+    out = tmp_path / "best.json"
+    args = ("--objective", "time", "--formulation", formulation, "--out", str(out))
+    assert run_cli(*args, "--generations", "4") == 0
+    capsys.readouterr()
+    ckpt = out.with_name("best.checkpoint.json")
+    good = json.loads(ckpt.read_text())
+    vec = "population" if formulation == "paper" else "current_x"
+
+    def forged(edit):
+        data = json.loads(json.dumps(good))
+        edit(data["state"])
+        return data
+
+    def nan_gene(st):
+        (st[vec][0] if formulation == "paper" else st[vec])[0] = float("nan")
+
+    def huge_gene(st):
+        (st[vec][0] if formulation == "paper" else st[vec])[0] = 10**400
+
+    cases = {
+        "NaN gene": forged(nan_gene),
+        "huge integer gene": forged(huge_gene),
+        "best_fitness -1": forged(lambda st: st.update(best_fitness=-1)),
+        "generation 10**12": forged(lambda st: st.update(generation=10**12, evaluations=240 + 168 * 10**12)),
+        "generation float": forged(lambda st: st.update(generation=4.5)),
+        "huge rng state": forged(lambda st: st["rng"]["state"].update(state=10**400)),
+        "rng not a dict": forged(lambda st: st.update(rng=5)),
+        "state a list": {**good, "state": [1]},
+        "elapsed NaN": {**good, "elapsed_s": float("nan")},
+    }
+    for name, data in cases.items():
+        ckpt.write_text(json.dumps(data))
+        assert run_cli(*args, "--generations", "8", "--resume") == 2, name
+        err = capsys.readouterr().err.strip()
+        assert "corrupt checkpoint" in err and len(err.splitlines()) == 1, (name, err)
+    ckpt.write_text(json.dumps(good))
+    assert run_cli(*args, "--generations", "8", "--resume") == 0
+
+
+@pytest.mark.parametrize("formulation", ["paper", "exact"])
+def test_too_many_points_refused_before_allocating(tmp_path, capsys, formulation):
+    rows = ",\n".join(f"[{1.2 + 0.0001 * i}, 0.5, 1.0]" for i in range(3000))
+    points = tmp_path / "many.toml"
+    points.write_text(f'format = "gaik-sim/points@1"\npoints_m = [\n{rows}\n]\n')
+    out = tmp_path / "r" / "best.json"
+    t0 = time.process_time()
+    assert run_cli("--objective", "time", "--formulation", formulation, "--points", str(points), "--out", str(out)) == 2
+    assert time.process_time() - t0 < 10  # refused up front, not after the exact problem's IK of 3,000 points
+    err = capsys.readouterr().err.strip()
+    assert "3000 points" in err and "GiB" in err and "holds at most" in err and len(err.splitlines()) == 1
+    assert not out.parent.exists() or _files(out.parent) == []
+
+
+def test_failure_mid_run_saves_best_and_resumable_checkpoint(tmp_path, capsys, monkeypatch):
+    from gaik_sim.exact import CycleSearch
+
+    out = tmp_path / "best.json"
+    args = ("--objective", "time", "--formulation", "exact", "--out", str(out))
+    real_step = CycleSearch.step
+
+    def failing_step(self):
+        if self.generation == 6:
+            raise RuntimeError("injected failure\nsecond line")
+        real_step(self)
+
+    monkeypatch.setattr(CycleSearch, "step", failing_step)
+    assert run_cli(*args, "--generations", "20") == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "RuntimeError at generation 6: injected failure" in err and "--resume" in err
+    doc = json.loads(out.read_text())
+    opt = doc["optimizer"]
+    assert opt["stop"] == "failed" and opt["complete"] is False and opt["generations"] == 6
+    assert opt["failure"] == "RuntimeError at generation 6: injected failure"
+    assert doc["criteria"]["D_tr_m"] <= 0.0523 and opt["fitness"] == doc["criteria"]["T_s"]
+    load_solution(out, load_robot())
+    assert json.loads(out.with_name("best.run.json").read_text())["stop"] == "failed"
+    monkeypatch.setattr(CycleSearch, "step", real_step)
+    assert run_cli(*args, "--generations", "20", "--resume") == 0
+    opt = json.loads(out.read_text())["optimizer"]
+    assert opt["complete"] is True and opt["generations"] == 20 and opt["fitness"] <= doc["optimizer"]["fitness"]
+
+
+def test_failure_in_the_evaluator_of_the_ga(tmp_path, capsys, monkeypatch):
+    from gaik_sim.problem import PaperProblem
+
+    out = tmp_path / "best.json"
+    real = PaperProblem.evaluate
+    calls = []
+
+    def evaluate(self, population):
+        calls.append(1)
+        if len(calls) == 30:
+            raise FloatingPointError("injected")
+        return real(self, population)
+
+    monkeypatch.setattr(PaperProblem, "evaluate", evaluate)
+    assert run_cli("--objective", "angle", "--generations", "100", "--out", str(out)) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "FloatingPointError" in err
+    assert json.loads(out.read_text())["optimizer"]["stop"] == "failed"
+    monkeypatch.setattr(PaperProblem, "evaluate", real)
+    assert run_cli("--objective", "angle", "--generations", "100", "--resume", "--out", str(out)) == 0

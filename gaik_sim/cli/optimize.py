@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ..criteria import OBJECTIVES
 from ..executor import EXECUTORS, make_executor
-from ..optimize import FORMULATIONS, RunSettings, build_problem, optimize, sidecar_paths
+from ..optimize import FORMULATIONS, RunSettings, SearchFailed, build_problem, optimize, sidecar_paths
 from ..problem import ENERGY_MODELS
 from ..robot import load_robot
 from ..solution import load_points
@@ -18,6 +18,7 @@ from ..sweep import format_summary, load_sweep, run_sweep
 from .common import EXIT_INTERRUPTED, ArgumentParser, positive_float, positive_int, run
 
 PROG = "optimize-cycle"
+EXIT_FAILED = 1  # the search broke mid-run (its best so far and checkpoint are saved); 2 is bad input
 
 
 def build_parser() -> ArgumentParser:
@@ -91,8 +92,12 @@ def _main(argv: Sequence[str] | None) -> int:
     executor = contextlib.nullcontext() if args.executor == "serial" else make_executor(
         args.executor, functools.partial(build_problem, robot, points, settings), workers=args.workers,
         ray_address=args.ray_address)
-    with executor as ex:  # None for serial: the problem evaluates in this process
-        result = optimize(robot, points, settings, args.out, resume=args.resume, progress=progress, executor=ex)
+    try:
+        with executor as ex:  # None for serial: the problem evaluates in this process
+            result = optimize(robot, points, settings, args.out, resume=args.resume, progress=progress, executor=ex)
+    except SearchFailed as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return EXIT_FAILED
     print(f"{PROG}: {result.message}; checkpoint {sidecar_paths(Path(args.out))[0].name}", file=sys.stderr)
     return EXIT_INTERRUPTED if result.stop == "interrupted" else 0
 
