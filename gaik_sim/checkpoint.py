@@ -2,7 +2,7 @@
 
 A checkpoint is JSON written by the searches' `state_dict()`; on resume every value is checked before it
 is used, so a damaged or edited file (NaN in a population, a negative or absurd count, a huge integer)
-is refused with a ValueError naming the field rather than resumed as if it were real.
+is refused with a ValueError (TypeError for a wrong type) naming the field rather than resumed as if it were real.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ def count(state: dict, key: str, upper: int = MAX_COUNT) -> int:
     """state[key] as an int in [0, upper) (bools, floats and strings refused)."""
     v = state[key]
     if isinstance(v, bool) or not isinstance(v, int):
-        raise ValueError(f"{key} = {str(v)[:40]!r}, expected an integer")
+        raise TypeError(f"{key} = {str(v)[:40]!r}, expected an integer")
     if not 0 <= v < upper:
         raise ValueError(f"{key} = {str(v)[:40]}, expected in [0, {upper})")
     return v
@@ -29,7 +29,7 @@ def vector(value, shape: tuple[int, ...], key: str, lower=None, upper=None) -> n
     if value is None:
         return None
     if not isinstance(value, list):
-        raise ValueError(f"{key} is a {type(value).__name__}, expected a list")
+        raise TypeError(f"{key} is a {type(value).__name__}, expected a list")
     a = np.asarray(value, dtype=float)  # OverflowError for a huge integer, ValueError for ragged lists
     if a.shape != shape:
         raise ValueError(f"{key} has shape {a.shape}, expected {shape}")

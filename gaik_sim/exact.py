@@ -8,7 +8,7 @@ configurations (plus, for FF_combined, a cost per configuration). So each iterat
      phi + pi / -rho / epsilon + pi, 2 pi shifts of phi and epsilon inside their +-300 deg), wrist
      samples around it (log-uniform step), copies of its neighbours' wrist angles, and wrists shared
      by every point (half of them from the out-of-reach point's family, so a cycle can keep its wrist
-     still); every arm branch of each;
+     still); every arm branch of each; a bank that comes out empty is refilled (`_fallback_bank`);
   2. finds the cheapest closed cycle through the banks, exactly, by dynamic programming over the
      ring (min-plus products, `_cycle_dp`, numba);
   3. keeps it if it is no worse (the incumbent is in the banks, so the cost never rises).

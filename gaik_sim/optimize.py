@@ -36,7 +36,7 @@ from .problem import ENERGY_MODELS, ExactProblem, PaperProblem, SimulatedEnergyP
 from .robot import Robot
 from .solution import load_solution, save_solution, solution_document
 
-__all__ = ["CHECKPOINT_FORMAT", "FORMULATIONS", "GASearch", "RunResult", "SearchFailed", "RunSettings", "build_problem", "build_search", "optimize", "sidecar_paths"]
+__all__ = ["CHECKPOINT_FORMAT", "FORMULATIONS", "GASearch", "RunResult", "RunSettings", "SearchFailed", "build_problem", "build_search", "optimize", "sidecar_paths"]
 
 FORMULATIONS = ("paper", "exact")
 CHECKPOINT_FORMAT = "gaik-sim/optimize-checkpoint@1"

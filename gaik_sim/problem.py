@@ -16,6 +16,7 @@ from .criteria import (
     evaluate_cycle,
     objective_value,
 )
+from .errors import InputError
 from .fastkin import cycle_criteria, robot_constants
 from .ik import nearest_reachable
 from .kinematics import tool_points
@@ -96,7 +97,12 @@ class ExactProblem:
         self.points_m = np.ascontiguousarray(points_m, dtype=float)
         self.n_points = self.points_m.shape[0]
         self.slack_m = slack_m
+        if not np.all(np.isfinite(self.points_m)):
+            raise InputError("points must be finite")
         self.nearest_q_rad, reached, self.d_min_m = nearest_reachable(robot, self.points_m, seeds=nearest_seeds, rng=0)
+        if not np.all(np.isfinite(self.d_min_m)):  # e.g. a point at 1e300 m: no distance, and inf <= inf would pass
+            far = np.flatnonzero(~np.isfinite(self.d_min_m)) + 1
+            raise InputError(f"points {far.tolist()}: their distance to the workspace is not finite (coordinates too large)")
         self.reachable = self.d_min_m < 1e-9
         self.targets_m = np.where(self.reachable[:, None], self.points_m, reached)
         n_out = int((~self.reachable).sum())

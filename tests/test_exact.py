@@ -70,6 +70,6 @@ def test_forged_state_refused(problem):
                                ("restarts", True, "integer"), ("free", [1] * 10, "booleans"),
                                ("current_x", [0.0] * 59, "shape")]:
         other = CycleSearch(problem, SearchSettings(relaxed_directions=0), seed=0)
-        with pytest.raises(ValueError, match=needle):
+        with pytest.raises((ValueError, TypeError), match=needle):
             other.load_state_dict({**good, key: value})
     CycleSearch(problem, SearchSettings(relaxed_directions=0), seed=0).load_state_dict(good)

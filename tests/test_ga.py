@@ -106,3 +106,16 @@ def test_bad_settings_and_state_rejected():
     other = GeneticAlgorithm(np.zeros(7), np.ones(7))
     with pytest.raises(ValueError):
         other.load_state_dict(state)
+
+
+def test_working_bytes_bounds_the_measured_peak_of_a_generation():
+    import tracemalloc
+
+    for n_genes in (60, 240):
+        ga = GeneticAlgorithm(np.zeros(n_genes), np.ones(n_genes), seed=0)
+        tracemalloc.start()
+        run(ga, 3)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        held = ga.population.nbytes
+        assert held < peak <= GeneticAlgorithm.working_bytes(n_genes) < 3 * peak

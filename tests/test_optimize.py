@@ -202,7 +202,7 @@ def test_second_process_on_one_output_refused(tmp_path):
     first = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=dict(os.environ, PYTHONUNBUFFERED="1"))
     try:
         assert first.stderr.readline().startswith("gen")  # running, and holding the lock
-        second = subprocess.run([*cmd, "--seed", "1", "--quiet"], capture_output=True, text=True, timeout=120)
+        second = subprocess.run([*cmd, "--seed", "1", "--quiet"], capture_output=True, text=True, timeout=120, check=False)
         assert second.returncode == 2 and len(second.stderr.strip().splitlines()) == 1, second.stderr
         assert "another optimize-cycle run" in second.stderr
     finally:
@@ -315,3 +315,28 @@ def test_failure_in_the_evaluator_of_the_ga(tmp_path, capsys, monkeypatch):
     assert json.loads(out.read_text())["optimizer"]["stop"] == "failed"
     monkeypatch.setattr(PaperProblem, "evaluate", real)
     assert run_cli("--objective", "angle", "--generations", "100", "--resume", "--out", str(out)) == 0
+
+
+def test_seed_sweep_script_with_a_tiny_budget(capsys):
+    from conftest import load_script
+
+    rows = load_script("12_exact_seed_sweep.py").main(["--seeds", "0", "1", "--objectives", "time", "--generations", "3",
+                                                       "--budget-s", "60"])
+    out = capsys.readouterr().out
+    assert [r["stop"] for r in rows] == ["generations", "generations"] and "0 of 2 runs failed" in out
+    assert all(r["generations"] == 3 and r["fallbacks"] == 0 for r in rows)
+
+
+@pytest.mark.parametrize("formulation", ["paper", "exact"])
+def test_point_at_1e300_refused_leaving_nothing(tmp_path, formulation):
+    import numpy as np
+
+    from gaik_sim.errors import InputError
+    from gaik_sim.optimize import RunSettings, optimize
+    from gaik_sim.solution import load_points
+
+    points = load_points()
+    points[3] = [1e300, 0.0, 0.0]
+    with pytest.raises(InputError, match="no feasible cycle|not finite"), np.errstate(all="ignore"):
+        optimize(load_robot(), points, RunSettings("time", formulation, generations=3), tmp_path / "best.json", progress=None)
+    assert _files(tmp_path) == []

@@ -10,7 +10,14 @@ from pathlib import Path
 
 from ..criteria import OBJECTIVES
 from ..executor import EXECUTORS, make_executor
-from ..optimize import FORMULATIONS, RunSettings, SearchFailed, build_problem, optimize, sidecar_paths
+from ..optimize import (
+    FORMULATIONS,
+    RunSettings,
+    SearchFailed,
+    build_problem,
+    optimize,
+    sidecar_paths,
+)
 from ..problem import ENERGY_MODELS
 from ..robot import load_robot
 from ..solution import load_points
