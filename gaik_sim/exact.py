@@ -379,10 +379,11 @@ class CycleSearch:
         best_f = self._checked_fitness(best_x, state["best_fitness"], "best", required=True)
         cur_f = self._checked_fitness(cur_x, state["current_fitness"], "current", required=False)
         generation, evaluations = count(state, "generation"), count(state, "evaluations")
-        if evaluations < generation or (best_x is None and cur_x is not None):
+        if evaluations < generation:
             raise ValueError(f"generation {generation}, evaluations {evaluations}: not a state the search reaches")
         restarts, fallbacks = count(state, "restarts"), count(state, "bank_fallbacks")
-        stall, age = count(state, "stall", s.stall_iterations), count(state, "age", s.max_restart_iterations)
+        # at most the thresholds themselves: an iteration that failed in its refinement leaves them there
+        stall, age = count(state, "stall", s.stall_iterations + 1), count(state, "age", s.max_restart_iterations + 1)
         free = state["free"]
         if free is not None and (not isinstance(free, list) or len(free) != prob.n_points
                                  or not all(isinstance(v, bool) for v in free)):

@@ -66,7 +66,7 @@ def test_forged_state_refused(problem):
     for _ in range(2):
         search.step()
     good = json.loads(json.dumps(search.state_dict()))
-    for key, value, needle in [("best_fitness", -1.0, "its cycle's fitness"), ("stall", 40, "stall"),
+    for key, value, needle in [("best_fitness", -1.0, "its cycle's fitness"), ("stall", 41, "stall"),
                                ("restarts", True, "integer"), ("free", [1] * 10, "booleans"),
                                ("current_x", [0.0] * 59, "shape")]:
         other = CycleSearch(problem, SearchSettings(relaxed_directions=0), seed=0)
