@@ -73,3 +73,16 @@ def test_forged_state_refused(problem):
         with pytest.raises((ValueError, TypeError), match=needle):
             other.load_state_dict({**good, key: value})
     CycleSearch(problem, SearchSettings(relaxed_directions=0), seed=0).load_state_dict(good)
+
+
+def test_relaxation_skipped_where_its_tables_would_not_fit():
+    """Every point reachable: the relaxation's start point has up to 4 x 20,000 states and its tables grow
+    as their square, so the search starts from global banks instead (at once, nothing computed)."""
+    points = np.array([[1.6, 0.2, 0.3], [1.5, -0.4, 0.6], [1.4, 0.5, 1.0]])
+    problem = ExactProblem(load_robot(), points, "angle")
+    assert problem.reachable.all()
+    search = CycleSearch(problem, SearchSettings(), seed=0)
+    assert search._relaxed_banks() is None and search.evaluations == 0
+    search.step()
+    assert np.isfinite(search.best_fitness)
+    assert CycleSearch(problem, SearchSettings(relaxed_directions=200), seed=0)._relaxed_banks() is not None
