@@ -247,7 +247,9 @@ def test_forged_checkpoints_refused(tmp_path, capsys, formulation):
         ckpt.write_text(json.dumps(data))
         assert run_cli(*args, "--generations", "8", "--resume") == 2, name
         err = capsys.readouterr().err.strip()
-        assert "corrupt checkpoint" in err and len(err.splitlines()) == 1, (name, err)
+        # huge integers are refused by the JSON reader itself, the rest by the checkpoint's checks
+        assert ("corrupt checkpoint" in err or "digits" in err) and "best.checkpoint.json" in err, (name, err)
+        assert len(err.splitlines()) == 1, (name, err)
     ckpt.write_text(json.dumps(good))
     assert run_cli(*args, "--generations", "8", "--resume") == 0
 
