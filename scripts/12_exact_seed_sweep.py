@@ -28,10 +28,11 @@ from gaik_sim.solution import load_points
 
 
 def run_one(robot, points, objective: str, seed: int, budget_s: float | None, generations: int | None, folder: Path,
-            search: SearchSettings = SearchSettings()) -> dict:
+            search: SearchSettings | None = None) -> dict:
     """One exact run; never raises: a failure is reported in the row."""
     out = folder / f"{objective}-seed{seed}" / "best.json"
-    run = RunSettings(objective, "exact", seed=seed, time_limit_s=budget_s, generations=generations, search=search)
+    run = RunSettings(objective, "exact", seed=seed, time_limit_s=budget_s, generations=generations,
+                      search=search or SearchSettings())
     wall0, cpu0 = time.perf_counter(), time.process_time()
     row = {"objective": objective, "seed": seed, "error": None}
     try:
