@@ -1,0 +1,50 @@
+"""Certified lower bounds on the exact formulation's optimum of T, A or E (`bound-cycle`).
+
+The feasible set is `problem.ExactProblem`'s: configurations inside the joint ranges whose tool point
+lies within limit_m[j] of point j (1e-6 m for a reachable point, the nearest distance plus the shared
+slack for a point out of reach). Why every step under-estimates:
+
+1. Parametrisation. A configuration is (arm branch, reach direction v, tool point p): v is the unit
+   vector from the wrist centre to the tool point in the psi frame (`relax.wrist_direction`); given p
+   and v, omega, theta, psi are one of four closed-form branches (`ik.arm_from_reach`: omega from the
+   y equation, two solutions; the elbow from the planar triangle, two solutions; nothing else). rho's
+   range keeps v within `relax.cap_rad` of x. So every feasible configuration has p in the ball of
+   radius limit_m + 1e-9 about its point, v in the cap, and its arm joints = the branch's.
+2. Relaxation (the wrist). The wrist's turn moves v by at most |d phi| + |d rho| + s |d epsilon| [rad]:
+   phi and rho rotate v about one axis each; epsilon turns R4 x + t about x, moving its direction by
+   2 asin(s sin(|d eps| / 2)) <= s |d eps|, s = |(t_y, t_z)| / |R4 x + t| = 0.196 (triangle inequality
+   on the sphere along one joint at a time; tests/test_bound.py checks it on random pairs). Hence
+     A_seg >= sum_arm |d q_i| + min(1, 1/s) angle(v_a, v_b),
+     E_seg >= sum_arm e_i |d q_i| + min(e_phi, e_rho, e_eps / s) angle(v_a, v_b)       (e_i [W*s/rad]),
+     T_seg >= max(max_arm |d q_i| / vel_i, angle(v_a, v_b) / (vel_phi + vel_rho + s vel_eps)),
+   the sum for A and E with the wrist's true cost replaced by its least cost of turning v, and for T
+   because |d q_i| <= vel_i T_seg for every joint. (For E this is twice as tight as `relax.py`'s
+   min_i e_i: epsilon turns v only by s per rad.)
+3. Cells. The sphere of v is cut into (lat, lon) cells (pole along y); each cell of each point gives a
+   state per arm branch and omega piece: intervals of omega, theta, psi containing the joints of every
+   configuration with v in the cell and p in the ball (`enclose.arm_enclosure`, interval arithmetic
+   with outward rounding; the ball of a point out of reach is cut into small boxes, dropped where they
+   miss the ball or hold no configuration, and the hull taken), and the cell's centre and angular
+   radius R (every v of the cell within R of the centre). Cells outside the cap and branches with
+   empty intervals hold no feasible configuration and are dropped.
+4. Segments. For two states the least |d q_i| is the gap between their intervals and the least angle is
+   |c_a - c_b| - R_a - R_b (chord <= angle); `ring.pair_cost` combines them as in 2: never above the
+   relaxed cost of any two configurations the states hold.
+5. Ring. Every feasible cycle picks one state per point (its cell, branch and piece), so its cost is at
+   least the sum of the pair costs around that ring of states; the cheapest ring (`ring.ring_bounds`,
+   exact min-plus dynamic programming; the closure at the start point is exact or, with many states
+   there, relaxed to groups of states) is a lower bound. A cell whose every ring costs more than the
+   best known feasible cycle (the limit) holds no better cycle and is closed; the bound reported is
+   min(ring, limit), maximised over iterations.
+6. Rounding. Interval ends are widened by 1 ulp after each correctly rounded operation and 4 ulp +
+   1e-15 after each libm function (enclose.py), weights rounded down by 1e-12 relative, radii up; the
+   DP's sums of non-negative terms carry a relative error below (N + 8) 2^-53, and the ring is
+   reported as ring (1 - 1e-12) - 1e-12.
+Refinement splits the open cells with the lowest rings in two (`search.BoundSearch`); the bound rises
+as cells shrink, its slack about proportional to their size.
+"""
+
+from .run import BOUND_FORMAT, BoundRun, bound_cycle
+from .search import BOUND_OBJECTIVES, BoundSearch, BoundSettings
+
+__all__ = ["BOUND_FORMAT", "BOUND_OBJECTIVES", "BoundRun", "BoundSearch", "BoundSettings", "bound_cycle"]

@@ -1,0 +1,241 @@
+"""Branch and bound over cells of reach directions: states per point, the ring bound, refinement, its state.
+
+`BoundSearch(problem, objective, limit, settings)`; `step()` runs one iteration: every open cell of
+every point becomes states (`point_states`: per arm branch and omega piece, the enclosure of the arm
+joints over the cell and the point's tolerance ball), `ring.ring_bounds` gives the cheapest ring and
+the cheapest ring through each state; cells whose every ring costs more than `limit` are closed, and
+the open cells with the lowest rings are split in two. `bound` is the best bound so far, min(ring,
+limit), maximised over iterations (each is valid).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..ik import reach_length_m
+from ..problem import ExactProblem
+from ..relax import cap_rad
+from .enclose import arm_enclosure, cell_directions, direction_box, omega_pieces
+from .ring import ring_bounds
+
+__all__ = ["BOUND_OBJECTIVES", "BoundSearch", "BoundSettings", "bound_weights", "point_states"]
+
+BOUND_OBJECTIVES = ("time", "angle", "energy")
+BALL_MARGIN_M = 1e-9  # the feasibility test allows D <= limit + 1e-12 (and rounds); the balls take 1e-9 more
+
+
+def wrist_turn_factor(robot) -> float:
+    """s >= the angle [rad] the reach direction turns per rad of epsilon: |t_perp| / |R4 x + t|, rounded up."""
+    s = np.hypot(robot.tool_m[1], robot.tool_m[2]) / reach_length_m(robot)
+    return float(s * (1 + 1e-12))
+
+
+def bound_weights(problem: ExactProblem) -> tuple[np.ndarray, float, int]:
+    """(arm weights (3,), wrist weight, DP mode) of the objective: A and E are sums (mode 0) of w_i |d q_i|
+    [per rad] plus w_wrist * angle(v_a, v_b); T (mode 1) a max of |d q_i| / velocity_i and angle / v_wrist."""
+    robot, s = problem.robot, wrist_turn_factor(problem.robot)
+    if problem.objective == "angle":
+        return np.ones(3), min(1.0, 1.0 / s) * (1 - 1e-12), 0
+    if problem.objective == "energy":
+        e = robot.energy_Ws_per_deg * (180.0 / np.pi)
+        return e[:3] * (1 - 1e-12), min(e[3], e[4], e[5] / s) * (1 - 1e-12), 0
+    if problem.objective == "time":
+        vel = np.radians(robot.velocity_deg_s)
+        return (1.0 / vel[:3]) * (1 - 1e-12), (1.0 / (vel[3] + vel[4] + s * vel[5])) * (1 - 1e-12), 1
+    raise ValueError(f"objective={problem.objective!r}, expected one of {', '.join(BOUND_OBJECTIVES)}")
+
+
+@dataclass(frozen=True)
+class BoundSettings:
+    """lat_cells x lon_cells: the first grid of cells over the sphere; p_side_factor: a tolerance ball is
+    cut into boxes no wider than p_side_factor * L * (cell radius) [m] (at least min_p_side_m) so its
+    enclosure shrinks with the cell; split_fraction: each iteration splits the open cells whose ring is
+    below bound + split_fraction * (limit - bound), at most max_split of them (lowest first). subcells: a
+    cell's enclosure is the hull of those of subcells x subcells parts (interval arithmetic overestimates
+    psi = s c - beta about 3 x on a whole cell, c and beta moving together; the hull of parts less)."""
+
+    lat_cells: int = 12
+    lon_cells: int = 24
+    p_side_factor: float = 1.0
+    min_p_side_m: float = 2e-4
+    split_fraction: float = 0.5
+    max_split: int = 4000
+    subcells: int = 2
+
+    def __post_init__(self):
+        if min(self.lat_cells, self.lon_cells, self.max_split, self.subcells) < 1:
+            raise ValueError(f"{self}: expected lat_cells, lon_cells, max_split, subcells >= 1")
+        if not 0 < self.split_fraction <= 1 or not self.p_side_factor > 0 or not self.min_p_side_m > 0:
+            raise ValueError(f"{self}: expected 0 < split_fraction <= 1, p_side_factor > 0, min_p_side_m > 0")
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def _states_from_boxes(robot, lat, lon, lo, hi, ok, cells):
+    """States from per-row enclosures (rows of cells `cells`): hull per (cell, branch, omega piece)."""
+    n_cells = lat[0].shape[0]
+    out_lo, out_hi, out_cell = [], [], []
+    for b in range(4):
+        for plo, phi, pok in omega_pieces((lo[:, b, 0], hi[:, b, 0]), robot.lower_rad[0], robot.upper_rad[0]):
+            keep = ok[:, b] & pok
+            if not keep.any():
+                continue
+            rows, cell = np.flatnonzero(keep), cells[keep]
+            hlo = np.full((n_cells, 3), np.inf)
+            hhi = np.full((n_cells, 3), -np.inf)
+            row_lo = np.column_stack([plo[rows], lo[rows, b, 1], lo[rows, b, 2]])
+            row_hi = np.column_stack([phi[rows], hi[rows, b, 1], hi[rows, b, 2]])
+            np.minimum.at(hlo, cell, row_lo)
+            np.maximum.at(hhi, cell, row_hi)
+            hit = np.unique(cell)
+            out_lo.append(hlo[hit])
+            out_hi.append(hhi[hit])
+            out_cell.append(hit)
+    if not out_cell:
+        return np.empty((0, 3)), np.empty((0, 3)), np.empty(0, dtype=np.int64)
+    cell = np.concatenate(out_cell)
+    order = np.argsort(cell, kind="stable")
+    return np.concatenate(out_lo)[order], np.concatenate(out_hi)[order], cell[order]
+
+
+def point_states(robot, cells: np.ndarray, centre_m: np.ndarray, radius_m: float, settings: BoundSettings):
+    """States of one point: cells (K, 4) [lat_lo, lat_hi, lon_lo, lon_hi] [rad], the tolerance ball
+    (centre_m (3,), radius_m). Returns (lo (S, 3), hi (S, 3), centre directions (S, 3), radii (S,),
+    cell index (S,)): one state per cell, arm branch and omega piece that holds a configuration.
+    The ball's bounding cube is cut into 8 boxes, recursively, until a box is no wider than the cell's
+    p-side; boxes outside the ball or with no configuration in any branch are dropped on the way."""
+    lat_all, lon_all = (cells[:, 0], cells[:, 1]), (cells[:, 2], cells[:, 3])
+    v, radius = cell_directions(lat_all, lon_all)
+    vx = direction_box(lat_all, lon_all)[0]
+    in_cap = vx[1] >= np.cos(cap_rad(robot)) - 1e-12  # rho's range keeps v within the cap
+    target = np.maximum(settings.p_side_factor * reach_length_m(robot) * radius, settings.min_p_side_m)
+    # Parts: n x n subcells of every cell in the cap (their rows keep the cell's index).
+    n = settings.subcells
+    t = np.arange(n + 1) / n
+    kept = np.flatnonzero(in_cap)
+    i, k = np.divmod(np.arange(n * n), n)
+    lat_p = cells[kept, 0:1] + (cells[kept, 1:2] - cells[kept, 0:1]) * t[None]
+    lon_p = cells[kept, 2:3] + (cells[kept, 3:4] - cells[kept, 2:3]) * t[None]
+    lat_p[:, -1], lon_p[:, -1] = cells[kept, 1], cells[kept, 3]  # the parts cover the cell exactly
+    parts = np.stack([lat_p[:, i], lat_p[:, i + 1], lon_p[:, k], lon_p[:, k + 1]], -1).reshape(-1, 4)
+    part_of = np.repeat(kept, n * n)
+    cell = np.arange(len(parts))
+    side = 2.0 * radius_m
+    box_lo = np.broadcast_to(np.asarray(centre_m, float) - radius_m, (cell.size, 3)).copy()
+    rows_lo, rows_hi, rows_ok, rows_cell = [], [], [], []
+    offsets = np.array([[(k >> i) & 1 for i in range(3)] for k in range(8)], dtype=float)
+    while cell.size:
+        lo, hi, ok = arm_enclosure(robot, (parts[cell, 0], parts[cell, 1]), (parts[cell, 2], parts[cell, 3]),
+                                   box_lo - 1e-12, box_lo + side + 1e-12)  # no rounding gap between boxes
+        alive = ok.any(axis=1)
+        done = alive & (side <= target[part_of[cell]])
+        rows_lo.append(lo[done])
+        rows_hi.append(hi[done])
+        rows_ok.append(ok[done])
+        rows_cell.append(part_of[cell[done]])
+        more = alive & ~done
+        if not more.any():
+            break
+        side *= 0.5
+        cell = np.repeat(cell[more], 8)
+        box_lo = (box_lo[more][:, None, :] + side * offsets[None]).reshape(-1, 3)
+        # Keep the boxes that meet the ball (distance from the centre to the box, rounded outward).
+        gap = np.maximum(np.maximum(box_lo - centre_m, centre_m - (box_lo + side)), 0.0)
+        meet = np.sum(gap * gap, axis=1) * (1 - 1e-12) <= radius_m * radius_m
+        cell, box_lo = cell[meet], box_lo[meet]
+    lo, hi, cell_of = _states_from_boxes(robot, lat_all, lon_all, np.concatenate(rows_lo), np.concatenate(rows_hi),
+                                         np.concatenate(rows_ok), np.concatenate(rows_cell))
+    return lo, hi, v[cell_of], radius[cell_of], cell_of
+
+
+def initial_cells(settings: BoundSettings) -> np.ndarray:
+    """The first grid (K, 4): lat_cells x lon_cells boxes over lat [-pi/2, pi/2] x lon [-pi, pi]."""
+    lat = np.linspace(-np.pi / 2, np.pi / 2, settings.lat_cells + 1)
+    lon = np.linspace(-np.pi, np.pi, settings.lon_cells + 1)
+    la, lo = np.meshgrid(np.arange(settings.lat_cells), np.arange(settings.lon_cells), indexing="ij")
+    la, lo = la.ravel(), lo.ravel()
+    return np.column_stack([lat[la], lat[la + 1], lon[lo], lon[lo + 1]])
+
+
+def split_cells(cells: np.ndarray) -> np.ndarray:
+    """Each cell (K, 4) cut in two across its longer side (lon measured at its widest latitude): (2K, 4)."""
+    lat0, lat1, lon0, lon1 = cells.T
+    cosmax = np.where((lat0 <= 0) & (lat1 >= 0), 1.0, np.maximum(np.cos(lat0), np.cos(lat1)))
+    by_lat = (lat1 - lat0) >= cosmax * (lon1 - lon0)
+    mlat, mlon = 0.5 * (lat0 + lat1), 0.5 * (lon0 + lon1)
+    a = np.where(by_lat[:, None], np.column_stack([lat0, mlat, lon0, lon1]), np.column_stack([lat0, lat1, lon0, mlon]))
+    b = np.where(by_lat[:, None], np.column_stack([mlat, lat1, lon0, lon1]), np.column_stack([lat0, lat1, mlon, lon1]))
+    return np.stack([a, b], axis=1).reshape(-1, 4)
+
+
+class BoundSearch:
+    """The branch and bound; `cells` (per point, (K, 4)) is its whole state besides the counters."""
+
+    def __init__(self, problem: ExactProblem, limit: float, settings: BoundSettings = BoundSettings()):
+        self.problem, self.limit, self.settings = problem, float(limit), settings
+        self.w, self.w_wrist, self.mode = bound_weights(problem)
+        self.radius_m = problem.limit_m + BALL_MARGIN_M
+        self.centre_m = problem.points_m
+        self.cells = [initial_cells(settings) for _ in range(problem.n_points)]
+        self.iteration = 0
+        self.bound = -np.inf  # best valid bound so far
+        self.last_ring = -np.inf
+        self.closed = 0  # cells closed (every ring through them above the limit), summed over iterations
+        self.states_per_point: list[int] = []
+
+    def step(self) -> None:
+        """One iteration: states, ring bound, close cells above the limit, split the lowest open cells."""
+        prob, s = self.problem, self.settings
+        states, cell_of = [], []
+        for j in range(prob.n_points):
+            lo, hi, v, r, c = point_states(prob.robot, self.cells[j], self.centre_m[j], self.radius_m[j], s)
+            states.append((lo, hi, v, r))
+            cell_of.append(c)
+        ring, through = ring_bounds(states, self.w, self.w_wrist, self.mode, self.limit)
+        # Rounding of the DP's sums: at most N + 8 roundings of non-negative terms, far below 1e-12 relative.
+        ring_valid = ring * (1 - 1e-12) - 1e-12 if np.isfinite(ring) else np.inf
+        self.last_ring = ring_valid
+        self.bound = max(self.bound, min(ring_valid, self.limit))
+        self.states_per_point = [len(st[0]) for st in states]
+        cell_lb = []
+        for j in range(prob.n_points):
+            lb = np.full(self.cells[j].shape[0], np.inf)
+            np.minimum.at(lb, cell_of[j], through[j])
+            cell_lb.append(lb)
+        open_lb = np.concatenate(cell_lb)
+        open_lb = open_lb[open_lb <= self.limit]
+        if open_lb.size:
+            tau = ring + s.split_fraction * (self.limit - ring)
+            cand = np.sort(open_lb[open_lb <= tau])
+            if cand.size > s.max_split:
+                tau = cand[s.max_split - 1]
+        for j in range(prob.n_points):
+            lb = cell_lb[j]
+            keep = lb <= self.limit
+            self.closed += int((~keep).sum())
+            split = keep & (lb <= tau) if open_lb.size else np.zeros_like(keep)
+            self.cells[j] = np.concatenate([self.cells[j][keep & ~split], split_cells(self.cells[j][split])])
+        self.iteration += 1
+
+    @property
+    def open_cells(self) -> int:
+        return int(sum(c.shape[0] for c in self.cells))
+
+    def state_dict(self) -> dict:
+        return {"iteration": self.iteration, "bound": self.bound if np.isfinite(self.bound) else None,
+                "closed": self.closed, "cells": [c.tolist() for c in self.cells]}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore `state_dict()` output (ValueError/KeyError/TypeError on a malformed one)."""
+        cells = [np.asarray(c, dtype=float).reshape(-1, 4) for c in state["cells"]]
+        if len(cells) != self.problem.n_points:
+            raise ValueError(f"cells for {len(cells)} points, expected {self.problem.n_points}")
+        for c in cells:
+            if not np.all(np.isfinite(c)) or np.any(c[:, 0] > c[:, 1]) or np.any(c[:, 2] > c[:, 3]):
+                raise ValueError("a cell is not a finite (lat_lo <= lat_hi, lon_lo <= lon_hi) box")
+        self.cells = cells
+        self.iteration, self.closed = int(state["iteration"]), int(state["closed"])
+        self.bound = -np.inf if state["bound"] is None else float(state["bound"])
