@@ -20,6 +20,7 @@ from gaik_sim.bound.search import (
     wrist_turn_factor,
 )
 from gaik_sim.cli.bound import main as bound_main
+from gaik_sim.exact import CycleSearch, SearchSettings
 from gaik_sim.ik import arm_from_reach, arm_ik, reach_length_m
 from gaik_sim.problem import ExactProblem
 from gaik_sim.relax import wrist_direction
@@ -220,19 +221,24 @@ def _exhaustive_grid_optimum(robot, prob, wrists):
     return float(np.min(ring))
 
 
-@pytest.mark.parametrize("objective,iterations,gap", [("angle", 12, 0.05), ("energy", 12, 0.06), ("time", 12, 0.05)])
-def test_bound_on_a_reduced_instance_is_below_its_exhaustive_optimum_and_close(robot, points, objective, iterations, gap):
-    """Three reachable points (P1-P3), wrists on a coarse grid: the exhaustive optimum over the grid is a feasible
-    cycle, so the bound must stay below it, and after a few iterations within the stated gap of it."""
+@pytest.mark.parametrize("objective,gap", [("angle", 0.045), ("energy", 0.16), ("time", 0.08)])
+def test_bound_on_a_reduced_instance_is_below_its_optima_and_close(robot, points, objective, gap):
+    """Three reachable points (P1-P3): the exhaustive optimum over a coarse wrist grid (every arm branch) and
+    a short exact search are feasible cycles, so the bound must stay below both at every iteration, and
+    after six iterations within the stated gap of the better (the gaps as measured: the relaxation of
+    the wrist is weakest for energy, see the README)."""
     prob = ExactProblem(robot, points[:3], objective)
     g = np.linspace(-np.pi, np.pi, 13)[:-1]
     wrists = np.array(list(itertools.product(g, np.linspace(-2.0, 2.0, 9), [0.0])))
-    best = _exhaustive_grid_optimum(robot, prob, wrists)
-    search = BoundSearch(prob, best, BoundSettings())
-    for _ in range(iterations):
+    search = CycleSearch(prob, SearchSettings(relaxed_directions=0), seed=0)
+    for _ in range(10):
         search.step()
-        assert search.bound <= best
-    assert (best - search.bound) / best <= gap
+    best = min(_exhaustive_grid_optimum(robot, prob, wrists), search.best_fitness)
+    bound = BoundSearch(prob, best, BoundSettings())
+    for _ in range(6):
+        bound.step()
+        assert bound.bound <= best
+    assert (best - bound.bound) / best <= gap
 
 
 @pytest.fixture(scope="module")
@@ -266,6 +272,13 @@ def test_bound_never_exceeds_a_feasible_cycle(robot, points, bounds, rng):
         assert np.all(values[feasible] >= search.bound)
 
 
+def _exit_code(argv):
+    try:
+        return bound_main(argv)
+    except SystemExit as exc:  # argparse's usage errors
+        return exc.code
+
+
 def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
     out = tmp_path / "b.json"
     cases = [
@@ -276,7 +289,7 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
         ["--objective", "angle", "--resume", "--out", str(out)],
     ]
     for argv in cases:
-        assert bound_main(argv) == 2, argv
+        assert _exit_code(argv) == 2, argv
         err = capsys.readouterr().err.strip()
         assert err.count("\n") == 0 and err.startswith("bound-cycle: error"), err
         assert not out.exists()
