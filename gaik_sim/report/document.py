@@ -1,0 +1,164 @@
+"""The report document (`report.json`: every number on the page) and `build_report`, which writes it with the
+page and the figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..fileio import atomic_write_text, write_json
+from ..robot import MODELS_DIR, Robot
+from ..simulate import BatchSimulator, simulate_cycle
+from ..solution import load_solution
+from .balance import energy_breakdown, widest_gap
+from .figures import (
+    plot_candidates,
+    plot_durations,
+    plot_energy,
+    plot_energy_cells,
+    plot_solutions,
+    plot_time_series,
+)
+from .fmt import _ratio
+from .page import page_blocks, render_html, render_markdown
+from .study import _energy_models, candidate_study, energy_model_of, solution_files
+from .verdict import explain_segment, verdict
+
+REPORT_FORMAT = "gaik-sim/energy-report@1"
+FIGURE_FILES = {
+    "energy": "energy.png",
+    "energy_cells": "energy_cells.png",
+    "time_series": "time_series.png",
+    "durations": "durations.png",
+    "candidates": "candidates.png",
+    "solutions": "solutions.png",
+}
+
+
+def _energy_rows(eb: dict) -> dict:
+    """Per-segment and per-joint totals [W*s] with the drawn / eq. (4) ratio."""
+    A, D, N = (np.asarray(eb[k]) for k in ("analytic_Ws", "drawn_Ws", "net_Ws"))
+    rows = lambda labels, a, d, n: [  # noqa: E731
+        {"label": lab, "analytic_Ws": float(x), "drawn_Ws": float(y), "net_Ws": float(z), "ratio_drawn": _ratio(y, x)}
+        for lab, x, y, z in zip(labels, a, d, n)
+    ]
+    return {
+        "segments": rows(eb["segment_labels"], A.sum(1), D.sum(1), N.sum(1)),
+        "joints": rows(eb["joint_names"], A.sum(0), D.sum(0), N.sum(0)),
+        "total": {"analytic_Ws": float(A.sum()), "drawn_Ws": float(D.sum()), "net_Ws": float(N.sum()),
+                  "ratio_drawn": _ratio(D.sum(), A.sum())},
+    }
+
+
+def cycle_figures(summary: dict) -> dict:
+    """One simulated cycle's headline figures from its summary: T, ruckig time, A, E by both models, D."""
+    tot = summary["totals"]
+    a, s = tot["analytic"], tot["simulated"]
+    return {
+        "T_analytic_s": a["T_s"], "T_ruckig_s": tot["ruckig"]["duration_s"], "A_rad": a["A_rad"],
+        "E_analytic_Ws": a["E_Ws"], "E_drawn_Ws": s["energy_drawn_Ws"], "E_net_Ws": s["energy_net_Ws"],
+        "D_analytic_m": a["D_tr_m"], "D_simulated_m": s["D_tr_m"], "peak_torque_ratio": s["peak_torque_ratio"],
+        "saturated_fraction": s.get("saturated_fraction"), "tracking_error_max_rad": s.get("tracking_error_max_rad"),
+        "E_drawn_inverse_Ws": tot.get("inverse_dynamics", {}).get("energy_drawn_Ws"),
+    }
+
+
+def build_report(
+    robot: Robot,
+    result,
+    joints_rad: np.ndarray,
+    out_dir,
+    *,
+    label: str,
+    solutions_dir=None,
+    candidates: int = 300,
+    seed: int = 0,
+    population_rad: np.ndarray | None = None,
+    population_source: str | None = None,
+    batch=None,
+) -> dict:
+    """Write report.json, report.md, report.html and the PNG figures for one simulated cycle into `out_dir`.
+
+    result: the cycle's SimulationResult (trace + summary); joints_rad (N, 6) [rad] its configurations;
+    solutions_dir: where the paper's and our solution files are (default models/solutions); candidates:
+    how many candidate cycles to simulate (0: no study); seed: their RNG seed; population_rad: a final GA
+    population (P, N, 6), best first, to include (population_source: its file name, for the page); batch: a
+    BatchSimulator (default: one in its default mode).
+    Returns the report document. Same inputs and seed give byte-identical files.
+    """
+
+
+    out_dir = Path(out_dir)
+    summary, trace = result.summary, result.trace
+    q = np.asarray(joints_rad, dtype=float)
+    points = np.asarray(trace.points_m, dtype=float)
+    settings = summary["settings"]
+    balancing = bool(summary["model"]["balancing"])
+
+    eb = energy_breakdown(robot, summary, trace, q)
+    j_wide = widest_gap(eb)
+    j_big = int(np.argmax(np.abs(np.sum(eb["analytic_Ws"], axis=1) - np.sum(eb["drawn_Ws"], axis=1))))
+    explanations = [{"segment": eb["segment_labels"][j_wide], "why": "widest ratio", "sentences": explain_segment(eb, j_wide)}]
+    if j_big != j_wide:
+        explanations.append({"segment": eb["segment_labels"][j_big], "why": "largest difference",
+                             "sentences": explain_segment(eb, j_big)})
+    energy = {**eb, **_energy_rows(eb), "widest_segment": j_wide, "largest_gap_segment": j_big, "explanations": explanations}
+    durations = {"segment_labels": eb["segment_labels"],
+                 "analytic_s": [s["analytic"]["T_p2p_s"] for s in summary["segments"]],
+                 "ruckig_s": [s["ruckig"]["duration_s"] for s in summary["segments"]]}
+
+    solutions, named = [], {}
+    for path in solution_files(solutions_dir or MODELS_DIR / "solutions"):
+        sol = load_solution(path, robot)
+        qs = sol.joints_clipped(robot)
+        res = simulate_cycle(robot, qs, sol.points_m, timestep_s=settings["timestep_s"],
+                             sample_rate_hz=settings["sample_rate_hz"], balancing=balancing)
+        solutions.append({"label": path.stem, "file": path.name, "objective": sol.objective, "formulation": sol.formulation,
+                          "energy_model": energy_model_of(sol.document), **cycle_figures(res.summary)})
+        if np.allclose(sol.points_m, points):
+            named[path.stem] = qs
+    named.setdefault(label, q)
+
+    study = None
+    if candidates > 0:
+        batch = batch or BatchSimulator(robot, balancing=balancing)
+        study = candidate_study(robot, points, q, candidates, np.random.default_rng(seed), batch,
+                                population_rad=population_rad, named=named)
+
+    doc = {
+        "format": REPORT_FORMAT,
+        "label": label,
+        "settings": {"timestep_s": settings["timestep_s"], "sample_rate_hz": settings["sample_rate_hz"],
+                     "balancing": balancing, "candidates": int(candidates), "seed": int(seed),
+                     "population": population_source if population_rad is not None else None},
+        "cycle": cycle_figures(summary),
+        "energy": energy,
+        "durations": durations,
+        "candidates": study,
+        "solutions": solutions,
+        "energy_models": _energy_models(solutions, settings["timestep_s"]),
+        "figures": {k: v for k, v in FIGURE_FILES.items()
+                    if (k != "candidates" or study) and (k != "solutions" or solutions)},
+    }
+    doc["verdict"] = verdict(doc)
+
+    plot_energy(out_dir / FIGURE_FILES["energy"], eb["segment_labels"], eb["joint_names"], eb["analytic_Ws"],
+                eb["drawn_Ws"], eb["net_Ws"])
+    plot_energy_cells(out_dir / FIGURE_FILES["energy_cells"], eb["segment_labels"], eb["joint_names"], eb["analytic_Ws"],
+                      eb["drawn_Ws"])
+    plot_time_series(out_dir / FIGURE_FILES["time_series"], trace, eb["joint_names"])
+    plot_durations(out_dir / FIGURE_FILES["durations"], eb["segment_labels"], durations["analytic_s"], durations["ruckig_s"])
+    if study:
+        groups = {k: (g["analytic_Ws"], g["drawn_Ws"]) for k, g in study["groups"].items()}
+        marks = {k: (m["analytic_Ws"], m["drawn_Ws"]) for k, m in study["marks"].items()}
+        plot_candidates(out_dir / FIGURE_FILES["candidates"], groups, marks)
+    if solutions:
+        cols = {k: [s[k] for s in solutions] for k in ("E_analytic_Ws", "E_drawn_Ws", "E_net_Ws", "T_analytic_s", "T_ruckig_s")}
+        plot_solutions(out_dir / FIGURE_FILES["solutions"], [s["label"] for s in solutions], *cols.values())
+
+    blocks = page_blocks(doc)
+    write_json(out_dir / "report.json", doc)
+    atomic_write_text(out_dir / "report.md", render_markdown(blocks))
+    atomic_write_text(out_dir / "report.html", render_html(blocks))
+    return doc

@@ -1,0 +1,218 @@
+"""The report's words: the verdict, the overview of the energy section, why a segment differs, what the
+ranking statistics mean; every sentence derived from the document's numbers."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .fmt import _change, _fmt_ratio, _kws, _num, _pct, _ratio, _torque
+from .study import NEAR_GROUP, NEAR_SPREAD_RAD, POPULATION_GROUP, RANDOM_GROUP
+
+MAX_INTERVAL_WIDTH = 0.6  # a rank agreement is graded only when its 95 % interval of rho is narrower
+TRACKING_SLACK_RAD = 0.05  # tracking error above which the simulated arm is said to leave the planned motion
+POSITIONING_SLACK_M = 0.1  # summed error above which a cycle is said to miss its points (P9 alone costs 0.051 m)
+
+
+def explain_segment(eb: dict, j: int) -> list[str]:
+    """Plain sentences, derived from the numbers, on why eq. (4) and the simulation differ in segment j."""
+    names = eb["joint_names"]
+    A_j, D_j, N_j, S_j = (np.asarray(eb[key][j]) for key in ("analytic_Ws", "drawn_Ws", "net_Ws", "static_Ws"))
+    rest, hold = np.asarray(eb["rest"][j]), np.asarray(eb["holding_Nm"][j])
+    A, Dr, Ne, dPE = A_j.sum(), D_j.sum(), N_j.sum(), float(eb["potential_Ws"][j])
+    out = [f"Eq. (4) charges {_kws(A)}, the simulated motors draw {_kws(Dr)} ({_fmt_ratio(_ratio(Dr, A))} times as much)."]
+    returned, losses = Dr - Ne, Ne - dPE
+    flow = (f"Net, the motors put {_kws(Ne)} into the arm: its potential energy (gravity and balancing spring) "
+            f"{'rises' if dPE >= 0 else 'falls'} by {_kws(abs(dPE))} and friction takes {_kws(losses)}." if Ne >= 0 else
+            f"Net, the motors take {_kws(-Ne)} out of the arm: its potential energy (gravity and balancing spring) "
+            f"{'rises' if dPE >= 0 else 'falls'} by {_kws(abs(dPE))} and friction takes {_kws(losses)}.")
+    out.append(f"The motors put in {_kws(Dr)} and take back {_kws(returned)} while braking or lowering the arm, "
+               f"which a drive without recovery wastes. {flow}")
+    i_over = int(np.argmax(A_j - D_j))
+    if A_j[i_over] - D_j[i_over] > 0.1 * A:
+        lifts = S_j[i_over] > 0.5 * D_j[i_over]
+        why = ("its motion does work against gravity, but less than the rate per degree assumes" if lifts else
+               "gravity drives it here, so its motor brakes rather than lifts" if S_j[i_over] < 0 else
+               "its motion does almost no work against gravity, so it pays only for acceleration")
+        out.append(f"Eq. (4) overcharges {names[i_over]} most: {_kws(A_j[i_over])} charged, {_kws(D_j[i_over])} drawn; {why}.")
+    i_under = int(np.argmax(D_j - A_j))
+    if D_j[i_under] - A_j[i_under] > 0.1 * A:
+        lift = max(S_j[i_under], 0.0)
+        out.append(f"Eq. (4) undercharges {names[i_under]} most: {_kws(A_j[i_under])} charged, {_kws(D_j[i_under])} drawn, "
+                   f"of which {_kws(lift)} is work against gravity; a fixed rate per degree cannot see the load a joint moves.")
+    if rest.any():
+        idle = [names[i] for i in np.flatnonzero(rest)]
+        share = D_j[rest].sum() / Dr if Dr > 0 else 0.0
+        out.append(f"{', '.join(idle)} barely move{'s' if len(idle) == 1 else ''} (eq. (4) charges "
+                   f"{_kws(A_j[rest].sum())}) and draw{'s' if len(idle) == 1 else ''} {_pct(share)} of the energy, while "
+                   f"holding up to {_torque(hold[rest].max())} on average against gravity: holding costs no "
+                   "mechanical work, so neither model counts the current a real drive needs for it.")
+    return out
+
+
+def energy_overview(doc: dict) -> list[str]:
+    """Sentences opening the energy section: joint by joint, and where the segments differ most."""
+    out = []
+    e = doc["energy"]
+    tot = e["total"]
+    ratios = sorted((j["ratio_drawn"], j["label"]) for j in e["joints"]
+                    if j["analytic_Ws"] > 0.02 * tot["analytic_Ws"] and j["ratio_drawn"] is not None)
+    if len(ratios) >= 2:
+        (lo, lo_name), (hi, hi_name) = ratios[0], ratios[-1]
+        kind = ("overcharges every joint, unevenly" if hi < 1 else "undercharges every joint, unevenly" if lo > 1 else
+                "overcharges some joints and undercharges others")
+        out.append(f"Joint by joint, eq. (4) {kind}: {lo_name} draws {lo:.2f} times its eq. (4) charge, {hi_name} "
+                   f"{hi:.2f} times. Energy follows the load a joint lifts and the inertia it swings, not its degrees.")
+    seg, big = e["segments"][e["widest_segment"]], e["segments"][e["largest_gap_segment"]]
+    text = f"The ratio is widest in {seg['label']} ({_fmt_ratio(seg['ratio_drawn'])})"
+    if big["label"] != seg["label"]:
+        text += f", the difference largest in {big['label']} ({_kws(abs(big['analytic_Ws'] - big['drawn_Ws']))})"
+    out.append(text + ".")
+    caution = _saturation(doc)
+    if caution and not caution[1]:
+        out.append(caution[0])
+    return out
+
+
+def _saturation(doc: dict) -> tuple[str, bool] | None:
+    """(sentence, serious) on torque saturation of the reported cycle, None if its drives never saturate;
+    serious: the arm leaves the planned motion by more than TRACKING_SLACK_RAD."""
+    c = doc["cycle"]
+    sat, err, inverse = c.get("saturated_fraction"), c.get("tracking_error_max_rad"), c.get("E_drawn_inverse_Ws")
+    if not sat:
+        return None
+    far = err is not None and err > TRACKING_SLACK_RAD
+    text = (f"Caution: the drives of this cycle are at their torque limit in {_pct(sat)} of the time steps "
+            f"(tracking error up to {err:.3g} rad): the simulated arm "
+            + ("leaves the planned motion, so the simulated figures describe a different motion"
+               if far else "briefly lags the planned motion")
+            + (f"; the planned motion itself (inverse dynamics) would draw {_kws(inverse)}." if inverse else "."))
+    return text, far
+
+
+def verdict(doc: dict) -> list[str]:
+    """The short verdict at the top of the page, from the document's numbers."""
+    out = []
+    tot = doc["energy"]["total"]
+    err = doc["cycle"].get("tracking_error_max_rad")
+    closed = err is None or err <= TRACKING_SLACK_RAD
+    out.append(f"On this cycle eq. (4) charges {_kws(tot['analytic_Ws'])}; the simulated motors draw {_kws(tot['drawn_Ws'])} "
+               f"without recovery ({_fmt_ratio(tot['ratio_drawn'])} times eq. (4)) and {_kws(tot['net_Ws'])} net"
+               + (", which is all friction: the cycle ends where it started." if closed else "."))
+    caution = _saturation(doc)
+    if caution and caution[1]:
+        out.append(caution[0])
+    cand = doc.get("candidates")
+    if cand:
+        groups = cand["per_group"]
+        wide, near = groups.get(RANDOM_GROUP), groups.get(NEAR_GROUP)
+        if wide and near:
+            out.append(f"Ranking cycles: over {wide['n']} random feasible cycles eq. (4) and the energy drawn agree with "
+                       f"Spearman's rho = {wide['spearman_rho']:.2f} ({_interval(wide)}; "
+                       f"{_pct(wide['discordant_pair_fraction'])} of pairs misordered); among {near['n']} cycles close to "
+                       f"this one, rho = {near['spearman_rho']:.2f} ({_interval(near)}). "
+                       + _conclusion(wide, near))
+        mark = cand["marks"].get(doc["label"])
+        if mark:
+            n = sum(len(g["drawn_Ws"]) for g in cand["groups"].values())
+            text = f"{mark['candidates_drawing_less']} of the {n} feasible candidates draw less energy than {doc['label']}"
+            D = doc["cycle"]["D_analytic_m"]
+            if D > POSITIONING_SLACK_M:
+                text += f", although they reach every point and {doc['label']} misses them by {D:.2f} m in total"
+            out.append(text + ".")
+    d = doc["durations"]
+    T_ruckig, T_p2p = np.sum(d["ruckig_s"]), np.sum(d["analytic_s"])
+    if T_p2p > 0:
+        out.append(f"Time: ruckig needs {T_ruckig:.2f} s for the cycle, {T_ruckig / T_p2p:.2f} times the "
+                   f"{T_p2p:.2f} s of eq. (5), which ignores acceleration and jerk.")
+    em = doc.get("energy_models", {})
+    if em.get("analytic") and em.get("simulated"):
+        a, s = em["analytic"], em["simulated"]
+        excess = a["E_drawn_Ws"] / s["E_drawn_Ws"] - 1.0
+        text = (f"Optimising simulated energy instead of eq. (4) finds a cycle drawing {_kws(s['E_drawn_Ws'])} against "
+                f"{_kws(a['E_drawn_Ws'])} for the eq. (4) optimum, which eq. (4) in turn rates "
+                f"{_change(a['E_analytic_Ws'], s['E_analytic_Ws'])} ({_kws(a['E_analytic_Ws'])} against "
+                f"{_kws(s['E_analytic_Ws'])}).")
+        if 0 < excess < 0.05:
+            text += (f" So once every point is reached, trusting eq. (4) costs {100 * excess:.1f} % more energy drawn than "
+                     "the best cycle the simulation-driven search found: the proxy's choice is close, not right.")
+        elif excess >= 0.05:
+            text += f" Trusting eq. (4) costs {100 * excess:.0f} % more energy drawn than necessary."
+        out.append(text)
+    else:
+        out.append("The comparison with a GA that optimises simulated energy is absent (no such solution file yet).")
+    return out
+
+
+def _interval(st: dict) -> str:
+    lo, hi = st["spearman_interval_95"]
+    return f"95 % interval {_num(lo)} to {_num(hi)}"
+
+
+def _agreement(rho: float) -> str:
+    return "well" if rho > 0.7 else "only roughly" if rho > 0.3 else "hardly at all"
+
+
+def _too_few(st: dict) -> bool:
+    """True when a group's 95 % interval of rho is too wide (or missing) to grade the agreement."""
+    lo, hi = st["spearman_interval_95"]
+    return lo is None or hi is None or not (np.isfinite(lo) and np.isfinite(hi)) or hi - lo > MAX_INTERVAL_WIDTH
+
+
+def _conclusion(wide: dict, near: dict) -> str:
+    """What the global and local rank agreement mean for the paper's energy-optimal choice."""
+    if _too_few(wide) or _too_few(near):
+        return ("Too few candidates to tell how well eq. (4) ranks cycles (the intervals of rho are wider than "
+                f"{MAX_INTERVAL_WIDTH:g}); rerun with more --candidates.")
+    if wide["spearman_rho"] > 0.7:
+        return "Eq. (4) is a usable proxy here: minimising it also lowers the energy drawn."
+    text = (f"Eq. (4) predicts the ranking by energy drawn {_agreement(wide['spearman_rho'])} across the feasible space "
+            f"and {_agreement(near['spearman_rho'])} between neighbours: among random feasible cycles, the one it rates "
+            f"cheapest is number {wide['analytic_best_sim_rank']} of {wide['n']} by energy drawn. ")
+    if near["spearman_rho"] > 0.7:
+        text += "It can fine-tune a cycle once its arm configurations are chosen, but it cannot choose them. "
+    return text + "Minimising eq. (4), as the paper does, does not by itself minimise the energy a motor draws."
+
+
+def _pick(st: dict) -> str:
+    """Where eq. (4)'s cheapest cycle of a group ranks by simulated energy."""
+    if st["analytic_best_sim_rank"] == 1:
+        return "its cheapest cycle is also the one that draws least"
+    return (f"its cheapest cycle is number {st['analytic_best_sim_rank']} of {st['n']} by simulated energy and draws "
+            f"{_pct(st['excess_over_sim_best'])} more than the best")
+
+
+def _meaning(cand: dict, label: str) -> list[str]:
+    """Plain sentences on what the ranking statistics mean for an optimiser that trusts eq. (4)."""
+    out = []
+    groups = cand["per_group"]
+    wide, near = groups.get(RANDOM_GROUP), groups.get(NEAR_GROUP)
+    if wide:
+        out.append(f"Over the whole feasible space ({wide['n']} random cycles that reach every point) eq. (4) ranks cycles "
+                   f"with Spearman's rho = {wide['spearman_rho']:.2f} against the simulated energy drawn and orders "
+                   f"{_pct(wide['discordant_pair_fraction'])} of the pairs the wrong way; {_pick(wide)}.")
+    if near:
+        out.append(f"Close to {label} ({near['n']} cycles with the wrist angles moved by up to {NEAR_SPREAD_RAD:g} rad), "
+                   f"rho = {near['spearman_rho']:.2f} and {_pct(near['discordant_pair_fraction'])} of pairs are misordered; "
+                   f"{_pick(near)}.")
+    pop = groups.get(POPULATION_GROUP)
+    if pop:
+        out.append(f"Within the final GA population ({pop['n']} cycles) rho = {pop['spearman_rho']:.2f}; {_pick(pop)}.")
+    mark = cand["marks"].get(label)
+    if mark:
+        n = sum(len(g["drawn_Ws"]) for g in cand["groups"].values())
+        out.append(f"{label} draws {_kws(mark['drawn_Ws'])} by the same evaluator; {mark['candidates_drawing_less']} "
+                   f"of the {n} candidates draw less.")
+    if wide and near:
+        out.append(_conclusion(wide, near))
+    return out
+
+
+def _pooled_note(cand: dict) -> list[str]:
+    """Why the pooled rho can exceed every group's: eq. (4) separates the groups, not the cycles within them."""
+    rhos = [st["spearman_rho"] for st in cand["per_group"].values() if np.isfinite(st["spearman_rho"])]
+    pooled = cand["all"]["spearman_rho"]
+    if len(rhos) < 2 or not np.isfinite(pooled) or pooled <= max(rhos):
+        return []
+    return [f"All groups together agree better (rho = {pooled:.2f}) than any group alone only because the groups lie "
+            "apart: eq. (4) tells the large wrist motions of random cycles from the small ones near this cycle, a "
+            "gross difference, not the choice an optimiser has to make between similar cycles."]
