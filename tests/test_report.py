@@ -27,7 +27,9 @@ from gaik_sim.report import (
     spearman_rho,
     static_torque_Nm,
 )
+from gaik_sim.report.document import energy_rows
 from gaik_sim.simulate import BatchSimulator, _Plant, simulate_cycle
+from gaik_sim.solution import load_solution
 
 PAPER_ENERGY = ROOT / "models" / "solutions" / "paper-energy.json"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -130,6 +132,20 @@ def test_energy_breakdown_balances_on_the_paper_energy_cycle(robot, energy_cycle
     losses = net.sum(axis=1) - dpe
     assert np.all(losses > -0.01 * drawn.sum(axis=1).max())
     assert dpe.sum() == pytest.approx(0.0, abs=1e-6)
+
+
+
+def test_no_ratio_of_two_near_zero_energies(robot):
+    """Our energy cycle barely turns phi and epsilon (eq. (4) charges 3e-5 and 1e-5 W*s, they draw 0.04 and
+    0.009 W*s): both print as 0.00 kW*s, so their drawn / eq. (4) is '-', not 1230.92 and 858.76."""
+    sol = load_solution(ROOT / "models" / "solutions" / "gaik-energy.json", robot)
+    q = sol.joints_clipped(robot)
+    res = simulate_cycle(robot, q, sol.points_m)
+    rows = energy_rows(energy_breakdown(robot, res.summary, res.trace, q))
+    ratio = {r["label"]: r["ratio_drawn"] for r in rows["joints"]}
+    assert ratio["phi"] is None and ratio["epsilon"] is None
+    assert all(0.2 < ratio[name] < 1.0 for name in ("omega", "theta", "psi", "rho"))
+    assert rows["total"]["ratio_drawn"] == pytest.approx(rows["total"]["drawn_Ws"] / rows["total"]["analytic_Ws"])
 
 
 # --------------------------------------------------------------------------- candidates

@@ -36,7 +36,7 @@ FIGURE_FILES = {
 }
 
 
-def _energy_rows(eb: dict) -> dict:
+def energy_rows(eb: dict) -> dict:
     """Per-segment and per-joint totals [W*s] with the drawn / eq. (4) ratio."""
     A, D, N = (np.asarray(eb[k]) for k in ("analytic_Ws", "drawn_Ws", "net_Ws"))
     rows = lambda labels, a, d, n: [  # noqa: E731
@@ -103,7 +103,7 @@ def build_report(
     if j_big != j_wide:
         explanations.append({"segment": eb["segment_labels"][j_big], "why": "largest difference",
                              "sentences": explain_segment(eb, j_big)})
-    energy = {**eb, **_energy_rows(eb), "widest_segment": j_wide, "largest_gap_segment": j_big, "explanations": explanations}
+    energy = {**eb, **energy_rows(eb), "widest_segment": j_wide, "largest_gap_segment": j_big, "explanations": explanations}
     durations = {"segment_labels": eb["segment_labels"],
                  "analytic_s": [s["analytic"]["T_p2p_s"] for s in summary["segments"]],
                  "ruckig_s": [s["ruckig"]["duration_s"] for s in summary["segments"]]}

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+RATIO_FLOOR_WS = 5.0  # eq. (4) charges below this (printed as 0.00 kW*s): a ratio of near-zero figures means nothing
+
 
 def _kws(x: float) -> str:
     return f"{x / 1e3:.2f} kW·s"
@@ -14,8 +16,8 @@ def _torque(x_Nm: float) -> str:
 
 
 def _ratio(drawn: float, analytic: float) -> float | None:
-    """drawn / analytic, None where eq. (4) charges nothing."""
-    return drawn / analytic if analytic > 0 else None
+    """drawn / analytic, None where eq. (4) charges (next to) nothing: under RATIO_FLOOR_WS [W*s]."""
+    return drawn / analytic if analytic >= RATIO_FLOOR_WS else None
 
 
 def _fmt_ratio(r: float | None) -> str:
