@@ -13,7 +13,7 @@ import numpy as np
 from .errors import InputError, ModelError, shown
 from .fileio import read_toml
 
-__all__ = ["Joint", "Link", "Robot", "load_robot", "MODELS_DIR", "DEFAULT_ROBOT_PATH", "GRAVITY_M_S2"]
+__all__ = ["Joint", "Link", "Drive", "Cabinet", "Robot", "load_robot", "MODELS_DIR", "DEFAULT_ROBOT_PATH", "GRAVITY_M_S2"]
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 DEFAULT_ROBOT_PATH = MODELS_DIR / "irb6400fhd.toml"
@@ -67,6 +67,29 @@ class Link:
 
 
 @dataclass(frozen=True)
+class Drive:
+    """One axis' motor, gear and inverter: torque constant [N*m/A], equivalent winding resistance [ohm]
+    (copper loss = R * (motor torque / k_t)^2), gear ratio (motor turns per joint turn), gear efficiency
+    when the motor drives the joint and when the joint drives the motor, inverter efficiency."""
+
+    motor_kt_Nm_per_A: float
+    winding_resistance_ohm: float
+    gear_ratio: float
+    gear_efficiency_motoring: float
+    gear_efficiency_braking: float
+    drive_efficiency: float
+
+
+@dataclass(frozen=True)
+class Cabinet:
+    """The controller cabinet: standby power with brakes released [W] and how the axes share the DC bus
+    ('shared': one bus, braking resistor for what is left negative; 'per_axis': every axis its own)."""
+
+    standby_W: float
+    dc_bus: str
+
+
+@dataclass(frozen=True)
 class Robot:
     """The arm as read from its data file. Arrays are in chain order (omega, theta, psi, phi, rho, epsilon)."""
 
@@ -83,6 +106,8 @@ class Robot:
     balancing_joint: str
     balancing_stiffness_Nm_per_rad: float
     balancing_torque_at_zero_Nm: float = 0.0
+    drives: tuple[Drive, ...] = ()  # one per joint, chain order
+    cabinet: Cabinet | None = None
 
     @property
     def balancing_springref_rad(self) -> float:
@@ -244,6 +269,30 @@ def _tables(table: dict, key: str, where: str, count: int) -> list[dict]:
     return value
 
 
+_DRIVE_NUMBERS = {  # key: (low, high, low open): the per-axis drive data, one row per key as for the joints
+    "motor_kt_Nm_per_A": (0.0, 1e3, True),
+    "winding_resistance_ohm": (0.0, 1e3, False),
+    "gear_ratio": (0.0, 1e4, True),
+    "gear_efficiency_motoring": (0.0, 1.0, True),
+    "gear_efficiency_braking": (0.0, 1.0, True),
+    "drive_efficiency": (0.0, 1.0, True),
+}
+STANDBY_MAX_W = 1e5
+
+
+def _drives(data: dict, where: str, joint_names: list[str]) -> tuple[tuple[Drive, ...], Cabinet]:
+    """[[drives]] (one per joint, chain order, `joint` naming it) and [cabinet]."""
+    drives = []
+    for i, dr in enumerate(_tables(data, "drives", where, N_JOINTS)):
+        w = f"{where}[drives][{i}]"
+        _string(dr, "joint", w, (joint_names[i],))
+        drives.append(Drive(**{key: _number(dr, key, w, lo, hi, low_open) for key, (lo, hi, low_open) in _DRIVE_NUMBERS.items()}))
+    cab = _subtable(data, "cabinet", where)
+    cabinet = Cabinet(standby_W=_number(cab, "standby_W", f"{where}[cabinet]", 0.0, STANDBY_MAX_W),
+                      dc_bus=_string(cab, "dc_bus", f"{where}[cabinet]", ("shared", "per_axis")))
+    return tuple(drives), cabinet
+
+
 def _link(table: dict, where: str, name: str | None = None) -> Link:
     shape = _string(table, "shape", where, ("box", "cylinder"), default="box")
     axis = _string(table, "shape_axis", where, ("x", "y", "z"), default="x")
@@ -315,6 +364,8 @@ def load_robot(path: str | Path | None = None) -> Robot:
     if stiffness == 0 and preload != 0:
         raise ModelError(f"{where}[balancing].torque_at_zero_Nm: a spring of zero stiffness cannot exert {preload} N*m")
 
+    drives, cabinet = _drives(data, where, [j.name for j in joints])
+
     return Robot(
         name=name,
         source=path,
@@ -325,5 +376,7 @@ def load_robot(path: str | Path | None = None) -> Robot:
         balancing_joint=bal_joint,
         balancing_stiffness_Nm_per_rad=stiffness,
         balancing_torque_at_zero_Nm=preload,
+        drives=drives,
+        cabinet=cabinet,
         **lengths,
     )

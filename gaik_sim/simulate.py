@@ -46,7 +46,13 @@ drawn = integral of max(tau * omega, 0) dt (no recovery), net = integral of tau 
                            maximised (peaks) over segments, plus energy_drawn_Wh, peak_torque_ratio},
                        simulated also {D_tr_m, tracking_error_max_rad, tracking_error_max_joint_rad[6],
                            saturated_fraction (steps with any joint at its limit), saturated_fraction_joint[6],
-                           tool_error_max_m (simulated vs analytic tool point, max over points)}}
+                           tool_error_max_m (simulated vs analytic tool point, max over points)},
+                       electrical {energy_Ws (at the meter), copper_loss_Ws, gear_loss_Ws, drive_loss_Ws, dumped_Ws
+                           (braking resistor), standby_Ws, mechanical_net_Ws, duration_s, mean_power_W, per axis
+                           energy_joint_Ws[6] (drawn from the DC bus), returned_joint_Ws[6], copper_loss_joint_Ws[6],
+                           gear_loss_joint_Ws[6], drive_loss_joint_Ws[6]; plus energy_Wh, dc_bus}}
+                      (segments[j].electrical: the same keys over the segment; from the forward simulation,
+                       gaik_sim.electrical)
 All figures are in SI units named in the keys; ratios are torque / torque limit.
 """
 
@@ -65,6 +71,7 @@ from mujoco import rollout
 from . import __version__
 from .criteria import WS_PER_WH, evaluate_cycle
 from .dynamics import InverseDynamics
+from .electrical import summary_figures as electrical_figures
 from .errors import GaikError, InputError
 from .kinematics import LINK_FRAME_NAMES, tool_points
 from .mjcf import SERVO_BANDWIDTH_HZ, SERVO_DAMPING_RATIO, compile_robot, data_fingerprint, robot_mjcf
@@ -339,6 +346,7 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
         s["tracking_error_max_joint_rad"] = tracking[lo:hi].max(axis=0).tolist() if hi > lo else [0.0] * 6
         s["saturated_fraction_joint"] = saturated[lo:hi].mean(axis=0).tolist() if hi > lo else [0.0] * 6
     id_seg = _energy(tau_ff, qd_ff, _grid_weights(t_ff, motion.duration_s, ff_interval), motion.segment_of(t_ff), n, limit)
+    elec_seg, elec_tot = electrical_figures(robot, torque, qvel, dt, bounds)
 
     # Trace at the sample rate.
     idx = np.arange(0, nstep, stride)
@@ -398,6 +406,7 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
                        "ratio_to_T_p2p": float(ruckig_motion.duration_seg_s[j] / T_p2p) if T_p2p > 0 else None},
             "simulated": sim_seg[j],
             "inverse_dynamics": id_seg[j],
+            "electrical": elec_seg[j],
         })
     pts = [{
         "label": f"P{j + 1}",
@@ -444,6 +453,7 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
                        "ratio_to_T": ruckig_motion.duration_s / T_total if T_total > 0 else None},
             "simulated": sim_tot,
             "inverse_dynamics": _totals(id_seg, limit),
+            "electrical": elec_tot,
         },
     }
     if motion_type == "topp":
