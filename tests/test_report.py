@@ -28,7 +28,7 @@ from gaik_sim.report import (
     static_torque_Nm,
 )
 from gaik_sim.report.document import energy_rows
-from gaik_sim.simulate import BatchSimulator, _Plant, simulate_cycle
+from gaik_sim.simulate import BatchSimulator, SimulationResult, _Plant, simulate_cycle
 from gaik_sim.solution import load_solution
 
 PAPER_ENERGY = ROOT / "models" / "solutions" / "paper-energy.json"
@@ -225,6 +225,38 @@ def test_report_is_byte_identical_for_the_same_seed(report_dirs):
     for name in names:
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
 
+
+
+def test_report_puts_the_meter_beside_eq4_and_the_mechanical_energy(report_dirs, energy_cycle):
+    d, doc = report_dirs[0]
+    _, res = energy_cycle
+    el, tot = doc["electrical"], res.summary["totals"]
+    assert el["total"]["electrical_Ws"] == tot["electrical"]["energy_Ws"]
+    assert el["total"]["analytic_Ws"] == tot["analytic"]["E_Ws"]
+    assert el["total"]["drawn_Ws"] == tot["simulated"]["energy_drawn_Ws"]
+    parts = ("mechanical_net_Ws", "gear_loss_Ws", "copper_loss_Ws", "drive_loss_Ws", "dumped_Ws", "standby_Ws")
+    for row in el["segments"] + [el["total"]]:
+        assert sum(row[k] for k in parts) == pytest.approx(row["electrical_Ws"], rel=1e-9)
+    assert el["annual_kWh"] == pytest.approx(tot["electrical"]["mean_power_W"] * 8.76)
+    md = (d / "report.md").read_text()
+    assert "## What a meter would read" in md and "22,000 kWh a year" in md and f"{el['annual_kWh']:,.0f} kWh" in md
+    assert any(line.startswith("A meter would read") for line in doc["verdict"])
+    assert doc["solutions"][0]["E_electrical_Ws"] > doc["solutions"][0]["E_drawn_Ws"]
+
+
+def test_report_without_an_electrical_record_says_so(robot, energy_cycle, tmp_path):
+    q, res = energy_cycle
+    summary = json.loads(json.dumps(res.summary))
+    del summary["totals"]["electrical"]
+    for seg in summary["segments"]:
+        del seg["electrical"]
+    empty = tmp_path / "no-solutions"
+    empty.mkdir()
+    doc = build_report(robot, SimulationResult(trace=res.trace, summary=summary), q, tmp_path / "rep", label="old",
+                       solutions_dir=empty, candidates=0)
+    assert doc["electrical"] is None and "electrical" not in doc["figures"]
+    assert not (tmp_path / "rep" / "electrical.png").exists()
+    assert "holds no electrical record" in (tmp_path / "rep" / "report.md").read_text()
 
 # --------------------------------------------------------------------------- the command
 

@@ -111,3 +111,30 @@ def widest_gap(eb: dict) -> int:
     with np.errstate(divide="ignore", invalid="ignore"):
         spread = np.abs(np.log(np.where((a > 0) & (d > 0), d / a, 1.0)))
     return int(np.argmax(spread))
+
+
+ELECTRICAL_PARTS = ("mechanical_net_Ws", "gear_loss_Ws", "copper_loss_Ws", "drive_loss_Ws", "dumped_Ws", "standby_Ws")
+HOURS_PER_YEAR = 8760.0
+PUBLISHED_ANNUAL_KWH = 22000.0  # an average industrial robot per year (Energies 18(14):3858, 2025): ~2.5 kW mean
+
+
+def electrical_breakdown(summary: dict) -> dict | None:
+    """The energy at the meter [W*s] beside eq. (4) and the mechanical energy drawn and net, with its parts
+    (ELECTRICAL_PARTS, which add up to it), per segment and in total, and per joint what each axis draws from
+    and returns to the DC bus with its losses; None when the summary holds no electrical record."""
+    tot = summary["totals"].get("electrical")
+    if tot is None:
+        return None
+
+    def row(label: str, analytic_Ws: float, sim: dict, el: dict) -> dict:
+        return {"label": label, "analytic_Ws": float(analytic_Ws), "drawn_Ws": sim["energy_drawn_Ws"],
+                "net_Ws": sim["energy_net_Ws"], "electrical_Ws": el["energy_Ws"], **{k: el[k] for k in ELECTRICAL_PARTS}}
+
+    segments = [row(s["label"], s["analytic"]["E_Ws"], s["simulated"], s["electrical"]) for s in summary["segments"]]
+    keys = ("energy_joint_Ws", "returned_joint_Ws", "copper_loss_joint_Ws", "gear_loss_joint_Ws", "drive_loss_joint_Ws")
+    joints = [{"label": name, **{k.replace("_joint", ""): tot[k][i] for k in keys}}
+              for i, name in enumerate(summary["joint_names"])]
+    total = {**row("cycle", summary["totals"]["analytic"]["E_Ws"], summary["totals"]["simulated"], tot),
+             "mean_power_W": tot["mean_power_W"], "duration_s": tot["duration_s"], "dc_bus": tot["dc_bus"]}
+    return {"segments": segments, "joints": joints, "total": total,
+            "annual_kWh": tot["mean_power_W"] * HOURS_PER_YEAR / 1e3, "published_annual_kWh": PUBLISHED_ANNUAL_KWH}

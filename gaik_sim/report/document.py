@@ -11,10 +11,11 @@ from ..fileio import atomic_write_text, write_json
 from ..robot import MODELS_DIR, Robot
 from ..simulate import BatchSimulator, simulate_cycle
 from ..solution import load_solution
-from .balance import energy_breakdown, widest_gap
+from .balance import electrical_breakdown, energy_breakdown, widest_gap
 from .figures import (
     plot_candidates,
     plot_durations,
+    plot_electrical,
     plot_energy,
     plot_energy_cells,
     plot_solutions,
@@ -29,6 +30,7 @@ REPORT_FORMAT = "gaik-sim/energy-report@1"
 FIGURE_FILES = {
     "energy": "energy.png",
     "energy_cells": "energy_cells.png",
+    "electrical": "electrical.png",
     "time_series": "time_series.png",
     "durations": "durations.png",
     "candidates": "candidates.png",
@@ -61,6 +63,7 @@ def cycle_figures(summary: dict) -> dict:
         "D_analytic_m": a["D_tr_m"], "D_simulated_m": s["D_tr_m"], "peak_torque_ratio": s["peak_torque_ratio"],
         "saturated_fraction": s.get("saturated_fraction"), "tracking_error_max_rad": s.get("tracking_error_max_rad"),
         "E_drawn_inverse_Ws": tot.get("inverse_dynamics", {}).get("energy_drawn_Ws"),
+        "E_electrical_Ws": tot.get("electrical", {}).get("energy_Ws"),
     }
 
 
@@ -134,19 +137,23 @@ def build_report(
                      "population": population_source if population_rad is not None else None},
         "cycle": cycle_figures(summary),
         "energy": energy,
+        "electrical": electrical_breakdown(summary),
         "durations": durations,
         "candidates": study,
         "solutions": solutions,
         "energy_models": _energy_models(solutions, settings["timestep_s"]),
-        "figures": {k: v for k, v in FIGURE_FILES.items()
-                    if (k != "candidates" or study) and (k != "solutions" or solutions)},
     }
+    absent = {"candidates": not study, "solutions": not solutions, "electrical": not doc["electrical"]}
+    doc["figures"] = {k: v for k, v in FIGURE_FILES.items() if not absent.get(k)}
     doc["verdict"] = verdict(doc)
 
     plot_energy(out_dir / FIGURE_FILES["energy"], eb["segment_labels"], eb["joint_names"], eb["analytic_Ws"],
                 eb["drawn_Ws"], eb["net_Ws"])
     plot_energy_cells(out_dir / FIGURE_FILES["energy_cells"], eb["segment_labels"], eb["joint_names"], eb["analytic_Ws"],
                       eb["drawn_Ws"])
+    if doc["electrical"]:
+        plot_electrical(out_dir / FIGURE_FILES["electrical"], eb["segment_labels"], doc["electrical"]["segments"],
+                        doc["electrical"]["total"])
     plot_time_series(out_dir / FIGURE_FILES["time_series"], trace, eb["joint_names"])
     plot_durations(out_dir / FIGURE_FILES["durations"], eb["segment_labels"], durations["analytic_s"], durations["ruckig_s"])
     if study:

@@ -158,3 +158,41 @@ def plot_solutions(path, names, analytic_Ws, drawn_Ws, net_Ws, analytic_T_s, ruc
             tick.set_rotation(35)
             tick.set_horizontalalignment("right")
     _save(fig, path)
+
+
+_PART_COLORS = {"mechanical_net_Ws": _ENERGY_COLORS["net"], "gear_loss_Ws": "#937860", "copper_loss_Ws": "#dd8452",
+                "drive_loss_Ws": "#8172b3", "dumped_Ws": "#da8bc3", "standby_Ws": "#55a868"}
+_PART_NAMES = {"mechanical_net_Ws": "mechanical, net", "gear_loss_Ws": "gear losses", "copper_loss_Ws": "copper losses",
+               "drive_loss_Ws": "inverter losses", "dumped_Ws": "braking resistor", "standby_Ws": "cabinet standby"}
+
+
+def _stacked(ax, x, parts: dict[str, np.ndarray], width: float, scale: float) -> None:
+    """Bars of `parts` stacked at x: positive parts upwards, negative ones downwards from zero."""
+    up, down = np.zeros(len(x)), np.zeros(len(x))
+    for key, values in parts.items():
+        v = np.asarray(values, dtype=float) * scale
+        base = np.where(v >= 0, up, down)
+        ax.bar(x, v, width, bottom=base, color=_PART_COLORS[key], label=_PART_NAMES[key])
+        up, down = np.where(v >= 0, up + v, up), np.where(v < 0, down + v, down)
+
+
+def plot_electrical(path, segment_labels, segments: list[dict], total: dict) -> None:
+    """The energy at the meter [kW*s] by part, per segment (top; dots: the meter) and for the cycle beside
+    eq. (4) and the mechanical energy drawn and net (bottom)."""
+    plt = _pyplot()
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(11, 7.4), layout="constrained", height_ratios=(3, 2))
+    x = np.arange(len(segment_labels))
+    _stacked(top, x, {k: [s[k] for s in segments] for k in _PART_COLORS}, 0.7, 1e-3)
+    top.scatter(x, [s["electrical_Ws"] * 1e-3 for s in segments], color="black", s=18, zorder=5, label="at the meter")
+    top.set_xticks(x, segment_labels)
+    top.axhline(0.0, color="black", lw=0.6)
+    top.set_ylabel("energy per segment [kW·s]")
+    top.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False, fontsize=8)
+    labels = ("eq. (4)", "mechanical, drawn", "mechanical, net", "electrical, at the meter")
+    values = [total[k] * 1e-3 for k in ("analytic_Ws", "drawn_Ws", "net_Ws")]
+    bottom.bar(np.arange(3), values, 0.6, color=[_ENERGY_COLORS[k] for k in ("analytic", "drawn", "net")])
+    _stacked(bottom, np.array([3.0]), {k: [total[k]] for k in _PART_COLORS}, 0.6, 1e-3)
+    bottom.set_xticks(np.arange(4), labels)
+    bottom.axhline(0.0, color="black", lw=0.6)
+    bottom.set_ylabel("energy per cycle [kW·s]")
+    _save(fig, path)

@@ -8,7 +8,7 @@ from html import escape
 import numpy as np
 
 from .fmt import _fmt_ratio, _num, _pct
-from .verdict import _meaning, _pooled_note, energy_overview
+from .verdict import _meaning, _pooled_note, electrical_overview, energy_overview
 
 
 @dataclass(frozen=True)
@@ -132,12 +132,13 @@ def page_blocks(doc: dict) -> list[Block]:
         *(Block("p", line) for line in energy_overview(doc)),
         *(b for x in e["explanations"] for b in [Block("h3", f"{x['segment']}, {x['why']}"),
                                                  *(Block("p", line) for line in x["sentences"])]),
+        *_electrical_blocks(doc),
         Block("h2", "The whole cycle against time"),
-        Block("figure", "Figure 3. Simulated joint angle [deg], velocity [deg/s], motor torque [kN·m] and mechanical "
+        Block("figure", "Figure 4. Simulated joint angle [deg], velocity [deg/s], motor torque [kN·m] and mechanical "
                         "power [kW] over the cycle; dashed lines mark when the tool is due at each operating point.",
               image=fig["time_series"]),
         Block("h2", "Segment durations: eq. (5) against ruckig"),
-        Block("figure", "Figure 4. Per segment, the paper's T_p2p (largest joint angle over its rated speed) beside "
+        Block("figure", "Figure 5. Per segment, the paper's T_p2p (largest joint angle over its rated speed) beside "
                         "the duration of the time-optimal ruckig motion with finite acceleration and jerk [s].",
               image=fig["durations"]),
         Block("table", header=("segment", "T_p2p [s]", "ruckig [s]", "ruckig / T_p2p"),
@@ -164,7 +165,7 @@ def _candidate_blocks(doc: dict) -> list[Block]:
                      _pct(st["discordant_pair_fraction"]), f"{st['analytic_best_sim_rank']}", _pct(st["excess_over_sim_best"])))
     failed = sum(g["failed"] for g in cand["groups"].values())
     out += [
-        Block("figure", f"Figure 5. Simulated energy drawn against eq. (4) [kW·s] for {cand['all']['n']} feasible "
+        Block("figure", f"Figure 6. Simulated energy drawn against eq. (4) [kW·s] for {cand['all']['n']} feasible "
                         "candidate cycles (random and nearby ones reach every point, P9 its nearest reachable point"
                         + (f"; the GA population from {doc['settings']['population']} as the GA left it"
                            if doc["settings"].get("population") else "") + "); energy drawn "
@@ -186,12 +187,14 @@ def _solution_blocks(doc: dict) -> list[Block]:
         return out + [Block("p", "No solution files found.")]
     rows = tuple((s["label"], f"{s['T_analytic_s']:.2f}", f"{s['T_ruckig_s']:.2f}", f"{s['A_rad']:.2f}",
                   f"{s['E_analytic_Ws'] / 1e3:.2f}", f"{s['E_drawn_Ws'] / 1e3:.2f}", f"{s['E_net_Ws'] / 1e3:.2f}",
+                  _num(s["E_electrical_Ws"] / 1e3 if s.get("E_electrical_Ws") is not None else None),
                   f"{s['D_analytic_m']:.3f}", f"{s['D_simulated_m']:.3f}") for s in sols)
     out += [
-        Block("figure", "Figure 6. Energy by eq. (4) and simulated [kW·s] (left) and cycle time by eq. (5) and ruckig [s] "
+        Block("figure", "Figure 7. Energy by eq. (4) and simulated [kW·s] (left) and cycle time by eq. (5) and ruckig [s] "
                         "(right) for every solution file.", image=doc["figures"]["solutions"]),
         Block("table", header=("solution", "T eq. (5) [s]", "T ruckig [s]", "rotation [rad]", "E eq. (4) [kW·s]",
-                               "E drawn [kW·s]", "E net [kW·s]", "D_tr analytic [m]", "D_tr simulated [m]"), rows=rows),
+                               "E drawn [kW·s]", "E net [kW·s]", "E meter [kW·s]", "D_tr analytic [m]",
+                               "D_tr simulated [m]"), rows=rows),
         Block("note", "D_tr: summed distance of the tool from the ten operating points, from the joint angles (analytic) "
                       "and from the simulated tool at each arrival (simulated). P9 is out of reach: no cycle goes below "
                       "0.051 m. The paper's solutions miss several points, so their energy is not for the same task."),
@@ -207,3 +210,37 @@ def _solution_blocks(doc: dict) -> list[Block]:
                                           "T ruckig [s]", "D_tr [m]", "peak torque / limit"), rows=rows, text_cols=2))
     out.append(Block("p", em.get("note", "")))
     return out
+
+
+def _electrical_blocks(doc: dict) -> list[Block]:
+    out = [Block("h2", "What a meter would read")]
+    el = doc.get("electrical")
+    if not el:
+        return out + [Block("p", "Absent: this run's summary.json holds no electrical record (it predates the drive "
+                                 "model); rerun simulate-cycle.")]
+    k = lambda x: f"{x / 1e3:.2f}"  # noqa: E731
+    parts = ("copper_loss_Ws", "gear_loss_Ws", "drive_loss_Ws", "dumped_Ws", "standby_Ws")
+    seg_rows = tuple((r["label"], k(r["analytic_Ws"]), k(r["drawn_Ws"]), k(r["net_Ws"]), k(r["electrical_Ws"]),
+                      *(k(r[p]) for p in parts)) for r in el["segments"] + [el["total"]])
+    joint_rows = tuple((j["label"], k(m["analytic_Ws"]), k(m["drawn_Ws"]), k(m["net_Ws"]), k(j["energy_Ws"]),
+                        k(j["returned_Ws"]), k(j["copper_loss_Ws"]), k(j["gear_loss_Ws"]), k(j["drive_loss_Ws"]))
+                       for j, m in zip(el["joints"], doc["energy"]["joints"]))
+    bus = "one DC bus shared by the six inverters" if el["total"]["dc_bus"] == "shared" else "a DC bus per axis"
+    return out + [
+        *(Block("p", line) for line in electrical_overview(doc)),
+        Block("figure", "Figure 3. The energy the cabinet draws from the grid [kW·s], by part (they add up to it): the "
+                        "mechanical work left in the arm (net), gear, copper and inverter losses, what the braking "
+                        "resistor burns and the cabinet's standby; per segment (top; dots: the meter) and for the cycle "
+                        "beside eq. (4) and the mechanical energy drawn and net (bottom).", image=doc["figures"]["electrical"]),
+        Block("table", header=("segment", "eq. (4) [kW·s]", "mech. drawn [kW·s]", "mech. net [kW·s]", "meter [kW·s]",
+                               "copper [kW·s]", "gear [kW·s]", "inverter [kW·s]", "braking resistor [kW·s]",
+                               "standby [kW·s]"), rows=seg_rows),
+        Block("table", header=("joint", "eq. (4) [kW·s]", "mech. drawn [kW·s]", "mech. net [kW·s]", "from the bus [kW·s]",
+                               "back to the bus [kW·s]", "copper [kW·s]", "gear [kW·s]", "inverter [kW·s]"), rows=joint_rows),
+        Block("note", f"Electrical model (gaik_sim.electrical): per axis, mechanical power plus gear loss in the direction "
+                      f"the power flows plus copper loss R (motor torque / k_t)^2, through the inverter, onto {bus}; the "
+                      "grid supplies the positive part of the bus power, a braking resistor takes what is left negative, "
+                      "and the cabinet draws its standby power throughout. Every drive number is assumed (sized in "
+                      "models/irb6400fhd.toml, no published data for the IRB 6400's motors): read these figures as an "
+                      "estimate of the order of magnitude and of the split, not as a measurement."),
+    ]

@@ -98,6 +98,13 @@ def verdict(doc: dict) -> list[str]:
     out.append(f"On this cycle eq. (4) charges {_kws(tot['analytic_Ws'])}; the simulated motors draw {_kws(tot['drawn_Ws'])} "
                f"without recovery ({_fmt_ratio(tot['ratio_drawn'])} times eq. (4)) and {_kws(tot['net_Ws'])} net"
                + (", which is all friction: the cycle ends where it started." if closed else "."))
+    el = doc.get("electrical")
+    if el:
+        t = el["total"]
+        out.append(f"A meter would read {_kws(t['electrical_Ws'])} per cycle ({t['mean_power_W'] / 1e3:.2f} kW mean, "
+                   f"{_fmt_ratio(_ratio(t['electrical_Ws'], t['analytic_Ws']))} times eq. (4)), of which copper losses "
+                   f"take {_pct(t['copper_loss_Ws'] / t['electrical_Ws'])} and the cabinet's standby "
+                   f"{_pct(t['standby_Ws'] / t['electrical_Ws'])}; the drive data behind it are assumed.")
     caution = _saturation(doc)
     if caution and caution[1]:
         out.append(caution[0])
@@ -216,3 +223,29 @@ def _pooled_note(cand: dict) -> list[str]:
     return [f"All groups together agree better (rho = {pooled:.2f}) than any group alone only because the groups lie "
             "apart: eq. (4) tells the large wrist motions of random cycles from the small ones near this cycle, a "
             "gross difference, not the choice an optimiser has to make between similar cycles."]
+
+
+def electrical_overview(doc: dict) -> list[str]:
+    """Sentences on the energy at the meter: its parts, the DC bus, the dearest copper, and the plausibility line."""
+    el = doc["electrical"]
+    t, joints = el["total"], el["joints"]
+    E = t["electrical_Ws"]
+    out = [f"A meter would read {_kws(E)} per cycle of {t['duration_s']:.2f} s ({t['mean_power_W'] / 1e3:.2f} kW mean): "
+           f"{_fmt_ratio(_ratio(E, t['analytic_Ws']))} times eq. (4) and {_fmt_ratio(_ratio(E, t['drawn_Ws']))} times the "
+           f"mechanical energy drawn. Copper losses take {_kws(t['copper_loss_Ws'])}, the cabinet's standby "
+           f"{_kws(t['standby_Ws'])}, the braking resistor {_kws(t['dumped_Ws'])}, gear losses {_kws(t['gear_loss_Ws'])}, "
+           f"the inverters {_kws(t['drive_loss_Ws'])}; the mechanical work left in the arm is {_kws(t['mechanical_net_Ws'])}."]
+    returned = sum(j["returned_Ws"] for j in joints)
+    if returned > 0:
+        shared = t["dc_bus"] == "shared"
+        out.append(f"Braking axes return {_kws(returned)} to the DC bus; "
+                   + (f"other axes use {_pct(1 - t['dumped_Ws'] / returned)} of it on the shared bus, the rest goes to "
+                      "the braking resistor." if shared else "with a bus per axis, all of it goes to the braking resistors."))
+    i = int(np.argmax([j["copper_loss_Ws"] for j in joints]))
+    out.append(f"{joints[i]['label']} costs most in copper ({_kws(joints[i]['copper_loss_Ws'])}): a motor needs current to "
+               "hold a load even at rest, which neither eq. (4) nor the mechanical energy counts.")
+    out.append(f"As a plausibility line, not a test: running this cycle without pause for a year (8,760 h) would take "
+               f"{el['annual_kWh']:,.0f} kWh, {_pct(el['annual_kWh'] / el['published_annual_kWh'])} of the "
+               f"{el['published_annual_kWh']:,.0f} kWh a year (about 2.5 kW mean) that published figures put an average "
+               "industrial robot near (Energies 18(14):3858, 2025).")
+    return out
