@@ -5,6 +5,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import ROOT, load_script
 
 from gaik_sim.electrical import axis_power_W, cycle_electrical, drive_parameters, energy_figures
 from gaik_sim.simulate import simulate_cycle
@@ -104,3 +105,13 @@ def test_simulate_cycle_records_the_electrical_energy(robot, paper_joints, point
     assert tot["duration_s"] == pytest.approx(summary["totals"]["ruckig"]["duration_s"], abs=0.011)
     assert tot["energy_Ws"] > summary["totals"]["simulated"]["energy_drawn_Ws"]
     assert tot["mean_power_W"] == pytest.approx(tot["energy_Ws"] / tot["duration_s"]) and tot["dc_bus"] == "shared"
+
+
+def test_script_prints_the_meter_beside_eq4(robot, capsys):
+    script = load_script("42_electrical_energy.py")
+    assert script.main([str(ROOT / "models" / "solutions" / "paper-energy.json")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].split()[:3] == ["solution", "[kW*s]", "eq4"] and out[1].startswith("paper-energy")
+    values = [float(v) for v in out[1].split()[1:]]
+    assert values[0] == pytest.approx(33.14, abs=0.01)  # eq. (4) of Table 7
+    assert values[-1] >= values[3]  # a bus per axis never draws less than the shared one
