@@ -13,7 +13,8 @@ import numpy as np
 from .errors import InputError, ModelError, shown
 from .fileio import read_toml
 
-__all__ = ["Joint", "Link", "Drive", "Cabinet", "Robot", "load_robot", "MODELS_DIR", "DEFAULT_ROBOT_PATH", "GRAVITY_M_S2"]
+__all__ = ["Joint", "Link", "Drive", "Cabinet", "ParameterRange", "Robot", "load_robot", "read_robot_data",
+           "robot_from_data", "parameter_ranges", "MODELS_DIR", "DEFAULT_ROBOT_PATH", "GRAVITY_M_S2"]
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 DEFAULT_ROBOT_PATH = MODELS_DIR / "irb6400fhd.toml"
@@ -90,6 +91,20 @@ class Cabinet:
 
 
 @dataclass(frozen=True)
+class ParameterRange:
+    """The stated range [low, high] of one [assumed] number, `<key>_range` beside `<key>` in the data file.
+
+    path locates the number in the parsed file (e.g. ("links", 1, "mass_kg") or ("payload", "com_m", 0));
+    name says it for people ("links[link2].mass_kg")."""
+
+    name: str
+    path: tuple
+    nominal: float
+    low: float
+    high: float
+
+
+@dataclass(frozen=True)
 class Robot:
     """The arm as read from its data file. Arrays are in chain order (omega, theta, psi, phi, rho, epsilon)."""
 
@@ -108,6 +123,7 @@ class Robot:
     balancing_torque_at_zero_Nm: float = 0.0
     drives: tuple[Drive, ...] = ()  # one per joint, chain order
     cabinet: Cabinet | None = None
+    ranges: tuple[ParameterRange, ...] = ()  # stated ranges of the [assumed] numbers; the rest have none
 
     @property
     def balancing_springref_rad(self) -> float:
@@ -293,6 +309,44 @@ def _drives(data: dict, where: str, joint_names: list[str]) -> tuple[tuple[Drive
     return tuple(drives), cabinet
 
 
+RANGE_SUFFIX = "_range"
+
+
+def parameter_ranges(data: dict, where: str) -> tuple[ParameterRange, ...]:
+    """Every `<key>_range` of the data file: [low, high] beside a number, one [low, high] per component beside a
+    list of numbers; refuses (ModelError, one line) a malformed range or one that excludes its nominal value."""
+    tables = [((name,), name, data[name]) for name in ("kinematics", "payload", "balancing", "cabinet")
+              if isinstance(data.get(name), dict)]
+    tables += [((name, i), f"{name}[{t.get('name', t.get('joint', i))}]", t) for name in ("joints", "links", "drives")
+               if isinstance(data.get(name), list) for i, t in enumerate(data[name]) if isinstance(t, dict)]
+    out = []
+    for path, label, table in tables:
+        for key, spec in table.items():
+            if not key.endswith(RANGE_SUFFIX):
+                continue
+            base, w = key[: -len(RANGE_SUFFIX)], where + "".join(f"[{p}]" for p in path)
+            if base not in table:
+                raise ModelError(f"{w}.{key}: no key '{base}' beside it")
+            vector = isinstance(table[base], list)
+            values = [_number({base: v}, base, w) for v in table[base]] if vector else [_number(table, base, w)]
+            pairs = spec if vector else [spec]
+            if not isinstance(pairs, list) or len(pairs) != len(values):
+                want = f"a list of {len(values)} [low, high] pairs" if vector else "[low, high]"
+                raise ModelError(f"{w}.{key}: expected {want} beside the number(s) of '{base}', found {shown(spec)}")
+            for k, (v, pair) in enumerate(zip(values, pairs)):
+                if not isinstance(pair, list) or len(pair) != 2:
+                    raise ModelError(f"{w}.{key}: expected [low, high] with low <= high, found {shown(pair)}")
+                low, high = (_number({key: x}, key, w) for x in pair)
+                if low > high:
+                    raise ModelError(f"{w}.{key}: expected [low, high] with low <= high, found {shown(pair)}")
+                if not low <= v <= high:
+                    raise ModelError(f"{w}.{key}: [{low}, {high}] excludes the nominal {base} = {v}")
+                suffix = f"[{k}]" if vector else ""
+                out.append(ParameterRange(name=f"{label}.{base}{suffix}", path=path + (base,) + ((k,) if vector else ()),
+                                          nominal=v, low=low, high=high))
+    return tuple(out)
+
+
 def _link(table: dict, where: str, name: str | None = None) -> Link:
     shape = _string(table, "shape", where, ("box", "cylinder"), default="box")
     axis = _string(table, "shape_axis", where, ("x", "y", "z"), default="x")
@@ -330,13 +384,23 @@ def _unique_names(where: str, robot_name: str, names: list[str]) -> None:
         seen.add(name)
 
 
+def read_robot_data(path: str | Path | None = None) -> dict:
+    """The parsed TOML of a robot data file (default: `models/irb6400fhd.toml`), not yet validated."""
+    path = Path(path) if path is not None else DEFAULT_ROBOT_PATH
+    try:
+        return read_toml(path, "robot data file")
+    except InputError as exc:
+        raise ModelError(str(exc)) from None
+
+
 def load_robot(path: str | Path | None = None) -> Robot:
     """Load and validate a robot data file (default: `models/irb6400fhd.toml`); every defect is one ModelError line."""
     path = Path(path) if path is not None else DEFAULT_ROBOT_PATH
-    try:
-        data = read_toml(path, "robot data file")
-    except InputError as exc:
-        raise ModelError(str(exc)) from None
+    return robot_from_data(read_robot_data(path), path)
+
+
+def robot_from_data(data: dict, path: Path) -> Robot:
+    """Validate the parsed data file `data` (read from `path`) into a Robot: the one path every Robot takes."""
     where = path.name
     if data.get("format") != ROBOT_FORMAT:
         raise ModelError(f"{where}: format must be '{ROBOT_FORMAT}', found {shown(data.get('format'))}")
@@ -378,5 +442,6 @@ def load_robot(path: str | Path | None = None) -> Robot:
         balancing_torque_at_zero_Nm=preload,
         drives=drives,
         cabinet=cabinet,
+        ranges=parameter_ranges(data, where),
         **lengths,
     )

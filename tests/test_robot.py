@@ -70,6 +70,12 @@ def _mutated(tmp_path, old: str, new: str):
         (r'^joint = "theta"$', 'joint = "psi"', "[drives][1].joint: expected 'theta', found 'psi'"),
         (r"^dc_bus = .*$", 'dc_bus = "ring"', "dc_bus: expected 'shared', 'per_axis', found 'ring'"),
         (r"^standby_W = .*$", "", "[cabinet]: missing key 'standby_W'"),
+        (r"^mass_kg_range = \[480.0, 720.0\]$", "mass_kg_range = [620.0, 720.0]", "excludes the nominal mass_kg = 600.0"),
+        (r"^mass_kg_range = \[480.0, 720.0\]$", "mass_kg_range = [720.0, 480.0]",
+         "[links][0].mass_kg_range: expected [low, high] with low"),
+        (r"^mass_kg_range = \[480.0, 720.0\]$", 'mass_kg_range = "wide"', "expected [low, high] with low <= high, found 'wide'"),
+        (r"^com_m_range = .*$", "com_m_range = [[-0.45, -0.25]]", "expected a list of 3 [low, high] pairs"),
+        (r"^mass_kg_range = \[480.0, 720.0\]$", "volume_m3_range = [1.0, 2.0]", "no key 'volume_m3' beside it"),
     ],
 )
 def test_loader_refuses_bad_files(tmp_path, old, new, message):
