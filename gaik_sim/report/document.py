@@ -162,7 +162,9 @@ def build_report(
         plot_candidates(out_dir / FIGURE_FILES["candidates"], groups, marks)
     if solutions:
         cols = {k: [s[k] for s in solutions] for k in ("E_analytic_Ws", "E_drawn_Ws", "E_net_Ws", "T_analytic_s", "T_ruckig_s")}
-        plot_solutions(out_dir / FIGURE_FILES["solutions"], [s["label"] for s in solutions], *cols.values())
+        meter = [s["E_electrical_Ws"] for s in solutions]
+        plot_solutions(out_dir / FIGURE_FILES["solutions"], [s["label"] for s in solutions], *cols.values(),
+                       meter_Ws=meter if all(m is not None for m in meter) else None)
 
     blocks = page_blocks(doc)
     write_json(out_dir / "report.json", doc)

@@ -13,6 +13,7 @@ from ..fileio import atomic_write_bytes
 FIGURE_DPI = 100
 _SERIES_COLORS = ("#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860", "#da8bc3", "#8c8c8c")
 _ENERGY_COLORS = {"analytic": "#8c8c8c", "drawn": "#c44e52", "net": "#4c72b0"}
+_METER_COLOR = "#ccb974"
 _MAX_PLOT_SAMPLES = 4000
 _MARKERS = ("*", "P", "X", "D", "^", "v", "s", "p", "h", "<", ">", "o")
 _MARK_COLORS = ("#000000", "#c44e52", "#4c72b0", "#55a868", "#8172b3", "#dd8452", "#937860", "#da8bc3")
@@ -140,15 +141,20 @@ def plot_candidates(path, groups: dict[str, tuple[np.ndarray, np.ndarray]], mark
     _save(fig, path)
 
 
-def plot_solutions(path, names, analytic_Ws, drawn_Ws, net_Ws, analytic_T_s, ruckig_T_s) -> None:
-    """Side by side per solution: energy by both models [kW*s] (left) and cycle time by both [s] (right)."""
+def plot_solutions(path, names, analytic_Ws, drawn_Ws, net_Ws, analytic_T_s, ruckig_T_s, meter_Ws=None) -> None:
+    """Side by side per solution: energy by both models [kW*s] (left; with `meter_Ws`, the electrical energy at
+    the meter too) and cycle time by both [s] (right)."""
     plt = _pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.4), layout="constrained")
     labels = list(names)
     energy = {"eq. (4), analytic": analytic_Ws, "simulated, drawn": drawn_Ws, "simulated, net": net_Ws}
-    _grouped_bars(left, labels, energy, dict(zip(energy, _ENERGY_COLORS.values())), 1e-3)
+    colors = list(_ENERGY_COLORS.values())
+    if meter_Ws is not None:
+        energy["electrical, at the meter"] = meter_Ws
+        colors.append(_METER_COLOR)
+    _grouped_bars(left, labels, energy, dict(zip(energy, colors)), 1e-3)
     left.set_ylabel("energy per cycle [kW·s]")
-    left.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=3, frameon=False, fontsize=8)
+    left.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2, frameon=False, fontsize=8)
     times = {"T, eq. (5)": analytic_T_s, "ruckig": ruckig_T_s}
     _grouped_bars(right, labels, times, dict(zip(times, ("#8c8c8c", "#4c72b0"))))
     right.set_ylabel("cycle time [s]")

@@ -190,8 +190,9 @@ def _solution_blocks(doc: dict) -> list[Block]:
                   _num(s["E_electrical_Ws"] / 1e3 if s.get("E_electrical_Ws") is not None else None),
                   f"{s['D_analytic_m']:.3f}", f"{s['D_simulated_m']:.3f}") for s in sols)
     out += [
-        Block("figure", "Figure 7. Energy by eq. (4) and simulated [kW·s] (left) and cycle time by eq. (5) and ruckig [s] "
-                        "(right) for every solution file.", image=doc["figures"]["solutions"]),
+        Block("figure", "Figure 7. Energy by eq. (4), simulated (mechanical, drawn and net) and at the meter "
+                        "[kW·s] (left) and cycle time by eq. (5) and ruckig [s] (right) for every solution file.",
+              image=doc["figures"]["solutions"]),
         Block("table", header=("solution", "T eq. (5) [s]", "T ruckig [s]", "rotation [rad]", "E eq. (4) [kW·s]",
                                "E drawn [kW·s]", "E net [kW·s]", "E meter [kW·s]", "D_tr analytic [m]",
                                "D_tr simulated [m]"), rows=rows),
@@ -203,11 +204,13 @@ def _solution_blocks(doc: dict) -> list[Block]:
     out.append(Block("h2", "Optimising simulated energy instead of eq. (4)"))
     if em.get("analytic") and em.get("simulated"):
         rows = tuple((label, s["label"], f"{s['E_analytic_Ws'] / 1e3:.2f}", f"{s['E_drawn_Ws'] / 1e3:.2f}",
-                      f"{s['E_net_Ws'] / 1e3:.2f}", f"{s['T_ruckig_s']:.2f}", f"{s['D_analytic_m']:.3f}",
+                      f"{s['E_net_Ws'] / 1e3:.2f}", _num(s["E_electrical_Ws"] / 1e3 if s.get("E_electrical_Ws") else None),
+                      f"{s['T_ruckig_s']:.2f}", f"{s['D_analytic_m']:.3f}",
                       f"{s['peak_torque_ratio']:.2f}")
                      for label, s in (("eq. (4) energy", em["analytic"]), ("simulated energy", em["simulated"])))
         out.append(Block("table", header=("optimised for", "solution", "E eq. (4) [kW·s]", "E drawn [kW·s]", "E net [kW·s]",
-                                          "T ruckig [s]", "D_tr [m]", "peak torque / limit"), rows=rows, text_cols=2))
+                                          "E meter [kW·s]", "T ruckig [s]", "D_tr [m]", "peak torque / limit"), rows=rows,
+                         text_cols=2))
     out.append(Block("p", em.get("note", "")))
     return out
 

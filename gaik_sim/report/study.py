@@ -156,6 +156,11 @@ def _energy_models(solutions: list[dict], timestep_s: float) -> dict:
         elif simulated["E_drawn_Ws"] >= analytic["E_drawn_Ws"]:
             note += (" The simulated-energy search did not beat the eq. (4) optimum here: its own evaluator "
                      "(the batch simulator) and this report's forward simulation differ, or it ran too briefly.")
+        if analytic.get("E_electrical_Ws") and simulated.get("E_electrical_Ws"):
+            note += (f" At the meter (assumed drive data) the eq. (4) winner takes "
+                     f"{_change(analytic['E_electrical_Ws'], simulated['E_electrical_Ws'])} "
+                     f"({_kws(analytic['E_electrical_Ws'])} against {_kws(simulated['E_electrical_Ws'])}): copper "
+                     "losses and standby do not follow the mechanical work.")
         saturated = [s["label"] for s in (analytic, simulated) if s["peak_torque_ratio"] >= 1.0 - 1e-9]
         if saturated:
             note += (f" {' and '.join(saturated)} reach{'es' if len(saturated) == 1 else ''} the torque limit somewhere "

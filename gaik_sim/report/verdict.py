@@ -144,6 +144,10 @@ def verdict(doc: dict) -> list[str]:
                      "the best cycle the simulation-driven search found: the proxy's choice is close, not right.")
         elif excess >= 0.05:
             text += f" Trusting eq. (4) costs {100 * excess:.0f} % more energy drawn than necessary."
+        if a.get("E_electrical_Ws") and s.get("E_electrical_Ws"):
+            text += (f" At the meter (assumed drives) the eq. (4) optimum takes "
+                     f"{_change(a['E_electrical_Ws'], s['E_electrical_Ws'])} ({_kws(a['E_electrical_Ws'])} against "
+                     f"{_kws(s['E_electrical_Ws'])}).")
         out.append(text)
     else:
         out.append("The comparison with a GA that optimises simulated energy is absent (no such solution file yet).")
