@@ -66,7 +66,7 @@ def _mutated(tmp_path, old: str, new: str):
         (r"^damping_Nms_per_rad = .*$", 'damping_Nms_per_rad = "a lot"', "damping_Nms_per_rad: expected a finite number"),
         (r"^stiffness_Nm_per_rad = .*$", "stiffness_Nm_per_rad = 0.0", "a spring of zero stiffness cannot exert"),
         (r"^gear_efficiency_braking = 0.85$", "gear_efficiency_braking = 1.2", "gear_efficiency_braking: expected <= 1, found 1.2"),
-        (r"^winding_resistance_ohm = 5.2$", "winding_resistance_ohm = -1.0", "winding_resistance_ohm: expected >= 0"),
+        (r"^winding_resistance_ohm = 2.4$", "winding_resistance_ohm = -1.0", "winding_resistance_ohm: expected >= 0"),
         (r'^joint = "theta"$', 'joint = "psi"', "[drives][1].joint: expected 'theta', found 'psi'"),
         (r"^dc_bus = .*$", 'dc_bus = "ring"', "dc_bus: expected 'shared', 'per_axis', found 'ring'"),
         (r"^standby_W = .*$", "", "[cabinet]: missing key 'standby_W'"),
