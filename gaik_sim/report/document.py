@@ -21,7 +21,7 @@ from .figures import (
     plot_solutions,
     plot_time_series,
 )
-from .fmt import _ratio
+from .fmt import ratio_or_none
 from .page import page_blocks, render_html, render_markdown
 from .study import _energy_models, candidate_study, energy_model_of, solution_files
 from .verdict import explain_segment, verdict
@@ -42,14 +42,14 @@ def energy_rows(eb: dict) -> dict:
     """Per-segment and per-joint totals [W*s] with the drawn / eq. (4) ratio."""
     A, D, N = (np.asarray(eb[k]) for k in ("analytic_Ws", "drawn_Ws", "net_Ws"))
     rows = lambda labels, a, d, n: [  # noqa: E731
-        {"label": lab, "analytic_Ws": float(x), "drawn_Ws": float(y), "net_Ws": float(z), "ratio_drawn": _ratio(y, x)}
+        {"label": lab, "analytic_Ws": float(x), "drawn_Ws": float(y), "net_Ws": float(z), "ratio_drawn": ratio_or_none(y, x)}
         for lab, x, y, z in zip(labels, a, d, n)
     ]
     return {
         "segments": rows(eb["segment_labels"], A.sum(1), D.sum(1), N.sum(1)),
         "joints": rows(eb["joint_names"], A.sum(0), D.sum(0), N.sum(0)),
         "total": {"analytic_Ws": float(A.sum()), "drawn_Ws": float(D.sum()), "net_Ws": float(N.sum()),
-                  "ratio_drawn": _ratio(D.sum(), A.sum())},
+                  "ratio_drawn": ratio_or_none(D.sum(), A.sum())},
     }
 
 

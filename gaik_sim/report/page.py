@@ -7,7 +7,7 @@ from html import escape
 
 import numpy as np
 
-from .fmt import _fmt_ratio, _num, _pct
+from .fmt import fmt_ratio, num, pct
 from .verdict import _meaning, _pooled_note, electrical_overview, energy_overview
 
 
@@ -104,13 +104,13 @@ def page_blocks(doc: dict) -> list[Block]:
     """The page as blocks, verdict first, from a report document."""
     e, fig = doc["energy"], doc["figures"]
     seg_rows = tuple((r["label"], f"{r['analytic_Ws'] / 1e3:.2f}", f"{r['drawn_Ws'] / 1e3:.2f}", f"{r['net_Ws'] / 1e3:.2f}",
-                      _fmt_ratio(r["ratio_drawn"]), f"{p / 1e3:.2f}")
+                      fmt_ratio(r["ratio_drawn"]), f"{p / 1e3:.2f}")
                      for r, p in zip(e["segments"], e["potential_Ws"]))
     tot = e["total"]
     seg_rows += (("cycle", f"{tot['analytic_Ws'] / 1e3:.2f}", f"{tot['drawn_Ws'] / 1e3:.2f}", f"{tot['net_Ws'] / 1e3:.2f}",
-                  _fmt_ratio(tot["ratio_drawn"]), f"{np.sum(e['potential_Ws']) / 1e3:.2f}"),)
+                  fmt_ratio(tot["ratio_drawn"]), f"{np.sum(e['potential_Ws']) / 1e3:.2f}"),)
     joint_rows = tuple((r["label"], f"{r['analytic_Ws'] / 1e3:.2f}", f"{r['drawn_Ws'] / 1e3:.2f}", f"{r['net_Ws'] / 1e3:.2f}",
-                        _fmt_ratio(r["ratio_drawn"])) for r in e["joints"])
+                        fmt_ratio(r["ratio_drawn"])) for r in e["joints"])
     energy_header = ("segment", "eq. (4) [kW·s]", "drawn [kW·s]", "net [kW·s]", "drawn / eq. (4)")
     s = doc["settings"]
     blocks = [
@@ -156,13 +156,13 @@ def _candidate_blocks(doc: dict) -> list[Block]:
     out = [Block("h2", "Does eq. (4) rank cycles the way physics does?")]
     if not cand:
         return out + [Block("p", "No candidate study in this report (--candidates 0).")]
-    rows = [("all groups together", str(cand["all"]["n"]), _num(cand["all"]["spearman_rho"]),
-             _pct(cand["all"]["discordant_pair_fraction"]), f"{cand['all']['analytic_best_sim_rank']}",
-             _pct(cand["all"]["excess_over_sim_best"]))]
+    rows = [("all groups together", str(cand["all"]["n"]), num(cand["all"]["spearman_rho"]),
+             pct(cand["all"]["discordant_pair_fraction"]), f"{cand['all']['analytic_best_sim_rank']}",
+             pct(cand["all"]["excess_over_sim_best"]))]
     for label, st in cand["per_group"].items():
         lo, hi = st["spearman_interval_95"]
-        rows.append((label, str(st["n"]), f"{_num(st['spearman_rho'])} ({_num(lo)} to {_num(hi)})",
-                     _pct(st["discordant_pair_fraction"]), f"{st['analytic_best_sim_rank']}", _pct(st["excess_over_sim_best"])))
+        rows.append((label, str(st["n"]), f"{num(st['spearman_rho'])} ({num(lo)} to {num(hi)})",
+                     pct(st["discordant_pair_fraction"]), f"{st['analytic_best_sim_rank']}", pct(st["excess_over_sim_best"])))
     failed = sum(g["failed"] for g in cand["groups"].values())
     out += [
         Block("figure", f"Figure 6. Simulated energy drawn against eq. (4) [kW·s] for {cand['all']['n']} feasible "
@@ -187,7 +187,7 @@ def _solution_blocks(doc: dict) -> list[Block]:
         return out + [Block("p", "No solution files found.")]
     rows = tuple((s["label"], f"{s['T_analytic_s']:.2f}", f"{s['T_ruckig_s']:.2f}", f"{s['A_rad']:.2f}",
                   f"{s['E_analytic_Ws'] / 1e3:.2f}", f"{s['E_drawn_Ws'] / 1e3:.2f}", f"{s['E_net_Ws'] / 1e3:.2f}",
-                  _num(s["E_electrical_Ws"] / 1e3 if s.get("E_electrical_Ws") is not None else None),
+                  num(s["E_electrical_Ws"] / 1e3 if s.get("E_electrical_Ws") is not None else None),
                   f"{s['D_analytic_m']:.3f}", f"{s['D_simulated_m']:.3f}") for s in sols)
     out += [
         Block("figure", "Figure 7. Energy by eq. (4), simulated (mechanical, drawn and net) and at the meter "
@@ -204,7 +204,7 @@ def _solution_blocks(doc: dict) -> list[Block]:
     out.append(Block("h2", "Optimising simulated energy instead of eq. (4)"))
     if em.get("analytic") and em.get("simulated"):
         rows = tuple((label, s["label"], f"{s['E_analytic_Ws'] / 1e3:.2f}", f"{s['E_drawn_Ws'] / 1e3:.2f}",
-                      f"{s['E_net_Ws'] / 1e3:.2f}", _num(s["E_electrical_Ws"] / 1e3 if s.get("E_electrical_Ws") else None),
+                      f"{s['E_net_Ws'] / 1e3:.2f}", num(s["E_electrical_Ws"] / 1e3 if s.get("E_electrical_Ws") else None),
                       f"{s['T_ruckig_s']:.2f}", f"{s['D_analytic_m']:.3f}",
                       f"{s['peak_torque_ratio']:.2f}")
                      for label, s in (("eq. (4) energy", em["analytic"]), ("simulated energy", em["simulated"])))

@@ -11,7 +11,7 @@ from ..criteria import OBJECTIVES, evaluate_cycle
 from ..ik import arm_ik, nearest_reachable
 from ..robot import Robot
 from ..simulate import FEEDFORWARD_INTERVAL_S
-from .fmt import _change, _kws
+from .fmt import change_text, kws
 from .stats import rank_agreement, spearman_interval
 
 NEAR_SPREAD_RAD = 0.5  # wrist offsets of the "near this cycle" candidates: uniform in +-0.5 rad
@@ -144,13 +144,13 @@ def _energy_models(solutions: list[dict], timestep_s: float) -> dict:
     analytic = next((s for s in ours if s["energy_model"] == "analytic"), None)
     simulated = next((s for s in ours if s["energy_model"] == "simulated"), None)
     if analytic and simulated:
-        drawn = _change(analytic["E_drawn_Ws"], simulated["E_drawn_Ws"])
-        rated = _change(simulated["E_analytic_Ws"], analytic["E_analytic_Ws"])
+        drawn = change_text(analytic["E_drawn_Ws"], simulated["E_drawn_Ws"])
+        rated = change_text(simulated["E_analytic_Ws"], analytic["E_analytic_Ws"])
         note = (f"Both cycles simulated like the reported one (forward, {timestep_s * 1e3:g} ms timestep). The "
                 f"eq. (4) winner draws {drawn} energy than the simulated-energy winner "
-                f"({_kws(analytic['E_drawn_Ws'])} against {_kws(simulated['E_drawn_Ws'])}); eq. (4) rates the "
-                f"simulated-energy winner {rated} ({_kws(simulated['E_analytic_Ws'])} against "
-                f"{_kws(analytic['E_analytic_Ws'])}).")
+                f"({kws(analytic['E_drawn_Ws'])} against {kws(simulated['E_drawn_Ws'])}); eq. (4) rates the "
+                f"simulated-energy winner {rated} ({kws(simulated['E_analytic_Ws'])} against "
+                f"{kws(analytic['E_analytic_Ws'])}).")
         if simulated["E_drawn_Ws"] < analytic["E_drawn_Ws"] and analytic["E_analytic_Ws"] < simulated["E_analytic_Ws"]:
             note += " Each model prefers its own optimum."
         elif simulated["E_drawn_Ws"] >= analytic["E_drawn_Ws"]:
@@ -158,8 +158,8 @@ def _energy_models(solutions: list[dict], timestep_s: float) -> dict:
                      "(the batch simulator) and this report's forward simulation differ, or it ran too briefly.")
         if analytic.get("E_electrical_Ws") and simulated.get("E_electrical_Ws"):
             note += (f" At the meter (assumed drive data) the eq. (4) winner takes "
-                     f"{_change(analytic['E_electrical_Ws'], simulated['E_electrical_Ws'])} "
-                     f"({_kws(analytic['E_electrical_Ws'])} against {_kws(simulated['E_electrical_Ws'])}): copper "
+                     f"{change_text(analytic['E_electrical_Ws'], simulated['E_electrical_Ws'])} "
+                     f"({kws(analytic['E_electrical_Ws'])} against {kws(simulated['E_electrical_Ws'])}): copper "
                      "losses and standby do not follow the mechanical work.")
         saturated = [s["label"] for s in (analytic, simulated) if s["peak_torque_ratio"] >= 1.0 - 1e-9]
         if saturated:
