@@ -14,6 +14,8 @@ Energy at the meter = integral of the positive part of the bus power + standby p
 energy_Ws = net mechanical + gear + copper + drive losses + dumped + standby, exactly.
 
 Arrays are (..., T, 6) with any leading batch dims; `dt_s` is a step [s] or per-sample weights (..., T).
+Simplification: the joint torque of the physics includes the rotor's reflected inertia (armature) and
+the viscous friction, and all of it passes through the gear's efficiency here.
 """
 
 from __future__ import annotations
