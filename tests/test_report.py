@@ -134,7 +134,6 @@ def test_energy_breakdown_balances_on_the_paper_energy_cycle(robot, energy_cycle
     assert dpe.sum() == pytest.approx(0.0, abs=1e-6)
 
 
-
 def test_no_ratio_of_two_near_zero_energies(robot):
     """Our energy cycle barely turns phi and epsilon (eq. (4) charges 3e-5 and 1e-5 W*s, they draw 0.04 and
     0.009 W*s): both print as 0.00 kW*s, so their drawn / eq. (4) is '-', not 1230.92 and 858.76."""
