@@ -312,6 +312,22 @@ def _drives(data: dict, where: str, joint_names: list[str]) -> tuple[tuple[Drive
 RANGE_SUFFIX = "_range"
 
 
+def _range_bounds(base: str, where: str) -> tuple[float, float, bool]:
+    """The plausible bounds (low, high, low open) a range of `base` must keep, as the loader's for the number."""
+    if base in _JOINT_NUMBERS:
+        return _JOINT_NUMBERS[base][:3]
+    if base in _DRIVE_NUMBERS:
+        return _DRIVE_NUMBERS[base]
+    other = {"mass_kg": (0.0, MASS_MAX_KG, True), "com_m": (-LENGTH_MAX_M, LENGTH_MAX_M, False),
+             "standby_W": (0.0, STANDBY_MAX_W, False), "stiffness_Nm_per_rad": (0.0, SPRING_MAX, False),
+             "torque_at_zero_Nm": (-SPRING_MAX, SPRING_MAX, False), "R1_m": (0.0, LENGTH_MAX_M, True),
+             "R2_m": (0.0, LENGTH_MAX_M, True), "R3_m": (0.0, LENGTH_MAX_M, True), "R4_m": (0.0, LENGTH_MAX_M, True),
+             "tool_m": (-LENGTH_MAX_M, LENGTH_MAX_M, False)}
+    if base not in other:
+        raise ModelError(f"{where}: no range can be stated for '{base}'")
+    return other[base]
+
+
 def parameter_ranges(data: dict, where: str) -> tuple[ParameterRange, ...]:
     """Every `<key>_range` of the data file: [low, high] beside a number, one [low, high] per component beside a
     list of numbers; refuses (ModelError, one line) a malformed range or one that excludes its nominal value."""
@@ -336,7 +352,7 @@ def parameter_ranges(data: dict, where: str) -> tuple[ParameterRange, ...]:
             for k, (v, pair) in enumerate(zip(values, pairs)):
                 if not isinstance(pair, list) or len(pair) != 2:
                     raise ModelError(f"{w}.{key}: expected [low, high] with low <= high, found {shown(pair)}")
-                low, high = (_number({key: x}, key, w) for x in pair)
+                low, high = (_number({key: x}, key, w, *_range_bounds(base, f"{w}.{key}")) for x in pair)
                 if low > high:
                     raise ModelError(f"{w}.{key}: expected [low, high] with low <= high, found {shown(pair)}")
                 if not low <= v <= high:

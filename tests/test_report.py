@@ -442,7 +442,7 @@ def test_report_warns_when_the_drives_saturate(robot, paper_joints, points, smal
 
 def test_the_readme_quotes_the_pages_eq4_comparison_of_the_energy_winners(robot):
     """The README's '1.6 % less (28.98 against 29.46 kW*s)' is what the page computes from the solution files."""
-    from gaik_sim.report import _change
+    from gaik_sim.report.fmt import change_text as _change
     from gaik_sim.solution import load_solution
 
     solutions = ROOT / "models" / "solutions"
