@@ -95,33 +95,6 @@ def _forward(F, la, ha, ca, Ra, lb, hb, cb, Rb, w, ww, mode, limit, first, rest_
     return out
 
 
-@numba.njit(cache=True)
-def _backward(B, la, ha, ca, Ra, lb, hb, cb, Rb, w, ww, mode, limit, last, rest_a, group):
-    """out[a, s] = min_b cost(a, b) + B[b, s]; last: B[b, s] = 0 iff group[b] == s (the ring closes in group s).
-    rest_a: a lower bound of the ring from its start to a."""
-    nb, S = B.shape
-    na = la.shape[0]
-    out = np.full((na, S), np.inf)
-    bmin = np.empty(nb)
-    for b in range(nb):
-        bmin[b] = B[b].min()
-    for a in range(na):
-        row = out[a]
-        for b in range(nb):
-            if bmin[b] + rest_a[a] > limit:
-                continue
-            c = _pair(la[a], ha[a], ca[a], Ra[a], lb[b], hb[b], cb[b], Rb[b], w, ww, mode)
-            if bmin[b] + c + rest_a[a] > limit:
-                continue
-            if last:
-                row[group[b]] = min(row[group[b]], c)
-            else:
-                fb = B[b]
-                for s in range(S):
-                    row[s] = min(row[s], fb[s] + c)
-    return out
-
-
 def _subset(st, keep):
     return tuple(np.ascontiguousarray(x[keep]) for x in st)
 
@@ -169,7 +142,8 @@ def ring_bounds(states, w, w_wrist, mode, limit=np.inf, max_starts=64):
     B = [None] * (N + 1)
     B[N] = np.zeros((len(group), S))
     for k in range(N - 1, -1, -1):
-        B[k] = _backward(B[k + 1], *sub[k], *sub[k + 1], w, ww, mode, limit, k == N - 1, f[k][idx[k]], group)
+        # The backward step is the forward one with the sides swapped: the pair cost is symmetric.
+        B[k] = _forward(B[k + 1], *sub[k + 1], *sub[k], w, ww, mode, limit, k == N - 1, f[k][idx[k]], group)
     through[start][idx[0]] = B[0][np.arange(len(group)), group]
     for k in range(1, N):
         through[order[k]][idx[k]] = np.min(F[k] + B[k], axis=1)
