@@ -23,7 +23,13 @@ from .figures import (
 )
 from .fmt import ratio_or_none
 from .page import page_blocks, render_html, render_markdown
-from .study import _energy_models, candidate_study, energy_model_of, solution_files
+from .study import (
+    _energy_models,
+    candidate_study,
+    energy_model_of,
+    solution_files,
+    study_candidates,
+)
 from .verdict import explain_segment, verdict
 
 REPORT_FORMAT = "gaik-sim/energy-report@1"
@@ -126,8 +132,9 @@ def build_report(
     study = None
     if candidates > 0:
         batch = batch or BatchSimulator(robot, balancing=balancing)
-        study = candidate_study(robot, points, q, candidates, np.random.default_rng(seed), batch,
-                                population_rad=population_rad, named=named)
+        rng = np.random.default_rng(seed)
+        groups = study_candidates(robot, points, q, candidates, rng, population_rad=population_rad)
+        study = candidate_study(robot, points, groups, rng, batch, named=named)
 
     doc = {
         "format": REPORT_FORMAT,

@@ -64,15 +64,11 @@ def random_feasible_cycles(
     return cycles
 
 
-def candidate_study(robot: Robot, points_m: np.ndarray, joints_rad: np.ndarray, n: int, rng: np.random.Generator,
-                    batch, *, population_rad: np.ndarray | None = None, named: dict[str, np.ndarray] | None = None) -> dict:
-    """Eq. (4) against simulated energy drawn over candidate cycles, all simulated by `batch` (a BatchSimulator).
-
-    Groups: `population_rad` (P, N, 6) if given (up to n // 3 of it), then random feasible cycles (wrist
-    uniform) and cycles near `joints_rad` (wrist +-NEAR_SPREAD_RAD), half of the rest each. `named`
-    cycles (N, 6) are simulated alongside and reported as marks, not counted as candidates.
-    """
-
+def study_candidates(robot: Robot, points_m: np.ndarray, joints_rad: np.ndarray, n: int, rng: np.random.Generator, *,
+                     population_rad: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The study's candidate cycles by group, {label: (P, N, 6) [rad]}: `population_rad` (P, N, 6) if given (up
+    to n // 3 of it), then random feasible cycles (wrist uniform) and cycles near `joints_rad` (wrist
+    +-NEAR_SPREAD_RAD), half of the rest each."""
     groups: dict[str, np.ndarray] = {}
     if population_rad is not None and len(population_rad):
         groups[POPULATION_GROUP] = np.asarray(population_rad, dtype=float)[: max(1, n // 3)]
@@ -81,17 +77,34 @@ def candidate_study(robot: Robot, points_m: np.ndarray, joints_rad: np.ndarray, 
     groups[RANDOM_GROUP] = random_feasible_cycles(robot, points_m, rest // 2, rng, fallback_rad=nearest_q)
     groups[NEAR_GROUP] = random_feasible_cycles(
         robot, points_m, rest - rest // 2, rng, around_rad=joints_rad, spread_rad=NEAR_SPREAD_RAD)
+    return groups
+
+
+def candidate_study(robot: Robot, points_m: np.ndarray, groups: dict[str, np.ndarray], rng: np.random.Generator,
+                    batch, *, named: dict[str, np.ndarray] | None = None) -> dict:
+    """Eq. (4) against simulated energy drawn over the candidate cycles `groups` (study_candidates), all
+    simulated by `batch` (a BatchSimulator), with a bootstrap interval of rho per group drawn from `rng`.
+    `named` cycles (N, 6) are simulated alongside and reported as marks, not counted as candidates."""
     named = named or {}
     stack = np.concatenate([*groups.values(), *(np.asarray(q)[None] for q in named.values())])
     sim = batch.evaluate(stack)
     analytic = evaluate_cycle(robot, stack, points_m).E_Ws
-    drawn, ok = sim["energy_drawn_Ws"], sim["ok"]
+    return {"evaluator": _evaluator_text(batch),
+            **study_statistics({k: len(g) for k, g in groups.items()}, list(named), analytic, sim, rng)}
+
+
+def study_statistics(sizes: dict[str, int], named: list[str], analytic_Ws: np.ndarray, sim: dict,
+                     rng: np.random.Generator | None) -> dict:
+    """The study's figures from evaluated cycles: the candidates of each group (`sizes`, in order) then the
+    `named` cycles, their eq. (4) energies `analytic_Ws` and BatchSimulator.evaluate results `sim`; without
+    `rng` no bootstrap intervals (spearman_interval_95 NaN)."""
+    analytic, drawn, ok = np.asarray(analytic_Ws, dtype=float), sim["energy_drawn_Ws"], sim["ok"]
     out_groups, start = {}, 0
-    for label, cycles in groups.items():
-        sl = slice(start, start + len(cycles))
-        start += len(cycles)
+    for label, size in sizes.items():
+        sl = slice(start, start + size)
+        start += size
         keep = ok[sl]
-        out_groups[label] = {"n": int(len(cycles)), "failed": int((~keep).sum()),
+        out_groups[label] = {"n": int(size), "failed": int((~keep).sum()),
                              "analytic_Ws": analytic[sl][keep].tolist(), "drawn_Ws": drawn[sl][keep].tolist()}
     n_cand = start
     keep = ok[:n_cand]
@@ -102,12 +115,12 @@ def candidate_study(robot: Robot, points_m: np.ndarray, joints_rad: np.ndarray, 
         if ok[i]:
             marks[label] = {"analytic_Ws": float(analytic[i]), "drawn_Ws": float(drawn[i]),
                             "candidates_drawing_less": int(np.count_nonzero(drawn[:n_cand][keep] < drawn[i]))}
+    interval = (lambda a, d: spearman_interval(a, d, rng)) if rng is not None else (lambda a, d: (np.nan, np.nan))
     return {
-        "evaluator": _evaluator_text(batch),
         "groups": out_groups,
         "all": everything,
         "per_group": {label: {**rank_agreement(g["analytic_Ws"], g["drawn_Ws"]),
-                              "spearman_interval_95": spearman_interval(g["analytic_Ws"], g["drawn_Ws"], rng)}
+                              "spearman_interval_95": interval(g["analytic_Ws"], g["drawn_Ws"])}
                       for label, g in out_groups.items() if len(g["drawn_Ws"]) >= 2},
         "best_analytic_Ws": float(analytic[:n_cand][keep][everything["analytic_best_index"]]),
         "best_drawn_Ws": float(drawn[:n_cand][keep][everything["simulated_best_index"]]),
