@@ -1,8 +1,11 @@
 """The energy report: rank statistics, the static-load decomposition against MuJoCo, the candidate
-cycles, the page end to end (deterministic, every figure present) and the command's bad-input exits."""
+cycles, the page end to end (deterministic, every figure present), the uncertainty bands and the command's
+bad-input exits."""
 
+import dataclasses
 import itertools
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -27,7 +30,16 @@ from gaik_sim.report import (
     spearman_rho,
     static_torque_Nm,
 )
+from gaik_sim.report.bands import (
+    CONCLUSIONS,
+    chance_rho,
+    influential,
+    sensitivity,
+    set_cycles,
+    uncertainty_study,
+)
 from gaik_sim.report.document import energy_rows
+from gaik_sim.robot import DEFAULT_ROBOT_PATH
 from gaik_sim.simulate import BatchSimulator, SimulationResult, _Plant, simulate_cycle
 from gaik_sim.solution import load_solution
 
@@ -181,7 +193,7 @@ def report_dirs(robot, energy_cycle, small_solutions, tmp_path_factory):
     for k in range(2):
         d = tmp_path_factory.mktemp(f"report{k}")
         doc = build_report(robot, res, q, d, label="paper-energy", solutions_dir=small_solutions, candidates=20,
-                           seed=3, batch=batch)
+                           seed=3, batch=batch, uncertainty=3, uncertainty_candidates=8)
         out.append((d, doc))
     return out
 
@@ -268,10 +280,15 @@ def test_cli_reports_on_a_simulate_cycle_run(tmp_path, small_solutions, capsys):
     run = tmp_path / "run"
     code, _ = _exit(simulate_main, ["--solution", PAPER_ENERGY, "--out", run], capsys)
     assert code == 0
-    code, out = _exit(report_main, ["--run", run, "--candidates", 8, "--solutions-dir", small_solutions], capsys)
+    code, out = _exit(report_main, ["--run", run, "--candidates", 8, "--solutions-dir", small_solutions,
+                                    "--uncertainty", 2, "--uncertainty-candidates", 4, "--uncertainty-seed", 5], capsys)
     assert code == 0, out.err
     assert (run / "report.html").is_file() and "wrote" in out.out
-    assert json.loads((run / "report.json").read_text())["candidates"]["all"]["n"] == 8
+    doc = json.loads((run / "report.json").read_text())
+    assert doc["candidates"]["all"]["n"] == 8
+    assert doc["uncertainty"]["sets"]["n"] == 2 and doc["uncertainty"]["sets"]["seed"] == 5
+    assert sum(doc["uncertainty"]["cycles"]["candidates"].values()) == 4
+    assert "uncertainty: 2/2 parameter sets simulated" in out.out
 
 
 def test_cli_solution_mode_writes_a_run_folder(tmp_path, small_solutions, capsys):
@@ -331,7 +348,9 @@ def test_cli_bad_run_folders_exit_2_with_one_line(tmp_path, capsys):
         assert not (folder / "report.html").exists()
 
 
-@pytest.mark.parametrize("argv", [[], ["--run", "x", "--solution", "y"], ["--run", "x", "--candidates", "-1"]])
+@pytest.mark.parametrize("argv", [[], ["--run", "x", "--solution", "y"], ["--run", "x", "--candidates", "-1"],
+                                  ["--run", "x", "--uncertainty", "-1"], ["--run", "x", "--uncertainty", "many"],
+                                  ["--run", "x", "--uncertainty-seed", "-3"]])
 def test_cli_usage_errors(argv, capsys):
     with pytest.raises(SystemExit) as exc:
         report_main(argv)
@@ -452,3 +471,97 @@ def test_the_readme_quotes_the_pages_eq4_comparison_of_the_energy_winners(robot)
     a, s = E["gaik-energy"], E["gaik-energy-simulated"]
     quoted = f"rates {_change(a, s)} ({a / 1e3:.2f} against {s / 1e3:.2f} kW*s"
     assert quoted in " ".join((ROOT / "README.md").read_text().split()), quoted
+
+
+# --------------------------------------------------------------------------- uncertainty bands
+
+def test_report_gives_every_headline_figure_as_a_band(report_dirs, energy_cycle):
+    d, doc = report_dirs[0]
+    _, res = energy_cycle
+    u = doc["uncertainty"]
+    assert u["sets"]["n"] == 3 and len(u["sets"]["values"]) == 3
+    assert {"energy_drawn_Ws", "drawn_over_eq4", "electrical_over_eq4", "rho_wide", "rho_near", "eq4_pick_rank_wide",
+            "ruckig_over_eq5", "peak_torque_ratio"} <= set(u["figures"])
+    for name, b in u["figures"].items():
+        assert b["p05"] <= b["median"] <= b["p95"] and b["sets"] == 3, name
+        assert np.nanmin(u["per_set"][name]) <= b["p05"] and b["p95"] <= np.nanmax(u["per_set"][name])
+    tot = res.summary["totals"]
+    # The nominal column is the batch evaluator's inverse dynamics with the nominal data: the forward run's figures
+    # to the 0.12 % the two agree on a tracked cycle.
+    nominal = u["figures"]
+    assert nominal["drawn_over_eq4"]["nominal"] == pytest.approx(tot["simulated"]["energy_drawn_Ws"] / tot["analytic"]["E_Ws"], rel=5e-3)
+    assert nominal["energy_electrical_Ws"]["nominal"] == pytest.approx(tot["electrical"]["energy_Ws"], rel=5e-3)
+    assert nominal["ruckig_over_eq5"]["nominal"] == pytest.approx(tot["ruckig"]["duration_s"] / tot["analytic"]["T_s"], rel=1e-9)
+    # Without the two energy-model optima among the solution files there is no saving to band, nor its conclusion.
+    assert "simulated_winner_saving" not in u["figures"] and "simulated_winner_saves" not in u["conclusions"]
+    assert set(u["conclusions"]) <= set(CONCLUSIONS) and all(0.0 <= v <= 1.0 for v in u["conclusions"].values())
+    peak = np.array(u["per_set"]["peak_torque_ratio"])
+    assert u["saturated"]["count"] == int(np.sum(peak > 1.0)) and u["saturated"]["sets"] == np.flatnonzero(peak > 1.0).tolist()
+    md = (d / "report.md").read_text()
+    assert "## How robust the figures are: 3 parameter sets" in md and "Saturation: in" in md
+    assert any(line.startswith("Over 3 parameter sets") for line in doc["verdict"])
+    # link3's centre of mass off its x axis has a zero-width range: constant, so never influential.
+    for name in ("links[link3].com_m[1]", "links[link3].com_m[2]"):
+        assert all(s[name] == 0.0 for s in u["sensitivity"].values())
+        assert not any(name in ps for ps in u["influential"].values())
+
+
+def test_bands_collapse_onto_the_nominal_figures_with_every_range_zero_width(robot, energy_cycle, small_solutions):
+    q, res = energy_cycle
+    pinned = dataclasses.replace(robot, ranges=tuple(dataclasses.replace(r, low=r.nominal, high=r.nominal)
+                                                     for r in robot.ranges))
+    points = res.trace.points_m
+    groups = {"random feasible cycles": random_feasible_cycles(robot, points, 4, np.random.default_rng(2),
+                                                               fallback_rad=q),
+              "feasible cycles near this one": random_feasible_cycles(robot, points, 4, np.random.default_rng(3),
+                                                                      around_rad=q)}
+    named = {"paper-energy": q, "paper-time": load_solution(small_solutions / "paper-time.json", robot).joints_clipped(robot)}
+    cycles = set_cycles(points, groups, named, "paper-energy", ("paper-time", "paper-energy"), 8)
+    u = uncertainty_study(pinned, cycles, 3, seed=1)
+    assert u["sets"]["varied"] == 0 and len(u["figures"]) >= 10
+    for name, b in u["figures"].items():
+        assert b["median"] == b["p05"] == b["p95"] == b["nominal"], name
+    assert all(v in (0.0, 1.0) for v in u["conclusions"].values())
+    assert all(all(v == 0.0 for v in s.values()) for s in u["sensitivity"].values())
+    assert all(not ps for ps in u["influential"].values())
+    for r in u["named"].values():
+        assert r["energy_drawn_Ws"]["median"] == r["energy_drawn_Ws"]["nominal"] == r["energy_drawn_Ws"]["p95"]
+
+
+def test_sensitivity_names_the_parameter_that_moves_a_figure_and_never_a_constant_one(rng):
+    n = 64
+    values = np.column_stack([rng.random(n), np.full(n, 0.5), rng.random(n), rng.random(n)])
+    widths = np.array([1.0, 0.0, 1.0, 1.0])
+    # Parameter 3 copies parameter 0 in 70 % of the sets: it correlates with the figure without moving it.
+    values[: int(0.7 * n), 3] = values[: int(0.7 * n), 0]
+    figure = 3.0 * values[:, 0] + 0.1 * rng.random(n)
+    figure[5] = np.nan  # a set without the figure is left out, not counted
+    rho = sensitivity(values, widths, figure)
+    assert rho[0] > 0.95 and rho[1] == 0.0 and abs(rho[2]) < 0.4 and rho[3] > chance_rho(n, 3)
+    assert influential(values, widths, figure, chance_rho(n, 3)) == [0]
+    assert influential(values, widths, np.full(n, 2.0), chance_rho(n, 3)) == []
+    assert chance_rho(64, 65) > chance_rho(64, 1) > chance_rho(256, 1) and chance_rho(2, 5) == float("inf")
+
+
+def _robot_file(tmp_path, old: str, new: str):
+    text = DEFAULT_ROBOT_PATH.read_text()
+    assert re.search(old, text, flags=re.MULTILINE), old
+    path = tmp_path / "robot.toml"
+    path.write_text(re.sub(old, new, text, count=1, flags=re.MULTILINE))
+    return path
+
+
+@pytest.mark.parametrize("old, new, needle", [
+    (r"^mass_kg_range = \[480.0, 720.0\]$", "mass_kg_range = [620.0, 720.0]", "excludes the nominal mass_kg = 600.0"),
+    (r"^mass_kg_range = \[480.0, 720.0\]$", "mass_kg_range = [480.0]", "expected [low, high] with low <= high"),
+    (r"^mass_kg_range = \[480.0, 720.0\]$", 'mass_kg_range = ["a", 720.0]', "mass_kg_range"),
+    (r"^com_m_range = .*$", "com_m_range = [[-0.45, -0.25]]", "expected a list of 3 [low, high] pairs"),
+])
+def test_cli_uncertainty_refuses_a_bad_range_writing_nothing(tmp_path, old, new, needle, capsys):
+    robot_file = _robot_file(tmp_path, old, new)
+    out_dir = tmp_path / "rep"
+    code, out = _exit(report_main, ["--solution", PAPER_ENERGY, "--out", out_dir, "--robot", robot_file,
+                                    "--uncertainty", 4], capsys)
+    lines = out.err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and needle in lines[0] and "Traceback" not in out.err
+    assert not out_dir.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["robot.toml"]

@@ -4,6 +4,7 @@ each a full robot whose generated MJCF carries the sampled numbers."""
 import mujoco
 import numpy as np
 import pytest
+from scipy.stats import spearmanr
 
 from gaik_sim.mjcf import compile_robot
 from gaik_sim.robot import DEFAULT_ROBOT_PATH, ModelError, load_robot
@@ -61,3 +62,13 @@ def test_values_outside_a_range_are_refused(robot):
         perturbed_robot(robot, values)
     with pytest.raises(ValueError, match="expected"):
         perturbed_robot(robot, values[:3])
+
+
+def test_design_columns_correlate_no_more_than_chance(robot):
+    """A rank correlation credited to one parameter must not be another's: the design's columns may correlate
+    only as independent draws would (a 64-point scrambled Sobol design of these 65 ranges reaches 0.77 to 0.94)."""
+    values = parameter_design(robot.ranges, 64, seed=0)
+    wide = np.array([r.high > r.low for r in robot.ranges])
+    rho = spearmanr(values[:, wide]).correlation
+    np.fill_diagonal(rho, 0.0)
+    assert np.abs(rho).max() < 0.6

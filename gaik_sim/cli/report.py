@@ -2,6 +2,7 @@
 
     energy-report --run runs/NAME                  # a simulate-cycle run folder (summary.json + cycle.mcap)
     energy-report --solution X.json [--out DIR]    # simulate-cycle X into DIR first, then report on that run
+    energy-report ... --uncertainty 64             # every headline figure as a band over 64 parameter sets
 
 Writes report.html, report.md, report.json and the PNG figures into the run folder and prints where.
 """
@@ -20,10 +21,19 @@ import numpy as np
 from ..errors import InputError
 from ..fileio import staged_folder
 from ..robot import MODELS_DIR, load_robot
-from .common import MAX_CANDIDATES, MIN_TIMESTEP_S, ArgumentParser, float_at_least, int_between, run
+from ..uncertainty import DEFAULT_SET_CANDIDATES
+from .common import (
+    MAX_CANDIDATES,
+    MIN_TIMESTEP_S,
+    ArgumentParser,
+    float_at_least,
+    int_between,
+    run,
+)
 
 PROG = "energy-report"
 DEFAULT_CANDIDATES = 300
+MAX_PARAMETER_SETS = 4096
 
 
 def build_parser() -> ArgumentParser:
@@ -45,6 +55,13 @@ def build_parser() -> ArgumentParser:
     p.add_argument("--timestep", type=float_at_least(MIN_TIMESTEP_S, " s"), default=None, help="physics timestep with --solution [s] (default 0.001)")
     p.add_argument("--no-balancing", action="store_true", help="with --solution: remove the axis-2 balancing spring")
     p.add_argument("--robot", default=None, help="robot data file (default: models/irb6400fhd.toml)")
+    p.add_argument("--uncertainty", type=int_between(0, MAX_PARAMETER_SETS), default=0, metavar="N",
+                   help="parameter sets (every [assumed] number within its stated range) over which each headline "
+                        "figure is given as a band (default 0: none)")
+    p.add_argument("--uncertainty-seed", type=int_between(0, 2**63 - 1), default=0,
+                   help="seed of the parameter sets' Sobol design (default 0)")
+    p.add_argument("--uncertainty-candidates", type=int_between(0, MAX_CANDIDATES), default=DEFAULT_SET_CANDIDATES,
+                   metavar="K", help=f"ranking-study candidates simulated per parameter set (default {DEFAULT_SET_CANDIDATES})")
     return p
 
 
@@ -75,6 +92,12 @@ def _check_ranges(population, robot, name: str):
         raise InputError(f"{name}: population cycle {p + 1} P{j + 1} joint {robot.joint_names[c]} = "
                          f"{population[p, j, c]:.6g} rad is outside its range")
     return population
+
+
+def _progress(done: int, n: int, elapsed_s: float) -> None:
+    """One line per eighth of the parameter sets (and the last)."""
+    if done == n or done % max(1, n // 8) == 0:
+        print(f"uncertainty: {done}/{n} parameter sets simulated in {elapsed_s:.1f} s", flush=True)
 
 
 class _Failed(Exception):
@@ -131,7 +154,9 @@ def _main(argv: Sequence[str] | None) -> int:
         population, source = _population(args, run_input, explicit, robot)
         doc = build_report(robot, run_input.result, run_input.joints_rad, stage, label=run_input.label,
                            solutions_dir=args.solutions_dir, candidates=args.candidates, seed=args.seed,
-                           population_rad=population, population_source=source)
+                           population_rad=population, population_source=source, uncertainty=args.uncertainty,
+                           uncertainty_seed=args.uncertainty_seed, uncertainty_candidates=args.uncertainty_candidates,
+                           progress=_progress if args.uncertainty else None)
     for line in doc["verdict"]:
         print(f"- {line}")
     print(f"wrote {out / 'report.html'}, report.md, report.json and {len(doc['figures'])} figures "

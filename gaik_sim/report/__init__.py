@@ -3,12 +3,14 @@
 One module per concern: `stats` (rank statistics), `balance` (potential energy, static torques, the
 per-segment energy breakdown), `study` (candidate cycles, solution files), `verdict` (the sentences),
 `figures` (matplotlib, Agg backend, the optional `report` extra), `page` (blocks rendered to HTML and
-Markdown), `document` (`build_report`: report.json, the page, the figures) and `run` (reading a run
-folder or a checkpoint back). The document (`report.json`) holds every number the page shows, so the
+Markdown), `bands` (the uncertainty study over parameter sets), `robustness` (its words and page section),
+`document` (`build_report`: report.json, the page, the figures) and `run` (reading a run folder or a
+checkpoint back). The document (`report.json`) holds every number the page shows, so the
 page is a deterministic function of it: same inputs and seed -> byte-identical files.
 """
 
 from .balance import REST_SHARE, energy_breakdown, potential_energy_J, segment_integral, static_torque_Nm, widest_gap
+from .bands import CONCLUSIONS, FIGURES, ROBUST_SHARE, chance_rho, influential, sensitivity, uncertainty_study
 from .document import FIGURE_FILES, REPORT_FORMAT, build_report, cycle_figures
 from .figures import (
     FIGURE_DPI,
@@ -31,6 +33,8 @@ from .study import (
     energy_model_of,
     random_feasible_cycles,
     solution_files,
+    study_candidates,
+    study_statistics,
 )
 from .verdict import (
     MAX_INTERVAL_WIDTH,
@@ -44,11 +48,13 @@ from .verdict import (
 __all__ = [
     "spearman_rho", "discordant_pair_fraction", "spearman_interval", "rank_agreement",
     "potential_energy_J", "static_torque_Nm", "segment_integral", "energy_breakdown", "widest_gap", "REST_SHARE",
-    "random_feasible_cycles", "candidate_study", "solution_files", "energy_model_of",
+    "random_feasible_cycles", "study_candidates", "study_statistics", "candidate_study", "solution_files",
+    "energy_model_of",
     "NEAR_SPREAD_RAD", "RANDOM_GROUP", "NEAR_GROUP", "POPULATION_GROUP",
     "explain_segment", "energy_overview", "verdict", "MAX_INTERVAL_WIDTH", "TRACKING_SLACK_RAD", "POSITIONING_SLACK_M",
     "FIGURE_DPI", "plot_energy", "plot_energy_cells", "plot_time_series", "plot_durations", "plot_candidates",
     "plot_solutions", "Block", "render_html", "render_markdown", "page_blocks",
     "REPORT_FORMAT", "FIGURE_FILES", "cycle_figures", "build_report",
+    "FIGURES", "CONCLUSIONS", "ROBUST_SHARE", "uncertainty_study", "sensitivity", "influential", "chance_rho",
     "RUN_SUMMARY", "RUN_RECORDING", "RunInput", "load_run", "load_population", "checkpoint_beside",
 ]

@@ -11,18 +11,22 @@ from ..fileio import atomic_write_text, write_json
 from ..robot import MODELS_DIR, Robot
 from ..simulate import BatchSimulator, simulate_cycle
 from ..solution import load_solution
+from ..uncertainty import DEFAULT_SET_CANDIDATES
 from .balance import electrical_breakdown, energy_breakdown, widest_gap
+from .bands import SHORT_LABELS, set_cycles, shown_parameters, uncertainty_study
 from .figures import (
     plot_candidates,
     plot_durations,
     plot_electrical,
     plot_energy,
     plot_energy_cells,
+    plot_sensitivity,
     plot_solutions,
     plot_time_series,
 )
 from .fmt import ratio_or_none
 from .page import page_blocks, render_html, render_markdown
+from .robustness import robustness_verdict, uncertainty_blocks
 from .study import (
     _energy_models,
     candidate_study,
@@ -41,6 +45,7 @@ FIGURE_FILES = {
     "durations": "durations.png",
     "candidates": "candidates.png",
     "solutions": "solutions.png",
+    "sensitivity": "sensitivity.png",
 }
 
 
@@ -86,6 +91,10 @@ def build_report(
     population_rad: np.ndarray | None = None,
     population_source: str | None = None,
     batch=None,
+    uncertainty: int = 0,
+    uncertainty_seed: int = 0,
+    uncertainty_candidates: int = DEFAULT_SET_CANDIDATES,
+    progress=None,
 ) -> dict:
     """Write report.json, report.md, report.html and the PNG figures for one simulated cycle into `out_dir`.
 
@@ -93,7 +102,9 @@ def build_report(
     solutions_dir: where the paper's and our solution files are (default models/solutions); candidates:
     how many candidate cycles to simulate (0: no study); seed: their RNG seed; population_rad: a final GA
     population (P, N, 6), best first, to include (population_source: its file name, for the page); batch: a
-    BatchSimulator (default: one in its default mode).
+    BatchSimulator (default: one in its default mode); uncertainty: how many parameter sets (0: no uncertainty
+    study), seeded by uncertainty_seed, each simulating uncertainty_candidates of the study's candidates
+    (bands.uncertainty_study; progress(done, n, elapsed_s) after every set).
     Returns the report document. Same inputs and seed give byte-identical files.
     """
 
@@ -129,12 +140,21 @@ def build_report(
             named[path.stem] = qs
     named.setdefault(label, q)
 
-    study = None
-    if candidates > 0:
+    study, groups = None, {}
+    if candidates > 0 or uncertainty > 0:
         batch = batch or BatchSimulator(robot, balancing=balancing)
+    if candidates > 0:
         rng = np.random.default_rng(seed)
         groups = study_candidates(robot, points, q, candidates, rng, population_rad=population_rad)
         study = candidate_study(robot, points, groups, rng, batch, named=named)
+    energy_models = _energy_models(solutions, settings["timestep_s"])
+    bands = None
+    if uncertainty > 0:
+        winners = tuple(energy_models[k]["label"] for k in ("analytic", "simulated")) if energy_models["analytic"] and \
+            energy_models["simulated"] else None
+        cycles = set_cycles(points, groups, named, label, winners, uncertainty_candidates)
+        bands = uncertainty_study(robot, cycles, uncertainty, uncertainty_seed, balancing=balancing,
+                                  nominal_batch=batch, progress=progress)
 
     doc = {
         "format": REPORT_FORMAT,
@@ -148,11 +168,13 @@ def build_report(
         "durations": durations,
         "candidates": study,
         "solutions": solutions,
-        "energy_models": _energy_models(solutions, settings["timestep_s"]),
+        "energy_models": energy_models,
+        "uncertainty": bands,
     }
-    absent = {"candidates": not study, "solutions": not solutions, "electrical": not doc["electrical"]}
+    absent = {"candidates": not study, "solutions": not solutions, "electrical": not doc["electrical"],
+              "sensitivity": not bands}
     doc["figures"] = {k: v for k, v in FIGURE_FILES.items() if not absent.get(k)}
-    doc["verdict"] = verdict(doc)
+    doc["verdict"] = verdict(doc) + robustness_verdict(doc)
 
     plot_energy(out_dir / FIGURE_FILES["energy"], eb["segment_labels"], eb["joint_names"], eb["analytic_Ws"],
                 eb["drawn_Ws"], eb["net_Ws"])
@@ -173,7 +195,14 @@ def build_report(
         plot_solutions(out_dir / FIGURE_FILES["solutions"], [s["label"] for s in solutions], *cols.values(),
                        meter_Ws=meter if all(m is not None for m in meter) else None)
 
-    blocks = page_blocks(doc)
+    if bands:
+        shown = shown_parameters(bands)
+        keys = list(bands["figures"])
+        plot_sensitivity(out_dir / FIGURE_FILES["sensitivity"], [SHORT_LABELS[k] for k in keys], shown,
+                         [[bands["sensitivity"][k][p] for k in keys] for p in shown],
+                         [[p in bands["influential"][k] for k in keys] for p in shown])
+
+    blocks = page_blocks(doc) + uncertainty_blocks(doc)
     write_json(out_dir / "report.json", doc)
     atomic_write_text(out_dir / "report.md", render_markdown(blocks))
     atomic_write_text(out_dir / "report.html", render_html(blocks))

@@ -141,6 +141,26 @@ def plot_candidates(path, groups: dict[str, tuple[np.ndarray, np.ndarray]], mark
     _save(fig, path)
 
 
+def plot_sensitivity(path, figure_labels, parameter_names, rho, moves) -> None:
+    """Heat map of Spearman's rho (len(parameter_names), len(figure_labels)) of each parameter with each figure,
+    written in the cells: in bold where `moves` (same shape, bool) names the parameter as moving the figure,
+    else in grey."""
+    plt = _pyplot()
+    rho = np.asarray(rho, dtype=float).reshape(len(parameter_names), len(figure_labels))
+    fig, ax = plt.subplots(figsize=(11, 1.6 + 0.32 * max(len(parameter_names), 1)), layout="constrained")
+    im = ax.imshow(rho, cmap="RdBu_r", vmin=-1.0, vmax=1.0, aspect="auto")
+    ax.set_xticks(np.arange(len(figure_labels)), figure_labels, rotation=30, ha="right")
+    ax.set_yticks(np.arange(len(parameter_names)), parameter_names)
+    ax.grid(False)
+    moves = np.asarray(moves, dtype=bool).reshape(rho.shape)
+    for (i, j), v in np.ndenumerate(rho):
+        color = ("white" if abs(v) > 0.6 else "black") if moves[i, j] else "#8c8c8c"
+        ax.text(j, i, f"{v:+.2f}", ha="center", va="center", fontsize=7, color=color,
+                fontweight="bold" if moves[i, j] else "normal")
+    fig.colorbar(im, ax=ax, label="Spearman's rho")
+    _save(fig, path)
+
+
 def plot_solutions(path, names, analytic_Ws, drawn_Ws, net_Ws, analytic_T_s, ruckig_T_s, meter_Ws=None) -> None:
     """Side by side per solution: energy by both models [kW*s] (left; with `meter_Ws`, the electrical energy at
     the meter too) and cycle time by both [s] (right)."""
