@@ -565,3 +565,9 @@ def test_cli_uncertainty_refuses_a_bad_range_writing_nothing(tmp_path, old, new,
     lines = out.err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and needle in lines[0] and "Traceback" not in out.err
     assert not out_dir.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["robot.toml"]
+
+
+def test_uncertainty_benchmark_script_profiles_a_parameter_set():
+    parts = load_script("43_uncertainty_report.py").profile_sets(1, 4)
+    assert set(parts) >= {"robot (parameter_sets)", "BatchSimulator(robot)", "rank statistics", "meter (3 cycles)"}
+    assert all(v >= 0.0 for v in parts.values()) and any(k.startswith("evaluate (") for k in parts)

@@ -5,8 +5,9 @@ saturated sets and the sensitivity figure; everything from the document's `uncer
 from __future__ import annotations
 
 from .bands import CONCLUSIONS, FIGURES, ROBUST_SHARE
-from .fmt import pct
+from .fmt import num, pct
 from .page import Block
+from .study import NEAR_GROUP, RANDOM_GROUP
 
 _KWS = {"energy_drawn_Ws", "energy_electrical_Ws"}
 _SHARES = {"simulated_winner_saving", "simulated_winner_saving_electrical"}
@@ -84,6 +85,21 @@ def robustness_verdict(doc: dict) -> list[str]:
     return [text]
 
 
+def _subset_note(doc: dict) -> list[Block]:
+    """How the subset's nominal rho compares with the whole study's: its sampling error, the same in every set."""
+    u, cand = doc["uncertainty"], doc.get("candidates")
+    groups = {k: v for k, v in (("wide", RANDOM_GROUP), ("near", NEAR_GROUP))
+              if f"rho_{k}" in u["figures"] and cand and v in cand["per_group"]}
+    if not groups:
+        return []
+    parts = [f"{num(u['figures'][f'rho_{k}']['nominal'])} ({k}, {u['cycles']['candidates'][g]} candidates) against "
+             f"{num(cand['per_group'][g]['spearman_rho'])} over the study's {cand['per_group'][g]['n']}"
+             for k, g in groups.items()]
+    return [Block("note", "Nominal rho on the subset: " + "; ".join(parts) + ". The difference is the subset's sampling "
+                          "error, the same in every set: the bands show how far the parameters move the rank figures "
+                          "of these candidates.")]
+
+
 def uncertainty_blocks(doc: dict) -> list[Block]:
     """The uncertainty section of the page (nothing without an uncertainty study)."""
     u = doc.get("uncertainty")
@@ -108,10 +124,11 @@ def uncertainty_blocks(doc: dict) -> list[Block]:
                    f"{len(s['parameters'])} ranges are wider than zero) is drawn from a {s['design']} design over its "
                    f"range, seed {s['seed']}; each set is a full robot (its MJCF generated like generate-model's) "
                    f"simulated by its own evaluator: {c['evaluator']}. Every set simulates the same cycles: "
-                   f"{c['label']}, the {len(c['named'])} solution files with its points, and {cand} of the ranking "
-                   "study's candidates (the first of each group). The nominal column is the same evaluator with the "
+                   f"{len(c['named'])} named cycles ({c['label']} and the solution files with its points) and {cand} of "
+                   "the ranking study's candidates (the first of each group). The nominal column is the same evaluator with the "
                    "nominal data, so it can differ slightly from the forward-simulated figures above, and the rank "
                    "figures describe this subset of candidates."),
+        *_subset_note(doc),
         Block("table", header=("figure", "nominal", "median", "5 %", "95 %", "sets"), rows=rows),
         Block("h3", "Which conclusions hold"),
         *(Block("p", conclusion_sentence(u, k)) for k in CONCLUSIONS if k in u["statements"]),
