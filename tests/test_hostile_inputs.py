@@ -564,6 +564,9 @@ def test_a_damaged_checkpoint_is_refused_on_resume(variant, sandbox, capfd, chec
     (report.main, ["--candidates", "1000000000000"]),  # 5 PiB of random wrists
     (report.main, ["--timestep", "1e-300"]),
     (report.main, ["--seed", str(2**64)]),
+    (report.main, ["--uncertainty", "1000000"]),  # a million robots, each with its simulator
+    (report.main, ["--uncertainty", "-1"]),
+    (report.main, ["--uncertainty-candidates", "1000000000000"]),
 ], ids=lambda v: " ".join(v) if isinstance(v, list) else v.__module__.rsplit(".", 1)[-1])
 def test_option_values_that_used_to_fail_at_run_time(main, argv, sandbox, capfd):
     before = _snapshot(sandbox)
