@@ -109,9 +109,9 @@ def uncertainty_blocks(doc: dict) -> list[Block]:
     cand = sum(c["candidates"].values())
     rows = tuple((FIGURES[k], figure_text(k, f["nominal"]), figure_text(k, f["median"]), figure_text(k, f["p05"]),
                   figure_text(k, f["p95"]), str(f["sets"])) for k in FIGURES if k in u["figures"] for f in [u["figures"][k]])
-    concl = tuple((u["statements"][k]["text"], "robust" if _robust(u["conclusions"][k]) else "depends",
-                   ", ".join(u["statements"][k]["depends_on"]) or "-",
-                   f"{u['statements'][k]['holds']} of {u['statements'][k]['sets']}", pct(u["conclusions"][k]))
+    concl = tuple((u["statements"][k]["text"], f"{u['statements'][k]['holds']} of {u['statements'][k]['sets']}",
+                   pct(u["conclusions"][k]), "robust" if _robust(u["conclusions"][k]) else "depends",
+                   ", ".join(u["statements"][k]["depends_on"]) or "-")
                   for k in CONCLUSIONS if k in u["statements"])
     sat = u["saturated"]
     named = tuple((name, *(x for k in ("energy_drawn_Ws", "peak_torque_ratio")
@@ -132,7 +132,7 @@ def uncertainty_blocks(doc: dict) -> list[Block]:
         Block("table", header=("figure", "nominal", "median", "5 %", "95 %", "sets"), rows=rows),
         Block("h3", "Which conclusions hold"),
         *(Block("p", conclusion_sentence(u, k)) for k in CONCLUSIONS if k in u["statements"]),
-        Block("table", header=("conclusion", "verdict", "depends most on", "holds in", "share"), rows=concl, text_cols=3),
+        Block("table", header=("conclusion", "holds in", "share", "verdict", "depends most on"), rows=concl),
         Block("p", f"Saturation: in {sat['count']} of the {n} sets the inverse dynamics of {c['label']} needs more than "
                    f"a torque limit (peak torque / limit > {sat['ratio_above']:g}), so the arm cannot follow its ruckig "
                    "motion there; those sets stay in the bands and the shares above (their figures describe the planned "
