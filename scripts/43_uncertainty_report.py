@@ -51,7 +51,7 @@ def profile_sets(n: int, set_candidates: int) -> dict[str, float]:
     """CPU time [ms] per parameter set of each part of the uncertainty study, over n sets of paper-energy."""
     from gaik_sim.criteria import evaluate_cycle
     from gaik_sim.report.bands import _meter_Ws, set_cycles
-    from gaik_sim.report.study import solution_files, study_candidates, study_statistics
+    from gaik_sim.report.study import candidate_groups, solution_files, study_statistics
     from gaik_sim.robot import load_robot
     from gaik_sim.simulate import BatchSimulator
     from gaik_sim.solution import load_solution
@@ -60,7 +60,7 @@ def profile_sets(n: int, set_candidates: int) -> dict[str, float]:
     robot = load_robot()
     sol = load_solution(SOLUTION, robot)
     q, points = sol.joints_clipped(robot), sol.points_m
-    groups = study_candidates(robot, points, q, 300, np.random.default_rng(0))
+    groups = candidate_groups(robot, points, q, 300, np.random.default_rng(0))
     named = {p.stem: load_solution(p, robot).joints_clipped(robot) for p in solution_files(ROOT / "models" / "solutions")}
     winners = ("gaik-energy", "gaik-energy-simulated")
     cycles = set_cycles(points, groups, named, SOLUTION.stem, winners, set_candidates)

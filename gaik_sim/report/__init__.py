@@ -29,11 +29,11 @@ from .study import (
     NEAR_SPREAD_RAD,
     POPULATION_GROUP,
     RANDOM_GROUP,
+    candidate_groups,
     candidate_study,
     energy_model_of,
     random_feasible_cycles,
     solution_files,
-    study_candidates,
     study_statistics,
 )
 from .verdict import (
@@ -48,7 +48,7 @@ from .verdict import (
 __all__ = [
     "spearman_rho", "discordant_pair_fraction", "spearman_interval", "rank_agreement",
     "potential_energy_J", "static_torque_Nm", "segment_integral", "energy_breakdown", "widest_gap", "REST_SHARE",
-    "random_feasible_cycles", "study_candidates", "study_statistics", "candidate_study", "solution_files",
+    "random_feasible_cycles", "candidate_groups", "candidate_study", "study_statistics", "solution_files",
     "energy_model_of",
     "NEAR_SPREAD_RAD", "RANDOM_GROUP", "NEAR_GROUP", "POPULATION_GROUP",
     "explain_segment", "energy_overview", "verdict", "MAX_INTERVAL_WIDTH", "TRACKING_SLACK_RAD", "POSITIONING_SLACK_M",

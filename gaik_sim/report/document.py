@@ -27,13 +27,7 @@ from .figures import (
 from .fmt import ratio_or_none
 from .page import page_blocks, render_html, render_markdown
 from .robustness import robustness_verdict, uncertainty_blocks
-from .study import (
-    _energy_models,
-    candidate_study,
-    energy_model_of,
-    solution_files,
-    study_candidates,
-)
+from .study import _energy_models, candidate_groups, candidate_study, energy_model_of, solution_files
 from .verdict import explain_segment, verdict
 
 REPORT_FORMAT = "gaik-sim/energy-report@1"
@@ -145,8 +139,8 @@ def build_report(
         batch = batch or BatchSimulator(robot, balancing=balancing)
     if candidates > 0:
         rng = np.random.default_rng(seed)
-        groups = study_candidates(robot, points, q, candidates, rng, population_rad=population_rad)
-        study = candidate_study(robot, points, groups, rng, batch, named=named)
+        groups = candidate_groups(robot, points, q, candidates, rng, population_rad)
+        study = candidate_study(robot, points, q, candidates, rng, batch, named=named, groups=groups)
     energy_models = _energy_models(solutions, settings["timestep_s"])
     bands = None
     if uncertainty > 0:

@@ -64,9 +64,9 @@ def random_feasible_cycles(
     return cycles
 
 
-def study_candidates(robot: Robot, points_m: np.ndarray, joints_rad: np.ndarray, n: int, rng: np.random.Generator, *,
+def candidate_groups(robot: Robot, points_m: np.ndarray, joints_rad: np.ndarray, n: int, rng: np.random.Generator,
                      population_rad: np.ndarray | None = None) -> dict[str, np.ndarray]:
-    """The study's candidate cycles by group, {label: (P, N, 6) [rad]}: `population_rad` (P, N, 6) if given (up
+    """The ranking studies' n candidate cycles (., N, 6) [rad] by group: `population_rad` (P, N, 6) if given (up
     to n // 3 of it), then random feasible cycles (wrist uniform) and cycles near `joints_rad` (wrist
     +-NEAR_SPREAD_RAD), half of the rest each."""
     groups: dict[str, np.ndarray] = {}
@@ -80,11 +80,18 @@ def study_candidates(robot: Robot, points_m: np.ndarray, joints_rad: np.ndarray,
     return groups
 
 
-def candidate_study(robot: Robot, points_m: np.ndarray, groups: dict[str, np.ndarray], rng: np.random.Generator,
-                    batch, *, named: dict[str, np.ndarray] | None = None) -> dict:
-    """Eq. (4) against simulated energy drawn over the candidate cycles `groups` (study_candidates), all
-    simulated by `batch` (a BatchSimulator), with a bootstrap interval of rho per group drawn from `rng`.
-    `named` cycles (N, 6) are simulated alongside and reported as marks, not counted as candidates."""
+def candidate_study(robot: Robot, points_m: np.ndarray, joints_rad: np.ndarray, n: int, rng: np.random.Generator,
+                    batch, *, population_rad: np.ndarray | None = None, named: dict[str, np.ndarray] | None = None,
+                    groups: dict[str, np.ndarray] | None = None) -> dict:
+    """Eq. (4) against simulated energy drawn over candidate cycles, all simulated by `batch` (a BatchSimulator).
+
+    The candidates are `groups` or, by default, `candidate_groups(robot, points_m, joints_rad, n, rng,
+    population_rad)`. `named` cycles (N, 6) are simulated alongside and reported as marks, not counted as
+    candidates. The statistics are `study_statistics`, with a bootstrap interval of rho per group from `rng`.
+    """
+
+    if groups is None:
+        groups = candidate_groups(robot, points_m, joints_rad, n, rng, population_rad)
     named = named or {}
     stack = np.concatenate([*groups.values(), *(np.asarray(q)[None] for q in named.values())])
     sim = batch.evaluate(stack)
