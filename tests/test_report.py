@@ -39,6 +39,8 @@ from gaik_sim.report.bands import (
     uncertainty_study,
 )
 from gaik_sim.report.document import energy_rows
+from gaik_sim.report.robustness import conclusion_sentence
+from gaik_sim.report.study import _energy_models, robust_pair, uncertainty_of
 from gaik_sim.robot import DEFAULT_ROBOT_PATH
 from gaik_sim.simulate import BatchSimulator, SimulationResult, _Plant, simulate_cycle
 from gaik_sim.solution import load_solution
@@ -571,3 +573,24 @@ def test_uncertainty_benchmark_script_profiles_a_parameter_set():
     parts = load_script("43_uncertainty_report.py").profile_sets(1, 4)
     assert set(parts) >= {"robot (parameter_sets)", "BatchSimulator(robot)", "rank statistics", "meter (3 cycles)"}
     assert all(v >= 0.0 for v in parts.values()) and any(k.startswith("evaluate (") for k in parts)
+
+
+def test_an_optimum_over_parameter_sets_is_compared_with_its_nominal_twin(robot, energy_cycle, small_solutions):
+    q, res = energy_cycle
+    row = {"objective": "energy", "formulation": "exact", "energy_model": "simulated", "uncertainty": 0,
+           "E_drawn_Ws": 1.0, "E_analytic_Ws": 2.0, "peak_torque_ratio": 0.5}
+    solutions = [{**row, "label": "gaik-energy", "energy_model": "analytic"}, {**row, "label": "gaik-energy-simulated"},
+                 {**row, "label": "gaik-energy-robust", "uncertainty": 8}]
+    assert robust_pair(solutions) == ("gaik-energy-robust", "gaik-energy-simulated")
+    assert robust_pair(solutions[:2]) is None
+    assert _energy_models(solutions, 0.001)["simulated"]["label"] == "gaik-energy-simulated"
+    assert uncertainty_of({"optimizer": {"settings": {"uncertainty": 8}}}) == 8 == uncertainty_of({"optimizer": {"uncertainty": 8}})
+    assert uncertainty_of({"optimizer": {}}) == 0 == uncertainty_of({"optimizer": {"uncertainty": True}})
+    # The same cycle under both names saves exactly nothing in every set: the conclusion fails robustly.
+    other = load_solution(small_solutions / "paper-time.json", robot).joints_clipped(robot)
+    named = {"paper-energy": q, "gaik-energy-robust": other, "gaik-energy-simulated": other}
+    cycles = set_cycles(res.trace.points_m, {}, named, "paper-energy", None, 0, robust=robust_pair(solutions))
+    u = uncertainty_study(robot, cycles, 2, seed=0)
+    assert u["figures"]["robust_winner_saving"]["p95"] == 0.0 == u["figures"]["robust_winner_saving_electrical"]["p05"]
+    assert u["conclusions"]["robust_winner_saves"] == 0.0
+    assert conclusion_sentence(u, "robust_winner_saves").startswith("Robust, the other way: the energy optimum over")

@@ -45,6 +45,8 @@ FIGURES = {
     "ruckig_over_eq5": "ruckig / eq. (5) cycle time",
     "simulated_winner_saving": "simulated-energy optimum's saving over the eq. (4) optimum, drawn",
     "simulated_winner_saving_electrical": "simulated-energy optimum's saving over the eq. (4) optimum, at the meter",
+    "robust_winner_saving": "optimum over parameter sets: its saving over the nominal-data optimum, drawn",
+    "robust_winner_saving_electrical": "optimum over parameter sets: its saving over the nominal-data optimum, at the meter",
     "peak_torque_ratio": "peak torque / limit",
 }
 
@@ -53,7 +55,8 @@ SHORT_LABELS = {  # the sensitivity figure's columns
     "electrical_over_eq4": "meter / eq. (4)", "rho_wide": "rho, wide", "rho_near": "rho, near",
     "eq4_pick_rank_wide": "eq. (4) pick's rank, wide", "eq4_pick_rank_near": "eq. (4) pick's rank, near",
     "ruckig_over_eq5": "ruckig / eq. (5)", "simulated_winner_saving": "sim. optimum's saving",
-    "simulated_winner_saving_electrical": "its saving at the meter", "peak_torque_ratio": "peak torque / limit",
+    "simulated_winner_saving_electrical": "its saving at the meter", "robust_winner_saving": "robust optimum's saving",
+    "robust_winner_saving_electrical": "robust, at the meter", "peak_torque_ratio": "peak torque / limit",
 }
 
 # name: (figure, holds when the figure is "<", "<=" or ">" the threshold, the statement)
@@ -67,6 +70,8 @@ CONCLUSIONS = {
     "ruckig_slower_than_eq5": ("ruckig_over_eq5", ">", 1.0, "the ruckig motion takes longer than eq. (5) says"),
     "simulated_winner_saves": ("simulated_winner_saving", ">", 0.0,
                                "the simulated-energy optimum draws less than the eq. (4) optimum"),
+    "robust_winner_saves": ("robust_winner_saving", ">", 0.0,
+                            "the energy optimum over parameter sets draws less than the optimum on the nominal data"),
     "within_torque_limits": ("peak_torque_ratio", "<=", SATURATION_RATIO,
                              "the arm can follow this cycle (peak torque within every limit)"),
 }
@@ -77,8 +82,9 @@ _TESTS = {"<": np.less, "<=": np.less_equal, ">": np.greater}
 class SetCycles:
     """The cycles every parameter set simulates: `stack` (C, N, 6) [rad] holds the study candidates group
     after group (`sizes`, in order), then the `named` cycles; `label` is the reported cycle, `winners` the
-    eq. (4)-energy and simulated-energy optima (both among `named`) or None; `requested` how many
-    candidates were asked for."""
+    eq. (4)-energy and simulated-energy optima (both among `named`) or None, `robust` an energy optimum over
+    parameter sets and its nominal-data twin (study.robust_pair, both among `named`) or None; `requested` how
+    many candidates were asked for."""
 
     points_m: np.ndarray
     stack: np.ndarray
@@ -87,10 +93,11 @@ class SetCycles:
     label: str
     winners: tuple[str, str] | None
     requested: int
+    robust: tuple[str, str] | None = None
 
 
 def set_cycles(points_m: np.ndarray, groups: dict[str, np.ndarray], named: dict[str, np.ndarray], label: str,
-               winners: tuple[str, str] | None, candidates: int) -> SetCycles:
+               winners: tuple[str, str] | None, candidates: int, *, robust: tuple[str, str] | None = None) -> SetCycles:
     """SetCycles of about `candidates` study candidates (the first of each group of `groups`, in proportion to
     its size) and the `named` cycles (N, 6), `label` among them."""
     total = sum(len(g) for g in groups.values())
@@ -99,10 +106,9 @@ def set_cycles(points_m: np.ndarray, groups: dict[str, np.ndarray], named: dict[
     parts += [np.asarray(q, dtype=float)[None] for q in named.values()]
     if label not in named:
         raise ValueError(f"label {label!r} is not among the named cycles")
-    if winners is not None and not set(winners) <= set(named):
-        winners = None
+    winners, robust = (pair if pair is not None and set(pair) <= set(named) else None for pair in (winners, robust))
     return SetCycles(points_m=np.asarray(points_m, dtype=float), stack=np.concatenate(parts), sizes=take,
-                     named=tuple(named), label=label, winners=winners, requested=int(candidates))
+                     named=tuple(named), label=label, winners=winners, requested=int(candidates), robust=robust)
 
 
 def set_figures(robot: Robot, batch: BatchSimulator, cycles: SetCycles) -> dict:
@@ -127,21 +133,22 @@ def set_figures(robot: Robot, batch: BatchSimulator, cycles: SetCycles) -> dict:
     if cycles.label in meter:
         fig["energy_electrical_Ws"] = meter[cycles.label]
         fig["electrical_over_eq4"] = meter[cycles.label] / crit.E_Ws[r]
-    if cycles.winners:
-        a, s = cycles.winners
-        fig["simulated_winner_saving"] = 1.0 - drawn[at[s]] / drawn[at[a]]
-        if a in meter and s in meter:
-            fig["simulated_winner_saving_electrical"] = 1.0 - meter[s] / meter[a]
+    for key, pair in (("simulated_winner_saving", cycles.winners), ("robust_winner_saving", cycles.robust)):
+        if pair:
+            ref, new = pair if key == "simulated_winner_saving" else pair[::-1]
+            fig[key] = 1.0 - drawn[at[new]] / drawn[at[ref]]
+            if ref in meter and new in meter:
+                fig[f"{key}_electrical"] = 1.0 - meter[new] / meter[ref]
     named = {name: {"energy_drawn_Ws": float(drawn[i]), "peak_torque_ratio": float(peak[i])} for name, i in at.items()}
     return {"figures": {k: float(v) for k, v in fig.items()}, "named": named}
 
 
 def _meter_Ws(robot: Robot, batch: BatchSimulator, cycles: SetCycles, at: dict[str, int]) -> dict[str, float]:
-    """Energy at the meter [W*s] (gaik_sim.electrical) of the reported cycle and the two optima, from the
+    """Energy at the meter [W*s] (gaik_sim.electrical) of the reported cycle and the compared optima, from the
     batch's per-sample inverse dynamics; empty for a robot without drive data."""
     if robot.cabinet is None or not robot.drives:
         return {}
-    names = list(dict.fromkeys([cycles.label, *(cycles.winners or ())]))
+    names = list(dict.fromkeys([cycles.label, *(cycles.winners or ()), *(cycles.robust or ())]))
     ref = batch.reference_samples(cycles.stack[[at[n] for n in names]])
     out = {}
     for k, name in enumerate(names):
@@ -265,6 +272,7 @@ def uncertainty_study(robot: Robot, cycles: SetCycles, n: int, seed: int, *, bal
         "cycles": {"label": cycles.label, "candidates": dict(cycles.sizes), "candidates_requested": cycles.requested,
                    "named": list(cycles.named),
                    "winners": list(cycles.winners) if cycles.winners else None,
+                   "robust": list(cycles.robust) if cycles.robust else None,
                    "evaluator": f"inverse dynamics along each ruckig motion on a {FEEDFORWARD_INTERVAL_S * 1e3:g} ms grid "
                                 "(BatchSimulator), one per parameter set"},
         "figures": figures,

@@ -27,7 +27,15 @@ from .figures import (
 from .fmt import ratio_or_none
 from .page import page_blocks, render_html, render_markdown
 from .robustness import robustness_verdict, uncertainty_blocks
-from .study import _energy_models, candidate_groups, candidate_study, energy_model_of, solution_files
+from .study import (
+    _energy_models,
+    candidate_groups,
+    candidate_study,
+    energy_model_of,
+    robust_pair,
+    solution_files,
+    uncertainty_of,
+)
 from .verdict import explain_segment, verdict
 
 REPORT_FORMAT = "gaik-sim/energy-report@1"
@@ -129,7 +137,8 @@ def build_report(
         res = simulate_cycle(robot, qs, sol.points_m, timestep_s=settings["timestep_s"],
                              sample_rate_hz=settings["sample_rate_hz"], balancing=balancing)
         solutions.append({"label": path.stem, "file": path.name, "objective": sol.objective, "formulation": sol.formulation,
-                          "energy_model": energy_model_of(sol.document), **cycle_figures(res.summary)})
+                          "energy_model": energy_model_of(sol.document), "uncertainty": uncertainty_of(sol.document),
+                          **cycle_figures(res.summary)})
         if np.allclose(sol.points_m, points):
             named[path.stem] = qs
     named.setdefault(label, q)
@@ -146,7 +155,7 @@ def build_report(
     if uncertainty > 0:
         winners = tuple(energy_models[k]["label"] for k in ("analytic", "simulated")) if energy_models["analytic"] and \
             energy_models["simulated"] else None
-        cycles = set_cycles(points, groups, named, label, winners, uncertainty_candidates)
+        cycles = set_cycles(points, groups, named, label, winners, uncertainty_candidates, robust=robust_pair(solutions))
         bands = uncertainty_study(robot, cycles, uncertainty, uncertainty_seed, balancing=balancing,
                                   nominal_batch=batch, progress=progress)
 

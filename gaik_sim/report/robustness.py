@@ -10,7 +10,8 @@ from .page import Block
 from .study import NEAR_GROUP, RANDOM_GROUP
 
 _KWS = {"energy_drawn_Ws", "energy_electrical_Ws"}
-_SHARES = {"simulated_winner_saving", "simulated_winner_saving_electrical"}
+_SHARES = {"simulated_winner_saving", "simulated_winner_saving_electrical", "robust_winner_saving",
+           "robust_winner_saving_electrical"}
 _RANKS = {"eq4_pick_rank_wide", "eq4_pick_rank_near"}
 
 

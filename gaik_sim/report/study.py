@@ -158,9 +158,29 @@ def energy_model_of(document: dict) -> str:
     return str(document.get("optimizer", {}).get("energy_model", "analytic"))
 
 
+def uncertainty_of(document: dict) -> int:
+    """How many parameter sets a solution's energy was averaged over (optimize-cycle --uncertainty; 0: nominal data)."""
+    opt = document.get("optimizer", {})
+    n = opt.get("uncertainty", opt.get("settings", {}).get("uncertainty", 0))
+    return n if isinstance(n, int) and not isinstance(n, bool) and n > 0 else 0
+
+
+def robust_pair(solutions: list[dict]) -> tuple[str, str] | None:
+    """(label of an energy optimum over parameter sets, label of the optimum of the same energy model, objective
+    and formulation on the nominal data), from the side-by-side solutions; None without both."""
+    for s in solutions:
+        if s["objective"] == "energy" and s.get("uncertainty"):
+            twin = next((t for t in solutions if not t.get("uncertainty") and t["objective"] == "energy" and
+                         t["energy_model"] == s["energy_model"] and t["formulation"] == s["formulation"]), None)
+            if twin:
+                return s["label"], twin["label"]
+    return None
+
+
 def _energy_models(solutions: list[dict], timestep_s: float) -> dict:
-    """The eq. (4)-energy and the simulated-energy winners of our exact formulation, if both files exist."""
-    ours = [s for s in solutions if s["objective"] == "energy" and s["formulation"] == "exact"]
+    """The eq. (4)-energy and the simulated-energy winners of our exact formulation (on the nominal data), if
+    both files exist."""
+    ours = [s for s in solutions if s["objective"] == "energy" and s["formulation"] == "exact" and not s.get("uncertainty")]
     analytic = next((s for s in ours if s["energy_model"] == "analytic"), None)
     simulated = next((s for s in ours if s["energy_model"] == "simulated"), None)
     if analytic and simulated:
