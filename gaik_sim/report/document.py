@@ -157,7 +157,7 @@ def build_report(
             energy_models["simulated"] else None
         cycles = set_cycles(points, groups, named, label, winners, uncertainty_candidates, robust=robust_pair(solutions))
         bands = uncertainty_study(robot, cycles, uncertainty, uncertainty_seed, balancing=balancing,
-                                  nominal_batch=batch, progress=progress)
+                                  nominal_batch=batch if batch.mode == "inverse" else None, progress=progress)
 
     doc = {
         "format": REPORT_FORMAT,
