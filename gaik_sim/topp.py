@@ -38,7 +38,7 @@ from scipy.optimize import Bounds, LinearConstraint, milp
 
 from .motion import MotionError, PathMotion, Phase, segment_label
 
-__all__ = ["GRID_INTERVALS", "TORQUE_TOLERANCE", "path_torque", "plan_topp", "plan_topp_cycle"]
+__all__ = ["GRID_INTERVALS", "TORQUE_TOLERANCE", "path_torque", "plan_topp", "plan_topp_cycle", "plan_topp_durations"]
 
 GRID_INTERVALS = 50  # pieces per segment (100 shortens the paper's cycles by 0.3 %, at twice the cost)
 # Stated bound on |torque| / limit - 1 of the planned motion's inverse dynamics between the knots
@@ -88,11 +88,7 @@ def plan_topp_cycle(joints_rad: np.ndarray, *, inverse_dynamics: InverseDynamics
     if q_cycle.ndim != 2 or q_cycle.shape[0] < 2:
         raise ValueError(f"joints_rad.shape={q_cycle.shape}, expected (N >= 2, n)")
     n_seg, n = q_cycle.shape
-    vmax, tmax = np.asarray(velocity_rad_s, dtype=float), np.asarray(torque_limit_Nm, dtype=float)
-    damping = np.asarray(damping_Nms_per_rad, dtype=float)
-    for name, v in (("velocity_rad_s", vmax), ("torque_limit_Nm", tmax), ("damping_Nms_per_rad", damping)):
-        if v.shape != (n,) or not np.all(np.isfinite(v)) or (v is not damping and not np.all(v > 0)):
-            raise ValueError(f"{name}={v.tolist()}, expected {n} finite{'' if v is damping else ' positive'} values")
+    vmax, tmax, damping = _limits(velocity_rad_s, torque_limit_Nm, damping_Nms_per_rad, n)
     if len(joint_names) != n:
         raise ValueError(f"joint_names has {len(joint_names)} names, expected {n}")
     finite = np.isfinite(q_cycle).all(axis=1)
@@ -109,20 +105,13 @@ def plan_topp_cycle(joints_rad: np.ndarray, *, inverse_dynamics: InverseDynamics
     sdd = np.zeros((n_seg, K))
     phases: list[Phase] = []
     if moving.size:
-        q0, dq = q_cycle[moving], dq_all[moving]
-        a, b, c, d = _coefficients(inverse_dynamics, q0, dq, s, damping)
-        _check_rest(c, tmax, moving, s, joint_names, n_seg)
-        r = np.min(vmax / np.maximum(np.abs(dq), 1e-300), axis=1)  # velocity-limited path speed [1/s], (M,)
-        x = _solve(a, b, c, d, r, tmax, ds)
+        dq = dq_all[moving]
+        a, b, c, d, x = _profiles(inverse_dynamics, q_cycle[moving], dq, s, damping, vmax, tmax,
+                                  [segment_label(int(j), n_seg) for j in moving], joint_names)
         sd_m = np.sqrt(x)
-        slow = sd_m[:, 1:-1] < _MIN_SPEED * r[:, None]
-        if slow.any():
-            m_bad, k_bad = np.argwhere(slow)[0]
-            raise MotionError(f"segment {segment_label(int(moving[m_bad]), n_seg)}: no motion within the torque "
-                              f"limits passes s = {s[k_bad + 1]:.3f} of the path")
         knot_sd[moving] = sd_m
         sdd[moving] = np.diff(x, axis=1) / (2 * ds)
-        knot_t[moving, 1:] = np.cumsum(2 * ds / (sd_m[:, 1:] + sd_m[:, :-1]), axis=1)
+        knot_t[moving, 1:] = _knot_times(sd_m)
     duration = knot_t[:, -1].copy()
     start = np.concatenate([[0.0], np.cumsum(duration)[:-1]])
     if moving.size:
@@ -131,13 +120,88 @@ def plan_topp_cycle(joints_rad: np.ndarray, *, inverse_dynamics: InverseDynamics
                       tuple(phases))
 
 
-def _check_rest(c: np.ndarray, tmax: np.ndarray, moving: np.ndarray, s: np.ndarray, names: Sequence[str],
-                n_seg: int) -> None:
+def plan_topp_durations(joints_rad: np.ndarray, *, inverse_dynamics: InverseDynamics, velocity_rad_s: np.ndarray,
+                        torque_limit_Nm: np.ndarray, damping_Nms_per_rad: np.ndarray,
+                        intervals: int = GRID_INTERVALS, per_lp: int = 10) -> np.ndarray:
+    """Torque-limited cycle times [s], (P,), of P closed cycles `joints_rad` [rad], (P, N, n): the
+    `duration_s` of `plan_topp_cycle` for each, NaN where it would raise (no motion within the limits,
+    a configuration not finite). Never raises for a bad cycle.
+
+    The segments of `per_lp` cycles share one inverse-dynamics call and one LP (the LP is separable, so
+    each cycle's optimum is the one it has alone; a call into scipy's HiGHS costs more than solving
+    one cycle, so batching halves the time); a group whose LP fails is solved cycle by cycle."""
+    q = np.asarray(joints_rad, dtype=float)
+    if q.ndim != 3 or q.shape[1] < 2:
+        raise ValueError(f"joints_rad.shape={q.shape}, expected (P, N >= 2, n)")
+    limits = _limits(velocity_rad_s, torque_limit_Nm, damping_Nms_per_rad, q.shape[2])
+    s = np.linspace(0.0, 1.0, int(intervals) + 1)
+    out = np.full(q.shape[0], np.nan)
+    ok = np.flatnonzero(np.isfinite(q).all(axis=(1, 2)))
+    per = max(1, int(per_lp))
+    for lo in range(0, ok.size, per):
+        group = ok[lo: lo + per]
+        try:
+            out[group] = _cycle_durations(q[group], inverse_dynamics, s, *limits)
+        except MotionError:  # a cycle without a motion fails its group's LP: the cycles alone
+            for p in group if group.size > 1 else ():
+                try:
+                    out[p] = _cycle_durations(q[p: p + 1], inverse_dynamics, s, *limits)[0]
+                except MotionError:
+                    pass
+    return out
+
+
+def _cycle_durations(q: np.ndarray, inverse_dynamics: InverseDynamics, s: np.ndarray, vmax: np.ndarray,
+                     tmax: np.ndarray, damping: np.ndarray) -> np.ndarray:
+    """Cycle times [s], (G,), of G cycles (G, N, n) from one LP over all their moving segments."""
+    G, N, n = q.shape
+    dq = (np.roll(q, -1, axis=1) - q).reshape(G * N, n)
+    moving = np.flatnonzero(np.abs(dq).max(axis=1) > _STILL_RAD)
+    seg_t = np.zeros(G * N)
+    if moving.size:
+        names = [f"q{i}" for i in range(n)]
+        _, _, _, _, x = _profiles(inverse_dynamics, q.reshape(G * N, n)[moving], dq[moving], s, damping, vmax, tmax,
+                                  [f"{j}" for j in moving], names)
+        seg_t[moving] = _knot_times(np.sqrt(x))[:, -1]
+    return seg_t.reshape(G, N).sum(axis=1)
+
+
+def _limits(velocity_rad_s, torque_limit_Nm, damping_Nms_per_rad, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The velocity and torque limits and the damping as (n,) arrays; ValueError naming a bad one."""
+    vmax, tmax = np.asarray(velocity_rad_s, dtype=float), np.asarray(torque_limit_Nm, dtype=float)
+    damping = np.asarray(damping_Nms_per_rad, dtype=float)
+    for name, v in (("velocity_rad_s", vmax), ("torque_limit_Nm", tmax), ("damping_Nms_per_rad", damping)):
+        if v.shape != (n,) or not np.all(np.isfinite(v)) or (v is not damping and not np.all(v > 0)):
+            raise ValueError(f"{name}={v.tolist()}, expected {n} finite{'' if v is damping else ' positive'} values")
+    return vmax, tmax, damping
+
+
+def _profiles(inverse_dynamics, q0, dq, s, damping, vmax, tmax, labels, names):
+    """Path coefficients a, b, c, d and the maximal squared path speed x (M, K+1) [1/s^2] of M moving
+    segments from q0 (M, n) by dq (M, n); MotionError naming the segment (`labels`) that has none."""
+    a, b, c, d = _coefficients(inverse_dynamics, q0, dq, s, damping)
+    _check_rest(c, tmax, labels, s, names)
+    r = np.min(vmax / np.maximum(np.abs(dq), 1e-300), axis=1)  # velocity-limited path speed [1/s], (M,)
+    x = _solve(a, b, c, d, r, tmax, 1.0 / (s.size - 1))
+    slow = np.sqrt(x[:, 1:-1]) < _MIN_SPEED * r[:, None]
+    if slow.any():
+        m_bad, k_bad = np.argwhere(slow)[0]
+        raise MotionError(f"segment {labels[m_bad]}: no motion within the torque limits passes s = {s[k_bad + 1]:.3f} "
+                          "of the path")
+    return a, b, c, d, x
+
+
+def _knot_times(sd: np.ndarray) -> np.ndarray:
+    """Local time [s] of knots 1..K from the path speeds sd (M, K+1) at the knots (constant s'' per piece)."""
+    return np.cumsum(2 * (1.0 / (sd.shape[1] - 1)) / (sd[:, 1:] + sd[:, :-1]), axis=1)
+
+
+def _check_rest(c: np.ndarray, tmax: np.ndarray, labels: Sequence[str], s: np.ndarray, names: Sequence[str]) -> None:
     """MotionError if holding some pose of the path at rest already needs more than a joint's limit."""
     over = np.abs(c) > tmax
     if over.any():
         m, k, j = np.argwhere(over)[0]
-        raise MotionError(f"segment {segment_label(int(moving[m]), n_seg)}: {names[j]} needs {abs(c[m, k, j]):.0f} N*m "
+        raise MotionError(f"segment {labels[m]}: {names[j]} needs {abs(c[m, k, j]):.0f} N*m "
                           f"at rest at s = {s[k]:.3f} of the path, above its limit {tmax[j]:.0f} N*m")
 
 

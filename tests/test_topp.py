@@ -9,7 +9,13 @@ from gaik_sim.motion import MotionError, plan_cycle
 from gaik_sim.robot import MODELS_DIR
 from gaik_sim.simulate import _Plant
 from gaik_sim.solution import load_solution
-from gaik_sim.topp import GRID_INTERVALS, TORQUE_TOLERANCE, plan_topp, plan_topp_cycle
+from gaik_sim.topp import (
+    GRID_INTERVALS,
+    TORQUE_TOLERANCE,
+    plan_topp,
+    plan_topp_cycle,
+    plan_topp_durations,
+)
 
 SOLUTIONS = sorted((MODELS_DIR / "solutions").glob("*.json"))
 FINER = 10  # samples per planner piece in the checks
@@ -122,6 +128,29 @@ def test_a_segment_that_does_not_move_takes_no_time(robot, plant):
     motion = plan_topp(plant, q)
     assert motion.duration_seg_s[1] == 0.0 and not [p for p in motion.phases if p.segment == 1]
     np.testing.assert_allclose(np.delete(motion.duration_seg_s, 1), plan_topp(plant, q_cycle).duration_seg_s, rtol=1e-9)
+
+
+def test_batch_durations_equal_each_cycle_planned_alone(robot, plant):
+    """Cycles sharing one LP get the times they get alone; a cycle without a motion is NaN, its group still solved."""
+    qs = np.stack([load_solution(p, robot).joints_clipped(robot) for p in SOLUTIONS[:5]])
+    bad = qs[0].copy()
+    bad[3, 2] = np.nan
+    q = np.concatenate([qs, bad[None], qs[:1]])
+    kw = {"inverse_dynamics": plant.inverse_dynamics, "velocity_rad_s": robot.velocity_rad_s,
+          "torque_limit_Nm": plant.limit_Nm, "damping_Nms_per_rad": plant.model.dof_damping}
+    alone = np.array([plan_topp(plant, c).duration_s for c in qs])
+    got = plan_topp_durations(q, per_lp=3, **kw)
+    np.testing.assert_allclose(got[:5], alone, rtol=1e-9)
+    assert np.isnan(got[5]) and got[6] == pytest.approx(alone[0], rel=1e-9)
+    # A cycle whose poses the drives cannot hold fails its group's LP: the others are solved alone.
+    heavy = qs[1].copy()
+    heavy[:, 5] = 0.123456  # marks its states for the inverse dynamics below
+
+    def loaded(q, qd, qdd):
+        return plant.inverse_dynamics(q, qd, qdd) + 1e7 * (q[:, 5:6] == 0.123456)
+    got = plan_topp_durations(np.stack([qs[0], heavy, qs[2]]), per_lp=3, **{**kw, "inverse_dynamics": loaded})
+    assert np.isnan(got[1])
+    np.testing.assert_allclose(got[[0, 2]], alone[[0, 2]], rtol=1e-9)
 
 
 def test_benchmark_script_runs(robot, plant):
