@@ -52,7 +52,6 @@ def test_fresh_run_dir_counts_up(tmp_path):
         (["--solution", str(PAPER_ENERGY), "--timestep", "-1"], "expected a positive finite number"),
         (["--solution", str(PAPER_ENERGY), "--motion", "warp"], "invalid choice: 'warp'"),
         (["--solution", str(PAPER_ENERGY), "--motion", "topp", "--no-balancing"], "needs 5911 N*m at rest"),
-        (["--solution", str(PAPER_ENERGY), "--motion", "topp", "--report"], "--report describes ruckig motions"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, capsys, args, message):

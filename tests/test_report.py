@@ -44,6 +44,7 @@ from gaik_sim.report.study import _energy_models, robust_pair, uncertainty_of
 from gaik_sim.robot import DEFAULT_ROBOT_PATH
 from gaik_sim.simulate import BatchSimulator, SimulationResult, _Plant, simulate_cycle
 from gaik_sim.solution import load_solution
+from gaik_sim.topp import plan_topp
 
 PAPER_ENERGY = ROOT / "models" / "solutions" / "paper-energy.json"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -223,7 +224,8 @@ def test_report_numbers_come_from_the_simulation(report_dirs, energy_cycle):
     tot = res.summary["totals"]
     assert doc["energy"]["total"]["drawn_Ws"] == pytest.approx(tot["simulated"]["energy_drawn_Ws"])
     assert doc["energy"]["total"]["analytic_Ws"] == pytest.approx(tot["analytic"]["E_Ws"])
-    assert doc["durations"]["ruckig_s"] == [s["ruckig"]["duration_s"] for s in res.summary["segments"]]
+    assert [r["ruckig_s"] for r in doc["time"]["cycle"]["segments"]] == [s["ruckig"]["duration_s"]
+                                                                         for s in res.summary["segments"]]
     cand = doc["candidates"]
     assert cand["all"]["n"] == 20 == sum(g["n"] - g["failed"] for g in cand["groups"].values())
     assert -1.0 <= cand["all"]["spearman_rho"] <= 1.0
@@ -238,6 +240,45 @@ def test_report_is_byte_identical_for_the_same_seed(report_dirs):
     for name in names:
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
 
+
+
+def test_time_section_figures_are_the_criteria_and_the_planners(robot, report_dirs, energy_cycle, points):
+    """Eq. (5) from the criteria, ruckig from the summary, torque-limited from the planner simulate-cycle --motion topp
+    uses; the ranking study over the energy study's candidates, its marks planned like the cycle."""
+    d, doc = report_dirs[0]
+    q, res = energy_cycle
+    tm = doc["time"]
+    crit = evaluate_cycle(robot, q, points)
+    topp = plan_topp(_Plant(robot, 0.001, True), q)
+    rows, total = tm["cycle"]["segments"], tm["cycle"]["total"]
+    np.testing.assert_allclose([r["T_p2p_s"] for r in rows], crit.T_seg_s, rtol=1e-12)
+    np.testing.assert_allclose([r["topp_s"] for r in rows], topp.duration_seg_s, rtol=1e-12)
+    assert total["T_p2p_s"] == pytest.approx(float(crit.T_s), rel=1e-12)
+    assert total["ruckig_s"] == res.summary["totals"]["ruckig"]["duration_s"]
+    assert total["topp_s"] == pytest.approx(topp.duration_s, rel=1e-12)
+    assert total["topp_over_T_p2p"] == pytest.approx(topp.duration_s / float(crit.T_s))
+    share = sum(p.end_s - p.start_s for p in topp.phases if p.limit == "torque") / topp.duration_s
+    assert total["torque_limited_share"] == pytest.approx(share)
+    st = tm["study"]
+    assert st["marks"]["paper-energy"]["topp_s"] == pytest.approx(topp.duration_s, rel=1e-9)
+    assert st["marks"]["paper-energy"]["eq5_s"] == pytest.approx(float(crit.T_s), rel=1e-12)
+    # The same candidates as the energy study, group by group.
+    for label, g in st["groups"].items():
+        assert g["n"] == doc["candidates"]["groups"][label]["n"]
+    near = np.array(st["groups"]["feasible cycles near this one"]["eq5_s"])
+    assert st["per_group"]["feasible cycles near this one"]["eq5"]["spearman_rho"] == pytest.approx(
+        spearman_rho(near, np.array(st["groups"]["feasible cycles near this one"]["topp_s"])))
+    assert doc["verdict"][-2].startswith("Does eq. (5) pick the fastest cycles?")
+    md = (d / "report.md").read_text()
+    assert "## Cycle time: eq. (5), ruckig and the torque-limited motion" in md
+    assert f"| cycle | {total['T_p2p_s']:.3f} | {total['ruckig_s']:.3f} | {total['topp_s']:.3f} |" in md
+
+
+def test_identical_rankings_agree_perfectly():
+    t = np.array([3.0, 1.0, 2.0, 5.0])
+    st = rank_agreement(t, 2 * t + 1)
+    assert st["spearman_rho"] == 1.0 and st["discordant_pair_fraction"] == 0.0
+    assert st["analytic_best_sim_rank"] == 1 and st["excess_over_sim_best"] == 0.0
 
 
 def test_report_puts_the_meter_beside_eq4_and_the_mechanical_energy(report_dirs, energy_cycle):
@@ -365,12 +406,27 @@ def test_cli_refuses_simulation_options_with_a_run_folder(tmp_path, extra, capsy
     assert code == 2 and "apply only with --solution" in out.err and len(out.err.strip().splitlines()) == 1
 
 
-def test_cli_refuses_a_topp_run_folder(tmp_path, capsys):
+def test_cli_reports_on_a_topp_run_folder(tmp_path, small_solutions, capsys):
+    """A --motion topp run: the time section takes its torque-limited figures from the run, the page names the motion."""
     run = tmp_path / "run"
     code, out = _exit(simulate_main, ["--solution", PAPER_ENERGY, "--out", run, "--motion", "topp"], capsys)
     assert code == 0, out.err
+    code, out = _exit(report_main, ["--run", run, "--candidates", 0, "--solutions-dir", small_solutions], capsys)
+    assert code == 0, out.err
+    summary = json.loads((run / "summary.json").read_text())
+    doc = json.loads((run / "report.json").read_text())
+    assert doc["settings"]["motion"] == "topp" and doc["time"]["cycle"]["source"] == "the run (--motion topp)"
+    assert [r["topp_s"] for r in doc["time"]["cycle"]["segments"]] == [s["topp"]["duration_s"] for s in summary["segments"]]
+    assert doc["time"]["cycle"]["total"]["topp_s"] == pytest.approx(summary["totals"]["topp"]["duration_s"], rel=1e-12)
+    assert doc["energy"]["total"]["drawn_Ws"] == pytest.approx(summary["totals"]["simulated"]["energy_drawn_Ws"])
+    md = (run / "report.md").read_text()
+    assert "torque-limited time-optimal motion" in md and "simulated along ruckig motions" in md
+    # The re-planned motion must be the one recorded: a summary whose segments end elsewhere is refused.
+    summary["segments"][2]["end_s"] += 0.01
+    (run / "summary.json").write_text(json.dumps(summary))
+    (run / "report.html").unlink()
     code, out = _exit(report_main, ["--run", run, "--candidates", 0], capsys)
-    assert code == 2 and "a --motion topp run" in out.err and len(out.err.strip().splitlines()) == 1
+    assert code == 2 and "re-planned topp motion" in out.err and len(out.err.strip().splitlines()) == 1
     assert not (run / "report.html").exists()
 
 

@@ -145,9 +145,6 @@ def _main(argv: Sequence[str] | None) -> int:
     with staged_folder(out, last=("summary.json", "report.html")) as stage:
         run_dir = _simulated(args, stage) if args.solution else Path(args.run)
         run_input = load_run(run_dir, robot)
-        motion = run_input.summary.get("settings", {}).get("motion", "ruckig")
-        if motion != "ruckig":
-            raise InputError(f"{run_dir}: a --motion {motion} run; the energy report describes ruckig motions")
         if explicit is not None and explicit.shape[1] != run_input.joints_rad.shape[0]:
             raise InputError(f"{args.population}: population cycles have {explicit.shape[1]} points, the run has "
                              f"{run_input.joints_rad.shape[0]}")

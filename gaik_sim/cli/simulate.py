@@ -7,7 +7,6 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..errors import InputError
 from ..fileio import staged_folder, write_json
 from ..mcaplog import write_cycle_mcap
 from ..mjcf import check_committed, robot_mjcf, scene_mjcf
@@ -104,8 +103,6 @@ def write_run(run_dir: Path, result: SimulationResult) -> Path:
 
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
-    if args.report and args.motion != "ruckig":
-        raise InputError("--report describes ruckig motions; use it with --motion ruckig")
     robot = load_robot(args.robot)
     if args.robot is None:
         check_committed(robot, MODEL_DIR)

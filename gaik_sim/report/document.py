@@ -8,9 +8,11 @@ from pathlib import Path
 import numpy as np
 
 from ..fileio import atomic_write_text, write_json
+from ..motion import MotionError
 from ..robot import MODELS_DIR, Robot
 from ..simulate import BatchSimulator, simulate_cycle
 from ..solution import load_solution
+from ..topp import plan_topp
 from ..uncertainty import DEFAULT_SET_CANDIDATES
 from .balance import electrical_breakdown, energy_breakdown, widest_gap
 from .bands import SHORT_LABELS, set_cycles, shown_parameters, uncertainty_study
@@ -36,6 +38,7 @@ from .study import (
     solution_files,
     uncertainty_of,
 )
+from .timing import cycle_times, time_study, time_verdict
 from .verdict import explain_segment, verdict
 
 REPORT_FORMAT = "gaik-sim/energy-report@1"
@@ -45,6 +48,7 @@ FIGURE_FILES = {
     "electrical": "electrical.png",
     "time_series": "time_series.png",
     "durations": "durations.png",
+    "time_candidates": "time_candidates.png",
     "candidates": "candidates.png",
     "solutions": "solutions.png",
     "sensitivity": "sensitivity.png",
@@ -126,9 +130,15 @@ def build_report(
         explanations.append({"segment": eb["segment_labels"][j_big], "why": "largest difference",
                              "sentences": explain_segment(eb, j_big)})
     energy = {**eb, **energy_rows(eb), "widest_segment": j_wide, "largest_gap_segment": j_big, "explanations": explanations}
-    durations = {"segment_labels": eb["segment_labels"],
-                 "analytic_s": [s["analytic"]["T_p2p_s"] for s in summary["segments"]],
-                 "ruckig_s": [s["ruckig"]["duration_s"] for s in summary["segments"]]}
+    batch = batch or BatchSimulator(robot, balancing=balancing)
+    motion = settings.get("motion", "ruckig")
+    topp_motion = topp_error = None
+    if motion != "topp":
+        try:
+            topp_motion = plan_topp(batch.plant, q)
+        except MotionError as exc:
+            topp_error = str(exc)
+    timing = {"cycle": cycle_times(summary, topp_motion, topp_error), "study": None}
 
     solutions, named = [], {}
     for path in solution_files(solutions_dir or MODELS_DIR / "solutions"):
@@ -144,12 +154,12 @@ def build_report(
     named.setdefault(label, q)
 
     study, groups = None, {}
-    if candidates > 0 or uncertainty > 0:
-        batch = batch or BatchSimulator(robot, balancing=balancing)
     if candidates > 0:
         rng = np.random.default_rng(seed)
         groups = candidate_groups(robot, points, q, candidates, rng, population_rad)
         study = candidate_study(robot, points, q, candidates, rng, batch, named=named, groups=groups)
+        timing["study"] = time_study(robot, points, groups, batch, rng, named=named)
+    timing["verdict"] = time_verdict(timing)
     energy_models = _energy_models(solutions, settings["timestep_s"])
     bands = None
     if uncertainty > 0:
@@ -163,19 +173,19 @@ def build_report(
         "format": REPORT_FORMAT,
         "label": label,
         "settings": {"timestep_s": settings["timestep_s"], "sample_rate_hz": settings["sample_rate_hz"],
-                     "balancing": balancing, "candidates": int(candidates), "seed": int(seed),
+                     "balancing": balancing, "motion": motion, "candidates": int(candidates), "seed": int(seed),
                      "population": population_source if population_rad is not None else None},
         "cycle": cycle_figures(summary),
         "energy": energy,
         "electrical": electrical_breakdown(summary),
-        "durations": durations,
+        "time": timing,
         "candidates": study,
         "solutions": solutions,
         "energy_models": energy_models,
         "uncertainty": bands,
     }
-    absent = {"candidates": not study, "solutions": not solutions, "electrical": not doc["electrical"],
-              "sensitivity": not bands}
+    absent = {"candidates": not study, "time_candidates": not study, "solutions": not solutions,
+              "electrical": not doc["electrical"], "sensitivity": not bands}
     doc["figures"] = {k: v for k, v in FIGURE_FILES.items() if not absent.get(k)}
     doc["verdict"] = verdict(doc) + robustness_verdict(doc)
 
@@ -187,11 +197,18 @@ def build_report(
         plot_electrical(out_dir / FIGURE_FILES["electrical"], eb["segment_labels"], doc["electrical"]["segments"],
                         doc["electrical"]["total"])
     plot_time_series(out_dir / FIGURE_FILES["time_series"], trace, eb["joint_names"])
-    plot_durations(out_dir / FIGURE_FILES["durations"], eb["segment_labels"], durations["analytic_s"], durations["ruckig_s"])
+    rows = timing["cycle"]["segments"]
+    plot_durations(out_dir / FIGURE_FILES["durations"], eb["segment_labels"], [r["T_p2p_s"] for r in rows],
+                   [r["ruckig_s"] for r in rows], [r["topp_s"] for r in rows])
     if study:
         groups = {k: (g["analytic_Ws"], g["drawn_Ws"]) for k, g in study["groups"].items()}
         marks = {k: (m["analytic_Ws"], m["drawn_Ws"]) for k, m in study["marks"].items()}
         plot_candidates(out_dir / FIGURE_FILES["candidates"], groups, marks)
+        ts = timing["study"]
+        plot_candidates(out_dir / FIGURE_FILES["time_candidates"],
+                        {k: (g["eq5_s"], g["topp_s"]) for k, g in ts["groups"].items()},
+                        {k: (m["eq5_s"], m["topp_s"]) for k, m in ts["marks"].items()},
+                        xlabel="cycle time by eq. (5) [s]", ylabel="torque-limited cycle time [s]", scale=1.0)
     if solutions:
         cols = {k: [s[k] for s in solutions] for k in ("E_analytic_Ws", "E_drawn_Ws", "E_net_Ws", "T_analytic_s", "T_ruckig_s")}
         meter = [s["E_electrical_Ws"] for s in solutions]

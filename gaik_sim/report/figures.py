@@ -115,28 +115,34 @@ def plot_time_series(path, trace, joint_names) -> None:
     _save(fig, path)
 
 
-def plot_durations(path, segment_labels, analytic_s, ruckig_s) -> None:
-    """Per segment: the paper's T_p2p (eq. 5) beside the ruckig duration [s]."""
+def plot_durations(path, segment_labels, analytic_s, ruckig_s, topp_s=None) -> None:
+    """Per segment: the paper's T_p2p (eq. 5) beside the ruckig duration [s] and, given, the torque-limited one."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(11, 3.6), layout="constrained")
     series = {"T_p2p, eq. (5)": np.asarray(analytic_s), "ruckig, finite acceleration and jerk": np.asarray(ruckig_s)}
-    _grouped_bars(ax, segment_labels, series, dict(zip(series, ("#8c8c8c", "#4c72b0"))))
+    if topp_s is not None:
+        series["torque-limited (topp)"] = np.asarray(topp_s, dtype=float)
+    _grouped_bars(ax, segment_labels, series, dict(zip(series, ("#8c8c8c", "#4c72b0", "#c44e52"))))
     ax.set_ylabel("segment duration [s]")
-    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2, frameon=False)
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=len(series), frameon=False)
     _save(fig, path)
 
 
-def plot_candidates(path, groups: dict[str, tuple[np.ndarray, np.ndarray]], marks: dict[str, tuple[float, float]]) -> None:
-    """Scatter of simulated energy drawn against eq. (4) [kW*s] per candidate group; `marks` labels single cycles."""
+def plot_candidates(path, groups: dict[str, tuple[np.ndarray, np.ndarray]], marks: dict[str, tuple[float, float]], *,
+                    xlabel: str = "analytic energy, eq. (4) [kW·s]", ylabel: str = "simulated energy drawn [kW·s]",
+                    scale: float = 1e-3) -> None:
+    """Scatter of a simulated figure against its analytic model per candidate group (by default energy drawn
+    against eq. (4), [W*s] shown x `scale` as kW*s); `marks` labels single cycles."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(10, 6), layout="constrained")
     for k, (label, (analytic, drawn)) in enumerate(groups.items()):
-        ax.scatter(np.asarray(analytic) * 1e-3, np.asarray(drawn) * 1e-3, s=10, alpha=0.6, color=_SERIES_COLORS[k], label=label)
+        ax.scatter(np.asarray(analytic) * scale, np.asarray(drawn) * scale, s=10, alpha=0.6, color=_SERIES_COLORS[k],
+                   label=label)
     for k, (label, (a, d)) in enumerate(marks.items()):
-        ax.scatter([a * 1e-3], [d * 1e-3], s=70, marker=_MARKERS[k % len(_MARKERS)], color="white",
+        ax.scatter([a * scale], [d * scale], s=70, marker=_MARKERS[k % len(_MARKERS)], color="white",
                    edgecolor=_MARK_COLORS[k % len(_MARK_COLORS)], linewidth=1.5, zorder=5, label=label)
-    ax.set_xlabel("analytic energy, eq. (4) [kW·s]")
-    ax.set_ylabel("simulated energy drawn [kW·s]")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, fontsize=8)
     _save(fig, path)
 

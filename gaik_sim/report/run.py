@@ -15,7 +15,8 @@ from ..mcaplog import read_cycle
 from ..motion import plan_cycle
 from ..optimize import CHECKPOINT_FORMAT, sidecar_paths
 from ..robot import Robot
-from ..simulate import SUMMARY_FORMAT, SimulationResult
+from ..simulate import SUMMARY_FORMAT, SimulationResult, _Plant
+from ..topp import plan_topp
 from ..trace import CycleTrace
 
 RUN_SUMMARY = "summary.json"
@@ -37,13 +38,22 @@ class RunInput:
         return SimulationResult(trace=self.trace, summary=self.summary)
 
 
-def _recorded_trace(rec, summary: dict, joints: np.ndarray, points: np.ndarray, robot: Robot):
-    """A CycleTrace from an MCAP recording plus its summary; the reference is re-sampled from the ruckig plan."""
+def _recorded_trace(rec, summary: dict, joints: np.ndarray, points: np.ndarray, robot: Robot, where):
+    """A CycleTrace from an MCAP recording plus its summary; the reference is re-sampled from the motion the run
+    followed (ruckig, or topp on the run's model), re-planned from the recorded joints."""
     segs = summary["segments"]
     start = np.array([s["start_s"] for s in segs])
     end = np.array([s["end_s"] for s in segs])
     t = rec.time_s
-    motion = plan_cycle(robot, joints)
+    settings = summary["settings"]
+    if settings.get("motion", "ruckig") == "topp":
+        motion = plan_topp(_Plant(robot, settings["timestep_s"], bool(summary["model"]["balancing"])), joints)
+    else:
+        motion = plan_cycle(robot, joints)
+    if not np.allclose(motion.end_s, end, rtol=0.0, atol=1e-6):
+        raise InputError(f"{where}: its segments end at {np.round(end, 4).tolist()} s, the re-planned "
+                         f"{settings.get('motion', 'ruckig')} motion at {np.round(motion.end_s, 4).tolist()} s "
+                         "(another model or planner?)")
     q_ref, qd_ref, qdd_ref, _ = motion.sample(t)
     limit = np.asarray(summary["model"]["torque_limit_Nm"], dtype=float)
     frames = [rec.frame_names.index(name) for name in LINK_FRAME_NAMES]
@@ -95,6 +105,15 @@ def _check_summary(summary: dict, where) -> None:
                     raise KeyError(f"segments[{j}].simulated.{key} (6 numbers)")
         for j, pt in enumerate(summary["points"]):
             _lookup({f"points[{j}]": pt}, f"points[{j}].arrival_s")
+        if summary["settings"].get("motion", "ruckig") == "topp":  # the time section reads the run's topp blocks
+            _lookup(summary, "totals.topp.grid_intervals")
+            for j, seg in enumerate(summary["segments"]):
+                phases = _lookup({f"segments[{j}]": seg}, f"segments[{j}].topp.phases")
+                _lookup({f"segments[{j}]": seg}, f"segments[{j}].topp.duration_s")
+                for k, ph in enumerate(phases if isinstance(phases, list) else [None]):
+                    missing = [key for key in ("start_s", "end_s", "limit", "joint") if not isinstance(ph, dict) or key not in ph]
+                    if missing:
+                        raise KeyError(f"segments[{j}].topp.phases[{k}].{missing[0]}")
     except KeyError as exc:
         raise InputError(f"{where}: missing {exc.args[0]}") from None
 
@@ -128,7 +147,7 @@ def load_run(run_dir, robot: Robot) -> RunInput:
         if joints.shape != (len(summary["segments"]), 6):
             raise InputError(f"{run_dir / RUN_RECORDING}: {joints.shape[0]} configurations, summary has "
                              f"{len(summary['segments'])} segments")
-        trace = _recorded_trace(rec, summary, joints, points, robot)
+        trace = _recorded_trace(rec, summary, joints, points, robot, run_dir / RUN_SUMMARY)
     except GaikError:
         raise
     except Exception as exc:  # a damaged recording: any decoder error becomes one line

@@ -126,11 +126,7 @@ def verdict(doc: dict) -> list[str]:
             if D > POSITIONING_SLACK_M:
                 text += f", although they reach every point and {doc['label']} misses them by {D:.2f} m in total"
             out.append(text + ".")
-    d = doc["durations"]
-    T_ruckig, T_p2p = np.sum(d["ruckig_s"]), np.sum(d["analytic_s"])
-    if T_p2p > 0:
-        out.append(f"Time: ruckig needs {T_ruckig:.2f} s for the cycle, {T_ruckig / T_p2p:.2f} times the "
-                   f"{T_p2p:.2f} s of eq. (5), which ignores acceleration and jerk.")
+    out += doc["time"]["verdict"]
     em = doc.get("energy_models", {})
     if em.get("analytic") and em.get("simulated"):
         a, s = em["analytic"], em["simulated"]
