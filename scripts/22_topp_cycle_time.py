@@ -11,8 +11,8 @@
 3. Grid: the torque-limited time of the paper's energy cycle on finer grids (the discretisation bias).
 4. With --forward: the MuJoCo forward run of each cycle following ruckig and the torque-limited motion:
    peak torque / limit, steps with a joint at its limit, largest tracking error, energy drawn.
-5. With --ranking N: does eq. (5) (or ruckig's time) rank cycles as the torque-limited time does? N
-   random feasible cycles (every reachable point reached exactly, wrists uniform, the energy report's
+5. With --ranking N: does eq. (5) (or ruckig's time) rank cycles as the torque-limited time does
+   (`report.time_study`, the energy report's time ranking study)? N random feasible cycles (every reachable point reached exactly, wrists uniform, the energy report's
    generator; P9, out of reach, as in gaik-time.json) and N near gaik-time.json (wrists +-0.5 rad): Spearman's rho with a 95 % bootstrap
    interval, the fraction of pairs ordered the wrong way, and where each model's fastest cycle ranks
    by the torque-limited time.
@@ -27,9 +27,9 @@ import time
 import numpy as np
 
 from gaik_sim.criteria import evaluate_cycle
-from gaik_sim.motion import MotionError, plan_cycle
+from gaik_sim.motion import plan_cycle
 from gaik_sim.robot import MODELS_DIR, load_robot
-from gaik_sim.simulate import _Plant, simulate_cycle
+from gaik_sim.simulate import BatchSimulator, _Plant, simulate_cycle
 from gaik_sim.solution import load_solution
 from gaik_sim.topp import GRID_INTERVALS, plan_topp
 
@@ -103,33 +103,17 @@ def forward_row(robot, path) -> dict:
     return out
 
 
-def ranking(robot, plant, points_m, around_rad, n: int, seed: int, resamples: int = 1000) -> dict:
-    """Per group ("random", "near"): eq. (5), ruckig and torque-limited times [s] of n candidate cycles,
-    and the rank agreement of eq. (5) and of ruckig with the torque-limited time (`resamples` bootstrap
-    resamples for rho's interval)."""
-    from gaik_sim.report import NEAR_SPREAD_RAD, rank_agreement, random_feasible_cycles, spearman_interval
+def ranking(robot, points_m, around_rad, n: int, seed: int, resamples: int = 1000) -> dict:
+    """`report.time_study` over n random feasible cycles ("random") and n near `around_rad` ("near"): eq. (5),
+    ruckig and torque-limited times [s] per group and the rank agreement of eq. (5) and of ruckig with the
+    torque-limited time (`resamples` bootstrap resamples for rho's interval)."""
+    from gaik_sim.report import NEAR_SPREAD_RAD, random_feasible_cycles, time_study
 
     rng = np.random.default_rng(seed)
     # A point out of reach (P9) keeps around_rad's configuration (gaik-time: the nearest reachable one).
     groups = {"random": random_feasible_cycles(robot, points_m, n, rng, fallback_rad=around_rad),
               "near": random_feasible_cycles(robot, points_m, n, rng, around_rad=around_rad, spread_rad=NEAR_SPREAD_RAD)}
-    out = {}
-    for label, cand in groups.items():
-        eq5 = evaluate_cycle(robot, cand, points_m).T_s
-        times, failed = [], 0
-        for q in cand:
-            try:
-                times.append((plan_cycle(robot, q).duration_s, plan_topp(plant, q).duration_s))
-            except MotionError:
-                times.append((np.nan, np.nan))
-                failed += 1
-        ruckig, topp = np.array(times).T
-        ok = np.isfinite(topp) & np.isfinite(ruckig)
-        out[label] = {"n": int(ok.sum()), "failed": failed, "eq5_s": eq5[ok], "ruckig_s": ruckig[ok], "topp_s": topp[ok],
-                      "eq5": rank_agreement(eq5[ok], topp[ok]), "ruckig": rank_agreement(ruckig[ok], topp[ok]),
-                      "eq5_interval": spearman_interval(eq5[ok], topp[ok], rng, resamples),
-                      "ruckig_interval": spearman_interval(ruckig[ok], topp[ok], rng, resamples)}
-    return out
+    return time_study(robot, points_m, groups, BatchSimulator(robot), rng, resamples=resamples)
 
 
 def main(argv=None) -> int:
@@ -173,15 +157,17 @@ def main(argv=None) -> int:
 
     if args.ranking > 0:
         best = load_solution(SOLUTIONS / "gaik-time.json", robot)
-        study = ranking(robot, plant, best.points_m, best.joints_clipped(robot), args.ranking, args.seed)
-        print(f"\nranking against the torque-limited time ({args.ranking} candidates per group, seed {args.seed}):")
-        for label, g in study.items():
-            tmin = g["topp_s"].min()
-            print(f"{label:<7} n={g['n']} (failed {g['failed']}); torque-limited {tmin:.3f} to {g['topp_s'].max():.3f} s")
-            for model in ("eq5", "ruckig"):
-                ra, (lo, hi) = g[model], g[f"{model}_interval"]
+        w, c = time.perf_counter(), time.process_time()
+        study = ranking(robot, best.points_m, best.joints_clipped(robot), args.ranking, args.seed)
+        print(f"\nranking against the torque-limited time ({args.ranking} candidates per group, seed {args.seed}; "
+              f"{time.perf_counter() - w:.1f} s wall, {time.process_time() - c:.1f} s CPU):")
+        for label, g in study["groups"].items():
+            topp = np.array(g["topp_s"])
+            print(f"{label:<7} n={len(topp)} (failed {g['failed']}); torque-limited {topp.min():.3f} to {topp.max():.3f} s")
+            for model, ra in study["per_group"][label].items():
+                lo, hi = ra["spearman_interval_95"]
                 print(f"  {model:<7} rho={ra['spearman_rho']:.2f} [{lo:.2f}, {hi:.2f}], {100 * ra['discordant_pair_fraction']:.0f} % of pairs "
-                      f"misordered; its fastest ranks {ra['analytic_best_sim_rank']} of {g['n']} "
+                      f"misordered; its fastest ranks {ra['analytic_best_sim_rank']} of {len(topp)} "
                       f"(+{100 * ra['excess_over_sim_best']:.1f} % over the fastest)")
     return 0
 

@@ -164,7 +164,8 @@ def test_benchmark_script_runs(robot, plant):
     row = bench.cycle_row(robot, plant, "paper-energy", MODELS_DIR / "solutions" / "paper-energy.json")
     assert row["T_eq5_s"] < row["topp_s"] < row["ruckig_s"] and sum(row["joint_share"].values()) == pytest.approx(1.0)
     sol = load_solution(MODELS_DIR / "solutions" / "gaik-time.json", robot)
-    study = bench.ranking(robot, plant, sol.points_m, sol.joints_clipped(robot), n=4, seed=0, resamples=20)
-    for g in study.values():
-        assert g["n"] + g["failed"] == 4 and np.all(g["eq5_s"] < g["topp_s"])
-        assert -1 <= g["eq5"]["spearman_rho"] <= 1 and 1 <= g["eq5"]["analytic_best_sim_rank"] <= g["n"]
+    study = bench.ranking(robot, sol.points_m, sol.joints_clipped(robot), n=4, seed=0, resamples=20)
+    for label, g in study["groups"].items():
+        assert g["n"] == 4 and len(g["topp_s"]) + g["failed"] == 4 and np.all(np.array(g["eq5_s"]) < g["topp_s"])
+        eq5 = study["per_group"][label]["eq5"]
+        assert -1 <= eq5["spearman_rho"] <= 1 and 1 <= eq5["analytic_best_sim_rank"] <= len(g["topp_s"])

@@ -1,7 +1,8 @@
 """The energy report: the paper's per-degree energy model (eq. 4) against torque-based physics.
 
 One module per concern: `stats` (rank statistics), `balance` (potential energy, static torques, the
-per-segment energy breakdown), `study` (candidate cycles, solution files), `verdict` (the sentences),
+per-segment energy breakdown), `study` (candidate cycles, solution files), `timing` (the time section: eq. (5),
+ruckig and torque-limited time, the time ranking study), `verdict` (the sentences),
 `figures` (matplotlib, Agg backend, the optional `report` extra), `page` (blocks rendered to HTML and
 Markdown), `bands` (the uncertainty study over parameter sets), `robustness` (its words and page section),
 `document` (`build_report`: report.json, the page, the figures) and `run` (reading a run folder or a
@@ -36,6 +37,7 @@ from .study import (
     solution_files,
     study_statistics,
 )
+from .timing import FASTEST_SLACK, cycle_times, time_study, time_verdict
 from .verdict import (
     MAX_INTERVAL_WIDTH,
     POSITIONING_SLACK_M,
@@ -50,6 +52,7 @@ __all__ = [
     "potential_energy_J", "static_torque_Nm", "segment_integral", "energy_breakdown", "widest_gap", "REST_SHARE",
     "random_feasible_cycles", "candidate_groups", "candidate_study", "study_statistics", "solution_files",
     "energy_model_of",
+    "cycle_times", "time_study", "time_verdict", "FASTEST_SLACK",
     "NEAR_SPREAD_RAD", "RANDOM_GROUP", "NEAR_GROUP", "POPULATION_GROUP",
     "explain_segment", "energy_overview", "verdict", "MAX_INTERVAL_WIDTH", "TRACKING_SLACK_RAD", "POSITIONING_SLACK_M",
     "FIGURE_DPI", "plot_energy", "plot_energy_cells", "plot_time_series", "plot_durations", "plot_candidates",

@@ -62,12 +62,13 @@ def _row(label: str, T_p2p_s: float, ruckig_s: float, topp_s: float, phases: lis
 
 
 def time_study(robot: Robot, points_m: np.ndarray, groups: dict[str, np.ndarray], batch, rng: np.random.Generator,
-               named: dict[str, np.ndarray] | None = None) -> dict:
+               named: dict[str, np.ndarray] | None = None, resamples: int = 1000) -> dict:
     """Eq. (5) and ruckig's time against the torque-limited time over the candidate `groups` (label -> (n, N, 6)
     [rad], the energy study's), planned by `topp.plan_topp_durations` with `batch`'s limits and inverse dynamics
     (a BatchSimulator: Pinocchio in inverse mode). `named` cycles (N, 6) are reported as marks, not counted as
     candidates, and planned with MuJoCo's mj_inverse as simulate-cycle --motion topp plans them (it adds a joint
-    limit's constraint force where a cycle sits on a limit, as the paper's cycles do)."""
+    limit's constraint force where a cycle sits on a limit, as the paper's cycles do). `resamples`: bootstrap
+    resamples of each interval of rho."""
     named = named or {}
     cand = np.concatenate(list(groups.values()))
     marked = np.array([np.asarray(q, dtype=float) for q in named.values()]).reshape(-1, *cand.shape[1:])
@@ -95,7 +96,7 @@ def time_study(robot: Robot, points_m: np.ndarray, groups: dict[str, np.ndarray]
     for label, g in out_groups.items():
         if len(g["topp_s"]) >= 2:
             per_group[label] = {m: {**rank_agreement(g[f"{m}_s"], g["topp_s"]),
-                                    "spearman_interval_95": spearman_interval(g[f"{m}_s"], g["topp_s"], rng)}
+                                    "spearman_interval_95": spearman_interval(g[f"{m}_s"], g["topp_s"], rng, resamples)}
                                 for m in TIME_MODELS}
     marks = {}
     for k, label in enumerate(named):
