@@ -454,7 +454,7 @@ def test_energy_study_script_times_a_small_report(tmp_path):
     res = script.study(PAPER_ENERGY, tmp_path / "study", candidates=4)
     assert res["wall_s"] > 0 and res["doc"]["candidates"]["all"]["n"] == 4
     text = script.format_study("paper-energy", res["wall_s"], res["doc"])
-    assert "rho=" in text and "4 candidates" in text
+    assert "rho=" in text and "4 candidates" in text and "torque-limited" in text
 
 
 def test_simulate_cycle_report_option_writes_the_page(tmp_path, capsys):

@@ -30,6 +30,7 @@ from .fmt import ratio_or_none
 from .page import page_blocks, render_html, render_markdown
 from .robustness import robustness_verdict, uncertainty_blocks
 from .study import (
+    NEAR_GROUP,
     _energy_models,
     candidate_groups,
     candidate_study,
@@ -208,7 +209,8 @@ def build_report(
         plot_candidates(out_dir / FIGURE_FILES["time_candidates"],
                         {k: (g["eq5_s"], g["topp_s"]) for k, g in ts["groups"].items()},
                         {k: (m["eq5_s"], m["topp_s"]) for k, m in ts["marks"].items()},
-                        xlabel="cycle time by eq. (5) [s]", ylabel="torque-limited cycle time [s]", scale=1.0)
+                        xlabel="cycle time by eq. (5) [s]", ylabel="torque-limited cycle time [s]", scale=1.0,
+                        zoom=NEAR_GROUP if NEAR_GROUP in ts["groups"] else None)
     if solutions:
         cols = {k: [s[k] for s in solutions] for k in ("E_analytic_Ws", "E_drawn_Ws", "E_net_Ws", "T_analytic_s", "T_ruckig_s")}
         meter = [s["E_electrical_Ws"] for s in solutions]

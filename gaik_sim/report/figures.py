@@ -130,20 +130,37 @@ def plot_durations(path, segment_labels, analytic_s, ruckig_s, topp_s=None) -> N
 
 def plot_candidates(path, groups: dict[str, tuple[np.ndarray, np.ndarray]], marks: dict[str, tuple[float, float]], *,
                     xlabel: str = "analytic energy, eq. (4) [kW·s]", ylabel: str = "simulated energy drawn [kW·s]",
-                    scale: float = 1e-3) -> None:
+                    scale: float = 1e-3, zoom: str | None = None) -> None:
     """Scatter of a simulated figure against its analytic model per candidate group (by default energy drawn
-    against eq. (4), [W*s] shown x `scale` as kW*s); `marks` labels single cycles."""
+    against eq. (4), [W*s] shown x `scale` as kW*s); `marks` labels single cycles. `zoom`: a group shown again
+    alone in a second panel on its own scale (with the marks that fall inside it)."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(10, 6), layout="constrained")
-    for k, (label, (analytic, drawn)) in enumerate(groups.items()):
-        ax.scatter(np.asarray(analytic) * scale, np.asarray(drawn) * scale, s=10, alpha=0.6, color=_SERIES_COLORS[k],
-                   label=label)
-    for k, (label, (a, d)) in enumerate(marks.items()):
-        ax.scatter([a * scale], [d * scale], s=70, marker=_MARKERS[k % len(_MARKERS)], color="white",
-                   edgecolor=_MARK_COLORS[k % len(_MARK_COLORS)], linewidth=1.5, zorder=5, label=label)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, fontsize=8)
+    if zoom is None:
+        fig, ax = plt.subplots(figsize=(10, 6), layout="constrained")
+        axes = (ax,)
+    else:
+        fig, axes = plt.subplots(1, 2, figsize=(12, 5.6), layout="constrained")
+    for panel, ax in enumerate(axes):
+        shown = groups if panel == 0 else {zoom: groups[zoom]}
+        for k, (label, (analytic, drawn)) in enumerate(groups.items()):
+            if label in shown:
+                ax.scatter(np.asarray(analytic) * scale, np.asarray(drawn) * scale, s=10, alpha=0.6,
+                           color=_SERIES_COLORS[k], label=label if panel == 0 else None)
+        if panel:
+            x, y = (np.asarray(v, dtype=float) * scale for v in groups[zoom])
+            if x.size:
+                pad = lambda v: 0.05 * (v.max() - v.min()) + 1e-9  # noqa: E731
+                ax.set_xlim(x.min() - pad(x), x.max() + pad(x))
+                ax.set_ylim(y.min() - pad(y), y.max() + pad(y))
+            ax.set_title(zoom)
+        for k, (label, (a, d)) in enumerate(marks.items()):
+            ax.scatter([a * scale], [d * scale], s=70, marker=_MARKERS[k % len(_MARKERS)], color="white",
+                       edgecolor=_MARK_COLORS[k % len(_MARK_COLORS)], linewidth=1.5, zorder=5,
+                       label=label if panel == 0 else None)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+    axes[-1].legend(*axes[0].get_legend_handles_labels(), loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False,
+                    fontsize=8)
     _save(fig, path)
 
 

@@ -290,8 +290,9 @@ def _time_blocks(doc: dict) -> list[Block]:
                               f"{100 * a['excess_over_sim_best']:.1f} %"))
     out += [
         Block("figure", f"Figure 6. Torque-limited cycle time against eq. (5) [s] for the {n} candidate cycles of the "
-                        "energy ranking study below (all of them; the same cycles); open markers: the solution files. "
-                        "A perfect proxy would put the points on a rising curve.", image=doc["figures"]["time_candidates"]),
+                        "energy ranking study below (all of them; the same cycles), on the right the cycles near this one "
+                        "alone; open markers: the solution files. A perfect proxy would put the points on a rising "
+                        "curve.", image=doc["figures"]["time_candidates"]),
         Block("table", header=("candidates", "time model", "n", "Spearman rho against torque-limited (95 % bootstrap)",
                                "pairs misordered", "torque-limited rank of its fastest", "its extra time"),
               rows=tuple(rank_rows), text_cols=2),

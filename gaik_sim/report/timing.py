@@ -150,7 +150,7 @@ def answer(study: dict | None) -> str:
                        + body)
     worst = max(w["excess_over_sim_best"], n_["excess_over_sim_best"])
     if w["analytic_best_sim_rank"] == 1 and n_["analytic_best_sim_rank"] == 1:
-        grade = "Yes, in these samples: "
+        grade = "Yes, in these samples: its fastest candidate is the fastest in both groups. "
     elif worst <= FASTEST_SLACK:
         grade = f"Nearly: its pick is within {100 * worst:.1f} % of the fastest torque-limited candidate. "
     else:
