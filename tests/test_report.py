@@ -515,6 +515,8 @@ def test_report_warns_when_the_drives_saturate(robot, paper_joints, points, smal
     caution = [line for line in doc["verdict"] if line.startswith("Caution")]
     assert len(caution) == 1 and "different motion" in caution[0]
     assert "which is all friction" not in doc["verdict"][0]
+    # Nor can any torque-limited motion: the time section says why instead of a time.
+    assert "no motion within the torque limits exists (segment P1->P2: theta needs" in doc["time"]["verdict"][0]
 
 
 def test_the_readme_quotes_the_pages_eq4_comparison_of_the_energy_winners(robot):

@@ -39,7 +39,7 @@ def cycle_times(summary: dict, topp_motion=None, topp_error: str | None = None) 
         source, grid = "planned for this report (topp.plan_topp on the run's model)", int(topp_motion.sdd_1_s2.shape[1])
     else:
         topp_s, phases = [float("nan")] * len(segs), [[] for _ in segs]
-        source, grid = f"none: {topp_error}", None
+        source, grid = f"no motion within the limits: {topp_error}", None
     rows = [_row(seg["label"], seg["analytic"]["T_p2p_s"], seg["ruckig"]["duration_s"], topp_s[j], phases[j])
             for j, seg in enumerate(segs)]
     total = _row("cycle", tot["analytic"]["T_s"], tot["ruckig"]["duration_s"], float(np.sum(topp_s)),
@@ -163,7 +163,7 @@ def time_verdict(time_doc: dict) -> list[str]:
     t = time_doc["cycle"]["total"]
     if t["topp_over_T_p2p"] is None:
         first = (f"Time: eq. (5) gives {t['T_p2p_s']:.2f} s for this cycle, ruckig's motion {t['ruckig_s']:.2f} s; no "
-                 f"motion within the torque limits exists ({time_doc['cycle']['source']}).")
+                 f"motion within the torque limits exists ({time_doc['cycle']['source'].split(': ', 1)[-1]}).")
         return [first, answer(time_doc.get("study"))]
     first = (f"Time: eq. (5) gives {t['T_p2p_s']:.2f} s for this cycle; the fastest motion the torque and velocity "
              f"limits allow along the same path takes {t['topp_s']:.2f} s ({t['topp_over_T_p2p']:.2f} times eq. (5), "
