@@ -11,8 +11,8 @@ from .fmt import fmt_ratio, num, pct
 from .timing import ruckig_text
 from .verdict import _meaning, _pooled_note, electrical_overview, energy_overview
 
-_MOTION_TEXT = {"ruckig": "ruckig motion (jerk-limited, guessed acceleration limits)",
-                "topp": "torque-limited time-optimal motion (simulate-cycle --motion topp)"}
+_MOTION_TEXT = {"ruckig": "jerk-limited ruckig motion with guessed acceleration limits",
+                "topp": "torque-limited time-optimal motion of simulate-cycle --motion topp"}
 _MOTION_NOTE = {"topp": " This run follows the torque-limited motion: the energy figures of this cycle (Figures 1 to 4) "
                         "describe it, while the candidates (Figure 7) and the solution files (Figure 8) are simulated "
                         "along ruckig motions, so compare those with each other, not with this cycle's energy (a "
