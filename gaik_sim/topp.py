@@ -128,8 +128,9 @@ def plan_topp_durations(joints_rad: np.ndarray, *, inverse_dynamics: InverseDyna
     a configuration not finite). Never raises for a bad cycle.
 
     The segments of `per_lp` cycles share one inverse-dynamics call and one LP (the LP is separable, so
-    each cycle's optimum is the one it has alone; a call into scipy's HiGHS costs more than solving
-    one cycle, so batching halves the time); a group whose LP fails is solved cycle by cycle."""
+    each cycle's optimum is the one it has alone, to 1e-14 s measured; scipy's HiGHS wrapper costs about as
+    much per call as the solve: ten per LP took 13.5 against 20 ms CPU per cycle with Pinocchio's dynamics,
+    scripts/22_topp_cycle_time.py --batch); a group whose LP fails is solved cycle by cycle."""
     q = np.asarray(joints_rad, dtype=float)
     if q.ndim != 3 or q.shape[1] < 2:
         raise ValueError(f"joints_rad.shape={q.shape}, expected (P, N >= 2, n)")

@@ -1,6 +1,6 @@
 """The cycle time the arm can really achieve: torque-limited time-optimal motions beside ruckig and eq. (5).
 
-    python scripts/22_topp_cycle_time.py [--repeats 7] [--forward] [--grids 50,100,200]
+    python scripts/22_topp_cycle_time.py [--repeats 7] [--forward] [--grids 50,100,200] [--ranking N] [--batch N]
 
 1. Planning speed: wall and CPU time (time.process_time) to plan the paper's energy cycle (10 segments)
    under the torque limits (`topp.plan_topp`, default grid), split into the inverse dynamics that give
@@ -16,6 +16,8 @@
    generator; P9, out of reach, as in gaik-time.json) and N near gaik-time.json (wrists +-0.5 rad): Spearman's rho with a 95 % bootstrap
    interval, the fraction of pairs ordered the wrong way, and where each model's fastest cycle ranks
    by the torque-limited time.
+6. With --batch N: the cost per cycle of `topp.plan_topp_durations` (the report's candidates) on N random
+   feasible cycles, one or ten cycles per LP, with Pinocchio's inverse dynamics and with mj_inverse.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from gaik_sim.motion import plan_cycle
 from gaik_sim.robot import MODELS_DIR, load_robot
 from gaik_sim.simulate import BatchSimulator, _Plant, simulate_cycle
 from gaik_sim.solution import load_solution
-from gaik_sim.topp import GRID_INTERVALS, plan_topp
+from gaik_sim.topp import GRID_INTERVALS, plan_topp, plan_topp_durations
 
 SOLUTIONS = MODELS_DIR / "solutions"
 PAPER = ("time", "angle", "energy", "combined")
@@ -116,6 +118,29 @@ def ranking(robot, points_m, around_rad, n: int, seed: int, resamples: int = 100
     return time_study(robot, points_m, groups, BatchSimulator(robot), rng, resamples=resamples)
 
 
+def batch_planning(robot, points_m, n: int, seed: int) -> list[dict]:
+    """Wall and CPU time [s] per cycle of `topp.plan_topp_durations` on n random feasible cycles: one cycle per LP
+    and ten, with Pinocchio's batched inverse dynamics (the report's candidates) and with mj_inverse."""
+    from gaik_sim.ik import nearest_reachable
+    from gaik_sim.report import random_feasible_cycles
+
+    nearest, _, _ = nearest_reachable(robot, points_m, seeds=48, rng=0)
+    cand = random_feasible_cycles(robot, points_m, n, np.random.default_rng(seed), fallback_rad=nearest)
+    batch = BatchSimulator(robot)
+    limits = {"velocity_rad_s": robot.velocity_rad_s, "torque_limit_Nm": batch.plant.limit_Nm,
+              "damping_Nms_per_rad": batch.plant.model.dof_damping}
+    rows, ref = [], None
+    for name, dynamics in (("pinocchio", batch.dynamics.torque), ("mj_inverse", batch.plant.inverse_dynamics)):
+        for per_lp in (1, 10):
+            w, c = time.perf_counter(), time.process_time()
+            out = plan_topp_durations(cand, inverse_dynamics=dynamics, per_lp=per_lp, **limits)
+            rows.append({"dynamics": name, "per_lp": per_lp, "wall_s": (time.perf_counter() - w) / n,
+                         "cpu_s": (time.process_time() - c) / n,
+                         "max_diff_s": 0.0 if ref is None else float(np.nanmax(np.abs(out - ref)))})
+            ref = out if ref is None else ref
+    return rows
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=int, default=7, help="planning-time repeats (best is printed)")
@@ -123,6 +148,7 @@ def main(argv=None) -> int:
     p.add_argument("--grids", default="50,100,200", help="pieces per segment for the grid study")
     p.add_argument("--ranking", type=int, default=0, metavar="N", help="also the ranking study on N + N candidates")
     p.add_argument("--seed", type=int, default=0, help="seed of the ranking study's candidates")
+    p.add_argument("--batch", type=int, default=0, metavar="N", help="also time plan_topp_durations on N random cycles")
     args = p.parse_args(argv)
     robot = load_robot()
     plant = _Plant(robot, 0.001, True)
@@ -154,6 +180,13 @@ def main(argv=None) -> int:
             f = forward_row(robot, path)
             cols = "   ".join(f"{pk:>16.3f} {100 * sat:>8.1f} % {tr:>14.2e} {e:>12.0f}" for pk, sat, tr, e in (f["ruckig"], f["topp"]))
             print(f"{name:<22} {cols}")
+
+    if args.batch > 0:
+        print(f"\nplan_topp_durations on {args.batch} random feasible cycles, per cycle:")
+        points = load_solution(SOLUTIONS / "paper-energy.json", robot).points_m
+        for r in batch_planning(robot, points, args.batch, args.seed):
+            print(f"  {r['dynamics']:<10} {r['per_lp']:>2} per LP: {r['wall_s'] * 1e3:6.1f} ms wall, "
+                  f"{r['cpu_s'] * 1e3:6.1f} ms CPU  (largest difference to the first row {r['max_diff_s']:.1e} s)")
 
     if args.ranking > 0:
         best = load_solution(SOLUTIONS / "gaik-time.json", robot)

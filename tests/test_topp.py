@@ -169,3 +169,7 @@ def test_benchmark_script_runs(robot, plant):
         assert g["n"] == 4 and len(g["topp_s"]) + g["failed"] == 4 and np.all(np.array(g["eq5_s"]) < g["topp_s"])
         eq5 = study["per_group"][label]["eq5"]
         assert -1 <= eq5["spearman_rho"] <= 1 and 1 <= eq5["analytic_best_sim_rank"] <= len(g["topp_s"])
+    rows = bench.batch_planning(robot, sol.points_m, 3, seed=0)
+    assert [(r["dynamics"], r["per_lp"]) for r in rows] == [("pinocchio", 1), ("pinocchio", 10), ("mj_inverse", 1),
+                                                            ("mj_inverse", 10)]
+    assert all(r["cpu_s"] > 0 and r["max_diff_s"] < 1e-9 for r in rows)
