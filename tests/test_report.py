@@ -428,6 +428,12 @@ def test_cli_reports_on_a_topp_run_folder(tmp_path, small_solutions, capsys):
     code, out = _exit(report_main, ["--run", run, "--candidates", 0], capsys)
     assert code == 2 and "re-planned topp motion" in out.err and len(out.err.strip().splitlines()) == 1
     assert not (run / "report.html").exists()
+    # A topp run without the topp blocks the time section reads.
+    del summary["segments"][4]["topp"]["phases"][0]["joint"]
+    (run / "summary.json").write_text(json.dumps(summary))
+    code, out = _exit(report_main, ["--run", run, "--candidates", 0], capsys)
+    assert code == 2 and "missing segments[4].topp.phases[0].joint" in out.err
+    assert not (run / "report.html").exists()
 
 
 # --------------------------------------------------------------------------- the screenshot
