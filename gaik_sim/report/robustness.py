@@ -142,7 +142,7 @@ def uncertainty_blocks(doc: dict) -> list[Block]:
                       if sat["count"] else ".")),
         Block("table", header=("cycle", "drawn, median [kW·s]", "drawn, 5-95 % [kW·s]", "peak torque / limit, median",
                                "5-95 %", "saturated sets"), rows=named),
-        Block("figure", f"Figure 8. Sensitivity: Spearman's rank correlation of each parameter with each figure over the "
+        Block("figure", f"Figure 9. Sensitivity: Spearman's rank correlation of each parameter with each figure over the "
                         f"{n} sets. In bold, the parameters that move a figure: chosen one by one by stepwise rank "
                         "regression while their correlation with what is left unexplained exceeds chance (|rho| > "
                         + (f"{noise:.2f}" if noise is not None else "-")
