@@ -268,7 +268,8 @@ def test_time_section_figures_are_the_criteria_and_the_planners(robot, report_di
     near = np.array(st["groups"]["feasible cycles near this one"]["eq5_s"])
     assert st["per_group"]["feasible cycles near this one"]["eq5"]["spearman_rho"] == pytest.approx(
         spearman_rho(near, np.array(st["groups"]["feasible cycles near this one"]["topp_s"])))
-    assert doc["verdict"][-2].startswith("Does eq. (5) pick the fastest cycles?")
+    assert doc["time"]["verdict"][-1].startswith("Does eq. (5) pick the fastest cycles?")
+    assert doc["time"]["verdict"][-1] in doc["verdict"]
     md = (d / "report.md").read_text()
     assert "## Cycle time: eq. (5), ruckig and the torque-limited motion" in md
     assert f"| cycle | {total['T_p2p_s']:.3f} | {total['ruckig_s']:.3f} | {total['topp_s']:.3f} |" in md
