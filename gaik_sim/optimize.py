@@ -32,7 +32,14 @@ from .exact import CycleSearch, SearchSettings
 from .executor import ExecutorProblem
 from .fileio import read_json, write_json
 from .ga import GASettings, GeneticAlgorithm
-from .problem import ENERGY_MODELS, ExactProblem, PaperProblem, SimulatedEnergyProblem
+from .loop import (
+    ENERGY_MODELS,
+    MAX_UNCERTAINTY_SETS,
+    TIME_MODELS,
+    LoopProblem,
+    loop_problem,
+)
+from .problem import ExactProblem, PaperProblem
 from .robot import Robot
 from .solution import load_solution, save_solution, solution_document
 
@@ -54,7 +61,10 @@ class RunSettings:
 
     generations / time_limit_s: stop at whichever comes first; with neither, the paper formulation runs
     the paper's 750,000 generations and the exact one 300 s. slack_m [m]: exact formulation,
-    the positioning slack the points out of reach share (ExactProblem).
+    the positioning slack the points out of reach share (ExactProblem). energy_model / time_model: the
+    energy or time of the objective from eq. (4) / (5) ("analytic") or measured in the loop (`loop`);
+    uncertainty: with a simulated or electrical energy model, the mean over that many parameter sets
+    drawn with the run's seed (0: the nominal robot).
     """
 
     objective: str
@@ -67,6 +77,8 @@ class RunSettings:
     weights: Weights = field(default_factory=Weights)
     slack_m: float = 0.9e-3
     energy_model: str = "analytic"
+    time_model: str = "analytic"
+    uncertainty: int = 0
     checkpoint_interval_s: float = 5.0
 
     def __post_init__(self):
@@ -76,8 +88,17 @@ class RunSettings:
             raise InputError(f"formulation {self.formulation!r} is unknown, expected one of {', '.join(FORMULATIONS)}")
         if self.energy_model not in ENERGY_MODELS:
             raise InputError(f"energy model {self.energy_model!r} is unknown, expected one of {', '.join(ENERGY_MODELS)}")
-        if self.energy_model == "simulated" and self.objective != "energy":
-            raise InputError(f"--energy-model simulated needs --objective energy, found {self.objective}")
+        if self.energy_model != "analytic" and self.objective != "energy":
+            raise InputError(f"--energy-model {self.energy_model} needs --objective energy, found {self.objective}")
+        if self.time_model not in TIME_MODELS:
+            raise InputError(f"time model {self.time_model!r} is unknown, expected one of {', '.join(TIME_MODELS)}")
+        if self.time_model != "analytic" and self.objective != "time":
+            raise InputError(f"--time-model {self.time_model} needs --objective time, found {self.objective}")
+        u = self.uncertainty
+        if isinstance(u, bool) or not isinstance(u, (int, np.integer)) or not 0 <= u <= MAX_UNCERTAINTY_SETS:
+            raise InputError(f"--uncertainty must be an integer in [0, {MAX_UNCERTAINTY_SETS}], found {u!r}")
+        if u and self.energy_model == "analytic":
+            raise InputError("--uncertainty needs --energy-model simulated or electrical (eq. (4) has no uncertain parameters)")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or not 0 <= self.seed < 2**63:
             raise InputError(f"seed must be an integer in [0, 2**63), found {self.seed!r}")
         if self.generations is not None and self.generations <= 0:
@@ -102,6 +123,10 @@ class RunSettings:
         out = {"objective": self.objective, "formulation": self.formulation, "seed": self.seed}
         if self.energy_model != "analytic":
             out["energy_model"] = self.energy_model
+        if self.time_model != "analytic":
+            out["time_model"] = self.time_model
+        if self.uncertainty:
+            out["uncertainty"] = self.uncertainty
         if self.formulation == "paper":
             out["ga"] = self.ga.as_dict()
             out["weights"] = self.weights.as_dict()
@@ -138,15 +163,15 @@ class GASearch:
         return self.ga.state_dict()
 
     def load_state_dict(self, state: dict) -> None:
-        """Restore a state; its fitness values must be those of its genes (re-evaluated; for the simulated
-        energy model only the best, one simulation, not the whole population)."""
+        """Restore a state; its fitness values must be those of its genes (re-evaluated; for a slow
+        in-the-loop model, `loop`, only the best, one simulation, not the whole population)."""
         self.ga.load_state_dict(state)
         ga = self.ga
         if ga.best_x is not None:
             true = float(self.problem.evaluate(ga.best_x[None])[0])
             if not abs(ga.best_fitness - true) <= 1e-9 * abs(true):
                 raise ValueError(f"best_fitness = {ga.best_fitness}, but best_x's fitness is {true:.9g}")
-        if ga.population is not None and not hasattr(self.problem, "simulated"):  # simulated energy: slow
+        if ga.population is not None and not getattr(self.problem, "slow", False):
             true = self.problem.evaluate(ga.population)
             true = np.where(np.isfinite(true), true, np.inf)
             if not np.allclose(ga.fitness, true, rtol=1e-9, atol=0.0):
@@ -159,7 +184,7 @@ def build_problem(robot: Robot, points_m: np.ndarray, run: RunSettings):
         problem = PaperProblem(robot, points_m, run.objective, run.weights)
     else:
         problem = ExactProblem(robot, points_m, run.objective, run.weights, slack_m=run.slack_m)
-    return SimulatedEnergyProblem(problem) if run.energy_model == "simulated" else problem
+    return loop_problem(problem, run.energy_model, run.time_model, run.uncertainty, run.seed)
 
 
 def _check_memory(n_points: int, run: RunSettings) -> None:
@@ -252,6 +277,12 @@ def _existing(out: Path, robot: Robot, run: RunSettings, problem) -> tuple[float
     sol = load_solution(out, robot)
     if (sol.objective, sol.formulation) != (run.objective, run.formulation):
         raise InputError(f"{out}: holds a {sol.objective}/{sol.formulation} solution, not {run.objective}/{run.formulation}; choose another --out")
+    stored = sol.optimizer.get("settings", {})
+    models = {k: stored.get(k, d) for k, d in (("energy_model", "analytic"), ("time_model", "analytic"), ("uncertainty", 0))}
+    wanted = {"energy_model": run.energy_model, "time_model": run.time_model, "uncertainty": run.uncertainty}
+    if models != wanted:
+        diff = ", ".join(f"{k} {models[k]!r}" for k in models if models[k] != wanted[k])
+        raise InputError(f"{out}: holds a solution optimised with {diff}, not this run's; choose another --out")
     if sol.points_m.shape != problem.points_m.shape or not np.allclose(sol.points_m, problem.points_m, atol=0):
         raise InputError(f"{out}: holds a solution for other points; choose another --out")
     f = float(problem.evaluate(sol.joints_rad.reshape(1, -1))[0])
@@ -279,24 +310,27 @@ def _document(robot: Robot, problem, search, run: RunSettings, stop: str, failur
         "fitness": float(search.best_fitness),
         "generations_requested": s,
         "energy_model": run.energy_model,
+        "time_model": run.time_model,
     }
     if failure is not None:
         optimizer["failure"] = failure
-    if run.energy_model == "simulated":
-        energy, ratio = problem.simulated(search.best_x[None])
-        optimizer["simulated_energy_drawn_Ws"] = float(energy[0])
-        optimizer["simulated_peak_torque_ratio"] = float(ratio[0])
+    loop = isinstance(problem, LoopProblem)
+    if loop:
+        optimizer.update(problem.record(search.best_x))
+        key = f"{problem.model}_{problem.figure}"
+        sets = f", mean over {run.uncertainty} parameter sets (seed {run.seed})" if run.uncertainty else ""
+        measured = f"{problem.objective} in the fitness is optimizer.{key} ({problem.model}{sets})"
     if run.formulation == "paper":
         notes = (f"FF_{run.objective} of the paper's eqs. (10)-(13), weights acting on D in {run.weights.D_unit} "
                  f"and E in {run.weights.E_unit}. Wall time is in the .run.json beside this file.")
-        if run.energy_model == "simulated":
-            notes += " E in the fitness is the simulated energy drawn (optimizer.simulated_energy_drawn_Ws); criteria.E_Ws is eq. (4)."
+        if loop:
+            notes += f" The {measured}; criteria hold eqs. (4) and (5)."
         weights = run.weights
     else:
         optimizer["nearest_reachable_m"] = problem.d_min_m.tolist()
         optimizer["restarts"] = search.restarts
-        optimizer["criterion"] = "energy_drawn_Ws (simulated)" if run.energy_model == "simulated" else problem.criterion_key
-        criterion = "simulated energy drawn" if run.energy_model == "simulated" else problem.criterion_key
+        optimizer["criterion"] = f"{key} ({problem.model})" if loop else problem.criterion_key
+        criterion = f"{problem.model} {problem.objective} ({key}{sets})" if loop else problem.criterion_key
         notes = (f"Exact formulation: reachable points reached, points out of reach within {run.slack_m} m (shared) "
                  f"of their nearest reachable distance (nearest_reachable_m), {criterion} minimised. "
                  "Wall time is in the .run.json beside this file.")

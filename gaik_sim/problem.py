@@ -22,9 +22,7 @@ from .ik import nearest_reachable
 from .kinematics import tool_points
 from .robot import Robot
 
-__all__ = ["CRITERION_KEYS", "ENERGY_MODELS", "ExactProblem", "PaperProblem", "SimulatedEnergyProblem"]
-
-ENERGY_MODELS = ("analytic", "simulated")
+__all__ = ["CRITERION_KEYS", "ExactProblem", "PaperProblem"]
 
 # The value an exact-formulation objective minimises, by objective (keys of CycleCriteria.totals()).
 REACHABLE_TOL_M = 1e-6  # a reachable point is reached (IK converges to 1e-11 m)
@@ -145,67 +143,11 @@ class ExactProblem:
             value = objective_value(crit, "combined", self.weights)
         else:
             value = crit.totals()[self.criterion_key]
-        feasible = np.all(crit.D_m <= self.limit_m + 1e-12, axis=1)
-        return np.where(feasible, value, np.nan)
+        return np.where(self.feasible(crit), value, np.nan)
+
+    def feasible(self, crit: CycleCriteria) -> np.ndarray:
+        """Which cycles (P,) of `crit` keep every point within its limit."""
+        return np.all(crit.D_m <= self.limit_m + 1e-12, axis=-1)
 
     joints = PaperProblem.joints
     criteria = PaperProblem.criteria
-
-
-class SimulatedEnergyProblem:
-    """The energy objective with E = energy drawn by the motors in simulation instead of eq. (4).
-
-    Wraps a PaperProblem or ExactProblem for objective "energy" (every other attribute is the wrapped
-    problem's). E comes from `simulate.BatchSimulator.evaluate(...)["energy_drawn_Ws"]` (ruckig motion,
-    inverse dynamics of the MuJoCo model, positive motor power only); a candidate whose motion or
-    simulation fails scores NaN. paper: FF_energy = D + delta * E_drawn in the wrapped weights' units;
-    exact: E_drawn [W*s] where the positioning constraint holds, NaN elsewhere. Search methods that
-    need per-segment costs (the exact search's DP and SLP) keep eq. (4) as their surrogate and accept
-    a cycle only on this fitness. Results are memoised per cycle (the exact search re-evaluates its incumbent).
-    """
-
-    def __init__(self, base, simulator=None):
-        if base.objective != "energy":
-            raise ValueError(f"the simulated energy model needs objective 'energy', found {base.objective!r}")
-        if simulator is None:
-            from .simulate import BatchSimulator
-
-            simulator = BatchSimulator(base.robot)
-        self.base, self.simulator = base, simulator
-        self._memo: dict[bytes, tuple[float, float]] = {}
-
-    def __getattr__(self, name):
-        return getattr(self.base, name)
-
-    def simulated(self, population: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(energy drawn [W*s], peak torque / limit) (P,) of a population (P, N*6); NaN where it fails."""
-        x = np.ascontiguousarray(population, dtype=float).reshape(-1, self.base.n_points * 6)
-        keys = [row.tobytes() for row in x]
-        todo = [i for i, k in enumerate(keys) if k not in self._memo]
-        if todo:
-            out = self.simulator.evaluate(x[todo].reshape(len(todo), self.base.n_points, 6))
-            for n, i in enumerate(todo):
-                if len(self._memo) >= 4096:
-                    self._memo.pop(next(iter(self._memo)))
-                self._memo[keys[i]] = (float(out["energy_drawn_Ws"][n]), float(out["peak_torque_ratio"][n]))
-        vals = np.array([self._memo[k] for k in keys]).reshape(-1, 2)
-        return vals[:, 0], vals[:, 1]
-
-    def evaluate(self, population: np.ndarray) -> np.ndarray:
-        """Fitness (P,) with simulated energy; NaN for failed simulations (and, exact, broken constraints)."""
-        x = np.asarray(population, dtype=float).reshape(-1, self.base.n_points * 6)
-        q = x.reshape(-1, self.base.n_points, 6)
-        crit = cycle_criteria(self.base._constants, q, self.base.points_m)
-        fitness = np.full(x.shape[0], np.nan)
-        if self.base.formulation == "exact":
-            rows = np.flatnonzero(np.all(crit.D_m <= self.base.limit_m + 1e-12, axis=1))
-        else:
-            rows = np.arange(x.shape[0])
-        if rows.size:
-            energy, _ = self.simulated(x[rows])
-            if self.base.formulation == "exact":
-                fitness[rows] = energy
-            else:
-                w = self.base.weights
-                fitness[rows] = crit.D_tr_m[rows] * w.D_scale + w.delta * energy * w.E_scale
-        return fitness

@@ -8,7 +8,7 @@ A sweep file (TOML, `gaik-sim/sweep@1`; every key but `objectives` optional):
     seeds = [0, 1, 2]                        # default [0]
     generations = 200                        # GA generations per entry (default: the optimiser's)
     time_limit_s = 60.0                      # wall-time limit per entry (default: none)
-    energy_model = "analytic"                # or "simulated" (MuJoCo in the loop)
+    energy_model = "analytic"                # or "simulated" / "electrical" (MuJoCo in the loop)
     points = "points.toml"                   # operating points, relative to the sweep file (default: the paper's)
     [ga]                                     # GASettings fields, e.g. population_size = 60
     [weights.paper]                          # named weight sets (criteria.Weights fields); default: one
@@ -49,7 +49,7 @@ from .fileio import (
     write_json,
 )
 from .ga import GASettings
-from .problem import ENERGY_MODELS
+from .loop import ENERGY_MODELS
 
 __all__ = [
     "RESULT_FORMAT",
@@ -227,8 +227,8 @@ def parse_sweep(data: dict, source: str = "sweep", base: Path | None = None) -> 
     energy_model = data.get("energy_model", "analytic")
     if energy_model not in ENERGY_MODELS:
         raise InputError(f"{source}: energy_model = {energy_model!r}, expected one of {', '.join(ENERGY_MODELS)}")
-    if energy_model == "simulated" and objectives != ["energy"]:
-        raise InputError(f"{source}: energy_model = 'simulated' needs objectives = [\"energy\"], found {objectives!r}")
+    if energy_model != "analytic" and objectives != ["energy"]:
+        raise InputError(f"{source}: energy_model = {energy_model!r} needs objectives = [\"energy\"], found {objectives!r}")
     seeds = data.get("seeds", [0])
     if (not isinstance(seeds, list) or not seeds
             or any(isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= SEED_MAX for s in seeds)):

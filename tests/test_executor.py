@@ -23,7 +23,8 @@ from gaik_sim.executor import (
     make_executor,
 )
 from gaik_sim.ga import GASettings, GeneticAlgorithm
-from gaik_sim.problem import PaperProblem, SimulatedEnergyProblem
+from gaik_sim.loop import SimulatedEnergyProblem
+from gaik_sim.problem import PaperProblem
 
 # Ray workers cannot import this test module: ship its test evaluators by value.
 ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from ..criteria import OBJECTIVES
 from ..executor import EXECUTORS, make_executor
+from ..loop import ENERGY_MODELS, MAX_UNCERTAINTY_SETS, TIME_MODELS
 from ..optimize import (
     FORMULATIONS,
     RunSettings,
@@ -18,7 +19,6 @@ from ..optimize import (
     optimize,
     sidecar_paths,
 )
-from ..problem import ENERGY_MODELS
 from ..robot import load_robot
 from ..solution import load_points
 from ..sweep import format_summary, load_sweep, run_sweep
@@ -50,7 +50,14 @@ def build_parser() -> ArgumentParser:
     p.add_argument("--robot", default=None, help="robot data file (default: models/irb6400fhd.toml)")
     p.add_argument("--out", required=True, help="output solution file, e.g. runs/NAME/best.json (with --sweep: a folder)")
     p.add_argument("--energy-model", default="analytic", choices=ENERGY_MODELS,
-                   help="energy objective only: analytic (eq. 4) or simulated (motor energy drawn, MuJoCo; slow)")
+                   help="energy objective only: analytic (eq. 4), simulated (motor energy drawn, MuJoCo) or electrical "
+                        "(energy at the meter: drives, losses, standby)")
+    p.add_argument("--time-model", default="analytic", choices=TIME_MODELS,
+                   help="time objective only: analytic (eq. 5), ruckig (jerk-limited motions) or topp (torque-limited "
+                        "time-optimal motions, about 50 ms a cycle)")
+    p.add_argument("--uncertainty", type=int, default=0, metavar="N",
+                   help=f"with --energy-model simulated/electrical: minimise the mean over N parameter sets drawn "
+                        f"with --seed from the data file's ranges (0 = the nominal robot, at most {MAX_UNCERTAINTY_SETS})")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.add_argument("--executor", choices=EXECUTORS, default="serial",
                    help="where populations (with --sweep: entries) are evaluated: serial, threads or ray (default serial)")
@@ -80,6 +87,8 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.sweep is not None:
         given = [f"--{k.replace('_', '-')}" for k in ("objective", "generations", "time_limit", "points", "robot")
                  if getattr(args, k) is not None] + (["--resume"] if args.resume else [])
+        given += [f"--{k.replace('_', '-')}" for k, default in (("energy_model", "analytic"), ("time_model", "analytic"),
+                                                               ("uncertainty", 0)) if getattr(args, k) != default]
         if given:
             parser.error(f"--sweep takes its settings from the sweep file; drop {', '.join(given)}")
         return _sweep_main(args)
@@ -94,7 +103,7 @@ def _main(argv: Sequence[str] | None) -> int:
     points = load_points(args.points)
     settings = RunSettings(objective=args.objective, formulation=args.formulation, seed=args.seed,
                            generations=args.generations, time_limit_s=args.time_limit,
-                           energy_model=args.energy_model)
+                           energy_model=args.energy_model, time_model=args.time_model, uncertainty=args.uncertainty)
     progress = None if args.quiet else sys.stderr
     executor = contextlib.nullcontext() if args.executor == "serial" else make_executor(
         args.executor, functools.partial(build_problem, robot, points, settings), workers=args.workers,
