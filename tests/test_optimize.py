@@ -10,6 +10,8 @@ import time
 import pytest
 
 from gaik_sim.cli.optimize import main
+from gaik_sim.exact import SearchSettings
+from gaik_sim.optimize import RunSettings, build_problem, optimize
 from gaik_sim.robot import load_robot
 from gaik_sim.solution import load_solution
 
@@ -137,16 +139,71 @@ def test_ctrl_c_saves_best_so_far(tmp_path):
     assert json.loads(out.read_text())["optimizer"]["complete"] is True
 
 
-def test_simulated_energy_model_cli(tmp_path, capsys):
+@pytest.mark.parametrize("settings, key", [
+    ({"objective": "energy", "energy_model": "simulated", "formulation": "exact", "generations": 2}, "simulated_energy_drawn_Ws"),
+    ({"objective": "energy", "energy_model": "electrical", "formulation": "exact", "generations": 2}, "electrical_energy_Ws"),
+    ({"objective": "energy", "energy_model": "electrical", "uncertainty": 2, "formulation": "exact", "generations": 2},
+     "electrical_energy_Ws"),
+    ({"objective": "time", "time_model": "topp", "formulation": "exact", "generations": 3}, "topp_duration_s"),
+    ({"objective": "time", "time_model": "ruckig", "formulation": "paper", "generations": 4}, "ruckig_duration_s"),
+])
+def test_loop_models_write_a_valid_solution(tmp_path, robot, points, settings, key):
+    """A short run per in-the-loop model (the exact search without its relaxation seed: seconds, not a minute)."""
+    run = RunSettings(**settings, search=SearchSettings(relaxed_directions=0))
     out = tmp_path / "best.json"
-    assert run_cli("--objective", "time", "--energy-model", "simulated", "--out", str(out)) == 2
-    assert "needs --objective energy" in capsys.readouterr().err
-    args = ("--objective", "energy", "--energy-model", "simulated", "--formulation", "exact", "--generations", "3")
-    assert run_cli(*args, "--out", str(out)) == 0
+    optimize(robot, points, run, out, progress=None)
     doc = json.loads(out.read_text())
     opt = doc["optimizer"]
-    assert opt["settings"]["energy_model"] == "simulated"
-    assert opt["fitness"] == opt["simulated_energy_drawn_Ws"] and opt["simulated_energy_drawn_Ws"] != doc["criteria"]["E_Ws"]
+    sol = load_solution(out, robot)
+    model = key.split("_")[0]
+    assert model in (opt["settings"].get("energy_model"), opt["settings"].get("time_model"))
+    if run.uncertainty:
+        assert opt["settings"]["uncertainty"] == 2 and "mean over 2 parameter sets" in doc["notes"]
+    if sol.formulation == "exact":
+        assert opt["fitness"] == opt[key] and opt["criterion"] == f"{key} ({model})"
+    else:  # FF_time = D [mm] + beta T with T the measured cycle time
+        assert opt["fitness"] == pytest.approx(doc["criteria"]["D_tr_m"] * 1000 + doc["weights"]["beta"] * opt[key], rel=1e-12)
+    # The recorded figure is the written cycle's, re-measured by a fresh problem.
+    assert build_problem(robot, points, run).record(sol.joints_rad.reshape(-1))[key] == opt[key]
+    criterion = doc["criteria"]["E_Ws"] if sol.objective == "energy" else doc["criteria"]["T_s"]
+    assert opt[key] != criterion  # not eq. (4) / (5)
+
+
+def test_loop_model_same_seed_same_bytes_and_resume_refuses_another_model(tmp_path, capsys):
+    a, b = tmp_path / "a" / "best.json", tmp_path / "b" / "best.json"
+    args = ("--objective", "time", "--time-model", "ruckig", "--generations", "5")
+    assert run_cli(*args, "--out", str(a)) == 0 and run_cli(*args, "--out", str(b)) == 0
+    assert a.read_bytes() == b.read_bytes()
+    capsys.readouterr()
+    more = ("--objective", "time", "--generations", "8", "--resume")
+    assert run_cli(*more, "--out", str(a)) == 2  # the output holds a ruckig-time solution
+    err = capsys.readouterr().err.strip()
+    assert "time_model 'ruckig'" in err and len(err.splitlines()) == 1
+    a.unlink()  # the checkpoint alone refuses too
+    assert run_cli(*more, "--time-model", "topp", "--out", str(a)) == 2
+    assert "different run (time_model differ)" in capsys.readouterr().err
+    assert not a.exists()
+    assert run_cli(*more, "--time-model", "ruckig", "--out", str(a)) == 0  # the same model resumes
+    assert json.loads(a.read_text())["optimizer"]["generations"] == 8
+
+
+@pytest.mark.parametrize("args, needle", [
+    (("--objective", "energy", "--time-model", "topp"), "--time-model topp needs --objective time"),
+    (("--objective", "time", "--energy-model", "simulated"), "--energy-model simulated needs --objective energy"),
+    (("--objective", "time", "--energy-model", "electrical"), "--energy-model electrical needs --objective energy"),
+    (("--objective", "time", "--time-model", "fast"), "invalid choice"),
+    (("--objective", "energy", "--uncertainty", "3"), "--uncertainty needs --energy-model simulated or electrical"),
+    (("--objective", "time", "--time-model", "ruckig", "--uncertainty", "3"), "--uncertainty needs"),
+    (("--objective", "energy", "--energy-model", "simulated", "--uncertainty", "-1"), "integer in [0, 64]"),
+    (("--objective", "energy", "--energy-model", "simulated", "--uncertainty", "65"), "integer in [0, 64]"),
+    (("--objective", "energy", "--energy-model", "simulated", "--uncertainty", "two"), "invalid int"),
+    (("--sweep", "none.toml", "--time-model", "ruckig"), "drop --time-model"),
+])
+def test_loop_model_refusals(tmp_path, capsys, args, needle):
+    assert run_cli(*args, "--out", str(tmp_path / "best.json")) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and len(err.splitlines()) == 1, err
+    assert not any(tmp_path.iterdir())
 
 
 def test_benchmark_script_with_tiny_budgets(capsys):

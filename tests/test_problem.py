@@ -7,7 +7,7 @@ from gaik_sim.criteria import Weights, evaluate_cycle, objective_value
 from gaik_sim.exact import CycleSearch, SearchSettings
 from gaik_sim.ga import GASettings
 from gaik_sim.optimize import GASearch
-from gaik_sim.problem import ExactProblem, PaperProblem, SimulatedEnergyProblem
+from gaik_sim.problem import ExactProblem, PaperProblem
 from gaik_sim.refine import refine_cycle
 
 OBJECTIVES = ("time", "angle", "energy", "combined")
@@ -89,24 +89,3 @@ def test_refine_improves_and_stays_feasible(robot, points):
     assert prob.evaluate(x[None])[0] == f
     d = prob.distances_all(x.reshape(10, 6))
     assert np.all(d <= prob.limit_m)
-
-
-def test_simulated_energy_problem(robot, points, paper_joints):
-    from gaik_sim.simulate import BatchSimulator
-
-    sim = BatchSimulator(robot)
-    base = PaperProblem(robot, points, "energy")
-    prob = SimulatedEnergyProblem(base, sim)
-    x = np.stack([paper_joints["energy"], paper_joints["combined"]]).reshape(2, -1)
-    x = np.clip(x, prob.lower, prob.upper)
-    fit = prob.evaluate(x)
-    ref = sim.evaluate(x.reshape(2, 10, 6))["energy_drawn_Ws"]
-    crit = evaluate_cycle(robot, x.reshape(2, 10, 6), points)
-    w = Weights()
-    np.testing.assert_allclose(fit, crit.D_tr_m * 1000 + w.delta * ref / 3600, rtol=1e-12)
-    assert np.all(np.isfinite(fit)) and not np.allclose(ref, crit.E_Ws, rtol=0.05)  # not eq. (4)
-    # Exact formulation: the paper's cycles break the positioning constraint, so no simulation, NaN.
-    exact = SimulatedEnergyProblem(ExactProblem(robot, points, "energy"), sim)
-    assert np.all(np.isnan(exact.evaluate(x)))
-    with pytest.raises(ValueError, match="energy"):
-        SimulatedEnergyProblem(PaperProblem(robot, points, "time"), sim)
