@@ -128,3 +128,12 @@ def test_mean_over_uncertainty_sets(robot, points, cycles):
         with pytest.raises(ValueError):
             loop_problem(base, *args)
     assert loop_problem(base) is base
+
+
+def test_cost_benchmark_script_with_tiny_budgets(capsys):
+    from conftest import load_script
+
+    rows = load_script("13_bench_loop_objectives.py").main(["--cycles", "2", "--topp-cycles", "1"])
+    assert [r["model"] for r in rows] == ["simulated", "electrical", "ruckig", "topp"]
+    assert all(r["cpu_ms"] > 0 and r["failed"] == 0 for r in rows)
+    assert "CPU [ms/cycle]" in capsys.readouterr().out
