@@ -25,8 +25,8 @@ from .fastkin import cycle_criteria
 from .motion import MotionError, plan_cycles
 from .problem import CRITERION_KEYS
 
-__all__ = ["ENERGY_MODELS", "TIME_MODELS", "MAX_UNCERTAINTY_SETS", "LoopProblem", "SimulatedEnergyProblem",
-           "ElectricalEnergyProblem", "RuckigTimeProblem", "ToppTimeProblem", "loop_problem"]
+__all__ = ["ENERGY_MODELS", "MAX_UNCERTAINTY_SETS", "TIME_MODELS", "ElectricalEnergyProblem", "LoopProblem",
+           "RuckigTimeProblem", "SimulatedEnergyProblem", "ToppTimeProblem", "loop_problem"]
 
 ENERGY_MODELS = ("analytic", "simulated", "electrical")
 TIME_MODELS = ("analytic", "ruckig", "topp")
