@@ -1,4 +1,4 @@
-"""The simulation: energy bookkeeping, tracking, trace contents, and the batch evaluator."""
+"""The simulation: energy bookkeeping, tracking, trace contents (the batch evaluator: test_batch.py)."""
 
 import dataclasses
 
@@ -13,13 +13,9 @@ from gaik_sim.motion import plan_cycle
 from gaik_sim.robot import GRAVITY_M_S2
 from gaik_sim.simulate import (
     MAX_TIMESTEP_S,
-    BatchSimulator,
     SimulationError,
     _check_finite,
-    _energy,
-    _grid_weights,
     _Plant,
-    _totals,
     simulate_cycle,
 )
 
@@ -181,94 +177,6 @@ def test_bad_settings_are_input_errors(robot, paper_joints, points):
         simulate_cycle(robot, q, points, timestep_s=0.01)
     with pytest.raises(InputError, match="multiple of the timestep"):
         simulate_cycle(robot, q, points, sample_rate_hz=300.0)
-
-
-def test_batch_matches_single_cycles_and_scores_failures_nan(robot, paper_joints, energy_cycle):
-    q = np.stack([np.clip(paper_joints[k], robot.lower_rad, robot.upper_rad) for k in ("energy", "combined")])
-    bad = q[:1].copy()
-    bad[0, 4, 1] = np.nan
-    batch = np.concatenate([q, bad])
-    out = BatchSimulator(robot).evaluate(batch)
-    assert out["ok"].tolist() == [True, True, False]
-    assert all(np.isnan(out[k][2]) for k in ("energy_drawn_Ws", "energy_net_Ws", "motion_time_s", "peak_torque_ratio"))
-    single = energy_cycle[1].summary["totals"]
-    assert out["energy_drawn_Ws"][0] == pytest.approx(single["inverse_dynamics"]["energy_drawn_Ws"], rel=1e-12)
-    assert out["motion_time_s"][0] == pytest.approx(single["ruckig"]["duration_s"], rel=1e-12)
-    assert out["peak_torque_ratio"][0] == pytest.approx(single["inverse_dynamics"]["peak_torque_ratio"], rel=1e-12)
-    simulator = BatchSimulator(robot, mode="forward", timestep_s=0.002)
-    forward = simulator.evaluate(batch)
-    assert forward["ok"].tolist() == [True, True, False]
-    np.testing.assert_allclose(forward["energy_drawn_Ws"][:2], out["energy_drawn_Ws"][:2], rtol=0.01)
-    # Deterministic whatever the order (and so the thread) each candidate runs in.
-    reverse = simulator.evaluate(batch[::-1])
-    np.testing.assert_array_equal(reverse["energy_drawn_Ws"][::-1], forward["energy_drawn_Ws"])
-
-
-@pytest.mark.parametrize("balancing", [True, False], ids=["balancing", "no-balancing"])
-def test_batch_energies_equal_the_mj_inverse_bookkeeping(robot, paper_joints, balancing):
-    """The four paper cycles: Pinocchio batch path against simulate_cycle's inverse-dynamics figures
-    (mj_inverse on the same grid, summed per segment by the same functions)."""
-    q = np.stack([np.clip(paper_joints[k], robot.lower_rad, robot.upper_rad) for k in ("time", "angle", "energy", "combined")])
-    batch = BatchSimulator(robot, balancing=balancing)
-    out = batch.evaluate(q)
-    ref = batch.reference_samples(q)
-    assert out["ok"].all() and ref.ok.all()
-    plant = _Plant(robot, 0.002, balancing)
-    for p, cycle in enumerate(q):
-        motion = plan_cycle(robot, cycle)
-        t, _, qd, tau = plant.reference_dynamics(motion, motion.duration_s)
-        dt = _grid_weights(t, motion.duration_s)
-        totals = _totals(_energy(tau, qd, dt, motion.segment_of(t), motion.n_segments, plant.limit_Nm), plant.limit_Nm)
-        rows = slice(ref.offsets[p], ref.offsets[p + 1])
-        np.testing.assert_array_equal(ref.t_s[rows], t)
-        np.testing.assert_array_equal(ref.dt_s[rows], dt)
-        np.testing.assert_array_equal(ref.qd_rad_s[rows], qd)
-        assert np.all(np.abs(ref.torque_Nm[rows] - tau) <= 1e-9 * np.abs(tau).max(axis=0))
-        assert out["energy_drawn_Ws"][p] == pytest.approx(totals["energy_drawn_Ws"], rel=1e-12)
-        assert out["energy_net_Ws"][p] == pytest.approx(totals["energy_net_Ws"], rel=1e-9)
-        assert out["peak_torque_ratio"][p] == pytest.approx(totals["peak_torque_ratio"], rel=1e-12)
-        assert out["motion_time_s"][p] == motion.duration_s
-    drawn = ref.per_candidate(np.maximum(ref.torque_Nm * ref.qd_rad_s * ref.dt_s[:, None], 0.0)).sum(axis=1)
-    np.testing.assert_allclose(drawn, out["energy_drawn_Ws"], rtol=1e-12)
-    if not balancing:  # axis 2 cannot hold the arm: the ratio flags it
-        assert np.all(out["peak_torque_ratio"] > 1.0)
-
-
-def test_bad_candidates_score_nan_and_leave_the_others_alone(robot, paper_joints):
-    good = np.clip(paper_joints["energy"], robot.lower_rad, robot.upper_rad)
-    bad = np.repeat(good[None], 5, axis=0)
-    bad[0, 3, 1] = np.nan  # not finite
-    bad[1, 5, 2] = np.inf
-    bad[2, 2, 0] = 1e200  # ruckig refuses it
-    bad[3, 7, 4] = robot.upper_rad[4] + 1e-6  # outside the joint range
-    bad[4, 0, 5] = -1e6
-    batch = np.concatenate([bad[:2], good[None], bad[2:], good[None]])
-    simulator = BatchSimulator(robot)
-    out = simulator.evaluate(batch)
-    assert out["ok"].tolist() == [False, False, True, False, False, False, True]
-    for key in ("energy_drawn_Ws", "energy_net_Ws", "motion_time_s", "peak_torque_ratio"):
-        assert np.isnan(out[key][~out["ok"]]).all()
-        assert out[key][2] == out[key][6] == simulator.evaluate(good[None])[key][0]
-    ref = simulator.reference_samples(batch)
-    assert ref.ok.tolist() == out["ok"].tolist()
-    assert np.all(np.diff(ref.offsets)[~ref.ok] == 0) and ref.offsets[-1] == len(ref.t_s)
-    empty = simulator.evaluate(np.zeros((0, 10, 6)))
-    assert all(v.shape == (0,) for v in empty.values())
-
-
-def test_benchmark_script_runs_with_tiny_budgets(robot):
-    bench = load_script("20_bench_simulation.py")
-    q, points = bench.paper_cycles(robot)
-    rows = bench.realtime_factors(robot, q[2:3], points, repeats=1)
-    assert rows[0]["motion_s"] > 10 and rows[0]["rollout_x"] > 1 and rows[0]["simulate_cycle_x"] > 1
-    speed = bench.inverse_speed(robot, bench.perturbed(robot, q[2:3], 2), repeats=1, loop_candidates=1)
-    assert speed["samples"] > 2 * 1600 and speed["batch_per_s"] > 0 and speed["loop_per_s"] > 0 and speed["ratio"] > 0
-    assert set(speed["parts_cpu_ms"]) == {"plan (ruckig)", "sample", "dynamics, 1 thread", "dynamics, 2 threads", "reductions"}
-    batch = bench.batch_figures(robot, q[2:3], points, n_candidates=2, repeats=1)
-    assert [b["mode"] for b in batch] == ["inverse", "forward", "forward"]
-    assert all(b["candidates_per_s"] > 0 and b["max_rel_diff_vs_1ms"] < 0.01 for b in batch)
-    ga = bench.ga_speed(robot, points, generations=1)
-    assert ga["per_s"] > 0
 
 
 def test_paper_cycles_fit_the_torque_limits_only_with_balancing(robot):

@@ -1,0 +1,177 @@
+"""Many candidate cycles at once: `BatchSimulator` (the GA's and the report's simulated figures) and the
+per-sample inverse dynamics behind it (`ReferenceSamples`); re-exported by `gaik_sim.simulate`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dynamics import InverseDynamics
+from .errors import InputError
+from .motion import MotionBatch, plan_cycles
+from .robot import Robot
+from .simulate import FEEDFORWARD_INTERVAL_S, _bad_steps, _Plant, _split_state
+
+__all__ = ["BatchSimulator", "ReferenceSamples"]
+
+
+@dataclass(frozen=True)
+class ReferenceSamples:
+    """Inverse dynamics along the ruckig references of P candidate cycles on the FEEDFORWARD_INTERVAL_S
+    grid (the samples `simulate_cycle` integrates), candidate after candidate: candidate p's samples are
+    offsets[p]:offsets[p + 1] (none for a candidate that could not be planned or leaves the ranges).
+
+    ok (P,): within the joint ranges, planned, with finite dynamics; motion_time_s (P,) [s] (NaN where not ok);
+    t_s (S,) cycle time [s]; dt_s (S,) weight [s] of each sample in the energy integrals (left Riemann,
+    clipped to the motion's end); q_rad, qd_rad_s, qdd_rad_s2, torque_Nm (S, 6)."""
+
+    ok: np.ndarray
+    motion_time_s: np.ndarray
+    offsets: np.ndarray
+    t_s: np.ndarray
+    dt_s: np.ndarray
+    q_rad: np.ndarray
+    qd_rad_s: np.ndarray
+    qdd_rad_s2: np.ndarray
+    torque_Nm: np.ndarray
+
+    def per_candidate(self, x: np.ndarray, ufunc=np.add) -> np.ndarray:
+        """`ufunc` reduced over each candidate's samples of x (S, ...) -> (P, ...), NaN where not ok."""
+        out = np.full((self.ok.shape[0],) + x.shape[1:], np.nan)
+        if self.ok.any():
+            out[self.ok] = ufunc.reduceat(x, self.offsets[:-1][self.ok], axis=0)
+        return out
+
+
+class BatchSimulator:
+    """Many candidate cycles at once, for the GA and the report. A candidate whose motion or simulation
+    fails, or that leaves the joint ranges, scores NaN with ok = False; `evaluate` never raises for a
+    bad candidate.
+
+    mode "inverse" (default): energy and torque from inverse dynamics along each ruckig reference on
+    the FEEDFORWARD_INTERVAL_S grid, no forward run: all motions planned (`motion.plan_cycles`) and
+    sampled at once, the torques of all samples in one call of `dynamics.InverseDynamics` (Pinocchio,
+    `threads` C threads; equal to mj_inverse, whose Python loop is `simulate_cycle`'s reference),
+    energies as array reductions. Along the tracked (unsaturated) paper cycles this agrees with the 1 ms
+    forward simulation's energy drawn to the tolerance printed by scripts/20_bench_simulation.py (about
+    0.1 %); a ratio above 1 flags a motion the drives cannot follow. `reference_samples` returns the
+    per-sample torques and velocities themselves.
+    mode "forward": the servo-tracked MuJoCo forward simulation at `timestep_s` (default 2 ms), rolled out
+    over `threads` MjData in C (timestep_s <= MAX_TIMESTEP_S), `chunk` candidates per rollout.
+    """
+
+    MODES = ("inverse", "forward")
+    INVERSE_CHUNK = 64  # candidates per dynamics call: bounds memory (about 1,800 samples each)
+
+    def __init__(self, robot: Robot, *, timestep_s: float = 0.002, threads: int = 2, balancing: bool = True,
+                 mode: str = "inverse", chunk: int = 32):
+        if mode not in self.MODES:
+            raise InputError(f"mode={mode!r}, expected one of {', '.join(self.MODES)}")
+        self.robot = robot
+        self.mode = mode
+        self.plant = _Plant(robot, timestep_s, balancing, threads=threads)
+        self.dynamics = InverseDynamics(self.plant.model, self.plant.xml, threads) if mode == "inverse" else None
+        self.chunk = max(1, int(chunk))
+
+    @staticmethod
+    def _joints(joints_rad: np.ndarray) -> np.ndarray:
+        q = np.asarray(joints_rad, dtype=float)
+        if q.ndim != 3 or q.shape[-1] != 6 or q.shape[1] < 2:
+            raise ValueError(f"joints_rad.shape={q.shape}, expected (P, N >= 2, 6)")
+        return q
+
+    def evaluate(self, joints_rad: np.ndarray) -> dict[str, np.ndarray]:
+        """Figures of P cycles `joints_rad` [rad], (P, N, 6), as (P,) arrays: energy_drawn_Ws,
+        energy_net_Ws, motion_time_s (ruckig), peak_torque_ratio (max |tau| / limit), ok (bool)."""
+        q = self._joints(joints_rad)
+        if self.mode == "inverse":
+            parts = [self._reduce(self.reference_samples(q[lo: lo + self.INVERSE_CHUNK]))
+                     for lo in range(0, q.shape[0], self.INVERSE_CHUNK)]
+            return {k: np.concatenate([part[k] for part in parts]) for k in parts[0]} if parts else self._empty(0)
+        out = self._empty(q.shape[0])
+        motions = plan_cycles(self.robot, q)
+        keys = np.flatnonzero(motions.ok & self._in_range(q)).tolist()
+        for lo in range(0, len(keys), self.chunk):
+            self._forward(out, q, motions, keys[lo: lo + self.chunk])
+        return out
+
+    def reference_samples(self, joints_rad: np.ndarray) -> ReferenceSamples:
+        """Per-sample inverse dynamics of P cycles `joints_rad` [rad], (P, N, 6), along their references."""
+        if self.dynamics is None:
+            raise InputError("reference_samples needs mode='inverse'")
+        q = self._joints(joints_rad)
+        motions = plan_cycles(self.robot, q)
+        planned = np.flatnonzero(motions.ok & self._in_range(q))
+        cand, t, offs = motions.grid(FEEDFORWARD_INTERVAL_S, planned)
+        qs, qd, qdd, _ = motions.sample(cand, t)
+        tau = self.dynamics.torque(qs, qd, qdd)
+        # _grid_weights per candidate: the next grid time (the last one's + the interval), clipped to the end.
+        end = motions.duration_s[cand]
+        nxt = np.empty_like(t)
+        nxt[:-1] = t[1:]
+        last = offs[1:] - 1
+        nxt[last] = t[last] + FEEDFORWARD_INTERVAL_S
+        dt = np.minimum(nxt, end) - np.minimum(t, end)
+        offsets = np.zeros(q.shape[0] + 1, dtype=np.intp)
+        offsets[planned + 1] = np.diff(offs)
+        offsets = np.cumsum(offsets)
+        ok = np.zeros(q.shape[0], dtype=bool)
+        if planned.size:  # a sum over a candidate's torques is finite iff every one is (they stay far from 1e308);
+            # qd is a polynomial in finite knots of a motion within the joint ranges, so finite
+            ok[planned] = np.isfinite(np.add.reduceat(tau, offs[:-1], axis=0)).all(axis=1)
+        return ReferenceSamples(ok=ok, motion_time_s=np.where(ok, motions.duration_s, np.nan), offsets=offsets,
+                                t_s=t, dt_s=dt, q_rad=qs, qd_rad_s=qd, qdd_rad_s2=qdd, torque_Nm=tau)
+
+    def _reduce(self, ref: ReferenceSamples) -> dict[str, np.ndarray]:
+        # Reductions over samples first (axis 0 of (S, 6)), then over the 6 joints of (P, 6).
+        power = ref.torque_Nm * ref.qd_rad_s
+        power *= ref.dt_s[:, None]
+        net = ref.per_candidate(power).sum(axis=1)
+        drawn = ref.per_candidate(np.maximum(power, 0.0, out=power)).sum(axis=1)
+        peak = ref.per_candidate(np.abs(ref.torque_Nm, out=power), np.maximum)  # max |tau| / limit = (max |tau|) / limit
+        out = {
+            "energy_drawn_Ws": drawn,
+            "energy_net_Ws": net,
+            "motion_time_s": ref.motion_time_s.copy(),
+            "peak_torque_ratio": (peak / self.plant.limit_Nm).max(axis=1),
+        }
+        for v in out.values():
+            v[~ref.ok] = np.nan
+        out["ok"] = ref.ok.copy()
+        return out
+
+    def _in_range(self, q: np.ndarray) -> np.ndarray:
+        """(P,) bool: every configuration within the joint ranges (no joint-limit forces along the path)."""
+        return np.all((q >= self.robot.lower_rad) & (q <= self.robot.upper_rad), axis=(1, 2))
+
+    @staticmethod
+    def _empty(P: int) -> dict[str, np.ndarray]:
+        out = {k: np.full(P, np.nan) for k in ("energy_drawn_Ws", "energy_net_Ws", "motion_time_s", "peak_torque_ratio")}
+        out["ok"] = np.zeros(P, dtype=bool)
+        return out
+
+    def _forward(self, out: dict, q: np.ndarray, motions: MotionBatch, keys: list[int]) -> None:
+        plant = self.plant
+        steps = {p: plant.n_steps(float(motions.duration_s[p])) for p in keys}
+        nmax = max(steps.values())
+        ctrl = np.empty((len(keys), nmax, 12))
+        initial = np.empty((len(keys), plant.nstate))
+        for b, p in enumerate(keys):
+            ctrl[b] = plant.controls(motions.motion(p), nmax)[0]
+            initial[b] = plant.initial_state(q[p, 0])
+        states, sensors, _ = plant.run(initial, ctrl)
+        for b, p in enumerate(keys):
+            n = steps[p]
+            if _bad_steps(states[b, :n], sensors[b, :n], ctrl[b, :n]).any():
+                continue
+            _, qvel, _ = _split_state(initial[b], states[b, :n])
+            tau = sensors[b, :n, :6]
+            if not (np.isfinite(tau).all() and np.isfinite(qvel).all()):
+                continue
+            power = tau * qvel * plant.dt
+            out["energy_drawn_Ws"][p] = np.maximum(power, 0.0).sum()
+            out["energy_net_Ws"][p] = power.sum()
+            out["motion_time_s"][p] = motions.duration_s[p]
+            out["peak_torque_ratio"][p] = (np.abs(tau) / plant.limit_Nm).max()
+            out["ok"][p] = True
