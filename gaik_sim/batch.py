@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from .dynamics import InverseDynamics
@@ -44,6 +45,36 @@ class ReferenceSamples:
         return out
 
 
+@numba.njit(cache=True, nogil=True)
+def _candidate_figures(tau, qd, dt, offsets, limit):
+    """One pass over the samples (S, 6) of each candidate k (rows offsets[k]:offsets[k + 1]): energy drawn
+    and net [W*s] (left Riemann sums of tau * qd * dt per joint, drawn counting positive power only,
+    then summed over the joints), max over joints of max |tau| / limit, and whether every tau is finite."""
+    P, nj = offsets.shape[0] - 1, tau.shape[1]
+    drawn, net, peak = np.zeros(P), np.zeros(P), np.zeros(P)
+    finite = np.ones(P, dtype=np.bool_)
+    d, n, m = np.empty(nj), np.empty(nj), np.empty(nj)
+    for k in range(P):
+        d[:] = 0.0
+        n[:] = 0.0
+        m[:] = 0.0
+        for s in range(offsets[k], offsets[k + 1]):
+            for i in range(nj):
+                t = tau[s, i]
+                power = t * qd[s, i] * dt[s]
+                n[i] += power
+                if power > 0.0:
+                    d[i] += power
+                m[i] = max(m[i], abs(t))
+                if not np.isfinite(t):
+                    finite[k] = False
+        for i in range(nj):
+            drawn[k] += d[i]
+            net[k] += n[i]
+            peak[k] = max(peak[k], m[i] / limit[i])
+    return drawn, net, peak, finite
+
+
 class BatchSimulator:
     """Many candidate cycles at once, for the GA and the report. A candidate whose motion or simulation
     fails, or that leaves the joint ranges, scores NaN with ok = False; `evaluate` never raises for a
@@ -53,7 +84,7 @@ class BatchSimulator:
     the FEEDFORWARD_INTERVAL_S grid, no forward run: all motions planned (`motion.plan_cycles`) and
     sampled at once, the torques of all samples in one call of `dynamics.InverseDynamics` (Pinocchio,
     `threads` C threads; equal to mj_inverse, whose Python loop is `simulate_cycle`'s reference),
-    energies as array reductions. Along the tracked (unsaturated) paper cycles this agrees with the 1 ms
+    energies and peak torque in one compiled pass over the samples. Along the tracked (unsaturated) paper cycles this agrees with the 1 ms
     forward simulation's energy drawn to the tolerance printed by scripts/20_bench_simulation.py (about
     0.1 %); a ratio above 1 flags a motion the drives cannot follow. `reference_samples` returns the
     per-sample torques and velocities themselves.
@@ -117,25 +148,15 @@ class BatchSimulator:
         offsets[planned + 1] = np.diff(offs)
         offsets = np.cumsum(offsets)
         ok = np.zeros(q.shape[0], dtype=bool)
-        if planned.size:  # a sum over a candidate's torques is finite iff every one is (they stay far from 1e308);
-            # qd is a polynomial in finite knots of a motion within the joint ranges, so finite
-            ok[planned] = np.isfinite(np.add.reduceat(tau, offs[:-1], axis=0)).all(axis=1)
+        # qd is a polynomial in finite knots of a motion within the joint ranges, so finite: only tau can fail
+        ok[planned] = _candidate_figures(tau, qd, dt, offs, self.plant.limit_Nm)[3]
         return ReferenceSamples(ok=ok, motion_time_s=np.where(ok, motions.duration_s, np.nan), offsets=offsets,
                                 t_s=t, dt_s=dt, q_rad=qs, qd_rad_s=qd, qdd_rad_s2=qdd, torque_Nm=tau)
 
     def _reduce(self, ref: ReferenceSamples) -> dict[str, np.ndarray]:
-        # Reductions over samples first (axis 0 of (S, 6)), then over the 6 joints of (P, 6).
-        power = ref.torque_Nm * ref.qd_rad_s
-        power *= ref.dt_s[:, None]
-        net = ref.per_candidate(power).sum(axis=1)
-        drawn = ref.per_candidate(np.maximum(power, 0.0, out=power)).sum(axis=1)
-        peak = ref.per_candidate(np.abs(ref.torque_Nm, out=power), np.maximum)  # max |tau| / limit = (max |tau|) / limit
-        out = {
-            "energy_drawn_Ws": drawn,
-            "energy_net_Ws": net,
-            "motion_time_s": ref.motion_time_s.copy(),
-            "peak_torque_ratio": (peak / self.plant.limit_Nm).max(axis=1),
-        }
+        drawn, net, peak, _ = _candidate_figures(ref.torque_Nm, ref.qd_rad_s, ref.dt_s, ref.offsets, self.plant.limit_Nm)
+        out = {"energy_drawn_Ws": drawn, "energy_net_Ws": net, "motion_time_s": ref.motion_time_s.copy(),
+               "peak_torque_ratio": peak}
         for v in out.values():
             v[~ref.ok] = np.nan
         out["ok"] = ref.ok.copy()

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from conftest import load_script
 
-from gaik_sim.batch import BatchSimulator
+from gaik_sim.batch import BatchSimulator, _candidate_figures
 from gaik_sim.motion import plan_cycle
 from gaik_sim.simulate import (
     _energy,
@@ -93,6 +93,24 @@ def test_bad_candidates_score_nan_and_leave_the_others_alone(robot, paper_joints
     assert np.all(np.diff(ref.offsets)[~ref.ok] == 0) and ref.offsets[-1] == len(ref.t_s)
     empty = simulator.evaluate(np.zeros((0, 10, 6)))
     assert all(v.shape == (0,) for v in empty.values())
+
+
+def test_one_pass_figures_equal_numpy_and_flag_non_finite_torques(rng):
+    """The fused reduction against its numpy definition; a NaN or inf torque marks only its own candidate."""
+    tau, qd = rng.normal(0.0, 100.0, (2, 40, 6))
+    dt = rng.uniform(0.0, 0.01, 40)
+    offsets = np.array([0, 12, 12, 30, 35, 40])
+    tau[31, 3], tau[36, 0] = np.nan, -np.inf
+    limit = rng.uniform(50.0, 150.0, 6)
+    drawn, net, peak, finite = _candidate_figures(tau, qd, dt, offsets, limit)
+    assert finite.tolist() == [True, True, True, False, False]
+    for k in (0, 2):
+        rows = slice(offsets[k], offsets[k + 1])
+        power = tau[rows] * qd[rows] * dt[rows, None]
+        assert drawn[k] == pytest.approx(np.maximum(power, 0.0).sum(), rel=1e-14)
+        assert net[k] == pytest.approx(power.sum(), rel=1e-12)
+        assert peak[k] == (np.abs(tau[rows]) / limit).max()
+    assert drawn[1] == net[1] == peak[1] == 0.0  # no samples
 
 
 def test_benchmark_script_runs_with_tiny_budgets(robot):
