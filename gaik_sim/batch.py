@@ -1,8 +1,21 @@
 """Many candidate cycles at once: `BatchSimulator` (the GA's and the report's simulated figures) and the
-per-sample inverse dynamics behind it (`ReferenceSamples`); re-exported by `gaik_sim.simulate`."""
+per-sample inverse dynamics behind it (`ReferenceSamples`); re-exported by `gaik_sim.simulate`.
+
+The inverse path spreads a population over worker processes, each running the whole path (ruckig,
+sampling, Pinocchio, reductions) on its share: ruckig's and Pinocchio's Python calls hold the GIL
+(measured: a Python thread makes no progress during `rneaInParallel`), so threads would only share one core.
+"""
 
 from __future__ import annotations
 
+import logging
+import math
+import multiprocessing
+import os
+import signal
+import weakref
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
 import numba
@@ -10,11 +23,23 @@ import numpy as np
 
 from .dynamics import InverseDynamics
 from .errors import InputError
+from .executor import chunk_slices, concat_results
 from .motion import MotionBatch, plan_cycles
 from .robot import Robot
 from .simulate import FEEDFORWARD_INTERVAL_S, _bad_steps, _Plant, _split_state
 
-__all__ = ["BatchSimulator", "ReferenceSamples"]
+__all__ = ["BatchSimulator", "ReferenceSamples", "usable_cpus"]
+
+_log = logging.getLogger(__name__)
+
+
+def usable_cpus() -> int:
+    """CPUs this process may use: OMP_NUM_THREADS when set (Ray sets it to an actor's CPUs, 1 for the
+    executor's actors), else the CPUs of its affinity mask."""
+    try:
+        return max(1, int(os.environ["OMP_NUM_THREADS"]))
+    except (KeyError, ValueError):
+        return len(os.sched_getaffinity(0))
 
 
 @dataclass(frozen=True)
@@ -81,22 +106,27 @@ class BatchSimulator:
     bad candidate.
 
     mode "inverse" (default): energy and torque from inverse dynamics along each ruckig reference on
-    the FEEDFORWARD_INTERVAL_S grid, no forward run: all motions planned (`motion.plan_cycles`) and
-    sampled at once, the torques of all samples in one call of `dynamics.InverseDynamics` (Pinocchio,
-    `threads` C threads; equal to mj_inverse, whose Python loop is `simulate_cycle`'s reference),
-    energies and peak torque in one compiled pass over the samples. Along the tracked (unsaturated) paper cycles this agrees with the 1 ms
-    forward simulation's energy drawn to the tolerance printed by scripts/20_bench_simulation.py (about
-    0.1 %); a ratio above 1 flags a motion the drives cannot follow. `reference_samples` returns the
-    per-sample torques and velocities themselves.
+    the FEEDFORWARD_INTERVAL_S grid, no forward run: the motions planned (`motion.plan_cycles`) and
+    sampled at once, the torques of all samples in one call of `dynamics.InverseDynamics` (Pinocchio;
+    equal to mj_inverse, whose Python loop is `simulate_cycle`'s reference), energies and peak torque in
+    one compiled pass over the samples. A population of at least PARALLEL_MIN candidates is shared out
+    over `processes` worker processes (default `usable_cpus()`; spawned at the first such call, stopped
+    by `close()` or at exit), each running that whole path on one core; smaller ones, and
+    `reference_samples`, run here on `threads` OpenMP threads. Along the tracked (unsaturated) paper
+    cycles this agrees with the 1 ms forward simulation's energy drawn to the tolerance printed by
+    scripts/20_bench_simulation.py (about 0.1 %); a ratio above 1 flags a motion the drives cannot follow.
+    `reference_samples` returns the per-sample torques and velocities themselves.
     mode "forward": the servo-tracked MuJoCo forward simulation at `timestep_s` (default 2 ms), rolled out
     over `threads` MjData in C (timestep_s <= MAX_TIMESTEP_S), `chunk` candidates per rollout.
     """
 
     MODES = ("inverse", "forward")
     INVERSE_CHUNK = 64  # candidates per dynamics call: bounds memory (about 1,800 samples each)
+    PARALLEL_MIN = 16  # candidates: fewer are evaluated in this process (a worker's share would cost more to ship)
+    PIECE = 32  # candidates per worker call: small enough to balance the workers on a busy machine
 
     def __init__(self, robot: Robot, *, timestep_s: float = 0.002, threads: int = 2, balancing: bool = True,
-                 mode: str = "inverse", chunk: int = 32):
+                 mode: str = "inverse", chunk: int = 32, processes: int | None = None):
         if mode not in self.MODES:
             raise InputError(f"mode={mode!r}, expected one of {', '.join(self.MODES)}")
         self.robot = robot
@@ -104,6 +134,21 @@ class BatchSimulator:
         self.plant = _Plant(robot, timestep_s, balancing, threads=threads)
         self.dynamics = InverseDynamics(self.plant.model, self.plant.xml, threads) if mode == "inverse" else None
         self.chunk = max(1, int(chunk))
+        self.processes = usable_cpus() if processes is None else max(1, int(processes))
+        self._pool: ProcessPoolExecutor | None = None
+        self._worker_args = (robot, timestep_s, balancing)
+
+    def close(self) -> None:
+        """Stop the worker processes (started again by the next large evaluation)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
     @staticmethod
     def _joints(joints_rad: np.ndarray) -> np.ndarray:
@@ -117,15 +162,39 @@ class BatchSimulator:
         energy_net_Ws, motion_time_s (ruckig), peak_torque_ratio (max |tau| / limit), ok (bool)."""
         q = self._joints(joints_rad)
         if self.mode == "inverse":
-            parts = [self._reduce(self.reference_samples(q[lo: lo + self.INVERSE_CHUNK]))
-                     for lo in range(0, q.shape[0], self.INVERSE_CHUNK)]
-            return {k: np.concatenate([part[k] for part in parts]) for k in parts[0]} if parts else self._empty(0)
+            if self.processes > 1 and q.shape[0] >= self.PARALLEL_MIN:
+                out = self._inverse_in_workers(q)
+                if out is not None:
+                    return out
+            return self._inverse(q)
         out = self._empty(q.shape[0])
         motions = plan_cycles(self.robot, q)
         keys = np.flatnonzero(motions.ok & self._in_range(q)).tolist()
         for lo in range(0, len(keys), self.chunk):
             self._forward(out, q, motions, keys[lo: lo + self.chunk])
         return out
+
+    def _inverse(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        parts = [self._reduce(self.reference_samples(q[lo: lo + self.INVERSE_CHUNK]))
+                 for lo in range(0, q.shape[0], self.INVERSE_CHUNK)]
+        return concat_results(parts) if parts else self._empty(0)
+
+    def _inverse_in_workers(self, q: np.ndarray) -> dict[str, np.ndarray] | None:
+        """`_inverse` on `processes` worker processes (one Pinocchio thread each), in pieces of about PIECE
+        candidates; None if a worker died (the caller then evaluates here; the pool restarts next time)."""
+        if self._pool is None:
+            # spawn, not fork: the parent may hold OpenMP and MuJoCo threads, which a fork does not copy
+            self._pool = ProcessPoolExecutor(self.processes, mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_start_worker, initargs=self._worker_args)
+            weakref.finalize(self, self._pool.shutdown, wait=False, cancel_futures=True)
+        pieces = chunk_slices(q.shape[0], max(self.processes, math.ceil(q.shape[0] / self.PIECE)))
+        try:
+            return concat_results(list(self._pool.map(_evaluate_in_worker, [q[s] for s in pieces])))
+        except BrokenProcessPool as exc:
+            _log.warning("a batch worker process died (%s); evaluating in this process", exc)
+            self._pool.shutdown(wait=False)
+            self._pool = None
+            return None
 
     def reference_samples(self, joints_rad: np.ndarray) -> ReferenceSamples:
         """Per-sample inverse dynamics of P cycles `joints_rad` [rad], (P, N, 6), along their references."""
@@ -196,3 +265,16 @@ class BatchSimulator:
             out["motion_time_s"][p] = motions.duration_s[p]
             out["peak_torque_ratio"][p] = (np.abs(tau) / plant.limit_Nm).max()
             out["ok"][p] = True
+
+
+_WORKER: BatchSimulator | None = None  # a worker process's own simulator
+
+
+def _start_worker(robot: Robot, timestep_s: float, balancing: bool) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: it saves and stops the run
+    global _WORKER
+    _WORKER = BatchSimulator(robot, timestep_s=timestep_s, threads=1, balancing=balancing, processes=1)
+
+
+def _evaluate_in_worker(q: np.ndarray) -> dict[str, np.ndarray]:
+    return _WORKER._inverse(q)
