@@ -4,11 +4,12 @@ simulated-energy GA, real-time factor of one cycle, the `simulate-cycle` command
     python scripts/20_bench_simulation.py [--candidates 240] [--repeats 3] [--ga-generations 5] [--skip-cycles]
 
 Prints:
-- candidate cycles per second of `BatchSimulator(mode="inverse")` (Pinocchio, both cores) on
-  `--candidates` perturbed paper-energy cycles (10 points, N(0, 0.05 rad), 10 ms grid), beside a bare
-  Python loop calling `mj_inverse` once per sample of the same references (`_Plant.inverse_dynamics`,
-  references sampled beforehand, not timed), and the ratio; then the batch path's parts by CPU time:
-  ruckig planning, sampling, dynamics on 1 and 2 threads, energy reductions;
+- candidate cycles per second of `BatchSimulator(mode="inverse")` (Pinocchio; its default worker
+  processes, one per usable CPU, and for comparison one process on 2 OpenMP threads) on `--candidates`
+  perturbed paper-energy cycles (10 points, N(0, 0.05 rad), 10 ms grid), beside a bare Python loop
+  calling `mj_inverse` once per sample of the same references (`_Plant.inverse_dynamics`, references
+  sampled beforehand, not timed), and the ratio; then the batch path's parts by CPU time in one
+  process: ruckig planning, sampling, dynamics on 1 and 2 threads, energy reductions;
 - the simulated-energy GA's generations per second (`optimize-cycle --objective energy --energy-model
   simulated`, 240 cycles per generation, the survivors memoised);
 - for the four paper cycles (Tables 3, 5, 7, 9, clipped into range) simulated seconds per wall second
@@ -16,14 +17,17 @@ Prints:
   inverse dynamics, forward run, bookkeeping, trace); the wall time of the `simulate-cycle` command in
   a fresh process (MCAP included) [skipped with --skip-cycles];
 - candidate cycles per second of each batch mode ("inverse", "forward" at 2 ms and 1 ms) on perturbed
-  paper cycles, and how far each agrees with the 1 ms forward simulation's energy drawn.
+  paper cycles, and how far each agrees with the 1 ms forward simulation's energy drawn;
+- a summary of the headline figures.
 Best of `--repeats` runs; other processes on the machine slow every wall-clock figure down (the load
-average is printed), the CPU-time figures are what the simulation itself costs.
+average is printed), the CPU-time figures (this process and its worker processes) are what the
+simulation itself costs.
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 import subprocess
 import sys
@@ -32,10 +36,11 @@ import time
 
 import numpy as np
 
+from gaik_sim.batch import BatchSimulator
 from gaik_sim.motion import plan_cycle, plan_cycles
 from gaik_sim.optimize import RunSettings, build_search
 from gaik_sim.robot import MODELS_DIR, load_robot
-from gaik_sim.simulate import FEEDFORWARD_INTERVAL_S, BatchSimulator, _Plant, simulate_cycle
+from gaik_sim.simulate import FEEDFORWARD_INTERVAL_S, _Plant, simulate_cycle
 from gaik_sim.solution import load_solution
 
 PAPER = ("time", "angle", "energy", "combined")
@@ -59,13 +64,27 @@ def best_of(fn, repeats: int, cpu: bool = False) -> float:
     return best
 
 
+def cpu_time_s() -> float:
+    """CPU time [s] of this process (all its threads) and of its live child processes (the batch workers;
+    Linux /proc)."""
+    total = time.process_time()
+    for child in multiprocessing.active_children():
+        try:
+            with open(f"/proc/{child.pid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:  # exited meanwhile
+            continue
+        total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime, stime
+    return total
+
+
 def best_of_both(fn, repeats: int) -> tuple[float, float]:
-    """Smallest wall time and smallest CPU time of this process (all its threads) [s] of `repeats` calls."""
+    """Smallest wall time and smallest CPU time (`cpu_time_s`) [s] of `repeats` calls."""
     wall = cpu = np.inf
     for _ in range(repeats):
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0, c0 = time.perf_counter(), cpu_time_s()
         fn()
-        wall, cpu = min(wall, time.perf_counter() - t0), min(cpu, time.process_time() - c0)
+        wall, cpu = min(wall, time.perf_counter() - t0), min(cpu, cpu_time_s() - c0)
     return wall, cpu
 
 
@@ -81,9 +100,12 @@ def inverse_speed(robot, candidates: np.ndarray, repeats: int, loop_candidates: 
     references (its first `loop_candidates`), wall and CPU, their ratio, and the batch path's parts in
     CPU milliseconds per candidate."""
     P = len(candidates)
-    batch = BatchSimulator(robot, threads=2)
-    batch.evaluate(candidates[:2])  # compiled sampler loaded, pools started
-    wall, cpu = best_of_both(lambda: batch.evaluate(candidates), repeats)
+    with BatchSimulator(robot, threads=2) as workers:
+        workers.evaluate(candidates)  # worker processes started, compiled kernels loaded
+        wall, cpu = best_of_both(lambda: workers.evaluate(candidates), repeats)
+    batch = BatchSimulator(robot, threads=2, processes=1)
+    batch.evaluate(candidates[:2])
+    one_wall, one_cpu = best_of_both(lambda: batch.evaluate(candidates), repeats)
     motions = plan_cycles(robot, candidates)
     cand, t, _ = motions.grid(FEEDFORWARD_INTERVAL_S, np.arange(P))
     q, qd, qdd, _ = motions.sample(cand, t)
@@ -97,7 +119,9 @@ def inverse_speed(robot, candidates: np.ndarray, repeats: int, loop_candidates: 
     ms = 1e3 / P
     return {
         "candidates": P, "samples": len(t),
+        "processes": workers.processes,
         "batch_per_s": P / wall, "batch_cpu_ms": cpu * ms,
+        "one_process_per_s": P / one_wall, "one_process_cpu_ms": one_cpu * ms,
         "loop_per_s": n_loop / loop_wall, "loop_cpu_ms": 1e3 * loop_cpu / n_loop,
         "ratio": (P / wall) / (n_loop / loop_wall), "ratio_cpu": (1e3 * loop_cpu / n_loop) / (cpu * ms),
         "mj_inverse_us": 1e6 * loop_wall / m, "pinocchio_us": {th: 1e6 * dyn[th][0] / len(t) for th in dyn},
@@ -113,13 +137,14 @@ def inverse_speed(robot, candidates: np.ndarray, repeats: int, loop_candidates: 
 
 def ga_speed(robot, points: np.ndarray, generations: int) -> dict:
     """Generations per second of the simulated-energy GA (paper formulation), after its first generation."""
-    _, search = build_search(robot, points, RunSettings(objective="energy", formulation="paper", energy_model="simulated",
-                                                         seed=0))
-    search.step()
-    t0, c0 = time.perf_counter(), time.process_time()
-    for _ in range(generations):
+    problem, search = build_search(robot, points, RunSettings(objective="energy", formulation="paper",
+                                                               energy_model="simulated", seed=0))
+    with problem.simulator:
         search.step()
-    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        t0, c0 = time.perf_counter(), cpu_time_s()
+        for _ in range(generations):
+            search.step()
+        wall, cpu = time.perf_counter() - t0, cpu_time_s() - c0
     return {"generations": generations, "per_s": generations / wall, "cpu_s_per_generation": cpu / generations}
 
 
@@ -159,9 +184,11 @@ def batch_figures(robot, q: np.ndarray, points: np.ndarray, n_candidates: int, r
     reference = np.array([simulate_cycle(robot, c, points).summary["totals"]["simulated"]["energy_drawn_Ws"] for c in q])
     out = []
     for mode, dt in (("inverse", 0.002), ("forward", 0.002), ("forward", 0.001)):
-        batch = BatchSimulator(robot, mode=mode, timestep_s=dt, threads=2)
-        wall, cpu = best_of_both(lambda: batch.evaluate(candidates), repeats)
-        energy = batch.evaluate(q)["energy_drawn_Ws"]
+        with BatchSimulator(robot, mode=mode, timestep_s=dt, threads=2) as batch:
+            if mode == "inverse":
+                batch.evaluate(candidates)  # worker processes started (a population of at least PARALLEL_MIN)
+            wall, cpu = best_of_both(lambda: batch.evaluate(candidates), repeats)
+            energy = batch.evaluate(q)["energy_drawn_Ws"]
         out.append({"mode": mode, "timestep_s": dt, "candidates_per_s": n_candidates / wall,
                     "cpu_ms": 1e3 * cpu / n_candidates, "max_rel_diff_vs_1ms": float(np.max(np.abs(energy / reference - 1)))})
     return out
@@ -177,11 +204,15 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     robot = load_robot()
     q, points = paper_cycles(robot)
-    print(f"cores: {os.cpu_count()}, load average: {os.getloadavg()[0]:.2f}")
+    load_start = os.getloadavg()[0]
+    print(f"cores: {os.cpu_count()}, load average: {load_start:.2f}")
     r = inverse_speed(robot, perturbed(robot, q[2:3], args.candidates), args.repeats)
     print(f"inverse dynamics, {r['candidates']} perturbed paper-energy cycles ({r['samples']:,} samples at 10 ms):")
-    print(f"  batch path (Pinocchio, 2 threads): {r['batch_per_s']:8.1f} candidates/s wall, {r['batch_cpu_ms']:.3f} ms CPU each")
-    print(f"  per-sample mj_inverse loop:        {r['loop_per_s']:8.1f} candidates/s wall, {r['loop_cpu_ms']:.3f} ms CPU each "
+    print(f"  batch path ({r['processes']} worker processes): {r['batch_per_s']:8.1f} candidates/s wall, "
+          f"{r['batch_cpu_ms']:.3f} ms CPU each")
+    print(f"  batch path in one process:      {r['one_process_per_s']:8.1f} candidates/s wall, "
+          f"{r['one_process_cpu_ms']:.3f} ms CPU each (Pinocchio on 2 OpenMP threads)")
+    print(f"  per-sample mj_inverse loop:     {r['loop_per_s']:8.1f} candidates/s wall, {r['loop_cpu_ms']:.3f} ms CPU each "
           f"({r['mj_inverse_us']:.2f} us per call)")
     print(f"  ratio: {r['ratio']:.1f} x by wall time, {r['ratio_cpu']:.1f} x by CPU time; Pinocchio "
           f"{r['pinocchio_us'][1]:.2f} us per sample on 1 thread, {r['pinocchio_us'][2]:.2f} on 2 (wall)")
@@ -200,10 +231,18 @@ def main(argv=None) -> int:
         print(f"simulate-cycle --solution models/solutions/paper-energy.json: {command_wall_s(args.repeats):.2f} s wall "
               f"(new process, MCAP included)")
     print(f"{'batch mode':<10} {'timestep [s]':>12} {'candidates/s':>13} {'ms CPU each':>12} {'energy vs 1 ms forward':>23}")
-    for r in batch_figures(robot, q, points, args.forward_candidates, args.repeats):
-        print(f"{r['mode']:<10} {r['timestep_s']:>12.3f} {r['candidates_per_s']:>13.1f} {r['cpu_ms']:>12.2f} "
-              f"{100 * r['max_rel_diff_vs_1ms']:>22.3f}%")
-    print(f"load average at the end: {os.getloadavg()[0]:.2f}")
+    modes = batch_figures(robot, q, points, args.forward_candidates, args.repeats)
+    for m in modes:
+        print(f"{m['mode']:<10} {m['timestep_s']:>12.3f} {m['candidates_per_s']:>13.1f} {m['cpu_ms']:>12.2f} "
+              f"{100 * m['max_rel_diff_vs_1ms']:>22.3f}%")
+    forward = next(m for m in modes if m["mode"] == "forward")
+    print(f"summary (load average {load_start:.2f} at the start, {os.getloadavg()[0]:.2f} at the end; CPU time counts "
+          f"the worker processes):")
+    print(f"  inverse batch path:          {r['batch_per_s']:8.1f} candidates/s wall, {r['batch_cpu_ms']:.3f} ms CPU each")
+    print(f"  per-sample mj_inverse loop:  {r['loop_per_s']:8.1f} candidates/s wall, {r['loop_cpu_ms']:.3f} ms CPU each")
+    print(f"  ratio:                       {r['ratio']:8.1f} x by wall time (issue 11: >= 8 x), {r['ratio_cpu']:.1f} x by CPU time")
+    print(f"  forward mode (2 ms):         {forward['candidates_per_s']:8.1f} candidates/s wall, {forward['cpu_ms']:.2f} ms CPU each")
+    print(f"  simulated-energy GA:         {g['per_s']:8.2f} generations/s wall, {g['cpu_s_per_generation']:.3f} s CPU each")
     return 0
 
 

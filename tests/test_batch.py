@@ -150,6 +150,7 @@ def test_benchmark_script_runs_with_tiny_budgets(robot):
     assert rows[0]["motion_s"] > 10 and rows[0]["rollout_x"] > 1 and rows[0]["simulate_cycle_x"] > 1
     speed = bench.inverse_speed(robot, bench.perturbed(robot, q[2:3], 2), repeats=1, loop_candidates=1)
     assert speed["samples"] > 2 * 1600 and speed["batch_per_s"] > 0 and speed["loop_per_s"] > 0 and speed["ratio"] > 0
+    assert speed["one_process_per_s"] > 0 and speed["batch_cpu_ms"] > 0
     assert set(speed["parts_cpu_ms"]) == {"plan (ruckig)", "sample", "dynamics, 1 thread", "dynamics, 2 threads", "reductions"}
     batch = bench.batch_figures(robot, q[2:3], points, n_candidates=2, repeats=1)
     assert [b["mode"] for b in batch] == ["inverse", "forward", "forward"]
