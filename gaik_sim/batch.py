@@ -110,9 +110,9 @@ class BatchSimulator:
     sampled at once, the torques of all samples in one call of `dynamics.InverseDynamics` (Pinocchio;
     equal to mj_inverse, whose Python loop is `simulate_cycle`'s reference), energies and peak torque in
     one compiled pass over the samples. A population of at least PARALLEL_MIN candidates is shared out
-    over `processes` worker processes (default `usable_cpus()`; spawned at the first such call, stopped
-    by `close()` or at exit), each running that whole path on one core; smaller ones, and
-    `reference_samples`, run here on `threads` OpenMP threads. Along the tracked (unsaturated) paper
+    over `processes` worker processes (default `usable_cpus()`; see `start_workers`, stopped by `close()`
+    or at exit), each running that whole path on one core; smaller ones, those that come before the
+    workers are ready, and `reference_samples` run here on `threads` OpenMP threads. Along the tracked (unsaturated) paper
     cycles this agrees with the 1 ms forward simulation's energy drawn to the tolerance printed by
     scripts/20_bench_simulation.py (about 0.1 %); a ratio above 1 flags a motion the drives cannot follow.
     `reference_samples` returns the per-sample torques and velocities themselves.
@@ -136,10 +136,28 @@ class BatchSimulator:
         self.chunk = max(1, int(chunk))
         self.processes = usable_cpus() if processes is None else max(1, int(processes))
         self._pool: ProcessPoolExecutor | None = None
+        self._started: list = []  # one start-up future per worker
+        self._large_calls = 0
         self._worker_args = (robot, timestep_s, balancing)
 
+    def start_workers(self, wait: bool = True) -> None:
+        """Start the `processes` worker processes of the inverse path now (without this, the second
+        evaluation of a large population starts them in the background: a one-off evaluation never waits
+        for them); `wait` until they are ready."""
+        if self.mode != "inverse" or self.processes < 2:
+            return
+        if self._pool is None:
+            # spawn, not fork: the parent may hold OpenMP and MuJoCo threads, which a fork does not copy
+            self._pool = ProcessPoolExecutor(self.processes, mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_start_worker, initargs=self._worker_args)
+            weakref.finalize(self, self._pool.shutdown, wait=False, cancel_futures=True)
+            self._started = [self._pool.submit(os.getpid) for _ in range(self.processes)]
+        if wait:
+            for f in self._started:
+                f.exception()
+
     def close(self) -> None:
-        """Stop the worker processes (started again by the next large evaluation)."""
+        """Stop the worker processes."""
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
@@ -163,9 +181,13 @@ class BatchSimulator:
         q = self._joints(joints_rad)
         if self.mode == "inverse":
             if self.processes > 1 and q.shape[0] >= self.PARALLEL_MIN:
-                out = self._inverse_in_workers(q)
-                if out is not None:
-                    return out
+                self._large_calls += 1
+                if self._large_calls >= 2:
+                    self.start_workers(wait=False)
+                if self._pool is not None and all(f.done() for f in self._started):
+                    out = self._inverse_in_workers(q)
+                    if out is not None:
+                        return out
             return self._inverse(q)
         out = self._empty(q.shape[0])
         motions = plan_cycles(self.robot, q)
@@ -180,15 +202,13 @@ class BatchSimulator:
         return concat_results(parts) if parts else self._empty(0)
 
     def _inverse_in_workers(self, q: np.ndarray) -> dict[str, np.ndarray] | None:
-        """`_inverse` on `processes` worker processes (one Pinocchio thread each), in pieces of about PIECE
-        candidates; None if a worker died (the caller then evaluates here; the pool restarts next time)."""
-        if self._pool is None:
-            # spawn, not fork: the parent may hold OpenMP and MuJoCo threads, which a fork does not copy
-            self._pool = ProcessPoolExecutor(self.processes, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=_start_worker, initargs=self._worker_args)
-            weakref.finalize(self, self._pool.shutdown, wait=False, cancel_futures=True)
+        """`_inverse` on the started worker processes (one Pinocchio thread each), in pieces of about PIECE
+        candidates; None if a worker died or could not start (the caller then evaluates here; the
+        workers restart in the background at the next large evaluation)."""
         pieces = chunk_slices(q.shape[0], max(self.processes, math.ceil(q.shape[0] / self.PIECE)))
         try:
+            for f in self._started:
+                f.result()
             return concat_results(list(self._pool.map(_evaluate_in_worker, [q[s] for s in pieces])))
         except BrokenProcessPool as exc:
             _log.warning("a batch worker process died (%s); evaluating in this process", exc)
@@ -274,6 +294,7 @@ def _start_worker(robot: Robot, timestep_s: float, balancing: bool) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: it saves and stops the run
     global _WORKER
     _WORKER = BatchSimulator(robot, timestep_s=timestep_s, threads=1, balancing=balancing, processes=1)
+    _WORKER._inverse(np.zeros((1, 2, 6)))  # load the compiled kernels before the first task
 
 
 def _evaluate_in_worker(q: np.ndarray) -> dict[str, np.ndarray]:

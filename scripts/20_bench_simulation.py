@@ -101,7 +101,7 @@ def inverse_speed(robot, candidates: np.ndarray, repeats: int, loop_candidates: 
     CPU milliseconds per candidate."""
     P = len(candidates)
     with BatchSimulator(robot, threads=2) as workers:
-        workers.evaluate(candidates)  # worker processes started, compiled kernels loaded
+        workers.start_workers()  # worker processes started, compiled kernels loaded
         wall, cpu = best_of_both(lambda: workers.evaluate(candidates), repeats)
     batch = BatchSimulator(robot, threads=2, processes=1)
     batch.evaluate(candidates[:2])
@@ -140,6 +140,7 @@ def ga_speed(robot, points: np.ndarray, generations: int) -> dict:
     problem, search = build_search(robot, points, RunSettings(objective="energy", formulation="paper",
                                                                energy_model="simulated", seed=0))
     with problem.simulator:
+        problem.simulator.start_workers()
         search.step()
         t0, c0 = time.perf_counter(), cpu_time_s()
         for _ in range(generations):
@@ -185,8 +186,7 @@ def batch_figures(robot, q: np.ndarray, points: np.ndarray, n_candidates: int, r
     out = []
     for mode, dt in (("inverse", 0.002), ("forward", 0.002), ("forward", 0.001)):
         with BatchSimulator(robot, mode=mode, timestep_s=dt, threads=2) as batch:
-            if mode == "inverse":
-                batch.evaluate(candidates)  # worker processes started (a population of at least PARALLEL_MIN)
+            batch.start_workers()  # inverse mode's worker processes (used for at least PARALLEL_MIN candidates)
             wall, cpu = best_of_both(lambda: batch.evaluate(candidates), repeats)
             energy = batch.evaluate(q)["energy_drawn_Ws"]
         out.append({"mode": mode, "timestep_s": dt, "candidates_per_s": n_candidates / wall,

@@ -1,7 +1,6 @@
 """The batch evaluator: the inverse path against simulate_cycle's mj_inverse bookkeeping, the forward
 mode, failures scored NaN, and the benchmark script."""
 
-import multiprocessing
 import os
 import signal
 
@@ -100,29 +99,29 @@ def test_bad_candidates_score_nan_and_leave_the_others_alone(robot, paper_joints
 
 
 def test_worker_processes_give_the_same_numbers_and_survive_a_dead_worker(robot, paper_joints, caplog):
-    """Two worker processes against this process, bit for bit, bad candidates included; a killed worker
-    costs speed, not results."""
+    """Two worker processes against this process, bit for bit, bad candidates included; a one-off
+    evaluation never waits for them to start; a killed worker costs speed, not results."""
     rng = np.random.default_rng(4)
     printed = np.clip(np.stack(list(paper_joints.values())), robot.lower_rad, robot.upper_rad)
-    cycles = np.clip(printed[rng.integers(0, 4, BatchSimulator.PARALLEL_MIN)] + rng.normal(0, 0.05, (16, 10, 6)),
-                     robot.lower_rad, robot.upper_rad)
+    n = BatchSimulator.PARALLEL_MIN
+    cycles = np.clip(printed[rng.integers(0, 4, n)] + rng.normal(0, 0.05, (n, 10, 6)), robot.lower_rad, robot.upper_rad)
     cycles[3, 2, 1] = np.nan
     cycles[9, 5, 0] = robot.upper_rad[0] + 1e-3
     expected = BatchSimulator(robot, processes=1).evaluate(cycles)
-    assert expected["ok"].sum() == len(cycles) - 2
+    assert expected["ok"].sum() == n - 2
     with BatchSimulator(robot, processes=2) as batch:
-        got = batch.evaluate(cycles)
+        results = [batch.evaluate(cycles)]
+        assert batch._pool is None  # the first large population: evaluated here
+        results.append(batch.evaluate(cycles))  # the second one starts the workers in the background
+        assert batch._pool is not None
+        batch.start_workers()
+        results.append(batch.evaluate(cycles))
+        os.kill(batch._started[0].result(), signal.SIGKILL)
+        results.append(batch.evaluate(cycles))
+        assert "worker process died" in caplog.text and batch._pool is None
+    for got in results:
         for key in expected:
             np.testing.assert_array_equal(got[key], expected[key], err_msg=key)
-        workers = multiprocessing.active_children()
-        assert len(workers) >= 2
-        os.kill(workers[0].pid, signal.SIGKILL)
-        workers[0].join()
-        again = batch.evaluate(cycles)
-    assert "worker process died" in caplog.text
-    for key in expected:
-        np.testing.assert_array_equal(again[key], expected[key], err_msg=key)
-    assert not multiprocessing.active_children()
 
 
 def test_one_pass_figures_equal_numpy_and_flag_non_finite_torques(rng):
