@@ -112,10 +112,10 @@ class BatchSimulator:
     one compiled pass over the samples. A population of at least PARALLEL_MIN candidates is shared out
     over `processes` worker processes (default `usable_cpus()`; see `start_workers`, stopped by `close()`
     or at exit), each running that whole path on one core; smaller ones, those that come before the
-    workers are ready, and `reference_samples` run here on `threads` OpenMP threads. Along the tracked (unsaturated) paper
-    cycles this agrees with the 1 ms forward simulation's energy drawn to the tolerance printed by
-    scripts/20_bench_simulation.py (about 0.1 %); a ratio above 1 flags a motion the drives cannot follow.
-    `reference_samples` returns the per-sample torques and velocities themselves.
+    workers are ready, and `reference_samples` run here on `threads` OpenMP threads. Along the tracked
+    (unsaturated) paper cycles this agrees with the 1 ms forward simulation's energy drawn to the
+    tolerance printed by scripts/20_bench_simulation.py (about 0.1 %); a ratio above 1 flags a motion the
+    drives cannot follow. `reference_samples` returns the per-sample torques and velocities themselves.
     mode "forward": the servo-tracked MuJoCo forward simulation at `timestep_s` (default 2 ms), rolled out
     over `threads` MjData in C (timestep_s <= MAX_TIMESTEP_S), `chunk` candidates per rollout.
     """
@@ -237,13 +237,14 @@ class BatchSimulator:
         offsets[planned + 1] = np.diff(offs)
         offsets = np.cumsum(offsets)
         ok = np.zeros(q.shape[0], dtype=bool)
-        # qd is a polynomial in finite knots of a motion within the joint ranges, so finite: only tau can fail
+        # qd is a polynomial in finite knots of a motion within the joint ranges: only tau can be non-finite
         ok[planned] = _candidate_figures(tau, qd, dt, offs, self.plant.limit_Nm)[3]
         return ReferenceSamples(ok=ok, motion_time_s=np.where(ok, motions.duration_s, np.nan), offsets=offsets,
                                 t_s=t, dt_s=dt, q_rad=qs, qd_rad_s=qd, qdd_rad_s2=qdd, torque_Nm=tau)
 
     def _reduce(self, ref: ReferenceSamples) -> dict[str, np.ndarray]:
-        drawn, net, peak, _ = _candidate_figures(ref.torque_Nm, ref.qd_rad_s, ref.dt_s, ref.offsets, self.plant.limit_Nm)
+        drawn, net, peak, _ = _candidate_figures(ref.torque_Nm, ref.qd_rad_s, ref.dt_s, ref.offsets,
+                                                 self.plant.limit_Nm)
         out = {"energy_drawn_Ws": drawn, "energy_net_Ws": net, "motion_time_s": ref.motion_time_s.copy(),
                "peak_torque_ratio": peak}
         for v in out.values():
