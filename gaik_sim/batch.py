@@ -8,12 +8,14 @@ sampling, Pinocchio, reductions) on its share: ruckig's and Pinocchio's Python c
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import math
 import multiprocessing
 import os
+import pickle
 import signal
-import weakref
+from collections import OrderedDict
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
@@ -28,7 +30,7 @@ from .motion import MotionBatch, plan_cycles
 from .robot import Robot
 from .simulate import FEEDFORWARD_INTERVAL_S, _bad_steps, _Plant, _split_state
 
-__all__ = ["BatchSimulator", "ReferenceSamples", "usable_cpus"]
+__all__ = ["BatchSimulator", "ReferenceSamples", "stop_workers", "usable_cpus"]
 
 _log = logging.getLogger(__name__)
 
@@ -110,8 +112,8 @@ class BatchSimulator:
     sampled at once, the torques of all samples in one call of `dynamics.InverseDynamics` (Pinocchio;
     equal to mj_inverse, whose Python loop is `simulate_cycle`'s reference), energies and peak torque in
     one compiled pass over the samples. A population of at least PARALLEL_MIN candidates is shared out
-    over `processes` worker processes (default `usable_cpus()`; see `start_workers`, stopped by `close()`
-    or at exit), each running that whole path on one core; smaller ones, those that come before the
+    over worker processes (`processes`, default `usable_cpus()`; one set per Python process, shared by
+    all its simulators, see `start_workers`), each running that whole path on one core; smaller ones, those that come before the
     workers are ready, and `reference_samples` run here on `threads` OpenMP threads. Along the tracked
     (unsaturated) paper cycles this agrees with the 1 ms forward simulation's energy drawn to the
     tolerance printed by scripts/20_bench_simulation.py (about 0.1 %); a ratio above 1 flags a motion the
@@ -135,32 +137,30 @@ class BatchSimulator:
         self.dynamics = InverseDynamics(self.plant.model, self.plant.xml, threads) if mode == "inverse" else None
         self.chunk = max(1, int(chunk))
         self.processes = usable_cpus() if processes is None else max(1, int(processes))
-        self._pool: ProcessPoolExecutor | None = None
-        self._started: list = []  # one start-up future per worker
         self._large_calls = 0
         self._worker_args = (robot, timestep_s, balancing)
+        self._worker_key = hashlib.sha256(pickle.dumps(self._worker_args)).hexdigest()
 
     def start_workers(self, wait: bool = True) -> None:
-        """Start the `processes` worker processes of the inverse path now (without this, the second
-        evaluation of a large population starts them in the background: a one-off evaluation never waits
-        for them); `wait` until they are ready."""
+        """Start this process's worker processes now, `processes` of them if none run yet (without this,
+        a simulator's second evaluation of a large population starts them in the background: a one-off
+        evaluation never waits for them); `wait` until they are ready."""
         if self.mode != "inverse" or self.processes < 2:
             return
-        if self._pool is None:
+        global _POOL, _STARTED, _POOL_SIZE
+        if _POOL is None:
             # spawn, not fork: the parent may hold OpenMP and MuJoCo threads, which a fork does not copy
-            self._pool = ProcessPoolExecutor(self.processes, mp_context=multiprocessing.get_context("spawn"),
-                                             initializer=_start_worker, initargs=self._worker_args)
-            weakref.finalize(self, self._pool.shutdown, wait=False, cancel_futures=True)
-            self._started = [self._pool.submit(os.getpid) for _ in range(self.processes)]
+            _POOL = ProcessPoolExecutor(self.processes, mp_context=multiprocessing.get_context("spawn"),
+                                        initializer=_start_worker)
+            _STARTED, _POOL_SIZE = [_POOL.submit(os.getpid) for _ in range(self.processes)], self.processes
         if wait:
-            for f in self._started:
+            for f in _STARTED:
                 f.exception()
 
     def close(self) -> None:
-        """Stop the worker processes."""
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+        """Stop this process's worker processes (shared by its simulators: the next large evaluations
+        start them again)."""
+        stop_workers()
 
     def __enter__(self):
         return self
@@ -184,7 +184,7 @@ class BatchSimulator:
                 self._large_calls += 1
                 if self._large_calls >= 2:
                     self.start_workers(wait=False)
-                if self._pool is not None and all(f.done() for f in self._started):
+                if _POOL is not None and all(f.done() for f in _STARTED):
                     out = self._inverse_in_workers(q)
                     if out is not None:
                         return out
@@ -205,15 +205,15 @@ class BatchSimulator:
         """`_inverse` on the started worker processes (one Pinocchio thread each), in pieces of about PIECE
         candidates; None if a worker died or could not start (the caller then evaluates here; the
         workers restart in the background at the next large evaluation)."""
-        pieces = chunk_slices(q.shape[0], max(self.processes, math.ceil(q.shape[0] / self.PIECE)))
+        pieces = chunk_slices(q.shape[0], max(_POOL_SIZE, math.ceil(q.shape[0] / self.PIECE)))
         try:
-            for f in self._started:
+            for f in _STARTED:
                 f.result()
-            return concat_results(list(self._pool.map(_evaluate_in_worker, [q[s] for s in pieces])))
+            futures = [_POOL.submit(_evaluate_in_worker, self._worker_key, self._worker_args, q[s]) for s in pieces]
+            return concat_results([f.result() for f in futures])
         except BrokenProcessPool as exc:
             _log.warning("a batch worker process died (%s); evaluating in this process", exc)
-            self._pool.shutdown(wait=False)
-            self._pool = None
+            stop_workers(wait=False)
             return None
 
     def reference_samples(self, joints_rad: np.ndarray) -> ReferenceSamples:
@@ -288,15 +288,31 @@ class BatchSimulator:
             out["ok"][p] = True
 
 
-_WORKER: BatchSimulator | None = None  # a worker process's own simulator
+def stop_workers(wait: bool = True) -> None:
+    """Stop this process's batch worker processes, if any run."""
+    global _POOL, _STARTED
+    if _POOL is not None:
+        _POOL.shutdown(wait=wait, cancel_futures=True)
+        _POOL, _STARTED = None, []
 
 
-def _start_worker(robot: Robot, timestep_s: float, balancing: bool) -> None:
+_POOL: ProcessPoolExecutor | None = None  # this process's workers, shared by its simulators
+_STARTED: list = []  # one start-up future per worker
+_POOL_SIZE = 0
+_WORKER_SIMULATORS: OrderedDict = OrderedDict()  # in a worker: simulator per (robot, timestep, balancing)
+_WORKER_SIMULATORS_MAX = 64  # parameter sets of an uncertainty study fit; older ones are rebuilt on demand
+
+
+def _start_worker() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: it saves and stops the run
-    global _WORKER
-    _WORKER = BatchSimulator(robot, timestep_s=timestep_s, threads=1, balancing=balancing, processes=1)
-    _WORKER._inverse(np.zeros((1, 2, 6)))  # load the compiled kernels before the first task
 
 
-def _evaluate_in_worker(q: np.ndarray) -> dict[str, np.ndarray]:
-    return _WORKER._inverse(q)
+def _evaluate_in_worker(key: str, args: tuple, q: np.ndarray) -> dict[str, np.ndarray]:
+    sim = _WORKER_SIMULATORS.pop(key, None)
+    if sim is None:
+        robot, timestep_s, balancing = args
+        sim = BatchSimulator(robot, timestep_s=timestep_s, threads=1, balancing=balancing, processes=1)
+        if len(_WORKER_SIMULATORS) >= _WORKER_SIMULATORS_MAX:
+            _WORKER_SIMULATORS.popitem(last=False)
+    _WORKER_SIMULATORS[key] = sim  # most recently used last
+    return sim._inverse(q)

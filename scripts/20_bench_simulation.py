@@ -101,7 +101,8 @@ def inverse_speed(robot, candidates: np.ndarray, repeats: int, loop_candidates: 
     CPU milliseconds per candidate."""
     P = len(candidates)
     with BatchSimulator(robot, threads=2) as workers:
-        workers.start_workers()  # worker processes started, compiled kernels loaded
+        workers.start_workers()
+        workers.evaluate(candidates)  # the workers' simulators built, their compiled kernels loaded
         wall, cpu = best_of_both(lambda: workers.evaluate(candidates), repeats)
     batch = BatchSimulator(robot, threads=2, processes=1)
     batch.evaluate(candidates[:2])
@@ -187,6 +188,7 @@ def batch_figures(robot, q: np.ndarray, points: np.ndarray, n_candidates: int, r
     for mode, dt in (("inverse", 0.002), ("forward", 0.002), ("forward", 0.001)):
         with BatchSimulator(robot, mode=mode, timestep_s=dt, threads=2) as batch:
             batch.start_workers()  # inverse mode's worker processes (used for at least PARALLEL_MIN candidates)
+            batch.evaluate(candidates)
             wall, cpu = best_of_both(lambda: batch.evaluate(candidates), repeats)
             energy = batch.evaluate(q)["energy_drawn_Ws"]
         out.append({"mode": mode, "timestep_s": dt, "candidates_per_s": n_candidates / wall,

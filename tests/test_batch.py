@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from conftest import load_script
 
+from gaik_sim import batch as batch_module
 from gaik_sim.batch import BatchSimulator, _candidate_figures
 from gaik_sim.motion import plan_cycle
 from gaik_sim.simulate import (
@@ -108,17 +109,21 @@ def test_worker_processes_give_the_same_numbers_and_survive_a_dead_worker(robot,
     cycles[3, 2, 1] = np.nan
     cycles[9, 5, 0] = robot.upper_rad[0] + 1e-3
     expected = BatchSimulator(robot, processes=1).evaluate(cycles)
+    expected_off = BatchSimulator(robot, balancing=False, processes=1).evaluate(cycles[:1])
     assert expected["ok"].sum() == n - 2
     with BatchSimulator(robot, processes=2) as batch:
         results = [batch.evaluate(cycles)]
-        assert batch._pool is None  # the first large population: evaluated here
+        assert batch_module._POOL is None  # the first large population: evaluated here
         results.append(batch.evaluate(cycles))  # the second one starts the workers in the background
-        assert batch._pool is not None
+        assert batch_module._POOL is not None
         batch.start_workers()
         results.append(batch.evaluate(cycles))
-        os.kill(batch._started[0].result(), signal.SIGKILL)
+        # A second simulator (another robot: the balancing unit off) shares the workers.
+        other = BatchSimulator(robot, balancing=False, processes=2)
+        assert other.evaluate(cycles)["energy_drawn_Ws"][0] == expected_off["energy_drawn_Ws"][0]
+        os.kill(batch_module._STARTED[0].result(), signal.SIGKILL)
         results.append(batch.evaluate(cycles))
-        assert "worker process died" in caplog.text and batch._pool is None
+        assert "worker process died" in caplog.text and batch_module._POOL is None
     for got in results:
         for key in expected:
             np.testing.assert_array_equal(got[key], expected[key], err_msg=key)
