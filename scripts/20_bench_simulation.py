@@ -138,10 +138,10 @@ def inverse_speed(robot, candidates: np.ndarray, repeats: int, loop_candidates: 
 
 def ga_speed(robot, points: np.ndarray, generations: int) -> dict:
     """Generations per second of the simulated-energy GA (paper formulation), after its first generation."""
-    problem, search = build_search(robot, points, RunSettings(objective="energy", formulation="paper",
-                                                               energy_model="simulated", seed=0))
-    with problem.simulator:
-        problem.simulator.start_workers()
+    _, search = build_search(robot, points, RunSettings(objective="energy", formulation="paper", energy_model="simulated",
+                                                         seed=0))
+    with BatchSimulator(robot) as batch:
+        batch.start_workers()  # this process's workers, which the GA's simulators share
         search.step()
         t0, c0 = time.perf_counter(), cpu_time_s()
         for _ in range(generations):
