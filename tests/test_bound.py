@@ -9,7 +9,13 @@ import json
 import numpy as np
 import pytest
 
-from gaik_sim.bound.enclose import arm_enclosure, cell_directions, omega_pieces
+from gaik_sim.bound.enclose import (
+    _dn,
+    _up,
+    arm_enclosure,
+    cell_directions,
+    omega_pieces,
+)
 from gaik_sim.bound.ring import pair_cost, ring_bounds
 from gaik_sim.bound.search import (
     BoundSearch,
@@ -86,6 +92,17 @@ def test_enclosures_contain_every_configuration_of_the_cell(robot, points, rng):
     assert np.all(_inside(robot, e_lo[rows, hit], e_hi[rows, hit], e_ok[rows, hit], q[:, :3]))
     width = (e_hi - e_lo)[rows, hit]
     assert np.median(width) < 1e-5
+
+
+def test_outward_rounding_moves_by_at_least_k_ulp(rng):
+    """_dn/_up move every double, subnormals, zero and powers of two included, by at least k units in the last place."""
+    x = np.concatenate([rng.standard_normal(20000) * 10.0 ** rng.integers(-300, 300, 20000), [0.0, 5e-324, -5e-324],
+                        2.0 ** np.arange(-1074, 1000.0), -(2.0 ** np.arange(-1074, 1000.0))])
+    for k in (1, 4):
+        lo, hi = x.copy(), x.copy()
+        for _ in range(k):
+            lo, hi = np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
+        assert np.all(_dn(x, k) <= lo) and np.all(_up(x, k) >= hi)
 
 
 def test_cell_radius_holds_every_direction_of_the_cell(rng):

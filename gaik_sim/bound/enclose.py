@@ -14,8 +14,8 @@ function of few others): with u = R3 x + L v, m^2 = ux^2 + uz^2, beta = atan2(ux
   theta = atan2(a, pz) - s acos((D^2 + R2^2 - m^2) / (2 R2 D))       (psi branch s = +1, -1),
 each wrapped into [-pi, pi) and kept only inside the joint ranges (tests/test_bound.py checks it equals
 `arm_from_reach`). Every operation is evaluated in interval arithmetic: + - * / and sqrt are correctly
-rounded in IEEE doubles, so widening each result by one unit in the last place (`_dn`, `_up`) makes
-it outward; libm's sin, cos, asin, acos and atan2 are within 2 ulp (glibc's documented bounds), so
+rounded in IEEE doubles, so widening each result by at least one unit in the last place (`_dn`, `_up`:
+|x| 2.3e-16 + 1e-300, cheaper than np.spacing) makes it outward; libm's sin, cos, asin, acos and atan2 are within 2 ulp (glibc's documented bounds), so
 their results are widened by 4 ulp plus 1e-15 absolute (which also covers np.pi's rounding).
 Monotone functions are evaluated at the interval ends; atan2 over a box at its corners (the angular
 range of a box that does not hold the origin is spanned by its corners); asin/acos arguments are
@@ -32,12 +32,16 @@ TWO_PI = 2.0 * np.pi
 _ABS = 1e-15  # absolute widening of transcendental results [rad or 1]
 
 
+_ULP = 2.3e-16  # above 2^-52: |x| * _ULP + 1e-300 is at least one ulp of x, subnormals and 0 included
+
+
 def _dn(x, k=1):
-    return x - k * np.abs(np.spacing(x))
+    """x moved down by at least k ulp (tests/test_bound.py checks it against np.nextafter)."""
+    return x - (np.abs(x) * (k * _ULP) + k * 1e-300)
 
 
 def _up(x, k=1):
-    return x + k * np.abs(np.spacing(x))
+    return x + (np.abs(x) * (k * _ULP) + k * 1e-300)
 
 
 def _tdn(x):

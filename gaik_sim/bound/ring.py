@@ -9,8 +9,10 @@ with gap_i = max(0, lo_b,i - hi_a,i, lo_a,i - hi_b,i) the least |d q_i| between 
 the angle bounded below by the chord |c_a - c_b| (cheaper than atan2, short of it by angle^3 / 24), and
 w the objective's weights per rad (for T: 1 / velocity). `ring_bounds` returns the cheapest ring and,
 per state, the cheapest ring through it (forward and backward passes from every state of the point
-with the fewest states). Partial costs above `limit` are dropped (treated as inf): a ring through them
-costs more than `limit`, so `min(ring, limit)` is unchanged. Single-threaded: on the shared 2 cores
+with the fewest states). Partial costs whose ring would reach cut = limit (1 + 1e-12) + 1e-12 are
+dropped (treated as inf): a ring through them costs more than `limit` (the margin covers the rounding of
+the comparisons), so `min(ring, limit)` is unchanged. Both passes visit the states of the earlier point
+in increasing partial cost and stop once no later one can improve (pair costs are >= 0). Single-threaded: on the shared 2 cores
 two numba threads ran 10 x slower in wall time than one (3-point instance, load average 8).
 """
 
@@ -22,76 +24,102 @@ import numpy as np
 __all__ = ["pair_cost", "ring_bounds"]
 
 
-@numba.njit(cache=True, nogil=True)
-def _pair(la, ha, ca, Ra, lb, hb, cb, Rb, w, ww, mode):
-    dx, dy, dz = ca[0] - cb[0], ca[1] - cb[1], ca[2] - cb[2]
-    ang = np.sqrt(dx * dx + dy * dy + dz * dz) - Ra - Rb  # the chord: never above the angle
-    wrist = ww * ang if ang > 0.0 else 0.0
-    out = wrist if mode == 1 else 0.0
+@numba.njit(cache=True, inline="always")
+def _cost(X, a, Y, b, w, ww, mode, budget):
+    """The segment cost (the module docstring's) of packed states X[a] and Y[b] (`_pack`), or any value >= budget
+    once it is known to reach it (the arm's gaps first: the chord's square root only where they leave room)."""
+    out = 0.0
     for i in range(3):
-        g = max(lb[i] - ha[i], la[i] - hb[i])
+        g = max(Y[b, i] - X[a, 3 + i], X[a, i] - Y[b, 3 + i])
         if g > 0.0:
-            if mode == 1:
-                out = max(out, w[i] * g)
-            else:
-                out += w[i] * g
-    if mode == 0:
-        out += wrist
+            out = max(out, w[i] * g) if mode == 1 else out + w[i] * g
+    if out >= budget:
+        return out
+    dx, dy, dz = X[a, 6] - Y[b, 6], X[a, 7] - Y[b, 7], X[a, 8] - Y[b, 8]
+    ang = np.sqrt(dx * dx + dy * dy + dz * dz) - X[a, 9] - Y[b, 9]
+    if ang > 0.0:
+        out = max(out, ww * ang) if mode == 1 else out + ww * ang
     return out
 
 
-@numba.njit(cache=True, nogil=True)
+def _pack(st):
+    """A point's states (lo, hi, c, R) as one contiguous (K, 10) array: the kernels read a state's row at once."""
+    lo, hi, c, R = st
+    return np.ascontiguousarray(np.column_stack([lo, hi, c, R]), dtype=float)
+
+
 def pair_cost(la, ha, ca, Ra, lb, hb, cb, Rb, w, ww, mode):
-    """The lower bound of one segment between two states (see the module docstring)."""
-    return _pair(la, ha, ca, Ra, lb, hb, cb, Rb, w, ww, mode)
+    """The lower bound of one segment between two states (lo (3,), hi (3,), c (3,), R), see the module docstring."""
+    X, Y = (_pack((np.atleast_2d(lo), np.atleast_2d(hi), np.atleast_2d(c), np.atleast_1d(R)))
+            for lo, hi, c, R in ((la, ha, ca, Ra), (lb, hb, cb, Rb)))
+    return float(_cost_of(X, Y, np.ascontiguousarray(w, dtype=float), float(ww), int(mode)))
 
 
 @numba.njit(cache=True)
-def _chain(f, la, ha, ca, Ra, lb, hb, cb, Rb, w, ww, mode, backward):
-    """One step of the open chain (the ring without its closure): forward out[b] = min_a f[a] + cost(a, b),
-    backward (f on the b side) out[a] = min_b cost(a, b) + f[b]."""
-    n_out = la.shape[0] if backward else lb.shape[0]
-    n_in = lb.shape[0] if backward else la.shape[0]
-    out = np.full(n_out, np.inf)
-    for o in range(n_out):
-        best = np.inf
-        for i in range(n_in):
-            if f[i] >= best:
-                continue
-            if backward:
-                c = _pair(la[o], ha[o], ca[o], Ra[o], lb[i], hb[i], cb[i], Rb[i], w, ww, mode)
-            else:
-                c = _pair(la[i], ha[i], ca[i], Ra[i], lb[o], hb[o], cb[o], Rb[o], w, ww, mode)
-            best = min(best, f[i] + c)
-        out[o] = best
+def _cost_of(X, Y, w, ww, mode):
+    return _cost(X, 0, Y, 0, w, ww, mode, np.inf)
+
+
+@numba.njit(cache=True)
+def _chain(f, X, Y, w, ww, mode, cut):
+    """One step of the open chain (the ring without its closure): out[b] = min_a f[a] + cost(X[a], Y[b]), inf
+    where that is at least cut (the cost is symmetric, so the backward pass swaps X and Y). The a are
+    visited in increasing f, so the first f at or above the best so far ends the search (costs >= 0)."""
+    order = np.argsort(f)
+    Xs, fs = X[order], f[order]
+    out = np.full(Y.shape[0], np.inf)
+    for b in range(Y.shape[0]):
+        best = cut
+        for a in range(Xs.shape[0]):
+            if fs[a] >= best:
+                break
+            best = min(best, fs[a] + _cost(Xs, a, Y, b, w, ww, mode, best - fs[a]))
+        if best < cut:
+            out[b] = best
     return out
 
 
 @numba.njit(cache=True)
-def _forward(F, la, ha, ca, Ra, lb, hb, cb, Rb, w, ww, mode, limit, first, rest_b, group):
-    """out[b, s] = min_a F[a, s] + cost(a, b); first: F[a, s] = 0 iff group[a] == s, else inf.
-    Pairs whose cheapest completion (rest_b: a lower bound of the rest of the ring from b) exceeds limit
-    are skipped."""
+def _forward(F, X, Y, w, ww, mode, cut, first, rest_b, group):
+    """out[b, s] = min_a F[a, s] + cost(X[a], Y[b]); first: F[a, s] = 0 iff group[a] == s, else inf.
+    Entries whose cheapest completion (rest_b: a lower bound of the rest of the ring from b) reaches cut
+    are inf: a ring through them costs at least cut. The a are visited in increasing min_s F[a, s], so
+    once that reaches the row's largest entry no later a improves the row (costs >= 0)."""
     na, S = F.shape
-    nb = lb.shape[0]
+    nb = Y.shape[0]
     out = np.full((nb, S), np.inf)
     fmin = np.empty(na)
     for a in range(na):
         fmin[a] = F[a].min()
+    order = np.argsort(fmin)
+    Xs, Fs, fs, gs = X[order], F[order], fmin[order], group[order]
+    row = np.empty(S)
     for b in range(nb):
-        row = out[b]
+        thr = cut - rest_b[b]
+        if not thr > 0.0:
+            continue
+        row[:] = thr
+        top = thr  # max(row)
         for a in range(na):
-            if fmin[a] + rest_b[b] > limit:
-                continue
-            c = _pair(la[a], ha[a], ca[a], Ra[a], lb[b], hb[b], cb[b], Rb[b], w, ww, mode)
-            if fmin[a] + c + rest_b[b] > limit:
+            if fs[a] >= top:
+                break
+            c = _cost(Xs, a, Y, b, w, ww, mode, top - fs[a])
+            if fs[a] + c >= top:
                 continue
             if first:
-                row[group[a]] = min(row[group[a]], c)
+                g = gs[a]
+                if c < row[g]:
+                    row[g] = c
+                    top = row.max()
             else:
-                fa = F[a]
+                top = 0.0
                 for s in range(S):
-                    row[s] = min(row[s], fa[s] + c)
+                    x = Fs[a, s] + c
+                    row[s] = min(row[s], x)
+                    top = max(top, row[s])
+        for s in range(S):
+            if row[s] < thr:
+                out[b, s] = row[s]
     return out
 
 
@@ -115,35 +143,37 @@ def ring_bounds(states, w, w_wrist, mode, limit=np.inf, max_starts=64):
     order = [(start + k) % N for k in range(N)]
     w = np.ascontiguousarray(w, dtype=float)
     ww, limit = float(w_wrist), float(limit)
+    cut = limit * (1 + 1e-12) + 1e-12  # pruning at cut (not limit) keeps every ring below limit despite rounding
     st = [states[order[k]] for k in range(N)] + [states[start]]
+    P = [_pack(x) for x in st]
     # Open chain: f[k] from any start state to k, g[k] from k to any end state.
     f = [np.zeros(len(st[0][0]))]
     for k in range(N):
-        f.append(_chain(f[-1], *st[k], *st[k + 1], w, ww, mode, False))
+        f.append(_chain(f[-1], P[k], P[k + 1], w, ww, mode, cut))
     g = [None] * (N + 1)
     g[N] = np.zeros(len(st[N][0]))
     for k in range(N - 1, -1, -1):
-        g[k] = _chain(g[k + 1], *st[k], *st[k + 1], w, ww, mode, True)
+        g[k] = _chain(g[k + 1], P[k + 1], P[k], w, ww, mode, cut)
     chain = [f[k] + g[k] for k in range(N + 1)]
     chain[0] = np.maximum(chain[0], chain[N])
     keep = [chain[k] <= limit for k in range(N)]
     keep.append(keep[0])
     idx = [np.flatnonzero(kp) for kp in keep]
-    sub = [_subset(st[k], keep[k]) for k in range(N + 1)]
+    Q = [np.ascontiguousarray(P[k][keep[k]]) for k in range(N + 1)]
     through = [np.full(len(s[0]), np.inf) for s in states]
     if min(len(i) for i in idx) == 0:
         return np.inf, through
-    group, S = start_groups(sub[0], max_starts)
+    group, S = start_groups(_subset(st[0], keep[0]), max_starts)
     F = [np.zeros((len(group), S))]
     for k in range(N):
-        F.append(_forward(F[-1], *sub[k], *sub[k + 1], w, ww, mode, limit, k == 0, g[k + 1][idx[k + 1]], group))
+        F.append(_forward(F[-1], Q[k], Q[k + 1], w, ww, mode, cut, k == 0, g[k + 1][idx[k + 1]], group))
     closing = F[N][np.arange(len(group)), group]
     ring = float(np.min(closing))
     B = [None] * (N + 1)
     B[N] = np.zeros((len(group), S))
     for k in range(N - 1, -1, -1):
         # The backward step is the forward one with the sides swapped: the pair cost is symmetric.
-        B[k] = _forward(B[k + 1], *sub[k + 1], *sub[k], w, ww, mode, limit, k == N - 1, f[k][idx[k]], group)
+        B[k] = _forward(B[k + 1], Q[k + 1], Q[k], w, ww, mode, cut, k == N - 1, f[k][idx[k]], group)
     through[start][idx[0]] = B[0][np.arange(len(group)), group]
     for k in range(1, N):
         through[order[k]][idx[k]] = np.min(F[k] + B[k], axis=1)

@@ -62,7 +62,7 @@ class BoundSettings:
     min_p_side_m: float = 2e-4
     split_fraction: float = 0.5
     max_split: int = 4000
-    subcells: int = 2
+    subcells: int = 4
 
     def __post_init__(self):
         if min(self.lat_cells, self.lon_cells, self.max_split, self.subcells) < 1:
@@ -146,6 +146,8 @@ def point_states(robot, cells: np.ndarray, centre_m: np.ndarray, radius_m: float
         gap = np.maximum(np.maximum(box_lo - centre_m, centre_m - (box_lo + side)), 0.0)
         meet = np.sum(gap * gap, axis=1) * (1 - 1e-12) <= radius_m * radius_m
         cell, box_lo = cell[meet], box_lo[meet]
+    if not rows_lo:  # no cell in the cap
+        return np.empty((0, 3)), np.empty((0, 3)), np.empty((0, 3)), np.empty(0), np.empty(0, dtype=np.int64)
     lo, hi, cell_of = _states_from_boxes(robot, lat_all, lon_all, np.concatenate(rows_lo), np.concatenate(rows_hi),
                                          np.concatenate(rows_ok), np.concatenate(rows_cell))
     return lo, hi, v[cell_of], radius[cell_of], cell_of
@@ -185,13 +187,25 @@ class BoundSearch:
         self.last_ring = -np.inf
         self.closed = 0  # cells closed (every ring through them above the limit), summed over iterations
         self.states_per_point: list[int] = []
+        self._cached = [None] * problem.n_points  # per point: the states of its first cells, kept from the last step
+
+    def _point_states(self, j: int):
+        """point_states of point j's cells, computing only those not cached (a cell's states depend on it alone)."""
+        prob = self.problem
+        cached = self._cached[j]
+        n0 = 0 if cached is None else int(cached[5])
+        lo, hi, v, r, c = point_states(prob.robot, self.cells[j][n0:], self.centre_m[j], self.radius_m[j], self.settings)
+        if cached is None:
+            return lo, hi, v, r, c
+        return (*(np.concatenate([a, b]) for a, b in zip(cached[:4], (lo, hi, v, r))),
+                np.concatenate([cached[4], c + n0]))
 
     def step(self) -> None:
         """One iteration: states, ring bound, close cells above the limit, split the lowest open cells."""
         prob, s = self.problem, self.settings
         states, cell_of = [], []
         for j in range(prob.n_points):
-            lo, hi, v, r, c = point_states(prob.robot, self.cells[j], self.centre_m[j], self.radius_m[j], s)
+            lo, hi, v, r, c = self._point_states(j)
             states.append((lo, hi, v, r))
             cell_of.append(c)
         ring, through = ring_bounds(states, self.w, self.w_wrist, self.mode, self.limit)
@@ -217,7 +231,10 @@ class BoundSearch:
             keep = lb <= self.limit
             self.closed += int((~keep).sum())
             split = keep & (lb <= tau) if open_lb.size else np.zeros_like(keep)
-            self.cells[j] = np.concatenate([self.cells[j][keep & ~split], split_cells(self.cells[j][split])])
+            stay = keep & ~split
+            self.cells[j] = np.concatenate([self.cells[j][stay], split_cells(self.cells[j][split])])
+            rows = stay[cell_of[j]]  # the states of the cells that stay, renumbered
+            self._cached[j] = (*(x[rows] for x in states[j]), (np.cumsum(stay) - 1)[cell_of[j][rows]], int(stay.sum()))
         self.iteration += 1
 
     @property
@@ -237,5 +254,6 @@ class BoundSearch:
             if not np.all(np.isfinite(c)) or np.any(c[:, 0] > c[:, 1]) or np.any(c[:, 2] > c[:, 3]):
                 raise ValueError("a cell is not a finite (lat_lo <= lat_hi, lon_lo <= lon_hi) box")
         self.cells = cells
+        self._cached = [None] * self.problem.n_points
         self.iteration, self.closed = int(state["iteration"]), int(state["closed"])
         self.bound = -np.inf if state["bound"] is None else float(state["bound"])
