@@ -3,11 +3,13 @@
 A configuration reaching point P is an arm branch plus the wrist's reach direction v, the unit vector
 from the wrist centre to the tool point in the psi frame (`ik.reach_vector`, |R4 x + t| fixed): the
 arm joints are a closed-form function of (P, v, branch) (`ik.arm_from_reach`), and rho's range keeps
-v within `cap_rad` of x. A wrist motion turns v by at most |d phi| + |d rho| + |d epsilon| (each
-joint turns v about one axis). So for an objective that weighs each joint's |dq| (A, and E of eq. 4)
+v within `cap_rad` of x. A wrist motion turns v by at most |d phi| + |d rho| + s |d epsilon|: phi and
+rho turn v about one axis each, epsilon turns only the tool's offset t about x, which moves v's
+direction by at most s = |(t_y, t_z)| / |R4 x + t| = 0.196 per rad (`wrist_turn_factor`). So for an
+objective that weighs each joint's |dq| (A, and E of eq. 4)
     cost >= sum over segments of sum_j w_j |d q_j| over the arm + w_wrist * angle(v_i, v_k),
-w_wrist being the smallest wrist weight (`relaxed_cost`), with 2 continuous variables per point
-instead of 6. `relaxed_search` finds the cheapest closed cycle of this relaxation exactly (min-plus
+w_wrist = min(w_phi, w_rho, w_eps / s) (`relaxed_cost`; the cheapest way to turn v: 1 per rad for A,
+rho's 5.0 W*s/deg for E), with 2 continuous variables per point instead of 6. `relaxed_search` finds the cheapest closed cycle of this relaxation exactly (min-plus
 dynamic programming around the ring) with v on a Fibonacci grid at the reachable points and the
 points out of reach at sampled configurations within their limit; `CycleSearch` starts from it.
 On the paper's points its optimum keeps v still at every reachable point and turns the wrist by a
@@ -23,7 +25,7 @@ from .ik import arm_from_reach, reach_length_m, reach_vector, wrist_for_directio
 from .problem import ExactProblem
 
 __all__ = ["RELAXED_OBJECTIVES", "cap_rad", "feasible_samples", "fibonacci_directions", "relaxed_cost",
-           "relaxed_search", "relaxed_weights", "wrist_direction"]
+           "relaxed_search", "relaxed_weights", "wrist_direction", "wrist_turn_factor"]
 
 RELAXED_OBJECTIVES = ("angle", "energy")  # objectives that weigh each joint's |dq|
 
@@ -40,13 +42,20 @@ def cap_rad(robot) -> float:
     return float(rho_max + np.arctan2(np.hypot(robot.tool_m[1], robot.tool_m[2]), robot.R4_m + robot.tool_m[0]))
 
 
+def wrist_turn_factor(robot) -> float:
+    """s >= the angle [rad] the reach direction turns per rad of epsilon: |t_perp| / |R4 x + t|, rounded up."""
+    s = np.hypot(robot.tool_m[1], robot.tool_m[2]) / reach_length_m(robot)
+    return float(s * (1 + 1e-12))
+
+
 def relaxed_weights(problem: ExactProblem) -> tuple[np.ndarray, float]:
     """(arm weights (3,), wrist weight) per rad of the problem's objective: 1 for A [rad], the energy per rad
-    for E [W*s]; the wrist's is its smallest joint weight."""
+    for E [W*s]; the wrist's is the least cost of turning v by one rad, min(w_phi, w_rho, w_eps / s)."""
     if problem.objective not in RELAXED_OBJECTIVES:
         raise ValueError(f"objective={problem.objective!r}: the relaxation holds for {', '.join(RELAXED_OBJECTIVES)}")
     w = np.ones(6) if problem.objective == "angle" else problem.robot.energy_Ws_per_deg * (180.0 / np.pi)
-    return np.ascontiguousarray(w[:3], dtype=float), float(np.min(w[3:]))
+    s = wrist_turn_factor(problem.robot)
+    return np.ascontiguousarray(w[:3], dtype=float), float(min(w[3], w[4], w[5] / s))
 
 
 def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -23,13 +23,12 @@ from gaik_sim.bound.search import (
     bound_weights,
     initial_cells,
     split_cells,
-    wrist_turn_factor,
 )
 from gaik_sim.cli.bound import main as bound_main
 from gaik_sim.exact import CycleSearch, SearchSettings
 from gaik_sim.ik import arm_from_reach, arm_ik, reach_length_m
 from gaik_sim.problem import ExactProblem
-from gaik_sim.relax import wrist_direction
+from gaik_sim.relax import wrist_direction, wrist_turn_factor
 from gaik_sim.report import random_feasible_cycles
 from gaik_sim.robot import MODELS_DIR
 from gaik_sim.solution import load_solution

@@ -18,8 +18,8 @@ slack for a point out of reach). Why every step under-estimates:
      E_seg >= sum_arm e_i |d q_i| + min(e_phi, e_rho, e_eps / s) angle(v_a, v_b)       (e_i [W*s/rad]),
      T_seg >= max(max_arm |d q_i| / vel_i, angle(v_a, v_b) / (vel_phi + vel_rho + s vel_eps)),
    the sum for A and E with the wrist's true cost replaced by its least cost of turning v, and for T
-   because |d q_i| <= vel_i T_seg for every joint. (For E this is twice as tight as `relax.py`'s
-   min_i e_i: epsilon turns v only by s per rad.)
+   because |d q_i| <= vel_i T_seg for every joint (`relax.relaxed_weights` uses the same wrist weights:
+   for E, rho's 5.0 W*s/deg, not epsilon's 2.6, since epsilon turns v only by s per rad).
 3. Cells. The sphere of v is cut into (lat, lon) cells (pole along y); each cell of each point gives a
    state per arm branch and omega piece: intervals of omega, theta, psi containing the joints of every
    configuration with v in the cell and p in the ball (`enclose.arm_enclosure`, interval arithmetic

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..ik import reach_length_m
 from ..problem import ExactProblem
-from ..relax import cap_rad
+from ..relax import cap_rad, wrist_turn_factor
 from .enclose import arm_enclosure, cell_directions, direction_box, omega_pieces
 from .ring import ring_bounds
 
@@ -24,12 +24,6 @@ __all__ = ["BOUND_OBJECTIVES", "BoundSearch", "BoundSettings", "bound_weights", 
 
 BOUND_OBJECTIVES = ("time", "angle", "energy")
 BALL_MARGIN_M = 1e-9  # the feasibility test allows D <= limit + 1e-12 (and rounds); the balls take 1e-9 more
-
-
-def wrist_turn_factor(robot) -> float:
-    """s >= the angle [rad] the reach direction turns per rad of epsilon: |t_perp| / |R4 x + t|, rounded up."""
-    s = np.hypot(robot.tool_m[1], robot.tool_m[2]) / reach_length_m(robot)
-    return float(s * (1 + 1e-12))
 
 
 def bound_weights(problem: ExactProblem) -> tuple[np.ndarray, float, int]:
