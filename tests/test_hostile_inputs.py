@@ -21,7 +21,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gaik_sim.cli import evaluate, generate_model, optimize, report, simulate
+from gaik_sim.cli import bound, evaluate, generate_model, optimize, report, simulate
 from gaik_sim.cli.common import run
 from gaik_sim.errors import InputError
 from gaik_sim.fileio import MAX_INPUT_BYTES, read_input_bytes, read_json, staged_folder
@@ -265,6 +265,8 @@ COMMANDS = [
     (report.main, "solution", ["--solution", "{}", "--out", "{out}", "--candidates", "0"]),
     (report.main, "robot", ["--solution", SOLUTION, "--robot", "{}", "--out", "{out}", "--candidates", "0"]),
     (report.main, "checkpoint", ["--run", "{run}", "--population", "{}", "--out", "{out}", "--candidates", "0"]),
+    (bound.main, "solution", ["--objective", "angle", "--iterations", "1", "--solution", "{}", "--out", "{out}"]),
+    (bound.main, "points", ["--objective", "angle", "--iterations", "1", "--points", "{}", "--out", "{out}"]),
 ]
 IDS = [f"{m.__module__.rsplit('.', 1)[-1]}-{kind}" for m, kind, _ in COMMANDS]
 
@@ -554,6 +556,67 @@ def test_a_damaged_checkpoint_is_refused_on_resume(variant, sandbox, capfd, chec
     err = assert_refused(optimize.main, ["--objective", "time", "--generations", "4", "--out", sandbox / "best.json",
                                          "--resume", "--quiet"], capfd, sandbox, before)
     assert checkpoint.name in err
+
+
+@pytest.fixture(scope="module")
+def bound_file(tmp_path_factory) -> Path:
+    """A real one-iteration bound-cycle output (bound.json) for --resume."""
+    out = tmp_path_factory.mktemp("bound") / "bound.json"
+    assert bound.main(["--objective", "angle", "--iterations", "1", "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+def _damaged_bound(text: str, variant: str) -> bytes:
+    doc = json.loads(text)
+    if variant == "reversed-cell":
+        doc["cells"][0][0] = doc["cells"][0][0][::-1]
+    elif variant == "cells-of-9-points":
+        doc["cells"] = doc["cells"][:9]
+    elif variant == "cell-of-3":
+        doc["cells"][0][0] = doc["cells"][0][0][:3]
+    elif variant == "no-cells":
+        del doc["cells"]
+    elif variant == "other-best-known":
+        doc["best_known"]["value"] = 21.0
+    elif variant == "other-format":
+        doc["format"] = "gaik-sim/solution@1"
+    elif variant == "time-as-text":
+        doc["time"]["wall_s"] = "ten"
+    else:
+        return {"truncated": text[: len(text) // 2].encode(), "duplicate": text.replace("{", '{"format": "x",', 1).encode(),
+                "huge": text.replace("{", '{"x": ' + "9" * 5000 + ",", 1).encode(), "binary": bytes(range(256))}[variant]
+    return json.dumps(doc).encode()
+
+
+@pytest.mark.parametrize("variant", ["truncated", "duplicate", "huge", "binary", "zero", "fifo", "reversed-cell",
+                                     "cells-of-9-points", "cell-of-3", "no-cells", "other-best-known", "other-format",
+                                     "time-as-text"])
+def test_a_damaged_bound_file_is_refused_on_resume(variant, sandbox, capfd, bound_file):
+    """bound-cycle --resume on a bound.json damaged (unreadable, or read but not a state to continue): refused, and
+    the file is left as it was."""
+    path = sandbox / "bound.json"
+    if variant in ("zero", "fifo"):
+        os.symlink("/dev/zero", path) if variant == "zero" else os.mkfifo(path)
+        content = None
+    else:
+        content = _damaged_bound(bound_file.read_text(), variant)
+        path.write_bytes(content)
+    before = _snapshot(sandbox)
+    err = assert_refused(bound.main, ["--objective", "angle", "--iterations", "1", "--out", path, "--resume", "--quiet"],
+                         capfd, sandbox, before)
+    assert path.name in err
+    assert content is None or path.read_bytes() == content
+
+
+@pytest.mark.parametrize("argv", [
+    ["--objective", "combined"], ["--objective", "Angle"], ["--time-limit", "-1"], ["--time-limit", "0"],
+    ["--time-limit", "nan"], ["--iterations", "0"], ["--iterations", "-3"], ["--resume"], ["--frobnicate"],
+    ["--solution", str(MODELS_DIR / "solutions" / "paper-angle.json")],  # infeasible: misses the points
+], ids=" ".join)
+def test_bound_cycle_refuses_bad_options(argv, sandbox, capfd):
+    before = _snapshot(sandbox)
+    full = (["--objective", "angle"] if "--objective" not in argv else []) + argv + ["--out", sandbox / "b.json"]
+    assert_refused(bound.main, full, capfd, sandbox, before)
 
 
 @pytest.mark.parametrize("main, argv", [

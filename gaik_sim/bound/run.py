@@ -26,11 +26,12 @@ from ..robot import MODELS_DIR, Robot
 from ..solution import load_solution
 from .search import BOUND_OBJECTIVES, BoundSearch, BoundSettings
 
-__all__ = ["BOUND_FORMAT", "BoundRun", "best_known", "bound_cycle"]
+__all__ = ["BOUNDS_DIR", "BOUND_FORMAT", "BoundRun", "best_known", "bound_cycle", "load_bound"]
 
 BOUND_FORMAT = "gaik-sim/bound@1"
 DEFAULT_TIME_LIMIT_S = 600.0
 UNITS = {"time": "s", "angle": "rad", "energy": "W*s"}
+BOUNDS_DIR = MODELS_DIR / "bounds"  # the committed bounds (<objective>.json, cells dropped: `scripts/14_bound.py --commit`)
 
 
 @dataclass(frozen=True)
@@ -57,11 +58,12 @@ class BoundRun:
         return DEFAULT_TIME_LIMIT_S if self.time_limit_s is None and self.iterations is None else self.time_limit_s
 
 
-def best_known(problem: ExactProblem, solution_path: str | Path | None) -> tuple[float, str]:
+def best_known(problem: ExactProblem, solution_path: str | Path | None, sol=None) -> tuple[float, str]:
     """(criterion value, path) of the best known cycle: `solution_path`, or the committed
-    models/solutions/gaik-<objective>.json; it must be feasible in the exact formulation on these points."""
-    path = Path(solution_path) if solution_path is not None else MODELS_DIR / "solutions" / f"gaik-{problem.objective}.json"
-    sol = load_solution(path, problem.robot)
+    models/solutions/gaik-<objective>.json (sol: that file already loaded); it must be feasible in the exact
+    formulation on these points."""
+    path = solution_file(problem.objective, solution_path)
+    sol = load_solution(path, problem.robot) if sol is None else sol
     if sol.points_m.shape != problem.points_m.shape or not np.allclose(sol.points_m, problem.points_m, atol=1e-12):
         raise InputError(f"{path}: its points are not the points bounded (pass --solution with a cycle for them)")
     value = float(problem.evaluate(sol.joints_rad.reshape(1, -1))[0])
@@ -73,6 +75,10 @@ def best_known(problem: ExactProblem, solution_path: str | Path | None) -> tuple
     except ValueError:
         shown = str(path)
     return value, shown
+
+
+def solution_file(objective: str, solution_path: str | Path | None) -> Path:
+    return Path(solution_path) if solution_path is not None else MODELS_DIR / "solutions" / f"gaik-{objective}.json"
 
 
 def _settings_record(robot: Robot, problem: ExactProblem, run: BoundRun) -> dict:
@@ -122,6 +128,18 @@ def _load(out: Path, search: BoundSearch, run: BoundRun, best: tuple[float, str]
     return elapsed, history
 
 
+def load_bound(path: str | Path, objective: str) -> dict:
+    """A bound file's document (`bound-cycle --out`, or its committed copy without the cells, models/bounds/), checked
+    to be a finite, positive bound of `objective`; InputError (one line) otherwise."""
+    doc = read_json(path, "bound file")
+    if not isinstance(doc, dict) or doc.get("format") != BOUND_FORMAT or doc.get("objective") != objective:
+        raise InputError(f"{path}: not a bound file of the {objective} objective (format '{BOUND_FORMAT}')")
+    bound, best = doc.get("bound"), doc.get("best_known", {}).get("value") if isinstance(doc.get("best_known"), dict) else None
+    if not all(isinstance(x, (int, float)) and not isinstance(x, bool) and 0 < x < 1e12 for x in (bound, best)):
+        raise InputError(f"{path}: bound and best_known.value must be positive numbers, found {bound!r}, {best!r}")
+    return doc
+
+
 def progress_line(search: BoundSearch, best: float, unit: str, wall_s: float, cpu_s: float) -> str:
     gap = (best - search.bound) / best * 100 if np.isfinite(search.bound) else float("nan")
     return (f"iteration {search.iteration}: bound {search.bound:.6g} {unit} (gap {gap:.3f} %, best {best:.6g}), "
@@ -139,8 +157,9 @@ def bound_cycle(robot: Robot, points_m: np.ndarray, run: BoundRun, out: str | Pa
         raise InputError(f"{out}: exists; pass --resume to continue it, or remove it")
     if resume and not out.exists():
         raise InputError(f"{out}: bound file not found, nothing to resume")
+    sol = load_solution(solution_file(run.objective, solution), robot)  # a bad file is refused before the setup
     problem = ExactProblem(robot, points_m, run.objective, slack_m=run.slack_m)
-    best = best_known(problem, solution)
+    best = best_known(problem, solution, sol)
     search = BoundSearch(problem, best[0], run.settings)
     record = _settings_record(robot, problem, run)
     elapsed, history = {"wall_s": 0.0, "cpu_s": 0.0}, []
