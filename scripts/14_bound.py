@@ -1,7 +1,7 @@
 """Certified lower bounds per objective, and how far known cycles are from them.
 
     python scripts/14_bound.py [--time-limit 600] [--objectives angle energy time] [--out runs/bound] [--resume]
-        [--compare S.json ...]
+        [--compare S.json ...] [--existing] [--commit | --committed]
 
 1. `bound-cycle`'s search (gaik_sim.bound.bound_cycle) per objective for --time-limit seconds of wall time
    into OUT/<objective>.json (--resume continues those files): bound, best known (the committed
@@ -11,6 +11,10 @@
    (gaik-*.json) and any --compare file: the criterion, (value - bound) / value, and whether the cycle
    is feasible in the exact formulation (the paper's are not: they miss the points, so their criterion
    may even lie below the bound).
+--existing skips part 1's search and reads OUT/<objective>.json as it is (e.g. written by `bound-cycle --out`);
+--commit copies each bound file without its cells (the search state: megabytes) to models/bounds/<objective>.json,
+which the energy report and the README's results table quote; --committed skips part 1 and measures part 2
+against those committed bounds.
 """
 
 from __future__ import annotations
@@ -22,8 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from gaik_sim.bound import BoundRun, bound_cycle
-from gaik_sim.bound.run import UNITS
+from gaik_sim.bound.run import BOUNDS_DIR, UNITS, load_bound
 from gaik_sim.criteria import evaluate_cycle
+from gaik_sim.fileio import write_json
 from gaik_sim.problem import CRITERION_KEYS, ExactProblem
 from gaik_sim.robot import MODELS_DIR, load_robot
 from gaik_sim.solution import load_points, load_solution
@@ -70,9 +75,20 @@ def main(argv=None) -> dict:
     p.add_argument("--out", default="runs/bound")
     p.add_argument("--resume", action="store_true")
     p.add_argument("--compare", nargs="*", default=[])
+    p.add_argument("--existing", action="store_true")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--commit", action="store_true")
+    group.add_argument("--committed", action="store_true")
     args = p.parse_args(argv)
     robot, points = load_robot(), load_points()
-    docs = run_bounds(robot, points, args.objectives, args.time_limit, Path(args.out), args.resume)
+    if args.committed or args.existing:
+        where = BOUNDS_DIR if args.committed else Path(args.out)
+        docs = {o: load_bound(where / f"{o}.json", o) for o in args.objectives}
+    else:
+        docs = run_bounds(robot, points, args.objectives, args.time_limit, Path(args.out), args.resume)
+    if args.commit:
+        for objective, d in docs.items():
+            write_json(BOUNDS_DIR / f"{objective}.json", {k: v for k, v in d.items() if k != "cells"})
     return {"bounds": docs, "distances": distances(robot, points, docs, args.compare)}
 
 

@@ -16,6 +16,7 @@ from ..topp import plan_topp
 from ..uncertainty import DEFAULT_SET_CANDIDATES
 from .balance import electrical_breakdown, energy_breakdown, widest_gap
 from .bands import SHORT_LABELS, set_cycles, shown_parameters, uncertainty_study
+from .bounds import energy_bound
 from .figures import (
     plot_candidates,
     plot_durations,
@@ -184,6 +185,7 @@ def build_report(
         "solutions": solutions,
         "energy_models": energy_models,
         "uncertainty": bands,
+        "energy_bound": energy_bound(solutions),
     }
     absent = {"candidates": not study, "time_candidates": not study, "solutions": not solutions,
               "electrical": not doc["electrical"], "sensitivity": not bands}

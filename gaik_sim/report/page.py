@@ -202,6 +202,13 @@ def _solution_blocks(doc: dict) -> list[Block]:
                       "and from the simulated tool at each arrival (simulated). P9 is out of reach: no cycle goes below "
                       "0.051 m. The paper's solutions miss several points, so their energy is not for the same task."),
     ]
+    eb = doc.get("energy_bound")
+    if eb:
+        far = "; ".join(f"{label} {100 * d:+.1f} %" for label, d in eb["distance"].items())
+        out.append(Block("note", f"Certified lower bound on eq. (4) energy of every cycle that reaches the points (bound-cycle, "
+                                 f"{eb['file']}): {eb['bound_Ws']:,.0f} W·s, {100 * eb['gap']:.2f} % below the best known "
+                                 f"{eb['best_known_Ws']:,.0f} W·s. Each solution's E eq. (4) above it: {far} (below zero: "
+                                 "the cycle misses the points)."))
     em = doc.get("energy_models", {})
     out.append(Block("h2", "Optimising simulated energy instead of eq. (4)"))
     if em.get("analytic") and em.get("simulated"):
