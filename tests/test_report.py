@@ -659,3 +659,22 @@ def test_an_optimum_over_parameter_sets_is_compared_with_its_nominal_twin(robot,
     assert u["figures"]["robust_winner_saving"]["p95"] == 0.0 == u["figures"]["robust_winner_saving_electrical"]["p05"]
     assert u["conclusions"]["robust_winner_saves"] == 0.0
     assert conclusion_sentence(u, "robust_winner_saves").startswith("Robust, the other way: the energy optimum over")
+
+
+def test_the_energy_bound_line_reads_a_bound_file(tmp_path):
+    """report.bounds: each solution's distance from a bound file's bound; none without a file; a bad file refused."""
+    from gaik_sim.errors import InputError
+    from gaik_sim.report.bounds import energy_bound
+
+    sols = [{"label": "a", "E_analytic_Ws": 30000.0}, {"label": "b", "E_analytic_Ws": 25000.0}]
+    path = tmp_path / "energy.json"
+    assert energy_bound(sols, path) is None
+    doc = {"format": "gaik-sim/bound@1", "objective": "energy", "bound": 27000.0, "gap": 0.068,
+           "best_known": {"value": 28982.0, "solution": "models/solutions/gaik-energy.json"}}
+    path.write_text(json.dumps(doc))
+    eb = energy_bound(sols, path)
+    assert eb["bound_Ws"] == 27000.0 and eb["distance"] == {"a": 0.1, "b": -0.08}
+    for bad in ({**doc, "objective": "angle"}, {**doc, "bound": None}, {**doc, "format": "x"}):
+        path.write_text(json.dumps(bad))
+        with pytest.raises(InputError):
+            energy_bound(sols, path)
