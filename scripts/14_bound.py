@@ -53,7 +53,8 @@ def run_bounds(robot, points, objectives, time_limit_s, out: Path, resume: bool)
 
 def distances(robot, points, docs: dict, compare: list[str]) -> list[dict]:
     rows = []
-    files = [MODELS_DIR / "solutions" / f"{k}-{o}.json" for k in ("paper", "gaik") for o in ("time", "angle", "energy")]
+    files = [MODELS_DIR / "solutions" / f"{k}-{o}.json" for k in ("paper", "gaik")
+             for o in ("time", "angle", "energy", "combined")]
     for path in files + [Path(c) for c in compare]:
         sol = load_solution(path, robot)
         crit = evaluate_cycle(robot, sol.joints_rad, points).totals()
