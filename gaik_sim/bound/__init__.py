@@ -36,10 +36,14 @@ slack for a point out of reach). Why every step under-estimates:
    there, relaxed to groups of states) is a lower bound. A cell whose every ring costs more than the
    best known feasible cycle (the limit) holds no better cycle and is closed; the bound reported is
    min(ring, limit), maximised over iterations.
-6. Rounding. Interval ends are widened by 1 ulp after each correctly rounded operation and 4 ulp +
+6. Rounding. Interval ends are widened by at least 1 ulp after each correctly rounded operation and 4 ulp +
    1e-15 after each libm function (enclose.py), weights rounded down by 1e-12 relative, radii up; the
    DP's sums of non-negative terms carry a relative error below (N + 8) 2^-53, and the ring is
-   reported as ring (1 - 1e-12) - 1e-12.
+   reported as ring (1 - 1e-12) - 1e-12. The DP prunes at limit (1 + 1e-12) + 1e-12, above the limit
+   despite the comparisons' rounding; where it stops early it keeps a partial sum of a segment cost
+   (the arm's gaps without the wrist term), which is never above the full cost.
+7. States cached. A cell's states depend on that cell alone, so those of a cell that stays open are
+   kept from one iteration to the next (`BoundSearch`); a resumed run recomputes them, equal.
 Refinement splits the open cells with the lowest rings in two (`search.BoundSearch`); the bound rises
 as cells shrink, its slack about proportional to their size.
 """
