@@ -674,6 +674,12 @@ def test_the_energy_bound_line_reads_a_bound_file(tmp_path):
     path.write_text(json.dumps(doc))
     eb = energy_bound(sols, path)
     assert eb["bound_Ws"] == 27000.0 and eb["distance"] == {"a": 0.1, "b": -0.08}
+    from gaik_sim.report.page import _solution_blocks, render_markdown
+
+    row = {"label": "a", "T_analytic_s": 9.7, "T_ruckig_s": 10.0, "A_rad": 28.3, "E_analytic_Ws": 30000.0,
+           "E_drawn_Ws": 12000.0, "E_net_Ws": 11000.0, "E_electrical_Ws": None, "D_analytic_m": 0.052, "D_simulated_m": 0.052}
+    md = render_markdown(_solution_blocks({"solutions": [row], "figures": {"solutions": "s.png"}, "energy_bound": eb}))
+    assert "27,000 W·s, 6.80 % below the best known 28,982 W·s" in md and "a +10.0 %; b -8.0 %" in md
     for bad in ({**doc, "objective": "angle"}, {**doc, "bound": None}, {**doc, "format": "x"}):
         path.write_text(json.dumps(bad))
         with pytest.raises(InputError):
