@@ -38,6 +38,15 @@ def paper_joints(paper) -> dict[str, np.ndarray]:
     return {k: np.array(paper["solutions"][k]["joints_rad"]) for k in OBJECTIVES}
 
 
+@pytest.fixture(scope="module")
+def energy_cycle(robot, paper_joints, points):
+    """The paper's energy cycle clipped to the joint ranges (N, 6) [rad] and its 1 ms simulation."""
+    from gaik_sim.simulate import simulate_cycle
+
+    q = np.clip(paper_joints["energy"], robot.lower_rad, robot.upper_rad)
+    return q, simulate_cycle(robot, q, points)
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261212)

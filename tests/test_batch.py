@@ -20,12 +20,6 @@ from gaik_sim.simulate import (
 )
 
 
-@pytest.fixture(scope="module")
-def energy_cycle(robot, paper_joints, points):
-    q = np.clip(paper_joints["energy"], robot.lower_rad, robot.upper_rad)
-    return q, simulate_cycle(robot, q, points)
-
-
 def test_batch_matches_single_cycles_and_scores_failures_nan(robot, paper_joints, energy_cycle):
     q = np.stack([np.clip(paper_joints[k], robot.lower_rad, robot.upper_rad) for k in ("energy", "combined")])
     bad = q[:1].copy()

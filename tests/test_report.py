@@ -51,12 +51,6 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture(scope="module")
-def energy_cycle(robot, paper_joints, points):
-    q = np.clip(paper_joints["energy"], robot.lower_rad, robot.upper_rad)
-    return q, simulate_cycle(robot, q, points)
-
-
-@pytest.fixture(scope="module")
 def small_solutions(tmp_path_factory):
     """Two of the paper's solution files, so the side-by-side table stays quick."""
     d = tmp_path_factory.mktemp("solutions")

@@ -20,12 +20,6 @@ from gaik_sim.simulate import (
 )
 
 
-@pytest.fixture(scope="module")
-def energy_cycle(robot, paper_joints, points):
-    q = np.clip(paper_joints["energy"], robot.lower_rad, robot.upper_rad)
-    return q, simulate_cycle(robot, q, points)
-
-
 def _slow_frictionless(robot, velocity_deg_s=4.0):
     """The arm with slow motions and no viscous friction: the motor's work is then all potential energy."""
     joints = tuple(dataclasses.replace(j, velocity_deg_s=velocity_deg_s, accel_deg_s2=velocity_deg_s,
