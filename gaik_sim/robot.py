@@ -205,6 +205,7 @@ _JOINT_NUMBERS = {  # key: (low, high, low open, default; None = required)
 LENGTH_MAX_M = 10.0
 MASS_MAX_KG = 1e5
 INERTIA_MAX_KGM2 = 1e6
+INERTIA_SCALE_BOUNDS = (0.0, 10.0, True)  # (low, high, low open) of a link's inertia_scale
 SPRING_MAX = 1e7  # [N*m/rad] and [N*m]
 # MJCF names: joints and links become body, joint, actuator, sensor and default-class names (`<joint>_servo`,
 # `<link>_pos`, ...); a conservative identifier keeps them valid and unambiguous in the XML.
@@ -319,6 +320,7 @@ def _range_bounds(base: str, where: str) -> tuple[float, float, bool]:
     if base in _DRIVE_NUMBERS:
         return _DRIVE_NUMBERS[base]
     other = {"mass_kg": (0.0, MASS_MAX_KG, True), "com_m": (-LENGTH_MAX_M, LENGTH_MAX_M, False),
+             "inertia_scale": INERTIA_SCALE_BOUNDS,
              "standby_W": (0.0, STANDBY_MAX_W, False), "stiffness_Nm_per_rad": (0.0, SPRING_MAX, False),
              "torque_at_zero_Nm": (-SPRING_MAX, SPRING_MAX, False), "R1_m": (0.0, LENGTH_MAX_M, True),
              "R2_m": (0.0, LENGTH_MAX_M, True), "R3_m": (0.0, LENGTH_MAX_M, True), "R4_m": (0.0, LENGTH_MAX_M, True),
@@ -371,6 +373,10 @@ def _link(table: dict, where: str, name: str | None = None) -> Link:
     a, b, c = sorted(inertia)
     if a + b < c * (1 - 1e-9):
         raise ModelError(f"{where}.inertia_kgm2: {inertia} violates the triangle inequality")
+    # One factor on the whole diagonal (what an uncertainty range varies): it keeps the triangle inequality,
+    # which independent ranges on the three components would break.
+    scale = _number(table, "inertia_scale", where, *INERTIA_SCALE_BOUNDS, default=1.0)
+    inertia = tuple(scale * x for x in inertia)
     return Link(
         name=name or _string(table, "name", where, pattern=NAME_PATTERN),
         mass_kg=_number(table, "mass_kg", where, 0.0, MASS_MAX_KG, low_open=True),

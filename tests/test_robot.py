@@ -62,6 +62,8 @@ def _mutated(tmp_path, old: str, new: str):
         (r"^stiffness_Nm_per_rad = .*$", "stiffness_Nm_per_rad = -1.0", "expected >= 0"),
         (r'^axis = "y"$', 'axis = "w"', "axis: expected"),
         (r"^inertia_kgm2 = \[27.5, 27.5, 4.4\]$", "inertia_kgm2 = [1.0, 1.0, 5.0]", "triangle inequality"),
+        (r"^inertia_scale = 1.0$", "inertia_scale = 0.0", "inertia_scale: expected > 0"),
+        (r"^inertia_scale_range = \[0.6, 1.4\]$", "inertia_scale_range = [1.1, 1.4]", "excludes the nominal inertia_scale = 1.0"),
         (r"^armature_kgm2 = .*$", "armature_kgm2 = -1.0", "armature_kgm2: expected >= 0"),
         (r"^damping_Nms_per_rad = .*$", 'damping_Nms_per_rad = "a lot"', "damping_Nms_per_rad: expected a finite number"),
         (r"^stiffness_Nm_per_rad = .*$", "stiffness_Nm_per_rad = 0.0", "a spring of zero stiffness cannot exert"),

@@ -51,6 +51,11 @@ def test_each_set_is_a_full_robot_with_its_numbers_in_the_mjcf(robot):
         model = compile_robot(r)
         assert model.body_mass[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "link1")] == pytest.approx(
             r.links[0].mass_kg)
+        # the inertia's one factor scales the whole diagonal, which MuJoCo receives as it is
+        scale = v[names.index("links[link4].inertia_scale")]
+        np.testing.assert_allclose(r.links[3].inertia_kgm2, scale * np.array(robot.links[3].inertia_kgm2), rtol=1e-15)
+        np.testing.assert_allclose(model.body_inertia[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "link4")],
+                                   r.links[3].inertia_kgm2, rtol=1e-6)
     nominal = perturbed_robot(robot, np.array([x.nominal for x in robot.ranges]))
     assert nominal == robot
 
@@ -72,3 +77,11 @@ def test_design_columns_correlate_no_more_than_chance(robot):
     rho = spearmanr(values[:, wide]).correlation
     np.fill_diagonal(rho, 0.0)
     assert np.abs(rho).max() < 0.6
+
+
+def test_every_assumed_inertia_and_centre_of_mass_has_a_range(robot):
+    """Each body's inertia (one factor) and its centre of mass along the link (the lever arm of gravity) vary."""
+    wide = {r.name for r in robot.ranges if r.high > r.low}
+    for body in [f"links[{link.name}]" for link in robot.links] + ["payload"]:
+        assert f"{body}.inertia_scale" in wide, body
+        assert any(n.startswith(f"{body}.com_m[") for n in wide), body
