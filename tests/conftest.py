@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from gaik_sim.robot import load_robot
+from gaik_sim.robot import DEFAULT_ROBOT_PATH, load_robot
 from gaik_sim.solution import load_points
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -50,6 +51,15 @@ def energy_cycle(robot, paper_joints, points):
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261212)
+
+
+def mutated_robot_file(tmp_path: Path, old: str, new: str) -> Path:
+    """The default robot data file with the first line matching regex `old` replaced by `new`, written to tmp_path."""
+    text = DEFAULT_ROBOT_PATH.read_text()
+    assert re.search(old, text, flags=re.MULTILINE), old
+    path = tmp_path / "robot.toml"
+    path.write_text(re.sub(old, new, text, count=1, flags=re.MULTILINE))
+    return path
 
 
 def load_script(name: str):

@@ -5,14 +5,13 @@ bad-input exits."""
 import dataclasses
 import itertools
 import json
-import re
 import shutil
 import subprocess
 import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT, load_script
+from conftest import ROOT, load_script, mutated_robot_file
 
 from gaik_sim.cli.report import main as report_main
 from gaik_sim.cli.simulate import main as simulate_main
@@ -41,7 +40,6 @@ from gaik_sim.report.bands import (
 from gaik_sim.report.document import energy_rows
 from gaik_sim.report.robustness import conclusion_sentence
 from gaik_sim.report.study import _energy_models, robust_pair, uncertainty_of
-from gaik_sim.robot import DEFAULT_ROBOT_PATH
 from gaik_sim.simulate import BatchSimulator, SimulationResult, _Plant, simulate_cycle
 from gaik_sim.solution import load_solution
 from gaik_sim.topp import plan_topp
@@ -604,14 +602,6 @@ def test_sensitivity_names_the_parameter_that_moves_a_figure_and_never_a_constan
     assert chance_rho(64, 65) > chance_rho(64, 1) > chance_rho(256, 1) and chance_rho(2, 5) == float("inf")
 
 
-def _robot_file(tmp_path, old: str, new: str):
-    text = DEFAULT_ROBOT_PATH.read_text()
-    assert re.search(old, text, flags=re.MULTILINE), old
-    path = tmp_path / "robot.toml"
-    path.write_text(re.sub(old, new, text, count=1, flags=re.MULTILINE))
-    return path
-
-
 @pytest.mark.parametrize("old, new, needle", [
     (r"^mass_kg_range = \[480.0, 720.0\]$", "mass_kg_range = [620.0, 720.0]", "excludes the nominal mass_kg = 600.0"),
     (r"^mass_kg_range = \[480.0, 720.0\]$", "mass_kg_range = [480.0]", "expected [low, high] with low <= high"),
@@ -619,7 +609,7 @@ def _robot_file(tmp_path, old: str, new: str):
     (r"^com_m_range = .*$", "com_m_range = [[-0.45, -0.25]]", "expected a list of 3 [low, high] pairs"),
 ])
 def test_cli_uncertainty_refuses_a_bad_range_writing_nothing(tmp_path, old, new, needle, capsys):
-    robot_file = _robot_file(tmp_path, old, new)
+    robot_file = mutated_robot_file(tmp_path, old, new)
     out_dir = tmp_path / "rep"
     code, out = _exit(report_main, ["--solution", PAPER_ENERGY, "--out", out_dir, "--robot", robot_file,
                                     "--uncertainty", 4], capsys)

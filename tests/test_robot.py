@@ -5,9 +5,10 @@ import re
 
 import numpy as np
 import pytest
+from conftest import mutated_robot_file
 
 from gaik_sim.errors import ModelError
-from gaik_sim.robot import DEFAULT_ROBOT_PATH, load_robot
+from gaik_sim.robot import load_robot
 
 
 def test_table1_and_link_lengths(robot, paper):
@@ -43,14 +44,6 @@ def test_rated_and_peak_torque(robot):
     assert np.all(robot.lower_rad < robot.upper_rad)
 
 
-def _mutated(tmp_path, old: str, new: str):
-    text = DEFAULT_ROBOT_PATH.read_text()
-    assert re.search(old, text, flags=re.M), old
-    path = tmp_path / "robot.toml"
-    path.write_text(re.sub(old, new, text, count=1, flags=re.M))
-    return path
-
-
 @pytest.mark.parametrize(
     "old,new,message",
     [
@@ -82,7 +75,7 @@ def _mutated(tmp_path, old: str, new: str):
 )
 def test_loader_refuses_bad_files(tmp_path, old, new, message):
     with pytest.raises(ModelError, match=re.escape(message)) as info:
-        load_robot(_mutated(tmp_path, old, new))
+        load_robot(mutated_robot_file(tmp_path, old, new))
     assert "\n" not in str(info.value)
 
 
