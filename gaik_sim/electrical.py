@@ -27,8 +27,8 @@ import numpy as np
 from .criteria import WS_PER_WH
 from .robot import Robot
 
-__all__ = ["DriveParameters", "drive_parameters", "axis_power_W", "energy_figures", "cycle_electrical", "summary_figures",
-           "LOSS_KEYS"]
+__all__ = ["DriveParameters", "drive_parameters", "axis_power_W", "energy_figures", "cycle_electrical", "candidate_figures",
+           "summary_figures", "LOSS_KEYS"]
 
 LOSS_KEYS = ("gear_loss", "copper_loss", "drive_loss")
 
@@ -109,6 +109,19 @@ def cycle_electrical(robot: Robot, torque_Nm: np.ndarray, qd_rad_s: np.ndarray, 
     """energy_figures of joint torques and velocities (..., T, 6) sampled at `dt_s` [s] (or weights (..., T))."""
     drives = drive_parameters(robot, shared_bus=shared_bus)
     return energy_figures(drives, axis_power_W(drives, torque_Nm, qd_rad_s), dt_s)
+
+
+def candidate_figures(robot: Robot, ref, keys: tuple[str, ...] = ("energy_Ws",)) -> dict[str, np.ndarray]:
+    """energy_figures `keys` of each candidate of `ref` (a batch.ReferenceSamples: per-sample torques and
+    velocities along P candidates' references), each (P,), NaN where a candidate is not ok."""
+    drives = drive_parameters(robot)
+    out = {k: np.full(ref.ok.shape[0], np.nan) for k in keys}
+    for p in np.flatnonzero(ref.ok):
+        lo, hi = ref.offsets[p], ref.offsets[p + 1]
+        fig = energy_figures(drives, axis_power_W(drives, ref.torque_Nm[lo:hi], ref.qd_rad_s[lo:hi]), ref.dt_s[lo:hi])
+        for k in keys:
+            out[k][p] = fig[k]
+    return out
 
 
 def summary_figures(robot: Robot, torque_Nm: np.ndarray, qd_rad_s: np.ndarray, dt_s: float,

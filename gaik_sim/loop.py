@@ -20,7 +20,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from .criteria import objective_value
-from .electrical import axis_power_W, drive_parameters, energy_figures
+from .electrical import candidate_figures
 from .fastkin import cycle_criteria
 from .motion import MotionError, plan_cycles
 from .problem import CRITERION_KEYS
@@ -138,7 +138,7 @@ class SimulatedEnergyProblem(_SimulatorEnergy):
 
 
 class ElectricalEnergyProblem(_SimulatorEnergy):
-    """E = energy at the meter [W*s] (`electrical.energy_figures` of the inverse-dynamics torques and
+    """E = energy at the meter [W*s] (`electrical.candidate_figures` of the inverse-dynamics torques and
     velocities along the ruckig reference, `BatchSimulator.reference_samples`, with the cabinet's standby)."""
 
     model = "electrical"
@@ -146,15 +146,11 @@ class ElectricalEnergyProblem(_SimulatorEnergy):
     KEYS = ("energy_Ws", "copper_loss_Ws", "dumped_Ws", "standby_Ws")
 
     def per_set(self, simulator, q_rad):
-        drives = drive_parameters(simulator.robot)
         out = {k: np.full(q_rad.shape[0], np.nan) for k in self.KEYS}
         for lo in range(0, q_rad.shape[0], simulator.INVERSE_CHUNK):
             ref = simulator.reference_samples(q_rad[lo: lo + simulator.INVERSE_CHUNK])
-            for p in np.flatnonzero(ref.ok):
-                a, b = ref.offsets[p], ref.offsets[p + 1]
-                fig = energy_figures(drives, axis_power_W(drives, ref.torque_Nm[a:b], ref.qd_rad_s[a:b]), ref.dt_s[a:b])
-                for k in self.KEYS:
-                    out[k][lo + p] = fig[k]
+            for k, v in candidate_figures(simulator.robot, ref, self.KEYS).items():
+                out[k][lo: lo + v.shape[0]] = v
         return out
 
 

@@ -20,7 +20,7 @@ import numpy as np
 from scipy.stats import norm, rankdata
 
 from ..criteria import evaluate_cycle
-from ..electrical import cycle_electrical
+from ..electrical import candidate_figures
 from ..robot import Robot
 from ..simulate import FEEDFORWARD_INTERVAL_S, BatchSimulator
 from ..uncertainty import parameter_sets
@@ -150,12 +150,8 @@ def _meter_Ws(robot: Robot, batch: BatchSimulator, cycles: SetCycles, at: dict[s
         return {}
     names = list(dict.fromkeys([cycles.label, *(cycles.winners or ()), *(cycles.robust or ())]))
     ref = batch.reference_samples(cycles.stack[[at[n] for n in names]])
-    out = {}
-    for k, name in enumerate(names):
-        if ref.ok[k]:
-            lo, hi = ref.offsets[k], ref.offsets[k + 1]
-            out[name] = float(cycle_electrical(robot, ref.torque_Nm[lo:hi], ref.qd_rad_s[lo:hi], ref.dt_s[lo:hi])["energy_Ws"])
-    return out
+    energy = candidate_figures(robot, ref)["energy_Ws"]
+    return {name: float(energy[k]) for k, name in enumerate(names) if ref.ok[k]}
 
 
 def band(x: np.ndarray) -> dict:
