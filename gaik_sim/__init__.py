@@ -1,9 +1,9 @@
 """gaik-sim: the paper's GA inverse kinematics for the ABB IRB 6400FHD, checked in MuJoCo."""
 
-from .criteria import CycleCriteria, Weights, evaluate_cycle, objective_value
+from .criteria.paper import CycleCriteria, Weights, evaluate_cycle, objective_value
 from .errors import GaikError, InputError, ModelError
-from .kinematics import link_frames, tool_points
-from .robot import Robot, load_robot
+from .kinematics.forward import link_frames, tool_points
+from .model.robot import Robot, load_robot
 from .solution import Solution, load_points, load_solution, save_solution, solution_document
 
 __version__ = "0.1.0"

@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .criteria import OBJECTIVES, Weights, evaluate_cycle
+from .criteria.paper import OBJECTIVES, Weights, evaluate_cycle
 from .errors import InputError, shown
 from .fileio import read_json, read_toml, write_json
-from .robot import MODELS_DIR, Robot
+from .model.robot import MODELS_DIR, Robot
 
 __all__ = [
     "Solution",

@@ -23,11 +23,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from gaik_sim.criteria import OBJECTIVES, evaluate_cycle, objective_value
-from gaik_sim.fastkin import cycle_criteria, robot_constants
-from gaik_sim.ga import CROSSOVERS, MUTATIONS, GASettings
-from gaik_sim.optimize import RunSettings, build_search
-from gaik_sim.robot import MODELS_DIR, load_robot
+from gaik_sim.criteria.paper import OBJECTIVES, evaluate_cycle, objective_value
+from gaik_sim.kinematics.compiled import cycle_criteria, robot_constants
+from gaik_sim.search.ga import CROSSOVERS, MUTATIONS, GASettings
+from gaik_sim.jobs.optimize import RunSettings, build_search
+from gaik_sim.model.robot import MODELS_DIR, load_robot
 from gaik_sim.solution import load_points, load_solution
 
 PAPER_SOLUTIONS = MODELS_DIR / "solutions"
@@ -125,7 +125,7 @@ def main(argv=None) -> dict:
                 print(f"   {crossover:<12} {mutation:<8} mean {np.mean(f):8.2f}  best {np.min(f):8.2f}", flush=True)
 
     if args.ablation:
-        from gaik_sim.exact import SearchSettings
+        from gaik_sim.search.exact import SearchSettings
 
         print(f"exact search ablation within {args.exact_budget_s:g} s, best over seeds {args.seeds}:")
         for objective in args.objectives:

@@ -20,10 +20,10 @@ import time
 
 import numpy as np
 
-from gaik_sim.exact import CycleSearch, SearchSettings
-from gaik_sim.problem import ExactProblem
-from gaik_sim.relax import cap_rad, fibonacci_directions, relaxed_search, wrist_direction
-from gaik_sim.robot import MODELS_DIR, load_robot
+from gaik_sim.search.exact import CycleSearch, SearchSettings
+from gaik_sim.problems.analytic import ExactProblem
+from gaik_sim.search.relaxation import cap_rad, fibonacci_directions, relaxed_search, wrist_direction
+from gaik_sim.model.robot import MODELS_DIR, load_robot
 from gaik_sim.solution import load_points, load_solution
 
 TARGET_A_RAD = 21.0

@@ -20,10 +20,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from gaik_sim.criteria import OBJECTIVES
-from gaik_sim.exact import SearchSettings
-from gaik_sim.optimize import RunSettings, SearchFailed, optimize, sidecar_paths
-from gaik_sim.robot import load_robot
+from gaik_sim.criteria.paper import OBJECTIVES
+from gaik_sim.search.exact import SearchSettings
+from gaik_sim.jobs.optimize import RunSettings, SearchFailed, optimize, sidecar_paths
+from gaik_sim.model.robot import load_robot
 from gaik_sim.solution import load_points
 
 

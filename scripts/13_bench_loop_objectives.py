@@ -1,4 +1,4 @@
-"""What one cycle costs under each in-the-loop objective of `optimize-cycle` (gaik_sim.loop).
+"""What one cycle costs under each in-the-loop objective of `optimize-cycle` (gaik_sim.problems.in_loop).
 
     python scripts/13_bench_loop_objectives.py [--cycles 240] [--topp-cycles 40] [--seed 0]
 
@@ -15,9 +15,9 @@ import time
 
 import numpy as np
 
-from gaik_sim.loop import loop_problem
-from gaik_sim.problem import PaperProblem
-from gaik_sim.robot import load_robot
+from gaik_sim.problems.in_loop import loop_problem
+from gaik_sim.problems.analytic import PaperProblem
+from gaik_sim.model.robot import load_robot
 from gaik_sim.solution import load_points
 
 MODELS = (("energy", "simulated", "analytic"), ("energy", "electrical", "analytic"), ("time", "analytic", "ruckig"),

@@ -3,7 +3,7 @@
     python scripts/14_bound.py [--time-limit 600] [--objectives angle energy time] [--out runs/bound] [--resume]
         [--compare S.json ...] [--existing] [--commit | --committed]
 
-1. `bound-cycle`'s search (gaik_sim.bound.bound_cycle) per objective for --time-limit seconds of wall time
+1. `bound-cycle`'s search (gaik_sim.jobs.bound.bound_cycle) per objective for --time-limit seconds of wall time
    into OUT/<objective>.json (--resume continues those files): bound, best known (the committed
    models/solutions/gaik-<objective>.json), gap, iterations, wall and CPU time (the machine is shared:
    CPU time is the steadier figure).
@@ -25,12 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
-from gaik_sim.bound import BoundRun, bound_cycle
-from gaik_sim.bound.run import BOUNDS_DIR, UNITS, load_bound
-from gaik_sim.criteria import evaluate_cycle
+from gaik_sim.jobs.bound import BoundRun, bound_cycle
+from gaik_sim.jobs.bound import BOUNDS_DIR, UNITS, load_bound
+from gaik_sim.criteria.paper import evaluate_cycle
 from gaik_sim.fileio import write_json
-from gaik_sim.problem import CRITERION_KEYS, ExactProblem
-from gaik_sim.robot import MODELS_DIR, load_robot
+from gaik_sim.problems.analytic import CRITERION_KEYS, ExactProblem
+from gaik_sim.model.robot import MODELS_DIR, load_robot
 from gaik_sim.solution import load_points, load_solution
 
 

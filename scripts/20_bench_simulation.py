@@ -36,11 +36,11 @@ import time
 
 import numpy as np
 
-from gaik_sim.batch import BatchSimulator
-from gaik_sim.motion import plan_cycle, plan_cycles
-from gaik_sim.optimize import RunSettings, build_search
-from gaik_sim.robot import MODELS_DIR, load_robot
-from gaik_sim.simulate import FEEDFORWARD_INTERVAL_S, _Plant, simulate_cycle
+from gaik_sim.sim.batch import BatchSimulator
+from gaik_sim.motion.jerk_limited import plan_cycle, plan_cycles
+from gaik_sim.jobs.optimize import RunSettings, build_search
+from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.sim.cycle import FEEDFORWARD_INTERVAL_S, _Plant, simulate_cycle
 from gaik_sim.solution import load_solution
 
 PAPER = ("time", "angle", "energy", "combined")

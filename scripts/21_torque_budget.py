@@ -18,9 +18,9 @@ import sys
 import mujoco
 import numpy as np
 
-from gaik_sim.motion import plan_cycle
-from gaik_sim.robot import MODELS_DIR, load_robot
-from gaik_sim.simulate import FEEDFORWARD_INTERVAL_S, _Plant
+from gaik_sim.motion.jerk_limited import plan_cycle
+from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.sim.cycle import FEEDFORWARD_INTERVAL_S, _Plant
 from gaik_sim.solution import load_solution
 
 PAPER = ("time", "angle", "energy", "combined")

@@ -28,12 +28,12 @@ import time
 
 import numpy as np
 
-from gaik_sim.criteria import evaluate_cycle
-from gaik_sim.motion import plan_cycle
-from gaik_sim.robot import MODELS_DIR, load_robot
-from gaik_sim.simulate import BatchSimulator, _Plant, simulate_cycle
+from gaik_sim.criteria.paper import evaluate_cycle
+from gaik_sim.motion.jerk_limited import plan_cycle
+from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.sim.cycle import BatchSimulator, _Plant, simulate_cycle
 from gaik_sim.solution import load_solution
-from gaik_sim.topp import GRID_INTERVALS, plan_topp, plan_topp_durations
+from gaik_sim.motion.torque_limited import GRID_INTERVALS, plan_topp, plan_topp_durations
 
 SOLUTIONS = MODELS_DIR / "solutions"
 PAPER = ("time", "angle", "energy", "combined")
@@ -121,7 +121,7 @@ def ranking(robot, points_m, around_rad, n: int, seed: int, resamples: int = 100
 def batch_planning(robot, points_m, n: int, seed: int) -> list[dict]:
     """Wall and CPU time [s] per cycle of `topp.plan_topp_durations` on n random feasible cycles: one cycle per LP
     and ten, with Pinocchio's batched inverse dynamics (the report's candidates) and with mj_inverse."""
-    from gaik_sim.ik import nearest_reachable
+    from gaik_sim.kinematics.inverse import nearest_reachable
     from gaik_sim.report import random_feasible_cycles
 
     nearest, _, _ = nearest_reachable(robot, points_m, seeds=48, rng=0)

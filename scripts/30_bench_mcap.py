@@ -20,10 +20,10 @@ from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.decoder import DecoderFactory
 
-from gaik_sim import mcaplog
-from gaik_sim.mjcf import ROBOT_XML_PATH, SCENE_XML_PATH
-from gaik_sim.robot import load_robot
-from gaik_sim.simulate import simulate_cycle
+from gaik_sim.record import mcap as mcaplog
+from gaik_sim.model.mjcf import ROBOT_XML_PATH, SCENE_XML_PATH
+from gaik_sim.model.robot import load_robot
+from gaik_sim.sim.cycle import simulate_cycle
 from gaik_sim.solution import load_solution
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from gaik_sim.cli.report import main as energy_report
-from gaik_sim.robot import MODELS_DIR
+from gaik_sim.model.robot import MODELS_DIR
 
 DEFAULT_SOLUTIONS = ("paper-energy.json", "gaik-energy.json")
 

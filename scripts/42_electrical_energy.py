@@ -4,7 +4,7 @@
 
 Default: every solution in models/solutions (the paper's four, then ours). Each is simulated like
 `simulate-cycle` (1 ms, balancing on); the columns come from its summary's totals.electrical (shared
-DC bus), plus what the same motion would draw with a DC bus per axis (gaik_sim.electrical on the
+DC bus), plus what the same motion would draw with a DC bus per axis (gaik_sim.criteria.electrical on the
 100 Hz trace). Every drive number behind it is [assumed] in models/irb6400fhd.toml.
 """
 
@@ -13,10 +13,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from gaik_sim.electrical import cycle_electrical
+from gaik_sim.criteria.electrical import cycle_electrical
 from gaik_sim.report import solution_files
-from gaik_sim.robot import MODELS_DIR, load_robot
-from gaik_sim.simulate import simulate_cycle
+from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.sim.cycle import simulate_cycle
 from gaik_sim.solution import load_solution
 
 COLUMNS = ("eq4", "drawn", "net", "meter", "copper", "gear", "inverter", "resistor", "standby")

@@ -49,13 +49,13 @@ def run_report(out_dir: Path, sets: int, set_candidates: int | None) -> dict:
 
 def profile_sets(n: int, set_candidates: int) -> dict[str, float]:
     """CPU time [ms] per parameter set of each part of the uncertainty study, over n sets of paper-energy."""
-    from gaik_sim.criteria import evaluate_cycle
-    from gaik_sim.report.bands import _meter_Ws, set_cycles
-    from gaik_sim.report.study import candidate_groups, solution_files, study_statistics
-    from gaik_sim.robot import load_robot
-    from gaik_sim.simulate import BatchSimulator
+    from gaik_sim.criteria.paper import evaluate_cycle
+    from gaik_sim.report.studies.uncertainty import _meter_Ws, set_cycles
+    from gaik_sim.report.studies.ranking import candidate_groups, solution_files, study_statistics
+    from gaik_sim.model.robot import load_robot
+    from gaik_sim.sim.cycle import BatchSimulator
     from gaik_sim.solution import load_solution
-    from gaik_sim.uncertainty import parameter_sets
+    from gaik_sim.model.parameters import parameter_sets
 
     robot = load_robot()
     sol = load_solution(SOLUTION, robot)

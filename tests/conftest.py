@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaik_sim.robot import DEFAULT_ROBOT_PATH, load_robot
+from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, load_robot
 from gaik_sim.solution import load_points
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -42,7 +42,7 @@ def paper_joints(paper) -> dict[str, np.ndarray]:
 @pytest.fixture(scope="module")
 def energy_cycle(robot, paper_joints, points):
     """The paper's energy cycle clipped to the joint ranges (N, 6) [rad] and its 1 ms simulation."""
-    from gaik_sim.simulate import simulate_cycle
+    from gaik_sim.sim.cycle import simulate_cycle
 
     q = np.clip(paper_joints["energy"], robot.lower_rad, robot.upper_rad)
     return q, simulate_cycle(robot, q, points)

@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from gaik_sim.errors import InputError
-from gaik_sim.robot import MODELS_DIR, load_robot
+from gaik_sim.model.robot import MODELS_DIR, load_robot
 from gaik_sim.solution import PAPER_ROUNDING_TOL_RAD, load_points, load_solution, save_solution, solution_document
 
 ROBOT = load_robot()

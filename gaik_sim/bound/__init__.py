@@ -48,7 +48,6 @@ Refinement splits the open cells with the lowest rings in two (`search.BoundSear
 as cells shrink, its slack about proportional to their size.
 """
 
-from .run import BOUND_FORMAT, BoundRun, bound_cycle
 from .search import BOUND_OBJECTIVES, BoundSearch, BoundSettings
 
-__all__ = ["BOUND_FORMAT", "BOUND_OBJECTIVES", "BoundRun", "BoundSearch", "BoundSettings", "bound_cycle"]
+__all__ = ["BOUND_OBJECTIVES", "BoundSearch", "BoundSettings"]

@@ -14,9 +14,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..ik import reach_length_m
-from ..problem import ExactProblem
-from ..relax import cap_rad, wrist_turn_factor
+from ..kinematics.inverse import reach_length_m
+from ..problems.analytic import ExactProblem
+from ..search.relaxation import cap_rad, wrist_turn_factor
 from .enclose import arm_enclosure, cell_directions, direction_box, omega_pieces
 from .ring import ring_bounds
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from ..bound.run import UNITS, BoundRun, bound_cycle
+from ..jobs.bound import UNITS, BoundRun, bound_cycle
 from ..bound.search import BOUND_OBJECTIVES
-from ..robot import load_robot
+from ..model.robot import load_robot
 from ..solution import load_points
 from .common import ArgumentParser, positive_float, positive_int, run
 

@@ -51,8 +51,8 @@ def positive_int(text: str) -> int:
 
 
 def _mujoco_warnings():
-    """gaik_sim.mjcf's collected MuJoCo warnings, or an empty list if MuJoCo was never imported."""
-    return getattr(sys.modules.get("gaik_sim.mjcf"), "MUJOCO_WARNINGS", [])
+    """gaik_sim.model.mjcf's collected MuJoCo warnings, or an empty list if MuJoCo was never imported."""
+    return getattr(sys.modules.get("gaik_sim.model.mjcf"), "MUJOCO_WARNINGS", [])
 
 
 def float_at_least(low: float, unit: str = ""):
@@ -85,7 +85,7 @@ def int_between(low: int, high: int):
 
 def run(main: Callable[[Sequence[str] | None], int | None], argv: Sequence[str] | None = None, prog: str = "") -> int:
     """Run a command body; a GaikError becomes one stderr line and exit 2, Ctrl-C exit 130. MuJoCo's
-    warnings (collected by gaik_sim.mjcf) never reach stderr on their own: a run that succeeds despite
+    warnings (collected by gaik_sim.model.mjcf) never reach stderr on their own: a run that succeeds despite
     them ends with one note line."""
     _mujoco_warnings().clear()  # only this command's
     try:

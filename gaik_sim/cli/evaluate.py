@@ -5,9 +5,9 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from ..criteria import Weights, evaluate_cycle, objective_value, OBJECTIVES
+from ..criteria.paper import Weights, evaluate_cycle, objective_value, OBJECTIVES
 from ..fileio import dumps_json
-from ..robot import load_robot
+from ..model.robot import load_robot
 from ..solution import load_solution
 from .common import ArgumentParser, run
 

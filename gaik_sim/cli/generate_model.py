@@ -6,8 +6,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..mjcf import write_models
-from ..robot import MODELS_DIR, load_robot
+from ..model.mjcf import write_models
+from ..model.robot import MODELS_DIR, load_robot
 from ..solution import DEFAULT_POINTS_PATH
 from .common import ArgumentParser, run
 

@@ -8,10 +8,10 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..criteria import OBJECTIVES
-from ..executor import EXECUTORS, make_executor
-from ..loop import ENERGY_MODELS, MAX_UNCERTAINTY_SETS, TIME_MODELS
-from ..optimize import (
+from ..criteria.paper import OBJECTIVES
+from ..parallel.executors import EXECUTORS, make_executor
+from ..problems.in_loop import ENERGY_MODELS, MAX_UNCERTAINTY_SETS, TIME_MODELS
+from ..jobs.optimize import (
     FORMULATIONS,
     RunSettings,
     SearchFailed,
@@ -19,9 +19,9 @@ from ..optimize import (
     optimize,
     sidecar_paths,
 )
-from ..robot import load_robot
+from ..model.robot import load_robot
 from ..solution import load_points
-from ..sweep import format_summary, load_sweep, run_sweep
+from ..jobs.sweep import format_summary, load_sweep, run_sweep
 from .common import EXIT_INTERRUPTED, ArgumentParser, positive_float, positive_int, run
 
 PROG = "optimize-cycle"

@@ -20,8 +20,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..fileio import staged_folder
-from ..robot import MODELS_DIR, load_robot
-from ..uncertainty import DEFAULT_SET_CANDIDATES
+from ..model.robot import MODELS_DIR, load_robot
+from ..model.parameters import DEFAULT_SET_CANDIDATES
 from .common import (
     MAX_CANDIDATES,
     MIN_TIMESTEP_S,

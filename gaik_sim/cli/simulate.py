@@ -8,10 +8,10 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..fileio import staged_folder, write_json
-from ..mcaplog import write_cycle_mcap
-from ..mjcf import check_committed, robot_mjcf, scene_mjcf
-from ..robot import MODELS_DIR, load_robot
-from ..simulate import MOTIONS, SimulationResult, simulate_cycle
+from ..record.mcap import write_cycle_mcap
+from ..model.mjcf import check_committed, robot_mjcf, scene_mjcf
+from ..model.robot import MODELS_DIR, load_robot
+from ..sim.cycle import MOTIONS, SimulationResult, simulate_cycle
 from ..solution import load_solution
 from .common import MAX_CANDIDATES, MIN_RATE_HZ, MIN_TIMESTEP_S, ArgumentParser, float_at_least, int_between, run
 

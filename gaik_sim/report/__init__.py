@@ -10,10 +10,10 @@ checkpoint back). The document (`report.json`) holds every number the page shows
 page is a deterministic function of it: same inputs and seed -> byte-identical files.
 """
 
-from .balance import REST_SHARE, energy_breakdown, potential_energy_J, segment_integral, static_torque_Nm, widest_gap
-from .bands import CONCLUSIONS, FIGURES, ROBUST_SHARE, chance_rho, influential, sensitivity, uncertainty_study
+from .studies.balance import REST_SHARE, energy_breakdown, potential_energy_J, segment_integral, static_torque_Nm, widest_gap
+from .studies.uncertainty import CONCLUSIONS, FIGURES, ROBUST_SHARE, chance_rho, influential, sensitivity, uncertainty_study
 from .document import FIGURE_FILES, REPORT_FORMAT, build_report, cycle_figures
-from .figures import (
+from .render.figures import (
     FIGURE_DPI,
     plot_candidates,
     plot_durations,
@@ -22,10 +22,10 @@ from .figures import (
     plot_solutions,
     plot_time_series,
 )
-from .page import Block, page_blocks, render_html, render_markdown
-from .run import RUN_RECORDING, RUN_SUMMARY, RunInput, checkpoint_beside, load_population, load_run
-from .stats import discordant_pair_fraction, rank_agreement, spearman_interval, spearman_rho
-from .study import (
+from .render.page import Block, page_blocks, render_html, render_markdown
+from .inputs import RUN_RECORDING, RUN_SUMMARY, RunInput, checkpoint_beside, load_population, load_run
+from .studies.stats import discordant_pair_fraction, rank_agreement, spearman_interval, spearman_rho
+from .studies.ranking import (
     NEAR_GROUP,
     NEAR_SPREAD_RAD,
     POPULATION_GROUP,
@@ -37,8 +37,8 @@ from .study import (
     solution_files,
     study_statistics,
 )
-from .timing import FASTEST_SLACK, cycle_times, time_study, time_verdict
-from .verdict import (
+from .studies.timing import FASTEST_SLACK, cycle_times, time_study, time_verdict
+from .render.verdict import (
     MAX_INTERVAL_WIDTH,
     POSITIONING_SLACK_M,
     TRACKING_SLACK_RAD,

@@ -8,16 +8,16 @@ from pathlib import Path
 import numpy as np
 
 from ..fileio import atomic_write_text, write_json
-from ..motion import MotionError
-from ..robot import MODELS_DIR, Robot
-from ..simulate import BatchSimulator, simulate_cycle
+from ..motion.jerk_limited import MotionError
+from ..model.robot import MODELS_DIR, Robot
+from ..sim.cycle import BatchSimulator, simulate_cycle
 from ..solution import load_solution
-from ..topp import plan_topp
-from ..uncertainty import DEFAULT_SET_CANDIDATES
-from .balance import electrical_breakdown, energy_breakdown, widest_gap
-from .bands import SHORT_LABELS, set_cycles, shown_parameters, uncertainty_study
-from .bounds import energy_bound
-from .figures import (
+from ..motion.torque_limited import plan_topp
+from ..model.parameters import DEFAULT_SET_CANDIDATES
+from .studies.balance import electrical_breakdown, energy_breakdown, widest_gap
+from .studies.uncertainty import SHORT_LABELS, set_cycles, shown_parameters, uncertainty_study
+from .studies.bounds import energy_bound
+from .render.figures import (
     plot_candidates,
     plot_durations,
     plot_electrical,
@@ -27,10 +27,10 @@ from .figures import (
     plot_solutions,
     plot_time_series,
 )
-from .fmt import ratio_or_none
-from .page import page_blocks, render_html, render_markdown
-from .robustness import robustness_verdict, uncertainty_blocks
-from .study import (
+from .render.fmt import ratio_or_none
+from .render.page import page_blocks, render_html, render_markdown
+from .render.uncertainty import robustness_verdict, uncertainty_blocks
+from .studies.ranking import (
     NEAR_GROUP,
     _energy_models,
     candidate_groups,
@@ -40,8 +40,8 @@ from .study import (
     solution_files,
     uncertainty_of,
 )
-from .timing import cycle_times, time_study, time_verdict
-from .verdict import explain_segment, verdict
+from .studies.timing import cycle_times, time_study, time_verdict
+from .render.verdict import explain_segment, verdict
 
 REPORT_FORMAT = "gaik-sim/energy-report@1"
 FIGURE_FILES = {

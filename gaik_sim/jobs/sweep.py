@@ -1,0 +1,434 @@
+"""Sweeps: objectives x formulations x weight sets x seeds, one optimisation run folder per entry.
+
+A sweep file (TOML, `gaik-sim/sweep@1`; every key but `objectives` optional):
+
+    format = "gaik-sim/sweep@1"
+    objectives = ["time", "energy"]          # of criteria.OBJECTIVES
+    formulations = ["paper", "exact"]        # default ["paper"]
+    seeds = [0, 1, 2]                        # default [0]
+    generations = 200                        # GA generations per entry (default: the optimiser's)
+    time_limit_s = 60.0                      # wall-time limit per entry (default: none)
+    energy_model = "analytic"                # or "simulated" / "electrical" (MuJoCo in the loop)
+    points = "points.toml"                   # operating points, relative to the sweep file (default: the paper's)
+    [ga]                                     # GASettings fields, e.g. population_size = 60
+    [weights.paper]                          # named weight sets (criteria.Weights fields); default: one
+    [weights.metres]                         #   set "paper" with the paper's weights
+    D_unit = "m"
+
+Entry `<objective>-<formulation>-<weights>-seed<seed>` runs in `<out>/<entry>/`: the run's files
+(best.json, ...) and, written last, `result.json` (the entry's settings, its criteria, wall time).
+An entry whose result.json matches its settings is finished and skipped on a re-run; one whose
+settings changed is refused (use another --out) rather than overwritten. The runs fan out as Ray
+tasks (1 CPU each; a task whose worker dies is retried `max_retries` times), as threads or one after
+another; each finished entry is written the moment it returns, so a failure loses only itself.
+`summary.json` / `summary.md` in `<out>` list every entry. Runs return their files as bytes and the
+driver writes them, so a cluster's workers need no shared file system.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import re
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field, fields
+from itertools import product
+from pathlib import Path
+
+from ..criteria.paper import OBJECTIVES, Weights
+from ..errors import InputError, shown
+from ..parallel.executors import EXECUTORS, ExecutorError, connect_ray, error_line, import_ray
+from ..fileio import (
+    atomic_write_bytes,
+    atomic_write_text,
+    read_json,
+    read_toml,
+    write_json,
+)
+from ..search.ga import GASettings
+from ..problems.in_loop import ENERGY_MODELS
+
+__all__ = [
+    "RESULT_FORMAT",
+    "SWEEP_FORMAT",
+    "SWEEP_FORMULATIONS",
+    "Sweep",
+    "SweepEntry",
+    "SweepOutcome",
+    "format_summary",
+    "load_sweep",
+    "parse_sweep",
+    "run_entry",
+    "run_sweep",
+]
+
+SWEEP_FORMAT = "gaik-sim/sweep@1"
+RESULT_FORMAT = "gaik-sim/sweep-result@1"
+SWEEP_FORMULATIONS = ("paper", "exact")
+RESULT_FILE = "result.json"
+_TOP_KEYS = ("format", "objectives", "formulations", "seeds", "generations", "time_limit_s", "energy_model",
+             "points", "ga", "weights")
+_NAME = re.compile(r"^[A-Za-z0-9_]+(?:-[A-Za-z0-9_]+)*$")
+Runner = Callable[[dict, str], dict]
+POPULATION_MAX = 10_000  # [ga] population_size: 40 x the paper's 240; larger ones only exhaust memory
+SEED_MAX = 2**63 - 1
+GA_NUMBER_MAX = 10.0  # [ga] rates, fractions, pressure and ranges are all of order 1
+WEIGHT_MAX = 1e6  # [weights.*]: the paper's are 5 to 20
+GENERATIONS_MAX = 10**9  # 1,333 x the paper's 750,000
+TIME_LIMIT_MAX_S = 1e7  # 116 days
+
+
+@dataclass(frozen=True)
+class SweepEntry:
+    """One optimisation run of a sweep; `as_dict()` is what result.json records and a re-run compares."""
+
+    objective: str
+    formulation: str
+    weights_name: str
+    seed: int
+    weights: dict
+    generations: int | None = None
+    time_limit_s: float | None = None
+    energy_model: str = "analytic"
+    points_m: list | None = None
+    ga: dict = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        return f"{self.objective}-{self.formulation}-{self.weights_name}-seed{self.seed}"
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    path: Path | None
+    entries: tuple[SweepEntry, ...]
+
+
+def _unknown(source: str, table: str, keys, allowed) -> None:
+    extra = sorted(set(keys) - set(allowed))
+    if not extra:
+        return
+    key = extra[0]
+    close = difflib.get_close_matches(key, allowed, n=1)
+    hint = f" (did you mean '{close[0]}'?)" if close else ""
+    raise InputError(f"{source}: unknown key {table}{key!r}{hint}; allowed: {', '.join(allowed)}")
+
+
+def _choices(source: str, data: dict, key: str, allowed: tuple[str, ...], default: list | None) -> list[str]:
+    value = data.get(key, default)
+    if value is None:
+        raise InputError(f"{source}: '{key}' is missing, expected a list of {', '.join(allowed)}")
+    if isinstance(value, str):
+        value = [value]
+    if not isinstance(value, list) or not value:
+        raise InputError(f"{source}: '{key}' must be a non-empty list, found {value!r}")
+    for i, v in enumerate(value):
+        if v not in allowed:
+            raise InputError(f"{source}: {key}[{i}] = {v!r}, expected one of {', '.join(allowed)}")
+    if len(set(value)) != len(value):
+        raise InputError(f"{source}: '{key}' lists a value twice: {value!r}")
+    return value
+
+
+def _positive(source: str, data: dict, key: str, kind: type, high: float) -> float | int | None:
+    value = data.get(key)
+    if value is None:
+        return None
+    ok_type = isinstance(value, int) if kind is int else isinstance(value, (int, float))
+    if isinstance(value, bool) or not ok_type or not 0 < value <= high:
+        expected = "a positive integer" if kind is int else "a positive finite number"
+        raise InputError(f"{source}: {key} = {shown(value, 40)}, expected {expected} up to {high:g}")
+    return kind(value)
+
+
+def _table(source: str, data: dict, key: str) -> dict:
+    value = data.get(key, {})
+    if not isinstance(value, dict):
+        raise InputError(f"{source}: '{key}' must be a table ([{key}]), found {type(value).__name__}")
+    return value
+
+
+def _check_fields(source: str, where: str, values: dict, cls, int_ranges: dict[str, tuple[int, int]],
+                  high: float) -> None:
+    """Each given field of dataclass `cls` has its default's type: a string, a number in [0, high], or an
+    integer within `int_ranges` (fields defaulting to None). Raises one InputError naming the key."""
+    for f in fields(cls):
+        if f.name not in values:
+            continue
+        value, found = values[f.name], shown(values[f.name], 40)
+        if f.name in int_ranges:
+            lo, hi = int_ranges[f.name]
+            if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+                raise InputError(f"{source}: [{where}] {f.name} = {found}, expected an integer from {lo} to {hi}")
+        elif isinstance(f.default, str):
+            if not isinstance(value, str):
+                raise InputError(f"{source}: [{where}] {f.name} = {found}, expected a string")
+        elif isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= high:
+            raise InputError(f"{source}: [{where}] {f.name} = {found}, expected a finite number from 0 to {high:g}")
+
+
+def _weight_sets(source: str, data: dict) -> dict[str, dict]:
+    sets = _table(source, data, "weights") or {"paper": {}}
+    allowed = tuple(f.name for f in fields(Weights))
+    out = {}
+    for name, values in sets.items():
+        if not _NAME.match(name):
+            raise InputError(f"{source}: weight set name {name!r} must be letters, digits, '_' and single '-'")
+        if not isinstance(values, dict):
+            raise InputError(f"{source}: weights.{name} must be a table ([weights.{name}]), found {values!r}")
+        _unknown(source, f"in [weights.{name}] ", values, allowed)
+        _check_fields(source, f"weights.{name}", values, Weights, {}, WEIGHT_MAX)
+        try:
+            out[name] = Weights(**values).as_dict()
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"{source}: [weights.{name}]: {exc}") from None
+    return out
+
+
+def _ga_settings(source: str, data: dict) -> dict:
+    values = _table(source, data, "ga")
+    _unknown(source, "in [ga] ", values, tuple(f.name for f in fields(GASettings)))
+    _check_fields(source, "ga", values, GASettings, {"population_size": (4, POPULATION_MAX)}, GA_NUMBER_MAX)
+    try:
+        GASettings(**values)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{source}: [ga]: {exc}") from None
+    return dict(values)
+
+
+def _points(source: str, data: dict, base: Path | None) -> list | None:
+    value = data.get("points")
+    if value is None:
+        return None
+    if not isinstance(value, str):
+        raise InputError(f"{source}: points = {value!r}, expected a path to a points file")
+    from ..solution import load_points
+
+    path = Path(value) if base is None or Path(value).is_absolute() else base / value
+    return load_points(path).tolist()
+
+
+def parse_sweep(data: dict, source: str = "sweep", base: Path | None = None) -> Sweep:
+    """Validate a parsed sweep table; every defect is one InputError naming the key and the choices."""
+    if not isinstance(data, dict):
+        raise InputError(f"{source}: expected a table, found {type(data).__name__}")
+    _unknown(source, "", data, _TOP_KEYS)
+    fmt = data.get("format", SWEEP_FORMAT)
+    if fmt != SWEEP_FORMAT:
+        raise InputError(f"{source}: format must be '{SWEEP_FORMAT}', found {fmt!r}")
+    objectives = _choices(source, data, "objectives", OBJECTIVES, None)
+    formulations = _choices(source, data, "formulations", SWEEP_FORMULATIONS, ["paper"])
+    energy_model = data.get("energy_model", "analytic")
+    if energy_model not in ENERGY_MODELS:
+        raise InputError(f"{source}: energy_model = {energy_model!r}, expected one of {', '.join(ENERGY_MODELS)}")
+    if energy_model != "analytic" and objectives != ["energy"]:
+        raise InputError(f"{source}: energy_model = {energy_model!r} needs objectives = [\"energy\"], found {objectives!r}")
+    seeds = data.get("seeds", [0])
+    if (not isinstance(seeds, list) or not seeds
+            or any(isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= SEED_MAX for s in seeds)):
+        raise InputError(f"{source}: seeds = {shown(seeds)}, expected a non-empty list of non-negative integers below 2**63")
+    if len(set(seeds)) != len(seeds):
+        raise InputError(f"{source}: 'seeds' lists a value twice: {seeds!r}")
+    common = {
+        "generations": _positive(source, data, "generations", int, GENERATIONS_MAX),
+        "time_limit_s": _positive(source, data, "time_limit_s", float, TIME_LIMIT_MAX_S),
+        "energy_model": energy_model,
+        "points_m": _points(source, data, base),
+        "ga": _ga_settings(source, data),
+    }
+    weights = _weight_sets(source, data)
+    entries = tuple(
+        SweepEntry(objective=o, formulation=f, weights_name=w, seed=s, weights=weights[w], **common)
+        for o, f, w, s in product(objectives, formulations, weights, seeds)
+    )
+    return Sweep(path=None, entries=entries)
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a sweep TOML file."""
+    path = Path(path)
+    data = read_toml(path, "sweep file")
+    sweep = parse_sweep(data, str(path), path.parent)
+    return Sweep(path=path, entries=sweep.entries)
+
+
+# -- running ---------------------------------------------------------------------------------------
+
+def run_entry(entry: dict, folder: str) -> dict:
+    """The default runner: `optimize.optimize` of one entry into `folder/best.json` (no progress line).
+
+    Returns the figures of the summary table: fitness, D_tr_m, T_s, A_rad, E_Ws, generations, evaluations, stop.
+    """
+    import numpy as np
+
+    from .optimize import RunSettings, optimize
+    from ..model.robot import load_robot
+    from ..solution import load_points
+
+    points = load_points() if entry["points_m"] is None else np.asarray(entry["points_m"], dtype=float)
+    run = RunSettings(objective=entry["objective"], formulation=entry["formulation"], seed=entry["seed"],
+                      generations=entry["generations"], time_limit_s=entry["time_limit_s"],
+                      ga=GASettings(**entry["ga"]), weights=Weights(**entry["weights"]), energy_model=entry["energy_model"])
+    result = optimize(load_robot(), points, run, Path(folder) / "best.json", progress=None)
+    crit, opt = result.document["criteria"], result.document["optimizer"]
+    return {"fitness": opt["fitness"], **{k: crit[k] for k in ("D_tr_m", "T_s", "A_rad", "E_Ws")},
+            "generations": opt["generations"], "evaluations": opt["evaluations"], "stop": result.stop}
+
+
+@dataclass
+class SweepOutcome:
+    """One entry's fate: status "done" (ran now), "kept" (finished earlier) or "failed" (error says why)."""
+
+    entry: SweepEntry
+    status: str
+    result: dict | None = None
+    error: str | None = None
+
+
+def _run_entry_files(runner: Runner, entry: dict) -> dict:
+    """Run one entry in a scratch folder; returns {"files": {name: bytes}, "result": dict}."""
+    with tempfile.TemporaryDirectory(prefix="gaik-sweep-") as tmp:
+        started = time.perf_counter()
+        result = runner(entry, tmp)
+        wall_s = time.perf_counter() - started
+        files = {p.name: p.read_bytes() for p in sorted(Path(tmp).iterdir()) if p.is_file() and p.name != RESULT_FILE}
+    return {"files": files, "result": {**result, "wall_s": wall_s}}
+
+
+def _finished(folder: Path, entry: SweepEntry) -> dict | None:
+    """The earlier result of `entry` in `folder`, None if it never finished; refuses changed settings."""
+    path = folder / RESULT_FILE
+    if not path.exists():
+        return None
+    doc = read_json(path, "sweep result")
+    if not isinstance(doc, dict) or doc.get("format") != RESULT_FORMAT:
+        raise InputError(f"{path}: not a sweep result ({RESULT_FORMAT}); remove it or use another --out")
+    if doc.get("entry") != _jsonable(entry.as_dict()):
+        raise InputError(f"{path}: entry {entry.name} was run with other settings; use another --out")
+    return doc
+
+
+def _jsonable(obj):
+    return json.loads(json.dumps(obj))
+
+
+def _write_outcome(folder: Path, entry: SweepEntry, payload: dict) -> dict:
+    for name, data in payload["files"].items():
+        atomic_write_bytes(folder / name, data)
+    doc = {"format": RESULT_FORMAT, "entry": entry.as_dict(), "result": payload["result"]}
+    write_json(folder / RESULT_FILE, doc)
+    return doc
+
+
+def _describe(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {error_line(exc)}"
+
+
+def _completions(pending: list[SweepEntry], runner: Runner, executor: str, workers: int,
+                 ray_address: str | None, max_retries: int) -> Iterator[tuple[SweepEntry, dict | None, str | None]]:
+    """(entry, payload, error) for each pending entry, in the order they finish."""
+    if executor == "serial":
+        for entry in pending:
+            try:
+                yield entry, _run_entry_files(runner, entry.as_dict()), None
+            except Exception as exc:  # noqa: BLE001 - one failed entry must not lose the others
+                yield entry, None, _describe(exc)
+        return
+    if executor == "threads":
+        with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="gaik-sweep") as pool:
+            futures = {pool.submit(_run_entry_files, runner, e.as_dict()): e for e in pending}
+            for fut in as_completed(futures):
+                exc = fut.exception()
+                yield futures[fut], (None if exc else fut.result()), (_describe(exc) if exc else None)
+        return
+    ray = import_ray()
+    owns = connect_ray(ray_address, num_cpus=workers)
+    try:
+        task = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)(_run_entry_files)
+        refs = {task.remote(runner, e.as_dict()): e for e in pending}
+        waiting = list(refs)
+        while waiting:
+            ready, waiting = ray.wait(waiting, num_returns=1)
+            entry = refs[ready[0]]
+            try:
+                yield entry, ray.get(ready[0]), None
+            except ray.exceptions.RayTaskError as exc:
+                cause = exc.cause if getattr(exc, "cause", None) is not None else exc
+                yield entry, None, _describe(cause)
+            except ray.exceptions.RayError as exc:
+                yield entry, None, f"worker lost after {max_retries} retries: {_describe(exc)}"
+    finally:
+        if owns:
+            ray.shutdown()
+
+
+def run_sweep(sweep: Sweep, out_dir: str | Path, runner: Runner = run_entry, *, executor: str = "ray", workers: int = 2,
+              ray_address: str | None = None, max_retries: int = 3,
+              progress: Callable[[str], None] | None = None) -> list[SweepOutcome]:
+    """Run every unfinished entry of `sweep` into `out_dir/<entry>/`, then write summary.json/.md.
+
+    `runner(entry_dict, folder) -> result dict` runs one entry, writing its files into `folder`
+    (picklable for Ray: a module-level function). Returns one outcome per entry, in sweep order.
+    """
+    if executor not in EXECUTORS:
+        raise InputError(f"executor={executor!r}, expected one of {', '.join(EXECUTORS)}")
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"{out_dir}: exists and is not a folder (a sweep writes one folder per entry)")
+    outcomes = {}
+    for entry in sweep.entries:
+        doc = _finished(out_dir / entry.name, entry)
+        if doc is not None:
+            outcomes[entry.name] = SweepOutcome(entry, "kept", doc["result"])
+    pending = [e for e in sweep.entries if e.name not in outcomes]
+    say = progress or (lambda line: None)
+    say(f"sweep: {len(sweep.entries)} entries, {len(outcomes)} finished earlier, {len(pending)} to run ({executor})")
+    try:
+        for entry, payload, error in _completions(pending, runner, executor, workers, ray_address, max_retries):
+            if error is None:
+                doc = _write_outcome(out_dir / entry.name, entry, payload)
+                outcomes[entry.name] = SweepOutcome(entry, "done", doc["result"])
+                say(f"  done   {entry.name} ({payload['result']['wall_s']:.1f} s)")
+            else:
+                outcomes[entry.name] = SweepOutcome(entry, "failed", error=error)
+                say(f"  FAILED {entry.name}: {error}")
+    finally:
+        ordered = [outcomes[e.name] for e in sweep.entries if e.name in outcomes]
+        if ordered:
+            _write_summary(out_dir, sweep, ordered)
+    if pending and all(o.status == "failed" for o in ordered):
+        raise ExecutorError(f"no sweep entry could run; the first error: {ordered[0].error}")
+    return ordered
+
+
+SUMMARY_COLUMNS = (("fitness", "{:.4g}"), ("D_tr_m", "{:.4f}"), ("T_s", "{:.3f}"), ("A_rad", "{:.3f}"),
+                   ("E_Ws", "{:.0f}"), ("generations", "{}"), ("wall_s", "{:.1f}"))
+
+
+def format_summary(outcomes: list[SweepOutcome]) -> str:
+    """A Markdown table: one row per entry, its status and the criteria of its best cycle."""
+    head = ["entry", "status"] + [c for c, _ in SUMMARY_COLUMNS]
+    rows = [head, ["---"] * len(head)]
+    for o in outcomes:
+        r = o.result or {}
+        cells = [fmt.format(r[c]) if r.get(c) is not None else "" for c, fmt in SUMMARY_COLUMNS]
+        rows.append([o.entry.name, o.status if o.error is None else f"failed: {o.error}"] + cells)
+    return "\n".join("| " + " | ".join(row) + " |" for row in rows) + "\n"
+
+
+def _write_summary(out_dir: Path, sweep: Sweep, outcomes: list[SweepOutcome]) -> None:
+    doc = {
+        "format": "gaik-sim/sweep-summary@1",
+        "sweep": None if sweep.path is None else str(sweep.path),
+        "entries": [{"name": o.entry.name, "status": o.status, "error": o.error, "result": o.result,
+                     "objective": o.entry.objective, "formulation": o.entry.formulation,
+                     "weights": o.entry.weights_name, "seed": o.entry.seed} for o in outcomes],
+    }
+    write_json(out_dir / "summary.json", doc)
+    atomic_write_text(out_dir / "summary.md", format_summary(outcomes))

@@ -1,0 +1,228 @@
+"""Inverse kinematics of the tool point, inside the joint ranges, vectorised over any batch.
+
+- `solve_ik`: box-constrained damped least squares (Levenberg-Marquardt) from given starts;
+  joints at a bound whose gradient pushes outwards are frozen, every step is clipped into the box.
+- `nearest_reachable`: multi-start `solve_ik`, the joint configuration whose tool point is nearest
+  to each target (P9 of the paper lies 0.0513 m outside the workspace, psi at its -28 deg limit).
+- `wrist_family`: every configuration with the same arm joints and the same tool point as a given
+  one: for any phi, two (rho, epsilon) solve it in closed form (a point on the workspace boundary,
+  such as P9's nearest reachable point, is reached only by this one-parameter family).
+- `arm_ik`: closed-form omega, theta, psi for given wrist angles (phi, rho, epsilon); the tool point
+  leaves those three free, so (phi, rho, epsilon) plus one of four arm branches is an exact
+  parametrisation of every configuration reaching a point.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .forward import link_frames, tool_points
+from ..model.robot import Robot
+
+__all__ = [
+    "N_ARM_BRANCHES", "arm_from_reach", "arm_ik", "jacobian", "nearest_reachable", "reach_length_m", "reach_vector", "solve_ik",
+    "wrap_angle", "wrist_family", "wrist_for_direction",
+]
+
+N_ARM_BRANCHES = 4  # 2 omega (facing / reaching over backwards) x 2 psi (elbow up / down)
+_AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
+
+
+def wrap_angle(a_rad: np.ndarray) -> np.ndarray:
+    """Angles wrapped into [-pi, pi) [rad]."""
+    return (np.asarray(a_rad) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def jacobian(robot: Robot, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tool points [m] (..., 3) and their Jacobian d p / d q [m/rad] (..., 3, 6)."""
+    frames = link_frames(robot, q_rad)
+    p = frames[..., 6, :3, 3]
+    cols = []
+    for i, joint in enumerate(robot.joints):
+        axis = frames[..., i, :3, _AXIS_INDEX[joint.axis]]
+        cols.append(np.cross(axis, p - frames[..., i, :3, 3]))
+    return p, np.stack(cols, axis=-1)
+
+
+def solve_ik(
+    robot: Robot,
+    targets_m: np.ndarray,
+    q0_rad: np.ndarray,
+    *,
+    iterations: int = 60,
+    tol_m: float = 1e-10,
+    damping: float = 1e-3,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles [rad] (..., 6) inside the ranges that bring the tool nearest to `targets_m` [m] (..., 3).
+
+    Starts from `q0_rad` (..., 6) (clipped into the ranges); `damping` is the initial LM factor relative
+    to the largest diagonal entry of J^T J. Stops early once every residual is below `tol_m` [m].
+    Returns (q_rad, distance_m (...)); a local method: use several starts (`nearest_reachable`) for a global answer.
+    """
+    lo, hi = robot.lower_rad, robot.upper_rad
+    targets = np.asarray(targets_m, dtype=float)
+    q0 = np.asarray(q0_rad, dtype=float)
+    shape = np.broadcast_shapes(targets.shape[:-1], q0.shape[:-1])
+    q = np.clip(np.broadcast_to(q0, shape + (6,)), lo, hi)
+    targets = np.broadcast_to(targets, shape + (3,))
+    p, J = jacobian(robot, q)
+    r = p - targets
+    cost = np.einsum("...i,...i->...", r, r)
+    lam = np.full(cost.shape, damping)
+    eye = np.eye(6)
+    for _ in range(iterations):
+        if np.all(cost < tol_m**2):
+            break
+        g = np.einsum("...ij,...i->...j", J, r)
+        # Freeze joints held at a bound by the gradient (descent would push them out of the box).
+        frozen = ((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0))
+        Jf = np.where(frozen[..., None, :], 0.0, J)
+        H = np.einsum("...ki,...kj->...ij", Jf, Jf)
+        scale = np.maximum(np.max(np.diagonal(H, axis1=-2, axis2=-1), axis=-1), 1e-12)
+        A = H + (lam * scale)[..., None, None] * eye + frozen[..., None, :] * eye
+        gf = np.where(frozen, 0.0, g)
+        step = np.linalg.solve(A, -gf[..., None])[..., 0]
+        q_new = np.clip(q + step, lo, hi)
+        p_new, J_new = jacobian(robot, q_new)
+        r_new = p_new - targets
+        cost_new = np.einsum("...i,...i->...", r_new, r_new)
+        better = cost_new < cost
+        q = np.where(better[..., None], q_new, q)
+        r = np.where(better[..., None], r_new, r)
+        J = np.where(better[..., None, None], J_new, J)
+        cost = np.where(better, cost_new, cost)
+        lam = np.where(better, np.maximum(lam / 3.0, 1e-9), np.minimum(lam * 4.0, 1e6))
+    return q, np.sqrt(cost)
+
+
+def nearest_reachable(
+    robot: Robot,
+    points_m: np.ndarray,
+    seeds: int | np.ndarray = 48,
+    rng: np.random.Generator | int | None = 0,
+    *,
+    iterations: int = 150,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The configuration inside the joint ranges whose tool point is nearest to each target.
+
+    points_m: (N, 3) targets [m]. seeds: number of random starts per point (uniform in the ranges,
+    drawn from `rng`, deterministic for a given seed) or an array (S, 6) of starts [rad].
+    Returns q_rad (N, 6), reached_m (N, 3) and distance_m (N,).
+    """
+    points = np.asarray(points_m, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(f"points_m.shape={points.shape}, expected (N, 3)")
+    if np.ndim(seeds) == 0:
+        rng = np.random.default_rng(rng)
+        starts = rng.uniform(robot.lower_rad, robot.upper_rad, size=(int(seeds), 6))
+    else:
+        starts = np.asarray(seeds, dtype=float).reshape(-1, 6)
+    q, dist = solve_ik(robot, points[:, None, :], starts[None, :, :], iterations=iterations, tol_m=1e-12)
+    best = np.argmin(dist, axis=1)
+    rows = np.arange(points.shape[0])
+    q_best = q[rows, best]
+    return q_best, tool_points(robot, q_best), dist[rows, best]
+
+
+def reach_vector(robot: Robot, wrist_rad: np.ndarray) -> np.ndarray:
+    """The upper arm's reach u [m] (..., 3) in the psi frame for wrist angles (phi, rho, epsilon) (..., 3):
+    u = R3 x + v, v = Rx(phi) Ry(rho) (R4 x + Rx(epsilon) t), from the psi axis to the tool point."""
+    w3 = np.asarray(wrist_rad, dtype=float)
+    q3, q4, q5 = w3[..., 0], w3[..., 1], w3[..., 2]
+    tx, ty, tz = robot.tool_m
+    vx = robot.R4_m + tx
+    vy = np.cos(q5) * ty - np.sin(q5) * tz
+    vz = np.sin(q5) * ty + np.cos(q5) * tz
+    wx = robot.R3_m + np.cos(q4) * vx + np.sin(q4) * vz
+    wz = -np.sin(q4) * vx + np.cos(q4) * vz
+    return np.stack([wx, np.cos(q3) * vy - np.sin(q3) * wz, np.sin(q3) * vy + np.cos(q3) * wz], axis=-1)
+
+
+def reach_length_m(robot: Robot) -> float:
+    """|R4 x + t| [m]: the distance from the wrist centre to the tool point, whatever the wrist angles."""
+    return float(np.hypot(robot.R4_m + robot.tool_m[0], np.hypot(robot.tool_m[1], robot.tool_m[2])))
+
+
+def wrist_for_direction(robot: Robot, v: np.ndarray) -> np.ndarray:
+    """Wrist angles (phi, rho, epsilon = 0) [rad] (..., 3) whose reach u - R3 x points along the unit vector
+    v (..., 3) (psi frame); rho is in its range wherever rho's range lets v point (`relax.cap_rad`)."""
+    v = np.asarray(v, dtype=float)
+    tx, ty, tz = robot.tool_m
+    n = np.array([robot.R4_m + tx, ty, tz]) / reach_length_m(robot)  # R4 x + Rx(0) t, normalised
+    rho = np.arctan2(n[2], n[0]) + np.arccos(np.clip(v[..., 0], -1.0, 1.0))  # x of Ry(rho) n equals v_x
+    my = n[1]
+    mz = -np.sin(rho) * n[0] + np.cos(rho) * n[2]
+    phi = np.arctan2(v[..., 2], v[..., 1]) - np.arctan2(mz, my)  # Rx(phi) turns (my, mz) onto (v_y, v_z)
+    return np.stack([wrap_angle(phi), wrap_angle(rho), np.zeros_like(rho)], axis=-1)
+
+
+def arm_from_reach(robot: Robot, points_m: np.ndarray, reach_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Closed-form omega, theta, psi [rad] (..., 4, 3) placing the tool on `points_m` (..., 3) [m] for the
+    upper arm's reach `reach_m` (..., 3) [m] in the psi frame (`reach_vector`), one row per arm branch
+    (omega branch b // 2, psi branch b % 2), and excess (..., 4): |cos| of the elbow angle minus 1, > 0
+    (and theta, psi NaN) where the point is out of the branch's reach. Joint ranges are not applied."""
+    p, u = np.broadcast_arrays(np.asarray(points_m, dtype=float), np.asarray(reach_m, dtype=float))
+    ux, uy, uz = u[..., 0], u[..., 1], u[..., 2]
+    px, py, pz = p[..., 0], p[..., 1], p[..., 2]
+    out = np.empty(p.shape[:-1] + (N_ARM_BRANCHES, 3))
+    excess = np.empty(p.shape[:-1] + (N_ARM_BRANCHES,))
+    with np.errstate(invalid="ignore"):
+        rxy = np.hypot(px, py)
+        s = np.arcsin(uy / rxy)
+        phi0 = np.arctan2(py, px)
+        m = np.hypot(ux, uz)
+        beta = np.arctan2(ux, uz)
+        for b in range(N_ARM_BRANCHES):
+            q0 = wrap_angle(phi0 - s if b // 2 == 0 else phi0 - np.pi + s)
+            a = np.cos(q0) * px + np.sin(q0) * py - robot.R1_m
+            K = (a * a + pz * pz - robot.R2_m**2 - m * m) / (2.0 * robot.R2_m)
+            excess[..., b] = np.abs(K / m) - 1.0
+            c = np.arccos(K / m)
+            q2 = wrap_angle((c if b % 2 == 0 else -c) - beta)
+            vxz_x = np.cos(q2) * ux + np.sin(q2) * uz
+            vxz_z = robot.R2_m - np.sin(q2) * ux + np.cos(q2) * uz
+            q1 = wrap_angle(np.arctan2(a, pz) - np.arctan2(vxz_x, vxz_z))
+            out[..., b, :] = np.stack([q0, q1, q2], axis=-1)
+    return out, excess
+
+
+def arm_ik(robot: Robot, points_m: np.ndarray, wrist_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Closed-form omega, theta, psi placing the tool on `points_m` for wrist angles (phi, rho, epsilon).
+    points_m (..., 3) [m], wrist_rad (..., 3) [rad]. Returns q_rad (..., 4, 6), one row per arm branch
+    (omega branch b // 2, psi branch b % 2), and valid (..., 4): a solution exists and every joint is
+    inside its range. Invalid rows hold NaN where no solution exists.
+    """
+    p, w3 = np.broadcast_arrays(np.asarray(points_m, dtype=float), np.asarray(wrist_rad, dtype=float))
+    arm, _ = arm_from_reach(robot, p, reach_vector(robot, w3))
+    out = np.concatenate([arm, np.broadcast_to(w3[..., None, :], arm.shape)], axis=-1)
+    lo, hi = robot.lower_rad, robot.upper_rad
+    valid = np.all((out >= lo) & (out <= hi), axis=-1)  # NaN compares False
+    return out, valid
+
+
+def wrist_family(robot: Robot, q_rad: np.ndarray, phi_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Configurations (M, 2, 6) with q_rad's arm joints (6,), phi = phi_rad (M,) and the same tool point.
+
+    The upper-arm reach u = Rx(phi) (R3 x + Ry(rho) (R4 x + Rx(epsilon) t)) fixes the tool point for
+    fixed omega, theta, psi; for each phi, Rx(-phi) u is met by two epsilon and one rho each.
+    Returns (q_rad, valid (M, 2)): valid = a solution exists and every joint is inside its range.
+    """
+    q = np.asarray(q_rad, dtype=float)
+    phi = np.asarray(phi_rad, dtype=float)
+    tx, ty, tz = robot.tool_m
+    vx = robot.R4_m + tx
+    u = reach_vector(robot, q[3:6])
+    wy = np.cos(phi) * u[1] + np.sin(phi) * u[2]  # Rx(-phi) u
+    wz = -np.sin(phi) * u[1] + np.cos(phi) * u[2]
+    rho_t, gamma = np.hypot(ty, tz), np.arctan2(tz, ty)
+    out = np.empty(phi.shape + (2, 6))
+    with np.errstate(invalid="ignore"):
+        c = np.arccos(wy / rho_t)
+        for k, sign in enumerate((1.0, -1.0)):
+            eps = wrap_angle(sign * c - gamma)
+            nvz = rho_t * np.sin(gamma + eps)
+            rho = wrap_angle(np.arctan2(u[0] - robot.R3_m, wz) - np.arctan2(vx, nvz))
+            out[..., k, :3] = q[:3]
+            out[..., k, 3], out[..., k, 4], out[..., k, 5] = phi, rho, eps
+    valid = np.all((out >= robot.lower_rad) & (out <= robot.upper_rad), axis=-1)
+    return out, valid

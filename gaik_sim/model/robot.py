@@ -1,0 +1,469 @@
+"""The robot data file (`models/irb6400fhd.toml`): one validating loader, one immutable Robot."""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError, ModelError, shown
+from ..fileio import read_toml
+
+__all__ = ["Joint", "Link", "Drive", "Cabinet", "ParameterRange", "Robot", "load_robot", "read_robot_data",
+           "robot_from_data", "parameter_ranges", "MODELS_DIR", "DEFAULT_ROBOT_PATH", "GRAVITY_M_S2"]
+
+MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+DEFAULT_ROBOT_PATH = MODELS_DIR / "irb6400fhd.toml"
+ROBOT_FORMAT = "gaik-sim/robot@1"
+GRAVITY_M_S2 = 9.81
+N_JOINTS = 6
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One axis: range [deg], rated velocity [deg/s], rated output [W], energy per degree [W*s/deg],
+    acceleration [deg/s^2] and jerk [deg/s^3] limits, peak torque as a multiple of rated torque,
+    reflected rotor inertia (armature) [kg*m^2] and viscous joint friction [N*m*s/rad] (both optional, 0 if absent)."""
+
+    name: str
+    axis: str
+    min_deg: float
+    max_deg: float
+    velocity_deg_s: float
+    rated_output_W: float
+    energy_Ws_per_deg: float
+    accel_deg_s2: float
+    jerk_deg_s3: float
+    peak_torque_factor: float
+    armature_kgm2: float = 0.0
+    damping_Nms_per_rad: float = 0.0
+
+    @property
+    def rated_torque_Nm(self) -> float:
+        """Rated output divided by rated angular velocity [N*m]."""
+        return self.rated_output_W / math.radians(self.velocity_deg_s)
+
+    @property
+    def peak_torque_Nm(self) -> float:
+        """Torque limit used in simulation [N*m]."""
+        return self.peak_torque_factor * self.rated_torque_Nm
+
+
+@dataclass(frozen=True)
+class Link:
+    """A rigid body: mass [kg], centre of mass [m] and diagonal inertia about it [kg*m^2], in its body frame;
+    `shape`/`size_m`/`shape_axis` describe the solid used for the visual geometry."""
+
+    name: str
+    mass_kg: float
+    com_m: tuple[float, float, float]
+    inertia_kgm2: tuple[float, float, float]
+    shape: str = "box"
+    size_m: tuple[float, ...] = ()
+    shape_axis: str = "x"
+
+
+@dataclass(frozen=True)
+class Drive:
+    """One axis' motor, gear and inverter: torque constant [N*m/A], equivalent winding resistance [ohm]
+    (copper loss = R * (motor torque / k_t)^2), gear ratio (motor turns per joint turn), gear efficiency
+    when the motor drives the joint and when the joint drives the motor, inverter efficiency."""
+
+    motor_kt_Nm_per_A: float
+    winding_resistance_ohm: float
+    gear_ratio: float
+    gear_efficiency_motoring: float
+    gear_efficiency_braking: float
+    drive_efficiency: float
+
+
+@dataclass(frozen=True)
+class Cabinet:
+    """The controller cabinet: standby power with brakes released [W] and how the axes share the DC bus
+    ('shared': one bus, braking resistor for what is left negative; 'per_axis': every axis its own)."""
+
+    standby_W: float
+    dc_bus: str
+
+
+@dataclass(frozen=True)
+class ParameterRange:
+    """The stated range [low, high] of one [assumed] number, `<key>_range` beside `<key>` in the data file.
+
+    path locates the number in the parsed file (e.g. ("links", 1, "mass_kg") or ("payload", "com_m", 0));
+    name says it for people ("links[link2].mass_kg")."""
+
+    name: str
+    path: tuple
+    nominal: float
+    low: float
+    high: float
+
+
+@dataclass(frozen=True)
+class Robot:
+    """The arm as read from its data file. Arrays are in chain order (omega, theta, psi, phi, rho, epsilon)."""
+
+    name: str
+    source: Path
+    R1_m: float
+    R2_m: float
+    R3_m: float
+    R4_m: float
+    tool_m: tuple[float, float, float]
+    joints: tuple[Joint, ...]
+    links: tuple[Link, ...]
+    payload: Link
+    balancing_joint: str
+    balancing_stiffness_Nm_per_rad: float
+    balancing_torque_at_zero_Nm: float = 0.0
+    drives: tuple[Drive, ...] = ()  # one per joint, chain order
+    cabinet: Cabinet | None = None
+    ranges: tuple[ParameterRange, ...] = ()  # stated ranges of the [assumed] numbers; the rest have none
+
+    @property
+    def balancing_springref_rad(self) -> float:
+        """Angle [rad] at which the balancing spring exerts no torque (MuJoCo's springref)."""
+        k = self.balancing_stiffness_Nm_per_rad
+        return self.balancing_torque_at_zero_Nm / k if k > 0 else 0.0
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in self.joints)
+
+    @cached_property
+    def lower_rad(self) -> np.ndarray:
+        """Lower joint limits [rad], shape (6,)."""
+        return np.radians([j.min_deg for j in self.joints])
+
+    @cached_property
+    def upper_rad(self) -> np.ndarray:
+        """Upper joint limits [rad], shape (6,)."""
+        return np.radians([j.max_deg for j in self.joints])
+
+    @cached_property
+    def velocity_deg_s(self) -> np.ndarray:
+        return np.array([j.velocity_deg_s for j in self.joints])
+
+    @cached_property
+    def velocity_rad_s(self) -> np.ndarray:
+        return np.radians(self.velocity_deg_s)
+
+    @cached_property
+    def accel_rad_s2(self) -> np.ndarray:
+        return np.radians([j.accel_deg_s2 for j in self.joints])
+
+    @cached_property
+    def jerk_rad_s3(self) -> np.ndarray:
+        return np.radians([j.jerk_deg_s3 for j in self.joints])
+
+    @cached_property
+    def energy_Ws_per_deg(self) -> np.ndarray:
+        return np.array([j.energy_Ws_per_deg for j in self.joints])
+
+    @cached_property
+    def rated_torque_Nm(self) -> np.ndarray:
+        return np.array([j.rated_torque_Nm for j in self.joints])
+
+    @cached_property
+    def peak_torque_Nm(self) -> np.ndarray:
+        return np.array([j.peak_torque_Nm for j in self.joints])
+
+    @cached_property
+    def armature_kgm2(self) -> np.ndarray:
+        return np.array([j.armature_kgm2 for j in self.joints])
+
+    @cached_property
+    def damping_Nms_per_rad(self) -> np.ndarray:
+        return np.array([j.damping_Nms_per_rad for j in self.joints])
+
+    @property
+    def moving_mass_kg(self) -> float:
+        """Mass of every body turned by axis 1, payload included [kg]."""
+        return sum(link.mass_kg for link in self.links) + self.payload.mass_kg
+
+
+# Plausible ranges of every number in the data file: [low, high], `open` excludes low. Generous (an arm of
+# a few metres and tonnes), but they keep non-physical values (1e300, 1e308 W*s/deg) out of the criteria
+# and the MJCF. A new per-axis key is one row here and one field in Joint.
+_JOINT_NUMBERS = {  # key: (low, high, low open, default; None = required)
+    "min_deg": (-720.0, 720.0, False, None),
+    "max_deg": (-720.0, 720.0, False, None),
+    "velocity_deg_s": (0.0, 3600.0, True, None),
+    "rated_output_W": (0.0, 1e6, True, None),
+    "energy_Ws_per_deg": (0.0, 1e6, True, None),
+    "accel_deg_s2": (0.0, 1e6, True, None),
+    "jerk_deg_s3": (0.0, 1e8, True, None),
+    "peak_torque_factor": (1.0, 100.0, False, None),
+    "armature_kgm2": (0.0, 1e5, False, 0.0),
+    "damping_Nms_per_rad": (0.0, 1e6, False, 0.0),
+}
+LENGTH_MAX_M = 10.0
+MASS_MAX_KG = 1e5
+INERTIA_MAX_KGM2 = 1e6
+INERTIA_SCALE_BOUNDS = (0.0, 10.0, True)  # (low, high, low open) of a link's inertia_scale
+SPRING_MAX = 1e7  # [N*m/rad] and [N*m]
+# MJCF names: joints and links become body, joint, actuator, sensor and default-class names (`<joint>_servo`,
+# `<link>_pos`, ...); a conservative identifier keeps them valid and unambiguous in the XML.
+NAME_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}")
+ROBOT_NAME_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_]*(?:[-.][A-Za-z0-9_]+)*")
+RESERVED_NAMES = frozenset({"world", "payload", "tool", "visual", "collision", "main"})
+
+
+def _kind(value) -> str:
+    return "a table" if isinstance(value, dict) else "a list" if isinstance(value, list) else shown(value)
+
+
+def _number(table: dict, key: str, where: str, low: float = -math.inf, high: float = math.inf,
+            low_open: bool = False, default: float | None = None) -> float:
+    """table[key] as a float within [low, high] (low excluded if low_open); absent: `default`, or refused if None."""
+    if key not in table:
+        if default is None:
+            raise ModelError(f"{where}: missing key '{key}'")
+        return default
+    value = table[key]
+    try:
+        number = float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else math.nan
+    except OverflowError:
+        number = math.nan
+    if not math.isfinite(number):
+        raise ModelError(f"{where}.{key}: expected a finite number, found {shown(value)}")
+    if number < low or (low_open and number == low):
+        raise ModelError(f"{where}.{key}: expected {'>' if low_open else '>='} {low:g}, found {number:g}")
+    if number > high:
+        raise ModelError(f"{where}.{key}: expected <= {high:g}, found {number:g}")
+    return number
+
+
+def _vector(table: dict, key: str, where: str, length: int = 3, low: float = -LENGTH_MAX_M,
+            high: float = LENGTH_MAX_M, low_open: bool = False) -> tuple[float, ...]:
+    """table[key] as `length` floats, each within the bounds of `_number`."""
+    if key not in table:
+        raise ModelError(f"{where}: missing key '{key}'")
+    value = table[key]
+    if not isinstance(value, list) or len(value) != length:
+        raise ModelError(f"{where}.{key}: expected a list of {length} numbers, found {shown(value)}")
+    return tuple(_number({f"{key}[{i}]": v}, f"{key}[{i}]", where, low, high, low_open) for i, v in enumerate(value))
+
+
+def _string(table: dict, key: str, where: str, choices: tuple[str, ...] | None = None, default: str | None = None,
+            pattern: re.Pattern | None = None) -> str:
+    """table[key] as a non-empty string, one of `choices` or matching `pattern` if given."""
+    if key not in table and default is not None:
+        return default
+    if key not in table:
+        raise ModelError(f"{where}: missing key '{key}'")
+    value = table[key]
+    if not isinstance(value, str) or not value:
+        raise ModelError(f"{where}.{key}: expected a non-empty string, found {shown(value)}")
+    if choices is not None and value not in choices:
+        raise ModelError(f"{where}.{key}: expected {', '.join(repr(c) for c in choices)}, found {shown(value)}")
+    if pattern is not None and not pattern.fullmatch(value):
+        raise ModelError(f"{where}.{key}: {shown(value)} is not a plain identifier (expected {pattern.pattern})")
+    return value
+
+
+def _subtable(table: dict, key: str, where: str) -> dict:
+    value = table.get(key)
+    if not isinstance(value, dict):
+        found = "it is missing" if value is None else f"found {_kind(value)}"
+        raise ModelError(f"{where}: expected a table [{key}], {found}")
+    return value
+
+
+def _tables(table: dict, key: str, where: str, count: int) -> list[dict]:
+    """table[key] as `count` tables ([[key]] entries)."""
+    value = table.get(key)
+    if not isinstance(value, list) or len(value) != count or not all(isinstance(v, dict) for v in value):
+        found = ("none" if value is None else f"{len(value)} entries" if isinstance(value, list) else _kind(value))
+        if isinstance(value, list) and len(value) == count:
+            found = "entries that are not tables"
+        raise ModelError(f"{where}: expected {count} [[{key}]] tables, found {found}")
+    return value
+
+
+_DRIVE_NUMBERS = {  # key: (low, high, low open): the per-axis drive data, one row per key as for the joints
+    "motor_kt_Nm_per_A": (0.0, 1e3, True),
+    "winding_resistance_ohm": (0.0, 1e3, False),
+    "gear_ratio": (0.0, 1e4, True),
+    "gear_efficiency_motoring": (0.0, 1.0, True),
+    "gear_efficiency_braking": (0.0, 1.0, True),
+    "drive_efficiency": (0.0, 1.0, True),
+}
+STANDBY_MAX_W = 1e5
+
+
+def _drives(data: dict, where: str, joint_names: list[str]) -> tuple[tuple[Drive, ...], Cabinet]:
+    """[[drives]] (one per joint, chain order, `joint` naming it) and [cabinet]."""
+    drives = []
+    for i, dr in enumerate(_tables(data, "drives", where, N_JOINTS)):
+        w = f"{where}[drives][{i}]"
+        _string(dr, "joint", w, (joint_names[i],))
+        drives.append(Drive(**{key: _number(dr, key, w, lo, hi, low_open) for key, (lo, hi, low_open) in _DRIVE_NUMBERS.items()}))
+    cab = _subtable(data, "cabinet", where)
+    cabinet = Cabinet(standby_W=_number(cab, "standby_W", f"{where}[cabinet]", 0.0, STANDBY_MAX_W),
+                      dc_bus=_string(cab, "dc_bus", f"{where}[cabinet]", ("shared", "per_axis")))
+    return tuple(drives), cabinet
+
+
+RANGE_SUFFIX = "_range"
+
+
+def _range_bounds(base: str, where: str) -> tuple[float, float, bool]:
+    """The plausible bounds (low, high, low open) a range of `base` must keep, as the loader's for the number."""
+    if base in _JOINT_NUMBERS:
+        return _JOINT_NUMBERS[base][:3]
+    if base in _DRIVE_NUMBERS:
+        return _DRIVE_NUMBERS[base]
+    other = {"mass_kg": (0.0, MASS_MAX_KG, True), "com_m": (-LENGTH_MAX_M, LENGTH_MAX_M, False),
+             "inertia_scale": INERTIA_SCALE_BOUNDS,
+             "standby_W": (0.0, STANDBY_MAX_W, False), "stiffness_Nm_per_rad": (0.0, SPRING_MAX, False),
+             "torque_at_zero_Nm": (-SPRING_MAX, SPRING_MAX, False), "R1_m": (0.0, LENGTH_MAX_M, True),
+             "R2_m": (0.0, LENGTH_MAX_M, True), "R3_m": (0.0, LENGTH_MAX_M, True), "R4_m": (0.0, LENGTH_MAX_M, True),
+             "tool_m": (-LENGTH_MAX_M, LENGTH_MAX_M, False)}
+    if base not in other:
+        raise ModelError(f"{where}: no range can be stated for '{base}'")
+    return other[base]
+
+
+def parameter_ranges(data: dict, where: str) -> tuple[ParameterRange, ...]:
+    """Every `<key>_range` of the data file: [low, high] beside a number, one [low, high] per component beside a
+    list of numbers; refuses (ModelError, one line) a malformed range or one that excludes its nominal value."""
+    tables = [((name,), name, data[name]) for name in ("kinematics", "payload", "balancing", "cabinet")
+              if isinstance(data.get(name), dict)]
+    tables += [((name, i), f"{name}[{t.get('name', t.get('joint', i))}]", t) for name in ("joints", "links", "drives")
+               if isinstance(data.get(name), list) for i, t in enumerate(data[name]) if isinstance(t, dict)]
+    out = []
+    for path, label, table in tables:
+        for key, spec in table.items():
+            if not key.endswith(RANGE_SUFFIX):
+                continue
+            base, w = key[: -len(RANGE_SUFFIX)], where + "".join(f"[{p}]" for p in path)
+            if base not in table:
+                raise ModelError(f"{w}.{key}: no key '{base}' beside it")
+            vector = isinstance(table[base], list)
+            values = [_number({base: v}, base, w) for v in table[base]] if vector else [_number(table, base, w)]
+            pairs = spec if vector else [spec]
+            if not isinstance(pairs, list) or len(pairs) != len(values):
+                want = f"a list of {len(values)} [low, high] pairs" if vector else "[low, high]"
+                raise ModelError(f"{w}.{key}: expected {want} beside the number(s) of '{base}', found {shown(spec)}")
+            for k, (v, pair) in enumerate(zip(values, pairs)):
+                if not isinstance(pair, list) or len(pair) != 2:
+                    raise ModelError(f"{w}.{key}: expected [low, high] with low <= high, found {shown(pair)}")
+                low, high = (_number({key: x}, key, w, *_range_bounds(base, f"{w}.{key}")) for x in pair)
+                if low > high:
+                    raise ModelError(f"{w}.{key}: expected [low, high] with low <= high, found {shown(pair)}")
+                if not low <= v <= high:
+                    raise ModelError(f"{w}.{key}: [{low}, {high}] excludes the nominal {base} = {v}")
+                suffix = f"[{k}]" if vector else ""
+                out.append(ParameterRange(name=f"{label}.{base}{suffix}", path=path + (base,) + ((k,) if vector else ()),
+                                          nominal=v, low=low, high=high))
+    return tuple(out)
+
+
+def _link(table: dict, where: str, name: str | None = None) -> Link:
+    shape = _string(table, "shape", where, ("box", "cylinder"), default="box")
+    axis = _string(table, "shape_axis", where, ("x", "y", "z"), default="x")
+    size = _vector(table, "size_m", where, length=3 if shape == "box" else 2, low=0.0, high=LENGTH_MAX_M, low_open=True)
+    inertia = _vector(table, "inertia_kgm2", where, low=0.0, high=INERTIA_MAX_KGM2, low_open=True)
+    a, b, c = sorted(inertia)
+    if a + b < c * (1 - 1e-9):
+        raise ModelError(f"{where}.inertia_kgm2: {inertia} violates the triangle inequality")
+    # One factor on the whole diagonal (what an uncertainty range varies): it keeps the triangle inequality,
+    # which independent ranges on the three components would break.
+    scale = _number(table, "inertia_scale", where, *INERTIA_SCALE_BOUNDS, default=1.0)
+    inertia = tuple(scale * x for x in inertia)
+    return Link(
+        name=name or _string(table, "name", where, pattern=NAME_PATTERN),
+        mass_kg=_number(table, "mass_kg", where, 0.0, MASS_MAX_KG, low_open=True),
+        com_m=_vector(table, "com_m", where),
+        inertia_kgm2=inertia,
+        shape=shape,
+        size_m=size,
+        shape_axis=axis,
+    )
+
+
+def _joint(table: dict, where: str) -> Joint:
+    numbers = {key: _number(table, key, where, lo, hi, low_open, default)
+               for key, (lo, hi, low_open, default) in _JOINT_NUMBERS.items()}
+    if not numbers["min_deg"] < numbers["max_deg"]:
+        raise ModelError(f"{where}: min_deg {numbers['min_deg']} must be below max_deg {numbers['max_deg']}")
+    return Joint(name=_string(table, "name", where, pattern=NAME_PATTERN),
+                 axis=_string(table, "axis", where, ("x", "y", "z")), **numbers)
+
+
+def _unique_names(where: str, robot_name: str, names: list[str]) -> None:
+    seen = {robot_name}
+    for name in names:
+        if name in seen or name in RESERVED_NAMES:
+            why = "is reserved" if name in RESERVED_NAMES else "is used twice (joint and link names must all differ)"
+            raise ModelError(f"{where}: name {name!r} {why}")
+        seen.add(name)
+
+
+def read_robot_data(path: str | Path | None = None) -> dict:
+    """The parsed TOML of a robot data file (default: `models/irb6400fhd.toml`), not yet validated."""
+    path = Path(path) if path is not None else DEFAULT_ROBOT_PATH
+    try:
+        return read_toml(path, "robot data file")
+    except InputError as exc:
+        raise ModelError(str(exc)) from None
+
+
+def load_robot(path: str | Path | None = None) -> Robot:
+    """Load and validate a robot data file (default: `models/irb6400fhd.toml`); every defect is one ModelError line."""
+    path = Path(path) if path is not None else DEFAULT_ROBOT_PATH
+    return robot_from_data(read_robot_data(path), path)
+
+
+def robot_from_data(data: dict, path: Path) -> Robot:
+    """Validate the parsed data file `data` (read from `path`) into a Robot: the one path every Robot takes."""
+    where = path.name
+    if data.get("format") != ROBOT_FORMAT:
+        raise ModelError(f"{where}: format must be '{ROBOT_FORMAT}', found {shown(data.get('format'))}")
+    name = _string(data, "name", where, pattern=ROBOT_NAME_PATTERN)
+    if len(name) > 64:
+        raise ModelError(f"{where}.name: at most 64 characters, found {len(name)}")
+    kin = _subtable(data, "kinematics", where)
+    lengths = {k: _number(kin, k, f"{where}[kinematics]", 0.0, LENGTH_MAX_M, low_open=True)
+               for k in ("R1_m", "R2_m", "R3_m", "R4_m")}
+    tool = _vector(kin, "tool_m", f"{where}[kinematics]")
+
+    joints = [_joint(jt, f"{where}[joints][{i}]") for i, jt in enumerate(_tables(data, "joints", where, N_JOINTS))]
+    if [j.axis for j in joints] != ["z", "y", "y", "x", "y", "x"]:
+        raise ModelError(f"{where}: joint axes must be z,y,y,x,y,x (Table 2), found {[j.axis for j in joints]}")
+    links = tuple(_link(lk, f"{where}[links][{i}]") for i, lk in enumerate(_tables(data, "links", where, N_JOINTS)))
+    _unique_names(where, name, [j.name for j in joints] + [lk.name for lk in links])
+    payload = _link(dict(_subtable(data, "payload", where), shape="box"), f"{where}[payload]", name="payload")
+
+    bal = _subtable(data, "balancing", where)
+    bal_joint = _string(bal, "axis", f"{where}[balancing]")
+    if bal_joint not in [j.name for j in joints]:
+        raise ModelError(f"{where}[balancing].axis: {shown(bal_joint)} is not a joint name")
+    stiffness = _number(bal, "stiffness_Nm_per_rad", f"{where}[balancing]", 0.0, SPRING_MAX)
+    preload = _number(bal, "torque_at_zero_Nm", f"{where}[balancing]", -SPRING_MAX, SPRING_MAX, default=0.0)
+    if stiffness == 0 and preload != 0:
+        raise ModelError(f"{where}[balancing].torque_at_zero_Nm: a spring of zero stiffness cannot exert {preload} N*m")
+
+    drives, cabinet = _drives(data, where, [j.name for j in joints])
+
+    return Robot(
+        name=name,
+        source=path,
+        tool_m=tool,
+        joints=tuple(joints),
+        links=links,
+        payload=payload,
+        balancing_joint=bal_joint,
+        balancing_stiffness_Nm_per_rad=stiffness,
+        balancing_torque_at_zero_Nm=preload,
+        drives=drives,
+        cabinet=cabinet,
+        ranges=parameter_ranges(data, where),
+        **lengths,
+    )

@@ -1,0 +1,1 @@
+"""Where gaik-sim runs things in parallel: the population executors (executors.py)."""

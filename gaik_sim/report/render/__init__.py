@@ -1,0 +1,1 @@
+"""The report's rendering: figures, text and the HTML / Markdown page."""

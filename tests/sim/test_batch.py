@@ -1,0 +1,157 @@
+"""The batch evaluator: the inverse path against simulate_cycle's mj_inverse bookkeeping, the forward
+mode, failures scored NaN, and the benchmark script."""
+
+import os
+import signal
+
+import numpy as np
+import pytest
+from conftest import load_script
+
+from gaik_sim.sim import batch as batch_module
+from gaik_sim.sim.batch import BatchSimulator, _candidate_figures
+from gaik_sim.motion.jerk_limited import plan_cycle
+from gaik_sim.sim.cycle import (
+    _energy,
+    _grid_weights,
+    _Plant,
+    _totals,
+    simulate_cycle,
+)
+
+
+def test_batch_matches_single_cycles_and_scores_failures_nan(robot, paper_joints, energy_cycle):
+    q = np.stack([np.clip(paper_joints[k], robot.lower_rad, robot.upper_rad) for k in ("energy", "combined")])
+    bad = q[:1].copy()
+    bad[0, 4, 1] = np.nan
+    batch = np.concatenate([q, bad])
+    out = BatchSimulator(robot).evaluate(batch)
+    assert out["ok"].tolist() == [True, True, False]
+    assert all(np.isnan(out[k][2]) for k in ("energy_drawn_Ws", "energy_net_Ws", "motion_time_s", "peak_torque_ratio"))
+    single = energy_cycle[1].summary["totals"]
+    assert out["energy_drawn_Ws"][0] == pytest.approx(single["inverse_dynamics"]["energy_drawn_Ws"], rel=1e-12)
+    assert out["motion_time_s"][0] == pytest.approx(single["ruckig"]["duration_s"], rel=1e-12)
+    assert out["peak_torque_ratio"][0] == pytest.approx(single["inverse_dynamics"]["peak_torque_ratio"], rel=1e-12)
+    simulator = BatchSimulator(robot, mode="forward", timestep_s=0.002)
+    forward = simulator.evaluate(batch)
+    assert forward["ok"].tolist() == [True, True, False]
+    np.testing.assert_allclose(forward["energy_drawn_Ws"][:2], out["energy_drawn_Ws"][:2], rtol=0.01)
+    # Deterministic whatever the order (and so the thread) each candidate runs in.
+    reverse = simulator.evaluate(batch[::-1])
+    np.testing.assert_array_equal(reverse["energy_drawn_Ws"][::-1], forward["energy_drawn_Ws"])
+
+
+@pytest.mark.parametrize("balancing", [True, False], ids=["balancing", "no-balancing"])
+def test_batch_energies_equal_the_mj_inverse_bookkeeping(robot, paper_joints, balancing):
+    """The four paper cycles: Pinocchio batch path against simulate_cycle's inverse-dynamics figures
+    (mj_inverse on the same grid, summed per segment by the same functions)."""
+    q = np.stack([np.clip(paper_joints[k], robot.lower_rad, robot.upper_rad) for k in ("time", "angle", "energy", "combined")])
+    batch = BatchSimulator(robot, balancing=balancing)
+    out = batch.evaluate(q)
+    ref = batch.reference_samples(q)
+    assert out["ok"].all() and ref.ok.all()
+    plant = _Plant(robot, 0.002, balancing)
+    for p, cycle in enumerate(q):
+        motion = plan_cycle(robot, cycle)
+        t, _, qd, tau = plant.reference_dynamics(motion, motion.duration_s)
+        dt = _grid_weights(t, motion.duration_s)
+        totals = _totals(_energy(tau, qd, dt, motion.segment_of(t), motion.n_segments, plant.limit_Nm), plant.limit_Nm)
+        rows = slice(ref.offsets[p], ref.offsets[p + 1])
+        np.testing.assert_array_equal(ref.t_s[rows], t)
+        np.testing.assert_array_equal(ref.dt_s[rows], dt)
+        np.testing.assert_array_equal(ref.qd_rad_s[rows], qd)
+        assert np.all(np.abs(ref.torque_Nm[rows] - tau) <= 1e-9 * np.abs(tau).max(axis=0))
+        assert out["energy_drawn_Ws"][p] == pytest.approx(totals["energy_drawn_Ws"], rel=1e-12)
+        assert out["energy_net_Ws"][p] == pytest.approx(totals["energy_net_Ws"], rel=1e-9)
+        assert out["peak_torque_ratio"][p] == pytest.approx(totals["peak_torque_ratio"], rel=1e-12)
+        assert out["motion_time_s"][p] == motion.duration_s
+    drawn = ref.per_candidate(np.maximum(ref.torque_Nm * ref.qd_rad_s * ref.dt_s[:, None], 0.0)).sum(axis=1)
+    np.testing.assert_allclose(drawn, out["energy_drawn_Ws"], rtol=1e-12)
+    if not balancing:  # axis 2 cannot hold the arm: the ratio flags it
+        assert np.all(out["peak_torque_ratio"] > 1.0)
+
+
+def test_bad_candidates_score_nan_and_leave_the_others_alone(robot, paper_joints):
+    good = np.clip(paper_joints["energy"], robot.lower_rad, robot.upper_rad)
+    bad = np.repeat(good[None], 5, axis=0)
+    bad[0, 3, 1] = np.nan  # not finite
+    bad[1, 5, 2] = np.inf
+    bad[2, 2, 0] = 1e200  # ruckig refuses it
+    bad[3, 7, 4] = robot.upper_rad[4] + 1e-6  # outside the joint range
+    bad[4, 0, 5] = -1e6
+    batch = np.concatenate([bad[:2], good[None], bad[2:], good[None]])
+    simulator = BatchSimulator(robot)
+    out = simulator.evaluate(batch)
+    assert out["ok"].tolist() == [False, False, True, False, False, False, True]
+    for key in ("energy_drawn_Ws", "energy_net_Ws", "motion_time_s", "peak_torque_ratio"):
+        assert np.isnan(out[key][~out["ok"]]).all()
+        assert out[key][2] == out[key][6] == simulator.evaluate(good[None])[key][0]
+    ref = simulator.reference_samples(batch)
+    assert ref.ok.tolist() == out["ok"].tolist()
+    assert np.all(np.diff(ref.offsets)[~ref.ok] == 0) and ref.offsets[-1] == len(ref.t_s)
+    empty = simulator.evaluate(np.zeros((0, 10, 6)))
+    assert all(v.shape == (0,) for v in empty.values())
+
+
+def test_worker_processes_give_the_same_numbers_and_survive_a_dead_worker(robot, paper_joints, caplog):
+    """Two worker processes against this process, bit for bit, bad candidates included; a one-off
+    evaluation never waits for them to start; a killed worker costs speed, not results."""
+    rng = np.random.default_rng(4)
+    printed = np.clip(np.stack(list(paper_joints.values())), robot.lower_rad, robot.upper_rad)
+    n = BatchSimulator.PARALLEL_MIN
+    cycles = np.clip(printed[rng.integers(0, 4, n)] + rng.normal(0, 0.05, (n, 10, 6)), robot.lower_rad, robot.upper_rad)
+    cycles[3, 2, 1] = np.nan
+    cycles[9, 5, 0] = robot.upper_rad[0] + 1e-3
+    expected = BatchSimulator(robot, processes=1).evaluate(cycles)
+    expected_off = BatchSimulator(robot, balancing=False, processes=1).evaluate(cycles[:1])
+    assert expected["ok"].sum() == n - 2
+    with BatchSimulator(robot, processes=2) as batch:
+        results = [batch.evaluate(cycles)]
+        assert batch_module._POOL is None  # the first large population: evaluated here
+        results.append(batch.evaluate(cycles))  # the second one starts the workers in the background
+        assert batch_module._POOL is not None
+        batch.start_workers()
+        results.append(batch.evaluate(cycles))
+        # A second simulator (another robot: the balancing unit off) shares the workers.
+        other = BatchSimulator(robot, balancing=False, processes=2)
+        assert other.evaluate(cycles)["energy_drawn_Ws"][0] == expected_off["energy_drawn_Ws"][0]
+        os.kill(batch_module._STARTED[0].result(), signal.SIGKILL)
+        results.append(batch.evaluate(cycles))
+        assert "worker process died" in caplog.text and batch_module._POOL is None
+    for got in results:
+        for key in expected:
+            np.testing.assert_array_equal(got[key], expected[key], err_msg=key)
+
+
+def test_one_pass_figures_equal_numpy_and_flag_non_finite_torques(rng):
+    """The fused reduction against its numpy definition; a NaN or inf torque marks only its own candidate."""
+    tau, qd = rng.normal(0.0, 100.0, (2, 40, 6))
+    dt = rng.uniform(0.0, 0.01, 40)
+    offsets = np.array([0, 12, 12, 30, 35, 40])
+    tau[31, 3], tau[36, 0] = np.nan, -np.inf
+    limit = rng.uniform(50.0, 150.0, 6)
+    drawn, net, peak, finite = _candidate_figures(tau, qd, dt, offsets, limit)
+    assert finite.tolist() == [True, True, True, False, False]
+    for k in (0, 2):
+        rows = slice(offsets[k], offsets[k + 1])
+        power = tau[rows] * qd[rows] * dt[rows, None]
+        assert drawn[k] == pytest.approx(np.maximum(power, 0.0).sum(), rel=1e-14)
+        assert net[k] == pytest.approx(power.sum(), rel=1e-12)
+        assert peak[k] == (np.abs(tau[rows]) / limit).max()
+    assert drawn[1] == net[1] == peak[1] == 0.0  # no samples
+
+
+def test_benchmark_script_runs_with_tiny_budgets(robot):
+    bench = load_script("20_bench_simulation.py")
+    q, points = bench.paper_cycles(robot)
+    rows = bench.realtime_factors(robot, q[2:3], points, repeats=1)
+    assert rows[0]["motion_s"] > 10 and rows[0]["rollout_x"] > 1 and rows[0]["simulate_cycle_x"] > 1
+    speed = bench.inverse_speed(robot, bench.perturbed(robot, q[2:3], 2), repeats=1, loop_candidates=1)
+    assert speed["samples"] > 2 * 1600 and speed["batch_per_s"] > 0 and speed["loop_per_s"] > 0 and speed["ratio"] > 0
+    assert speed["one_process_per_s"] > 0 and speed["batch_cpu_ms"] > 0
+    assert set(speed["parts_cpu_ms"]) == {"plan (ruckig)", "sample", "dynamics, 1 thread", "dynamics, 2 threads", "reductions"}
+    batch = bench.batch_figures(robot, q[2:3], points, n_candidates=2, repeats=1)
+    assert [b["mode"] for b in batch] == ["inverse", "forward", "forward"]
+    assert all(b["candidates_per_s"] > 0 and b["max_rel_diff_vs_1ms"] < 0.01 for b in batch)
+    ga = bench.ga_speed(robot, points, generations=1)
+    assert ga["per_s"] > 0
