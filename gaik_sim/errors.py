@@ -1,6 +1,6 @@
 """The one exception root of gaik-sim: every error a user can cause derives from GaikError."""
 
-__all__ = ["GaikError", "InputError", "ModelError", "shown"]
+__all__ = ["GaikError", "InputError", "ModelError", "SimulationError", "shown"]
 
 
 class GaikError(Exception):
@@ -13,6 +13,10 @@ class InputError(GaikError):
 
 class ModelError(GaikError):
     """The robot data file or a generated model is invalid or stale."""
+
+
+class SimulationError(GaikError):
+    """The simulation went unstable (NaN, MuJoCo warning) or cannot be set up; names the segment."""
 
 
 def shown(value, limit: int = 60) -> str:

@@ -7,7 +7,7 @@ Prints:
 - candidate cycles per second of `BatchSimulator(mode="inverse")` (Pinocchio; its default worker
   processes, one per usable CPU, and for comparison one process on 2 OpenMP threads) on `--candidates`
   perturbed paper-energy cycles (10 points, N(0, 0.05 rad), 10 ms grid), beside a bare Python loop
-  calling `mj_inverse` once per sample of the same references (`_Plant.inverse_dynamics`, references
+  calling `mj_inverse` once per sample of the same references (`Plant.inverse_dynamics`, references
   sampled beforehand, not timed), and the ratio; then the batch path's parts by CPU time in one
   process: ruckig planning, sampling, dynamics on 1 and 2 threads, energy reductions;
 - the simulated-energy GA's generations per second (`optimize-cycle --objective energy --energy-model
@@ -40,7 +40,8 @@ from gaik_sim.sim.batch import BatchSimulator
 from gaik_sim.motion.jerk_limited import plan_cycle, plan_cycles
 from gaik_sim.jobs.optimize import RunSettings, build_search
 from gaik_sim.model.robot import MODELS_DIR, load_robot
-from gaik_sim.sim.cycle import FEEDFORWARD_INTERVAL_S, _Plant, simulate_cycle
+from gaik_sim.sim.cycle import simulate_cycle
+from gaik_sim.sim.plant import FEEDFORWARD_INTERVAL_S, Plant
 from gaik_sim.solution import load_solution
 
 PAPER = ("time", "angle", "energy", "combined")
@@ -112,7 +113,7 @@ def inverse_speed(robot, candidates: np.ndarray, repeats: int, loop_candidates: 
     q, qd, qdd, _ = motions.sample(cand, t)
     n_loop = min(P, loop_candidates)
     m = int(np.searchsorted(cand, n_loop))
-    plant = _Plant(robot, 0.002, True)
+    plant = Plant(robot, 0.002, True)
     loop_wall, loop_cpu = best_of_both(lambda: plant.inverse_dynamics(q[:m], qd[:m], qdd[:m]), repeats)
     ref = batch.reference_samples(candidates)
     dyn = {th: best_of_both(lambda th=th: BatchSimulator(robot, threads=th).dynamics.torque(q, qd, qdd), repeats)
@@ -153,7 +154,7 @@ def ga_speed(robot, points: np.ndarray, generations: int) -> dict:
 def realtime_factors(robot, q: np.ndarray, points: np.ndarray, repeats: int) -> list[dict]:
     """Per cycle: motion time [s], rollout-only and whole simulate_cycle real-time factors at 1 ms."""
     out = []
-    plant = _Plant(robot, 0.001, True)
+    plant = Plant(robot, 0.001, True)
     for name, cycle in zip(PAPER, q):
         motion = plan_cycle(robot, cycle)
         nstep = plant.n_steps(motion.duration_s)

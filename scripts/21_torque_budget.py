@@ -20,7 +20,7 @@ import numpy as np
 
 from gaik_sim.motion.jerk_limited import plan_cycle
 from gaik_sim.model.robot import MODELS_DIR, load_robot
-from gaik_sim.sim.cycle import FEEDFORWARD_INTERVAL_S, _Plant
+from gaik_sim.sim.plant import FEEDFORWARD_INTERVAL_S, Plant
 from gaik_sim.solution import load_solution
 
 PAPER = ("time", "angle", "energy", "combined")
@@ -28,7 +28,7 @@ PAPER = ("time", "angle", "energy", "combined")
 
 def torque_budget(robot, balancing: bool) -> list[dict]:
     """Per paper cycle: ruckig time [s], peak dynamic and static torque / limit per joint."""
-    plant = _Plant(robot, 0.001, balancing)
+    plant = Plant(robot, 0.001, balancing)
     rows = []
     for name in PAPER:
         q = load_solution(MODELS_DIR / "solutions" / f"paper-{name}.json", robot).joints_clipped(robot)
@@ -44,7 +44,7 @@ def torque_budget(robot, balancing: bool) -> list[dict]:
 def servo_stiffest_rate(robot, step_s: float = 0.05) -> float:
     """Largest eigenvalue [1/s] of M(q)^-1 Kv (servo damping over joint inertia) along the paper cycles:
     the explicit (Euler) servo is stable for timestep * this < 2."""
-    plant = _Plant(robot, 0.001, True)
+    plant = Plant(robot, 0.001, True)
     model, data = plant.model, mujoco.MjData(plant.model)
     kv = np.diag(-model.actuator_biasprm[len(robot.joints):, 2])
     M = np.zeros((model.nv, model.nv))

@@ -31,7 +31,9 @@ import numpy as np
 from gaik_sim.criteria.paper import evaluate_cycle
 from gaik_sim.motion.jerk_limited import plan_cycle
 from gaik_sim.model.robot import MODELS_DIR, load_robot
-from gaik_sim.sim.cycle import BatchSimulator, _Plant, simulate_cycle
+from gaik_sim.sim.cycle import simulate_cycle
+from gaik_sim.sim.batch import BatchSimulator
+from gaik_sim.sim.plant import Plant
 from gaik_sim.solution import load_solution
 from gaik_sim.motion.torque_limited import GRID_INTERVALS, plan_topp, plan_topp_durations
 
@@ -151,7 +153,7 @@ def main(argv=None) -> int:
     p.add_argument("--batch", type=int, default=0, metavar="N", help="also time plan_topp_durations on N random cycles")
     args = p.parse_args(argv)
     robot = load_robot()
-    plant = _Plant(robot, 0.001, True)
+    plant = Plant(robot, 0.001, True)
     q_energy = load_solution(SOLUTIONS / "paper-energy.json", robot).joints_clipped(robot)
 
     t = planning_time(robot, plant, q_energy, max(1, args.repeats))

@@ -53,7 +53,7 @@ def profile_sets(n: int, set_candidates: int) -> dict[str, float]:
     from gaik_sim.report.studies.uncertainty import _meter_Ws, set_cycles
     from gaik_sim.report.studies.ranking import candidate_groups, solution_files, study_statistics
     from gaik_sim.model.robot import load_robot
-    from gaik_sim.sim.cycle import BatchSimulator
+    from gaik_sim.sim.batch import BatchSimulator
     from gaik_sim.solution import load_solution
     from gaik_sim.model.parameters import parameter_sets
 

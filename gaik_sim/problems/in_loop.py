@@ -110,7 +110,7 @@ class _SimulatorEnergy(LoopProblem):
     def __init__(self, base, simulators=None):
         super().__init__(base)
         if simulators is None:
-            from ..sim.cycle import BatchSimulator
+            from ..sim.batch import BatchSimulator
 
             simulators = [BatchSimulator(base.robot)]
         self.simulators = list(simulators)
@@ -179,9 +179,9 @@ class ToppTimeProblem(LoopProblem):
     def __init__(self, base, plant=None):
         super().__init__(base)
         if plant is None:
-            from ..sim.cycle import MAX_TIMESTEP_S, _Plant
+            from ..sim.plant import MAX_TIMESTEP_S, Plant
 
-            plant = _Plant(base.robot, MAX_TIMESTEP_S, balancing=True)
+            plant = Plant(base.robot, MAX_TIMESTEP_S, balancing=True)
         self.plant = plant
 
     def measure(self, q_rad):
@@ -211,7 +211,7 @@ def loop_problem(base, energy_model: str = "analytic", time_model: str = "analyt
         cls = SimulatedEnergyProblem if energy_model == "simulated" else ElectricalEnergyProblem
         simulators = None
         if uncertainty:
-            from ..sim.cycle import BatchSimulator
+            from ..sim.batch import BatchSimulator
             from ..model.parameters import parameter_sets
 
             simulators = [BatchSimulator(r) for r in parameter_sets(base.robot, uncertainty, seed)[1]]

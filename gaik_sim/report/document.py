@@ -10,7 +10,8 @@ import numpy as np
 from ..fileio import atomic_write_text, write_json
 from ..motion.jerk_limited import MotionError
 from ..model.robot import MODELS_DIR, Robot
-from ..sim.cycle import BatchSimulator, simulate_cycle
+from ..sim.cycle import simulate_cycle
+from ..sim.batch import BatchSimulator
 from ..solution import load_solution
 from ..motion.torque_limited import plan_topp
 from ..model.parameters import DEFAULT_SET_CANDIDATES

@@ -15,7 +15,8 @@ from ..record.mcap import read_cycle
 from ..motion.jerk_limited import plan_cycle
 from ..jobs.optimize import CHECKPOINT_FORMAT, sidecar_paths
 from ..model.robot import Robot
-from ..sim.cycle import SUMMARY_FORMAT, SimulationResult, _Plant
+from ..sim.cycle import SUMMARY_FORMAT, SimulationResult
+from ..sim.plant import Plant
 from ..motion.torque_limited import plan_topp
 from ..sim.trace import CycleTrace
 
@@ -47,7 +48,7 @@ def _recorded_trace(rec, summary: dict, joints: np.ndarray, points: np.ndarray, 
     t = rec.time_s
     settings = summary["settings"]
     if settings.get("motion", "ruckig") == "topp":
-        motion = plan_topp(_Plant(robot, settings["timestep_s"], bool(summary["model"]["balancing"])), joints)
+        motion = plan_topp(Plant(robot, settings["timestep_s"], bool(summary["model"]["balancing"])), joints)
     else:
         motion = plan_cycle(robot, joints)
     if not np.allclose(motion.end_s, end, rtol=0.0, atol=1e-6):

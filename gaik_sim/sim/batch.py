@@ -28,7 +28,7 @@ from ..errors import InputError
 from ..parallel.executors import chunk_slices, concat_results
 from ..motion.jerk_limited import MotionBatch, plan_cycles
 from ..model.robot import Robot
-from .cycle import FEEDFORWARD_INTERVAL_S, _bad_steps, _Plant, _split_state
+from .plant import FEEDFORWARD_INTERVAL_S, Plant, bad_steps, split_state
 
 __all__ = ["BatchSimulator", "ReferenceSamples", "stop_workers", "usable_cpus"]
 
@@ -133,7 +133,7 @@ class BatchSimulator:
             raise InputError(f"mode={mode!r}, expected one of {', '.join(self.MODES)}")
         self.robot = robot
         self.mode = mode
-        self.plant = _Plant(robot, timestep_s, balancing, threads=threads)
+        self.plant = Plant(robot, timestep_s, balancing, threads=threads)
         self.dynamics = InverseDynamics(self.plant.model, self.plant.xml, threads) if mode == "inverse" else None
         self.chunk = max(1, int(chunk))
         self.processes = usable_cpus() if processes is None else max(1, int(processes))
@@ -226,7 +226,7 @@ class BatchSimulator:
         cand, t, offs = motions.grid(FEEDFORWARD_INTERVAL_S, planned)
         qs, qd, qdd, _ = motions.sample(cand, t)
         tau = self.dynamics.torque(qs, qd, qdd)
-        # _grid_weights per candidate: the next grid time (the last one's + the interval), clipped to the end.
+        # criteria.energy.grid_weights per candidate: the next grid time (the last one's + the interval), clipped to the end.
         end = motions.duration_s[cand]
         nxt = np.empty_like(t)
         nxt[:-1] = t[1:]
@@ -274,9 +274,9 @@ class BatchSimulator:
         states, sensors, _ = plant.run(initial, ctrl)
         for b, p in enumerate(keys):
             n = steps[p]
-            if _bad_steps(states[b, :n], sensors[b, :n], ctrl[b, :n]).any():
+            if bad_steps(states[b, :n], sensors[b, :n], ctrl[b, :n]).any():
                 continue
-            _, qvel, _ = _split_state(initial[b], states[b, :n])
+            _, qvel, _ = split_state(initial[b], states[b, :n])
             tau = sensors[b, :n, :6]
             if not (np.isfinite(tau).all() and np.isfinite(qvel).all()):
                 continue

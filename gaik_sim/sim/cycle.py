@@ -58,7 +58,6 @@ All figures are in SI units named in the keys; ratios are torque / torque limit.
 
 from __future__ import annotations
 
-import hashlib
 import platform
 from dataclasses import dataclass
 
@@ -66,230 +65,29 @@ import mujoco
 import numpy as np
 import ruckig
 import scipy
-from mujoco import rollout
 
 from .. import __version__
 from ..criteria.paper import WS_PER_WH, evaluate_cycle
 from ..criteria.electrical import summary_figures as electrical_figures
-from ..errors import GaikError, InputError
+from ..criteria.energy import energy_totals, grid_weights, segment_energy
+from ..errors import InputError
 from ..kinematics.forward import LINK_FRAME_NAMES, tool_points
-from ..model.mjcf import SERVO_BANDWIDTH_HZ, SERVO_DAMPING_RATIO, compile_robot, data_fingerprint, robot_mjcf
+from ..model.mjcf import SERVO_BANDWIDTH_HZ, SERVO_DAMPING_RATIO
 from ..motion.jerk_limited import CycleMotion, PathMotion, plan_cycle, segment_label
 from ..model.robot import Robot
 from ..motion.torque_limited import plan_topp
+from .plant import FEEDFORWARD_INTERVAL_S, Plant, check_finite, split_state
 from .trace import CycleTrace
 
 __all__ = [
-    "SimulationError",
     "SimulationResult",
-    "BatchSimulator",  # noqa: F822 (gaik_sim.sim.batch, through __getattr__)
-    "ReferenceSamples",  # noqa: F822
     "simulate_cycle",
     "SUMMARY_FORMAT",
-    "FEEDFORWARD_INTERVAL_S",
-    "MAX_TIMESTEP_S",
     "MOTIONS",
 ]
 
 SUMMARY_FORMAT = "gaik-sim/simulation@1"
 MOTIONS = ("ruckig", "topp")
-FEEDFORWARD_INTERVAL_S = 0.01
-# Explicit (Euler) servo damping is stable for timestep * max eigenvalue(M^-1 Kv) < 2. Along the paper
-# cycles that eigenvalue reaches 417 1/s (the coupled theta-psi inertia is smaller than its diagonal),
-# so 4.8 ms is the edge: at 5 ms axis 3 rings against its torque limit. 2 ms keeps a factor 2.4 and
-# agrees with 1 ms within 0.12 % of energy drawn (scripts/20_bench_simulation.py).
-MAX_TIMESTEP_S = 0.002
-_STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS  # time, qpos, qvel
-_DIVERGED_RAD = 1e3
-_JUMP_RAD = 0.1  # per step; the fastest joint moves 3.3 rad/s * 2 ms = 0.007 rad
-
-
-class SimulationError(GaikError):
-    """The simulation went unstable (NaN, MuJoCo warning) or cannot be set up; names the segment."""
-
-
-class _Plant:
-    """The compiled arm at one timestep [s], with inverse dynamics and open-loop rollouts (the building
-    block of `simulate_cycle` and `BatchSimulator`; scripts and tests that study torques use it too)."""
-
-    def __init__(self, robot: Robot, timestep_s: float, balancing: bool, threads: int = 1):
-        if not (np.isfinite(timestep_s) and 0 < timestep_s <= MAX_TIMESTEP_S):
-            raise InputError(f"timestep {timestep_s:g} s is outside (0, {MAX_TIMESTEP_S:g}] s: the "
-                             f"{SERVO_BANDWIDTH_HZ:g} Hz servo rings at coarser steps")
-        self.robot = robot
-        self.xml = robot_mjcf(robot)
-        self.model = compile_robot(robot, self.xml)
-        self.model.opt.timestep = timestep_s
-        self.balancing = balancing
-        if not balancing:
-            self.model.jnt_stiffness[robot.joint_names.index(robot.balancing_joint)] = 0.0
-        self.dt = timestep_s
-        self.datas = [mujoco.MjData(self.model) for _ in range(max(1, threads))]
-        self.limit_Nm = self.model.jnt_actfrcrange[:, 1].copy()
-        n = len(robot.joints)
-        self.kv_over_kp = self.model.actuator_biasprm[n:, 2] / self.model.actuator_biasprm[n:, 1]
-        self.nstate = mujoco.mj_stateSize(self.model, _STATE_SPEC)
-
-    def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        """Motor torques [N*m], (T, 6), that realise (q, qd, qdd) exactly (mj_inverse, springs passive)."""
-        m, d = self.model, self.datas[0]
-        out = np.empty_like(q)
-        for k in range(q.shape[0]):
-            d.qpos[:] = q[k]
-            d.qvel[:] = qd[k]
-            d.qacc[:] = qdd[k]
-            mujoco.mj_inverse(m, d)
-            out[k] = d.qfrc_inverse
-        return out
-
-    def n_steps(self, duration_s: float) -> int:
-        """Physics steps covering [0, duration]: step k starts at k * dt, the last one at or after the end."""
-        return int(np.ceil(duration_s / self.dt - 1e-9)) + 1
-
-    def controls(self, motion: CycleMotion, nstep: int, interval_s: float = FEEDFORWARD_INTERVAL_S):
-        """Open-loop controls (nstep, 12) = [feed-forward torque (6), servo setpoint (6)] and the reference;
-        the feed-forward on a grid of `interval_s` [s], interpolated linearly to the steps.
-
-        Returns ctrl, (q, qd, qdd) on the step grid, and (t, tau) of the feed-forward grid."""
-        t_step = np.arange(nstep) * self.dt
-        q, qd, qdd, _ = motion.sample(t_step)
-        t_ff, qf, qdf, tau_ff = self.reference_dynamics(motion, t_step[-1], interval_s)
-        ctrl = np.empty((nstep, 12))
-        # Linear interpolation on the uniform feed-forward grid (t_ff[-1] >= t_step[-1]).
-        x = t_step / interval_s
-        k = np.minimum(x.astype(int), len(t_ff) - 2) if len(t_ff) > 1 else np.zeros(nstep, dtype=int)
-        w = (x - k)[:, None] if len(t_ff) > 1 else np.zeros((nstep, 1))
-        ctrl[:, :6] = tau_ff[k] * (1 - w) + tau_ff[np.minimum(k + 1, len(t_ff) - 1)] * w
-        ctrl[:, 6:] = q + self.kv_over_kp * qd
-        return ctrl, (q, qd, qdd), (t_ff, qf, qdf, tau_ff)
-
-    def reference_dynamics(self, motion: CycleMotion, until_s: float, interval_s: float = FEEDFORWARD_INTERVAL_S):
-        """Inverse dynamics along the reference on a grid of `interval_s` [s] covering [0, until_s]:
-        times [s], q [rad], qd [rad/s], motor torque [N*m]."""
-        t_ff = np.arange(int(np.ceil(until_s / interval_s - 1e-9)) + 1) * interval_s
-        qf, qdf, qddf, _ = motion.sample(t_ff)
-        return t_ff, qf, qdf, self.inverse_dynamics(qf, qdf, qddf)
-
-    def initial_state(self, q0: np.ndarray) -> np.ndarray:
-        d = self.datas[0]
-        mujoco.mj_resetData(self.model, d)
-        d.qpos[:] = q0
-        state = np.empty(self.nstate)
-        mujoco.mj_getState(self.model, d, state, _STATE_SPEC)
-        return state
-
-    def run(self, initial: np.ndarray, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
-        """Roll out (P, nstep, 12) controls from (P, nstate) states: states after each step, sensors at
-        the start of each step, and the number of MuJoCo warnings raised."""
-        for d in self.datas:
-            mujoco.mj_resetData(self.model, d)
-        # Zero warm-start for every rollout: results do not depend on which thread ran what before.
-        state, sensordata = rollout.rollout(self.model, self.datas, initial, ctrl,
-                                            control_spec=mujoco.mjtState.mjSTATE_CTRL,
-                                            initial_warmstart=np.zeros((1, self.model.nv)))
-        return state, sensordata, int(sum(d.warning.number.sum() for d in self.datas))
-
-    def fingerprint(self) -> dict:
-        return {
-            "data_file": self.robot.source.name,
-            "data_sha256": data_fingerprint(self.robot),
-            "mjcf_sha256": hashlib.sha256(self.xml.encode()).hexdigest(),
-            "balancing": self.balancing,
-            "balancing_joint": self.robot.balancing_joint,
-            "balancing_stiffness_Nm_per_rad": self.robot.balancing_stiffness_Nm_per_rad if self.balancing else 0.0,
-            "torque_limit_Nm": self.limit_Nm.tolist(),
-            "rated_torque_Nm": self.robot.rated_torque_Nm.tolist(),
-        }
-
-
-def _grid_weights(t_s: np.ndarray, end_s: float, interval_s: float = FEEDFORWARD_INTERVAL_S) -> np.ndarray:
-    """Left-Riemann weights [s] of a uniform grid of `interval_s` [s], clipped to the motion's end."""
-    return np.diff(np.minimum(np.append(t_s, t_s[-1] + interval_s), end_s))
-
-
-def _split_state(initial: np.ndarray, states: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """qpos and qvel at the start of every step and qvel after the last one, from a rollout's states."""
-    qpos = np.concatenate([initial[None, 1:7], states[:-1, 1:7]])
-    qvel_all = np.concatenate([initial[None, 7:13], states[:, 7:13]])
-    return qpos, qvel_all[:-1], qvel_all
-
-
-def _energy(torque: np.ndarray, qd: np.ndarray, dt: np.ndarray | float, seg: np.ndarray, n_seg: int,
-            limit: np.ndarray) -> list[dict]:
-    """Per-segment energy and torque figures from time-ordered samples of torque and velocity
-    (left Riemann sums); `seg` is each sample's segment, non-decreasing."""
-    power = torque * qd
-    dtv = np.broadcast_to(np.asarray(dt, dtype=float), seg.shape)[:, None]
-    bounds = np.searchsorted(seg, np.arange(n_seg + 1))
-
-    def per_segment(x: np.ndarray) -> np.ndarray:
-        cs = np.concatenate([np.zeros((1, 6)), np.cumsum(x, axis=0)])
-        return cs[bounds[1:]] - cs[bounds[:-1]]
-
-    drawn = per_segment(np.maximum(power, 0.0) * dtv)
-    net = per_segment(power * dtv)
-    out = []
-    for j in range(n_seg):
-        lo, hi = bounds[j], bounds[j + 1]
-        peak = np.abs(torque[lo:hi]).max(axis=0) if hi > lo else np.zeros(6)
-        out.append({
-            "energy_drawn_Ws": float(drawn[j].sum()),
-            "energy_net_Ws": float(net[j].sum()),
-            "energy_drawn_joint_Ws": drawn[j].tolist(),
-            "energy_net_joint_Ws": net[j].tolist(),
-            "peak_torque_joint_Nm": peak.tolist(),
-            "peak_torque_ratio_joint": (peak / limit).tolist(),
-            "torque_margin_joint_Nm": (limit - peak).tolist(),
-            "peak_power_W": float(power[lo:hi].sum(axis=1).max()) if hi > lo else 0.0,
-            "peak_power_joint_W": power[lo:hi].max(axis=0).tolist() if hi > lo else [0.0] * 6,
-        })
-    return out
-
-
-def _totals(per_segment: list[dict], limit: np.ndarray) -> dict:
-    drawn = np.sum([s["energy_drawn_joint_Ws"] for s in per_segment], axis=0)
-    net = np.sum([s["energy_net_joint_Ws"] for s in per_segment], axis=0)
-    peak = np.max([s["peak_torque_joint_Nm"] for s in per_segment], axis=0)
-    return {
-        "energy_drawn_Ws": float(drawn.sum()),
-        "energy_net_Ws": float(net.sum()),
-        "energy_drawn_Wh": float(drawn.sum() / WS_PER_WH),
-        "energy_drawn_joint_Ws": drawn.tolist(),
-        "energy_net_joint_Ws": net.tolist(),
-        "peak_torque_joint_Nm": peak.tolist(),
-        "peak_torque_ratio_joint": (peak / limit).tolist(),
-        "peak_torque_ratio": float((peak / limit).max()),
-        "torque_margin_joint_Nm": (limit - peak).tolist(),
-        "peak_power_W": max(s["peak_power_W"] for s in per_segment),
-        "peak_power_joint_W": np.max([s["peak_power_joint_W"] for s in per_segment], axis=0).tolist(),
-    }
-
-
-def _bad_steps(states: np.ndarray, sensors: np.ndarray, ctrl: np.ndarray) -> np.ndarray:
-    """(nstep,) bool: a non-finite control, state or sensor, a diverging state or a one-step jump."""
-    bad = ~(np.isfinite(states).all(axis=-1) & np.isfinite(sensors).all(axis=-1) & np.isfinite(ctrl).all(axis=-1))
-    bad |= np.abs(states[:, 1:7]).max(axis=-1) > _DIVERGED_RAD
-    bad[1:] |= np.abs(np.diff(states[:, 1:7], axis=0)).max(axis=-1) > _JUMP_RAD
-    return bad
-
-
-def _check_finite(plant: _Plant, motion: CycleMotion, states: np.ndarray, sensors: np.ndarray, ctrl: np.ndarray,
-                  warnings: int) -> None:
-    """Raise SimulationError naming the segment of the first bad step: a non-finite control, state or
-    sensor, a diverging state, or a jump (MuJoCo resets the state when it warns of an unstable
-    acceleration). MuJoCo does not record when a warning happened: one without a bad step names the cycle."""
-    bad = _bad_steps(states, sensors, ctrl)
-    if not (bad.any() or warnings):
-        return
-    what = f"{warnings} MuJoCo warning(s)" if warnings else "NaN or diverging state"
-    if not bad.any():
-        raise SimulationError(f"cycle: simulation unstable ({what}); try a smaller --timestep")
-    t = int(np.argmax(bad)) * plant.dt
-    j = int(motion.segment_of(np.array([t]))[0])
-    raise SimulationError(f"segment {segment_label(j, motion.n_segments)}: simulation unstable ({what}) "
-                          f"at t = {t:.3f} s; try a smaller --timestep")
-
-
 @dataclass(frozen=True)
 class SimulationResult:
     """One simulated cycle: the sampled trace and the JSON-ready summary (structure in the module docstring)."""
@@ -318,7 +116,7 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
     stride = int(round(stride_f))
     if stride < 1 or abs(stride_f - stride) > 1e-6 * stride_f:
         raise InputError(f"sample interval 1/{sample_rate_hz:g} Hz is not a multiple of the timestep {timestep_s:g} s")
-    plant = _Plant(robot, timestep_s, balancing)
+    plant = Plant(robot, timestep_s, balancing)
     ruckig_motion = plan_cycle(robot, q_cycle)
     motion = ruckig_motion if motion_type == "ruckig" else plan_topp(plant, q_cycle)
     n, dt = motion.n_segments, plant.dt
@@ -329,14 +127,14 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
     initial = plant.initial_state(q_cycle[0])
     states, sensors, warnings = plant.run(initial[None], ctrl[None])
     states, sensors = states[0], sensors[0]
-    _check_finite(plant, motion, states, sensors, ctrl, warnings)
+    check_finite(plant, motion, states, sensors, ctrl, warnings)
 
-    qpos, qvel, qvel_all = _split_state(initial, states)
+    qpos, qvel, qvel_all = split_state(initial, states)
     torque = sensors[:, :6]
     t_step = np.arange(nstep) * dt
     seg_step = motion.segment_of(t_step)
     limit = plant.limit_Nm
-    sim_seg = _energy(torque, qvel, dt, seg_step, n, limit)
+    sim_seg = segment_energy(torque, qvel, dt, seg_step, n, limit)
     saturated = np.abs(torque) >= limit * (1 - 1e-9)
     tracking = np.abs(qpos - q_ref)
     bounds = np.searchsorted(seg_step, np.arange(n + 1))
@@ -344,7 +142,7 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
         lo, hi = bounds[j], bounds[j + 1]
         s["tracking_error_max_joint_rad"] = tracking[lo:hi].max(axis=0).tolist() if hi > lo else [0.0] * 6
         s["saturated_fraction_joint"] = saturated[lo:hi].mean(axis=0).tolist() if hi > lo else [0.0] * 6
-    id_seg = _energy(tau_ff, qd_ff, _grid_weights(t_ff, motion.duration_s, ff_interval), motion.segment_of(t_ff), n, limit)
+    id_seg = segment_energy(tau_ff, qd_ff, grid_weights(t_ff, motion.duration_s, ff_interval), motion.segment_of(t_ff), n, limit)
     elec_seg, elec_tot = electrical_figures(robot, torque, qvel, dt, bounds)
 
     # Trace at the sample rate.
@@ -417,7 +215,7 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
         "D_simulated_m": float(D_sim[j]),
         "simulated_minus_analytic_m": float(sim_err[j]),
     } for j in range(n)]
-    sim_tot = _totals(sim_seg, limit)
+    sim_tot = energy_totals(sim_seg, limit)
     sim_tot.update({
         "D_tr_m": float(D_sim.sum()),
         "tracking_error_max_rad": float(tracking.max()),
@@ -451,7 +249,7 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
             "ruckig": {"duration_s": ruckig_motion.duration_s,
                        "ratio_to_T": ruckig_motion.duration_s / T_total if T_total > 0 else None},
             "simulated": sim_tot,
-            "inverse_dynamics": _totals(id_seg, limit),
+            "inverse_dynamics": energy_totals(id_seg, limit),
             "electrical": elec_tot,
         },
     }
@@ -480,12 +278,3 @@ def _add_topp(summary: dict, motion: PathMotion, ruckig_motion: CycleMotion, cri
 def _versions() -> dict:
     return {"gaik_sim": __version__, "mujoco": mujoco.__version__, "ruckig": getattr(ruckig, "__version__", "unknown"),
             "numpy": np.__version__, "scipy": scipy.__version__, "python": platform.python_version()}
-
-
-def __getattr__(name: str):
-    # BatchSimulator and ReferenceSamples live in gaik_sim.sim.batch (which imports this module's plant)
-    if name in ("BatchSimulator", "ReferenceSamples"):
-        from . import batch
-
-        return getattr(batch, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

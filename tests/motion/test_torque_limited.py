@@ -7,7 +7,7 @@ import pytest
 
 from gaik_sim.motion.jerk_limited import MotionError, plan_cycle
 from gaik_sim.model.robot import MODELS_DIR
-from gaik_sim.sim.cycle import _Plant
+from gaik_sim.sim.plant import Plant
 from gaik_sim.solution import load_solution
 from gaik_sim.motion.torque_limited import (
     GRID_INTERVALS,
@@ -48,7 +48,7 @@ def _finer_times(motion) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def plant(robot):
-    return _Plant(robot, 0.001, True)
+    return Plant(robot, 0.001, True)
 
 
 @pytest.mark.parametrize("distance_rad", [0.1, 0.15, 0.5, 2.0, 3.7])  # bang-bang (peak speed below the limit), trapezoid
@@ -160,7 +160,7 @@ def test_benchmark_script_runs(robot, plant):
     q = load_solution(MODELS_DIR / "solutions" / "paper-energy.json", robot).joints_clipped(robot)
     t = bench.planning_time(robot, plant, q, repeats=1)
     assert 0 < t["id_cpu_s"] <= t["cpu_s"]
-    assert plant.inverse_dynamics.__func__ is _Plant.inverse_dynamics  # the timing wrapper is gone again
+    assert plant.inverse_dynamics.__func__ is Plant.inverse_dynamics  # the timing wrapper is gone again
     row = bench.cycle_row(robot, plant, "paper-energy", MODELS_DIR / "solutions" / "paper-energy.json")
     assert row["T_eq5_s"] < row["topp_s"] < row["ruckig_s"] and sum(row["joint_share"].values()) == pytest.approx(1.0)
     sol = load_solution(MODELS_DIR / "solutions" / "gaik-time.json", robot)

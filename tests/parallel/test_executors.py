@@ -163,7 +163,7 @@ def test_an_evaluator_exception_is_reported_with_its_worker(ray_local, populatio
 
 def test_simulated_figures_are_identical_across_executors(ray_local, robot, paper_joints):
     """The MuJoCo batch evaluator (dict of (P,) arrays) through every backend: same numbers, bit for bit."""
-    from gaik_sim.sim.cycle import BatchSimulator
+    from gaik_sim.sim.batch import BatchSimulator
 
     rng = np.random.default_rng(3)
     printed = np.clip(np.stack(list(paper_joints.values())), robot.lower_rad, robot.upper_rad)

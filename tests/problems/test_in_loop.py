@@ -16,7 +16,9 @@ from gaik_sim.problems.in_loop import (
 from gaik_sim.motion.jerk_limited import plan_cycle
 from gaik_sim.problems.analytic import ExactProblem, PaperProblem
 from gaik_sim.model.robot import MODELS_DIR
-from gaik_sim.sim.cycle import MAX_TIMESTEP_S, BatchSimulator, _Plant, simulate_cycle
+from gaik_sim.sim.cycle import simulate_cycle
+from gaik_sim.sim.plant import MAX_TIMESTEP_S, Plant
+from gaik_sim.sim.batch import BatchSimulator
 from gaik_sim.solution import load_solution
 from gaik_sim.motion.torque_limited import plan_topp
 
@@ -82,7 +84,7 @@ def test_ruckig_time_problem(robot, points, cycles):
 
 
 def test_topp_time_problem(robot, points, cycles, exact_cycle):
-    plant = _Plant(robot, MAX_TIMESTEP_S, balancing=True)
+    plant = Plant(robot, MAX_TIMESTEP_S, balancing=True)
     prob = ToppTimeProblem(PaperProblem(robot, points, "time"), plant)
     ref = np.array([plan_topp(plant, x.reshape(10, 6)).duration_s for x in cycles[:2]])
     np.testing.assert_allclose(prob.evaluate(cycles[:2]), _ff(robot, points, cycles[:2], "time", ref), rtol=1e-12)
@@ -91,7 +93,7 @@ def test_topp_time_problem(robot, points, cycles, exact_cycle):
     assert np.all(np.isnan(exact.evaluate(cycles))) and not exact._memo
     assert exact.evaluate(exact_cycle)[0] == plan_topp(plant, exact_cycle.reshape(10, 6)).duration_s
     # Torque limits a hundredth of the model's: the arm cannot even hold its poses, the plan fails, NaN.
-    weak = _Plant(robot, MAX_TIMESTEP_S, balancing=True)
+    weak = Plant(robot, MAX_TIMESTEP_S, balancing=True)
     weak.limit_Nm = weak.limit_Nm * 0.01
     assert np.isnan(ToppTimeProblem(PaperProblem(robot, points, "time"), weak).evaluate(cycles[:1]))[0]
 

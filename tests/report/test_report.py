@@ -40,7 +40,9 @@ from gaik_sim.report.studies.uncertainty import (
 from gaik_sim.report.document import energy_rows
 from gaik_sim.report.render.uncertainty import conclusion_sentence
 from gaik_sim.report.studies.ranking import _energy_models, robust_pair, uncertainty_of
-from gaik_sim.sim.cycle import BatchSimulator, SimulationResult, _Plant, simulate_cycle
+from gaik_sim.sim.cycle import SimulationResult, simulate_cycle
+from gaik_sim.sim.batch import BatchSimulator
+from gaik_sim.sim.plant import Plant
 from gaik_sim.solution import load_solution
 from gaik_sim.motion.torque_limited import plan_topp
 
@@ -110,7 +112,7 @@ def test_rank_agreement_names_the_analytic_pick():
 
 @pytest.mark.parametrize("balancing", [True, False])
 def test_static_torque_equals_mujoco_inverse_dynamics_at_rest(robot, rng, balancing):
-    plant = _Plant(robot, 0.001, balancing)
+    plant = Plant(robot, 0.001, balancing)
     q = rng.uniform(robot.lower_rad, robot.upper_rad, size=(50, 6))
     zero = np.zeros_like(q)
     np.testing.assert_allclose(static_torque_Nm(robot, q, balancing), plant.inverse_dynamics(q, zero, zero), atol=1e-8)
@@ -241,7 +243,7 @@ def test_time_section_figures_are_the_criteria_and_the_planners(robot, report_di
     q, res = energy_cycle
     tm = doc["time"]
     crit = evaluate_cycle(robot, q, points)
-    topp = plan_topp(_Plant(robot, 0.001, True), q)
+    topp = plan_topp(Plant(robot, 0.001, True), q)
     rows, total = tm["cycle"]["segments"], tm["cycle"]["total"]
     np.testing.assert_allclose([r["T_p2p_s"] for r in rows], crit.T_seg_s, rtol=1e-12)
     np.testing.assert_allclose([r["topp_s"] for r in rows], topp.duration_seg_s, rtol=1e-12)

@@ -11,13 +11,9 @@ from conftest import load_script
 from gaik_sim.sim import batch as batch_module
 from gaik_sim.sim.batch import BatchSimulator, _candidate_figures
 from gaik_sim.motion.jerk_limited import plan_cycle
-from gaik_sim.sim.cycle import (
-    _energy,
-    _grid_weights,
-    _Plant,
-    _totals,
-    simulate_cycle,
-)
+from gaik_sim.sim.cycle import simulate_cycle
+from gaik_sim.criteria.energy import energy_totals, grid_weights, segment_energy
+from gaik_sim.sim.plant import FEEDFORWARD_INTERVAL_S, Plant
 
 
 def test_batch_matches_single_cycles_and_scores_failures_nan(robot, paper_joints, energy_cycle):
@@ -50,12 +46,12 @@ def test_batch_energies_equal_the_mj_inverse_bookkeeping(robot, paper_joints, ba
     out = batch.evaluate(q)
     ref = batch.reference_samples(q)
     assert out["ok"].all() and ref.ok.all()
-    plant = _Plant(robot, 0.002, balancing)
+    plant = Plant(robot, 0.002, balancing)
     for p, cycle in enumerate(q):
         motion = plan_cycle(robot, cycle)
         t, _, qd, tau = plant.reference_dynamics(motion, motion.duration_s)
-        dt = _grid_weights(t, motion.duration_s)
-        totals = _totals(_energy(tau, qd, dt, motion.segment_of(t), motion.n_segments, plant.limit_Nm), plant.limit_Nm)
+        dt = grid_weights(t, motion.duration_s, FEEDFORWARD_INTERVAL_S)
+        totals = energy_totals(segment_energy(tau, qd, dt, motion.segment_of(t), motion.n_segments, plant.limit_Nm), plant.limit_Nm)
         rows = slice(ref.offsets[p], ref.offsets[p + 1])
         np.testing.assert_array_equal(ref.t_s[rows], t)
         np.testing.assert_array_equal(ref.dt_s[rows], dt)

@@ -11,13 +11,9 @@ from gaik_sim.errors import InputError
 from gaik_sim.kinematics.forward import link_frames
 from gaik_sim.motion.jerk_limited import plan_cycle
 from gaik_sim.model.robot import GRAVITY_M_S2
-from gaik_sim.sim.cycle import (
-    MAX_TIMESTEP_S,
-    SimulationError,
-    _check_finite,
-    _Plant,
-    simulate_cycle,
-)
+from gaik_sim.sim.cycle import simulate_cycle
+from gaik_sim.sim.plant import MAX_TIMESTEP_S, Plant, check_finite
+from gaik_sim.errors import SimulationError
 
 
 def _slow_frictionless(robot, velocity_deg_s=4.0):
@@ -67,7 +63,7 @@ def test_a_cycle_that_does_not_move_draws_no_energy(robot, paper_joints, points)
 
 def test_holding_still_for_a_second_draws_no_energy(robot, paper_joints):
     """A standing arm under gravity for 1 s: the servo holds it with (almost) zero mechanical power."""
-    plant = _Plant(robot, 0.001, True)
+    plant = Plant(robot, 0.001, True)
     q0 = np.clip(paper_joints["energy"][0], robot.lower_rad, robot.upper_rad)
     motion = plan_cycle(robot, np.stack([q0, q0]))
     ctrl = plant.controls(motion, 1000)[0]
@@ -134,8 +130,8 @@ def test_balancing_spring_is_passive_not_motor_torque(robot, paper_joints):
     motion = plan_cycle(robot, q)
     t = np.linspace(0, motion.duration_s, 200)
     qs, qd, qdd, _ = motion.sample(t)
-    with_spring = _Plant(robot, 0.001, True).inverse_dynamics(qs, qd, qdd)
-    without = _Plant(robot, 0.001, False).inverse_dynamics(qs, qd, qdd)
+    with_spring = Plant(robot, 0.001, True).inverse_dynamics(qs, qd, qdd)
+    without = Plant(robot, 0.001, False).inverse_dynamics(qs, qd, qdd)
     b = robot.joint_names.index(robot.balancing_joint)
     spring = -robot.balancing_stiffness_Nm_per_rad * (qs[:, b] - robot.balancing_springref_rad)
     np.testing.assert_allclose(with_spring[:, b], without[:, b] - spring, atol=1e-6)
@@ -145,24 +141,24 @@ def test_balancing_spring_is_passive_not_motor_torque(robot, paper_joints):
 
 def test_instability_names_the_segment(robot, paper_joints, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # MuJoCo appends its warnings to ./MUJOCO_LOG.TXT
-    plant = _Plant(robot, 0.001, True)
+    plant = Plant(robot, 0.001, True)
     motion = plan_cycle(robot, np.clip(paper_joints["energy"], robot.lower_rad, robot.upper_rad))
     k = int(np.ceil(motion.start_s[4] / plant.dt)) + 5
     nstep = int(motion.end_s[6] / plant.dt)
     ctrl = plant.controls(motion, nstep)[0]
     initial = plant.initial_state(motion.joints_rad[0])[None]
     states, sensors, warnings = plant.run(initial, ctrl[None])
-    _check_finite(plant, motion, states[0], sensors[0], ctrl, warnings)  # the clean run passes
+    check_finite(plant, motion, states[0], sensors[0], ctrl, warnings)  # the clean run passes
     # A NaN state (fabricated) and a real MuJoCo warning (NaN control) in segment P5->P6.
     broken = states[0].copy()
     broken[k, 3] = np.nan
     with pytest.raises(SimulationError, match=r"segment P5->P6: simulation unstable \(NaN"):
-        _check_finite(plant, motion, broken, sensors[0], ctrl, 0)
+        check_finite(plant, motion, broken, sensors[0], ctrl, 0)
     ctrl[k, 3] = np.nan
     states, sensors, warnings = plant.run(initial, ctrl[None])
     assert warnings == 1
     with pytest.raises(SimulationError, match=r"segment P5->P6: simulation unstable \(1 MuJoCo warning"):
-        _check_finite(plant, motion, states[0], sensors[0], ctrl, warnings)
+        check_finite(plant, motion, states[0], sensors[0], ctrl, warnings)
 
 
 def test_bad_settings_are_input_errors(robot, paper_joints, points):

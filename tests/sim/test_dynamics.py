@@ -5,12 +5,12 @@ import pytest
 
 from gaik_sim.sim.dynamics import AGREEMENT_REL, DynamicsError, InverseDynamics
 from gaik_sim.motion.jerk_limited import plan_cycle
-from gaik_sim.sim.cycle import FEEDFORWARD_INTERVAL_S, _Plant
+from gaik_sim.sim.plant import FEEDFORWARD_INTERVAL_S, Plant
 
 
 @pytest.fixture(scope="module", params=[True, False], ids=["balancing", "no-balancing"])
 def engines(request, robot):
-    plant = _Plant(robot, 0.002, request.param)
+    plant = Plant(robot, 0.002, request.param)
     return plant, InverseDynamics(plant.model, plant.xml, threads=2)
 
 
@@ -62,7 +62,7 @@ def test_shapes_empty_and_non_finite(engines):
 
 def test_a_model_pinocchio_reads_differently_is_refused(robot):
     """A change the MJCF does not carry (here a heavier upper arm in the compiled model only) is caught."""
-    plant = _Plant(robot, 0.002, True)
+    plant = Plant(robot, 0.002, True)
     plant.model.body_mass[3] *= 1.01
     with pytest.raises(DynamicsError, match="differ from mj_inverse"):
         InverseDynamics(plant.model, plant.xml)

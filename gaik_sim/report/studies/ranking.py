@@ -10,7 +10,7 @@ import numpy as np
 from ...criteria.paper import OBJECTIVES, evaluate_cycle
 from ...kinematics.inverse import arm_ik, nearest_reachable
 from ...model.robot import Robot
-from ...sim.cycle import FEEDFORWARD_INTERVAL_S
+from ...sim.plant import FEEDFORWARD_INTERVAL_S
 from ..render.fmt import change_text, kws
 from .stats import rank_agreement, spearman_interval
 

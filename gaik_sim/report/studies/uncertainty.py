@@ -22,7 +22,8 @@ from scipy.stats import norm, rankdata
 from ...criteria.paper import evaluate_cycle
 from ...criteria.electrical import candidate_figures
 from ...model.robot import Robot
-from ...sim.cycle import FEEDFORWARD_INTERVAL_S, BatchSimulator
+from ...sim.plant import FEEDFORWARD_INTERVAL_S
+from ...sim.batch import BatchSimulator
 from ...model.parameters import parameter_sets
 from .stats import spearman_rho
 from .ranking import NEAR_GROUP, RANDOM_GROUP, study_statistics
