@@ -20,7 +20,7 @@ from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.decoder import DecoderFactory
 
-from gaik_sim.record import mcap as mcaplog
+from gaik_sim import record as mcaplog
 from gaik_sim.model.mjcf import ROBOT_XML_PATH, SCENE_XML_PATH
 from gaik_sim.model.robot import load_robot
 from gaik_sim.sim.cycle import simulate_cycle

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..fileio import staged_folder, write_json
-from ..record.mcap import write_cycle_mcap
+from ..record.writer import write_cycle_mcap
 from ..model.mjcf import check_committed, robot_mjcf, scene_mjcf
 from ..model.robot import MODELS_DIR, load_robot
 from ..sim.cycle import MOTIONS, SimulationResult, simulate_cycle

@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import GaikError, InputError
 from ..fileio import read_json
 from ..kinematics.forward import LINK_FRAME_NAMES
-from ..record.mcap import read_cycle
+from ..record.reader import read_cycle
 from ..motion.jerk_limited import plan_cycle
 from ..jobs.optimize import CHECKPOINT_FORMAT, sidecar_paths
 from ..model.robot import Robot

@@ -6,7 +6,7 @@ import shutil
 import pytest
 
 from gaik_sim.cli import simulate as cli
-from gaik_sim.record.mcap import read_cycle
+from gaik_sim.record import read_cycle
 from gaik_sim.model.robot import MODELS_DIR
 
 PAPER_ENERGY = MODELS_DIR / "solutions" / "paper-energy.json"

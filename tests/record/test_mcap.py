@@ -16,7 +16,7 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 
 from conftest import load_script
-from gaik_sim.record import mcap as mcaplog
+from gaik_sim import record as mcaplog
 from gaik_sim.cli import simulate as simulate_cli
 from gaik_sim.errors import InputError
 from gaik_sim.fileio import read_json
