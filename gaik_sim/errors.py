@@ -1,6 +1,6 @@
 """The one exception root of gaik-sim: every error a user can cause derives from GaikError."""
 
-__all__ = ["GaikError", "InputError", "ModelError", "SimulationError", "shown"]
+__all__ = ["GaikError", "InputError", "ModelError", "SearchFailed", "SimulationError", "shown"]
 
 
 class GaikError(Exception):
@@ -17,6 +17,16 @@ class ModelError(GaikError):
 
 class SimulationError(GaikError):
     """The simulation went unstable (NaN, MuJoCo warning) or cannot be set up; names the segment."""
+
+
+class SearchFailed(GaikError):
+    """The search raised mid-run; the best cycle so far and a resumable checkpoint were saved (exit 1).
+
+    `result` is the run's `jobs.output.RunResult` (stop "failed"), or None if no feasible cycle had been found yet."""
+
+    def __init__(self, message: str, result=None):
+        super().__init__(message)
+        self.result = result
 
 
 def shown(value, limit: int = 60) -> str:

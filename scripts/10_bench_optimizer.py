@@ -26,7 +26,7 @@ import numpy as np
 from gaik_sim.criteria.paper import OBJECTIVES, evaluate_cycle, objective_value
 from gaik_sim.kinematics.compiled import cycle_criteria, robot_constants
 from gaik_sim.search.ga import CROSSOVERS, MUTATIONS, GASettings
-from gaik_sim.jobs.optimize import RunSettings, build_search
+from gaik_sim.jobs.settings import RunSettings, build_search
 from gaik_sim.model.robot import MODELS_DIR, load_robot
 from gaik_sim.solution import load_points, load_solution
 

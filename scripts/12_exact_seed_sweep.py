@@ -22,7 +22,10 @@ from pathlib import Path
 
 from gaik_sim.criteria.paper import OBJECTIVES
 from gaik_sim.search.exact import SearchSettings
-from gaik_sim.jobs.optimize import RunSettings, SearchFailed, optimize, sidecar_paths
+from gaik_sim.jobs.optimize import optimize
+from gaik_sim.jobs.settings import RunSettings
+from gaik_sim.errors import SearchFailed
+from gaik_sim.jobs.output import sidecar_paths
 from gaik_sim.model.robot import load_robot
 from gaik_sim.solution import load_points
 

@@ -11,14 +11,10 @@ from pathlib import Path
 from ..criteria.paper import OBJECTIVES
 from ..parallel.executors import EXECUTORS, make_executor
 from ..problems.in_loop import ENERGY_MODELS, MAX_UNCERTAINTY_SETS, TIME_MODELS
-from ..jobs.optimize import (
-    FORMULATIONS,
-    RunSettings,
-    SearchFailed,
-    build_problem,
-    optimize,
-    sidecar_paths,
-)
+from ..jobs.optimize import optimize
+from ..jobs.settings import FORMULATIONS, RunSettings, build_problem
+from ..errors import SearchFailed
+from ..jobs.output import sidecar_paths
 from ..model.robot import load_robot
 from ..solution import load_points
 from ..jobs.sweep import format_summary, load_sweep, run_sweep

@@ -267,7 +267,8 @@ def run_entry(entry: dict, folder: str) -> dict:
     """
     import numpy as np
 
-    from .optimize import RunSettings, optimize
+    from .optimize import optimize
+    from .settings import RunSettings
     from ..model.robot import load_robot
     from ..solution import load_points
 

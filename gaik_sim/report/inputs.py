@@ -13,7 +13,7 @@ from ..fileio import read_json
 from ..kinematics.forward import LINK_FRAME_NAMES
 from ..record.reader import read_cycle
 from ..motion.jerk_limited import plan_cycle
-from ..jobs.optimize import CHECKPOINT_FORMAT, sidecar_paths
+from ..jobs.output import CHECKPOINT_FORMAT, sidecar_paths
 from ..model.robot import Robot
 from ..sim.cycle import SUMMARY_FORMAT, SimulationResult
 from ..sim.plant import Plant

@@ -24,7 +24,7 @@ import numpy as np
 
 from .checkpoint import count, restore_rng, vector
 
-__all__ = ["CROSSOVERS", "MUTATIONS", "REINSERTIONS", "GASettings", "GeneticAlgorithm"]
+__all__ = ["GASearch", "CROSSOVERS", "MUTATIONS", "REINSERTIONS", "GASettings", "GeneticAlgorithm"]
 
 CROSSOVERS = ("intermediate", "line", "uniform")
 MUTATIONS = ("bga", "gaussian")
@@ -234,3 +234,43 @@ class GeneticAlgorithm:
         self.generation, self.evaluations = generation, evaluations
         self.rng = rng
         self._pending = None
+
+
+class GASearch:
+    """The paper's GA on a problem, behind the driver's interface (`step`, `best_x`, `state_dict`, ...)."""
+
+    def __init__(self, problem, settings: GASettings, seed: int):
+        self.problem = problem
+        self.ga = GeneticAlgorithm(problem.lower, problem.upper, settings, seed)
+
+    def step(self) -> None:
+        if self.ga.population is None:
+            self.ga.tell(self.problem.evaluate(self.ga.ask()))
+        self.ga.tell(self.problem.evaluate(self.ga.ask()))
+
+    generation = property(lambda self: self.ga.generation)
+    evaluations = property(lambda self: self.ga.evaluations)
+    best_x = property(lambda self: self.ga.best_x)
+    best_fitness = property(lambda self: self.ga.best_fitness)
+
+    def discard_step(self) -> None:
+        """Forget a generation interrupted between ask and tell."""
+        self.ga.discard()
+
+    def state_dict(self) -> dict:
+        return self.ga.state_dict()
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore a state; its fitness values must be those of its genes (re-evaluated; for a slow
+        in-the-loop model, `loop`, only the best, one simulation, not the whole population)."""
+        self.ga.load_state_dict(state)
+        ga = self.ga
+        if ga.best_x is not None:
+            true = float(self.problem.evaluate(ga.best_x[None])[0])
+            if not abs(ga.best_fitness - true) <= 1e-9 * abs(true):
+                raise ValueError(f"best_fitness = {ga.best_fitness}, but best_x's fitness is {true:.9g}")
+        if ga.population is not None and not getattr(self.problem, "slow", False):
+            true = self.problem.evaluate(ga.population)
+            true = np.where(np.isfinite(true), true, np.inf)
+            if not np.allclose(ga.fitness, true, rtol=1e-9, atol=0.0):
+                raise ValueError("the population's fitness values are not those of its genes")

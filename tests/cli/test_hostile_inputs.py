@@ -25,7 +25,7 @@ from gaik_sim.cli import bound, evaluate, generate_model, optimize, report, simu
 from gaik_sim.cli.common import run
 from gaik_sim.errors import InputError
 from gaik_sim.fileio import MAX_INPUT_BYTES, read_input_bytes, read_json, staged_folder
-from gaik_sim.jobs.optimize import CHECKPOINT_FORMAT
+from gaik_sim.jobs.output import CHECKPOINT_FORMAT
 from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, MODELS_DIR
 from gaik_sim.solution import DEFAULT_POINTS_PATH
 

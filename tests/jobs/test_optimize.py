@@ -11,7 +11,8 @@ import pytest
 
 from gaik_sim.cli.optimize import main
 from gaik_sim.search.exact import SearchSettings
-from gaik_sim.jobs.optimize import RunSettings, build_problem, optimize
+from gaik_sim.jobs.optimize import optimize
+from gaik_sim.jobs.settings import RunSettings, build_problem
 from gaik_sim.model.robot import load_robot
 from gaik_sim.solution import load_solution
 
@@ -240,10 +241,10 @@ def test_no_feasible_cycle_leaves_nothing(tmp_path, capsys):
 
 
 def test_second_run_on_one_output_refused(tmp_path, capsys):
-    from gaik_sim.jobs.optimize import _output_lock
+    from gaik_sim.jobs.output import output_lock
 
     out = tmp_path / "best.json"
-    with _output_lock(out):  # the first run, holding the output
+    with output_lock(out):  # the first run, holding the output
         assert run_cli("--objective", "time", "--generations", "3", "--out", str(out)) == 2
         err = capsys.readouterr().err.strip()
         assert "another optimize-cycle run is writing it" in err and len(err.splitlines()) == 1
@@ -391,7 +392,8 @@ def test_point_at_1e300_refused_leaving_nothing(tmp_path, formulation):
     import numpy as np
 
     from gaik_sim.errors import InputError
-    from gaik_sim.jobs.optimize import RunSettings, optimize
+    from gaik_sim.jobs.optimize import optimize
+    from gaik_sim.jobs.settings import RunSettings
     from gaik_sim.solution import load_points
 
     points = load_points()

@@ -6,7 +6,7 @@ import pytest
 from gaik_sim.criteria.paper import Weights, evaluate_cycle, objective_value
 from gaik_sim.search.exact import CycleSearch, SearchSettings
 from gaik_sim.search.ga import GASettings
-from gaik_sim.jobs.optimize import GASearch
+from gaik_sim.search.ga import GASearch
 from gaik_sim.problems.analytic import ExactProblem, PaperProblem
 from gaik_sim.search.refine import refine_cycle
 
