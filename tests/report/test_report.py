@@ -520,8 +520,8 @@ def test_report_warns_when_the_drives_saturate(robot, paper_joints, points, smal
     assert "no motion within the torque limits exists (segment P1->P2: theta needs" in doc["time"]["verdict"][0]
 
 
-def test_the_readme_quotes_the_pages_eq4_comparison_of_the_energy_winners(robot):
-    """The README's '1.6 % less (28.98 against 29.46 kW*s)' is what the page computes from the solution files."""
+def test_the_docs_quote_the_pages_eq4_comparison_of_the_energy_winners(robot):
+    """docs/energy-report.md's '1.6 % less (28.98 against 29.46 kW*s)' is what the page computes from the solution files."""
     from gaik_sim.report.render.fmt import change_text as _change
     from gaik_sim.solution import load_solution
 
@@ -531,7 +531,7 @@ def test_the_readme_quotes_the_pages_eq4_comparison_of_the_energy_winners(robot)
          for s in [load_solution(solutions / f"{name}.json", robot)]}
     a, s = E["gaik-energy"], E["gaik-energy-simulated"]
     quoted = f"rates {_change(a, s)} ({a / 1e3:.2f} against {s / 1e3:.2f} kW*s"
-    assert quoted in " ".join((ROOT / "README.md").read_text().split()), quoted
+    assert quoted in " ".join((ROOT / "docs" / "energy-report.md").read_text().split()), quoted
 
 
 # --------------------------------------------------------------------------- uncertainty bands
