@@ -11,12 +11,8 @@ from __future__ import annotations
 import hashlib
 import logging
 import math
-import multiprocessing
-import os
 import pickle
-import signal
 from collections import OrderedDict
-from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
@@ -25,23 +21,16 @@ import numpy as np
 
 from .dynamics import InverseDynamics
 from ..errors import InputError
+from ..parallel import pool
 from ..parallel.executors import chunk_slices, concat_results
+from ..parallel.pool import usable_cpus
 from ..motion.jerk_limited import MotionBatch, plan_cycles
 from ..model.robot import Robot
 from .plant import FEEDFORWARD_INTERVAL_S, Plant, bad_steps, split_state
 
-__all__ = ["BatchSimulator", "ReferenceSamples", "stop_workers", "usable_cpus"]
+__all__ = ["BatchSimulator", "ReferenceSamples"]
 
 _log = logging.getLogger(__name__)
-
-
-def usable_cpus() -> int:
-    """CPUs this process may use: OMP_NUM_THREADS when set (Ray sets it to an actor's CPUs, 1 for the
-    executor's actors), else the CPUs of its affinity mask."""
-    try:
-        return max(1, int(os.environ["OMP_NUM_THREADS"]))
-    except (KeyError, ValueError):
-        return len(os.sched_getaffinity(0))
 
 
 @dataclass(frozen=True)
@@ -147,20 +136,12 @@ class BatchSimulator:
         evaluation never waits for them); `wait` until they are ready."""
         if self.mode != "inverse" or self.processes < 2:
             return
-        global _POOL, _STARTED, _POOL_SIZE
-        if _POOL is None:
-            # spawn, not fork: the parent may hold OpenMP and MuJoCo threads, which a fork does not copy
-            _POOL = ProcessPoolExecutor(self.processes, mp_context=multiprocessing.get_context("spawn"),
-                                        initializer=_start_worker)
-            _STARTED, _POOL_SIZE = [_POOL.submit(os.getpid) for _ in range(self.processes)], self.processes
-        if wait:
-            for f in _STARTED:
-                f.exception()
+        pool.start_workers(self.processes, wait)
 
     def close(self) -> None:
         """Stop this process's worker processes (shared by its simulators: the next large evaluations
         start them again)."""
-        stop_workers()
+        pool.stop_workers()
 
     def __enter__(self):
         return self
@@ -184,7 +165,7 @@ class BatchSimulator:
                 self._large_calls += 1
                 if self._large_calls >= 2:
                     self.start_workers(wait=False)
-                if _POOL is not None and all(f.done() for f in _STARTED):
+                if pool.workers_ready():
                     out = self._inverse_in_workers(q)
                     if out is not None:
                         return out
@@ -205,15 +186,13 @@ class BatchSimulator:
         """`_inverse` on the started worker processes (one Pinocchio thread each), in pieces of about PIECE
         candidates; None if a worker died or could not start (the caller then evaluates here; the
         workers restart in the background at the next large evaluation)."""
-        pieces = chunk_slices(q.shape[0], max(_POOL_SIZE, math.ceil(q.shape[0] / self.PIECE)))
+        pieces = chunk_slices(q.shape[0], max(pool.pool_size(), math.ceil(q.shape[0] / self.PIECE)))
         try:
-            for f in _STARTED:
-                f.result()
-            futures = [_POOL.submit(_evaluate_in_worker, self._worker_key, self._worker_args, q[s]) for s in pieces]
+            futures = [pool.submit(_evaluate_in_worker, self._worker_key, self._worker_args, q[s]) for s in pieces]
             return concat_results([f.result() for f in futures])
         except BrokenProcessPool as exc:
             _log.warning("a batch worker process died (%s); evaluating in this process", exc)
-            stop_workers(wait=False)
+            pool.stop_workers(wait=False)
             return None
 
     def reference_samples(self, joints_rad: np.ndarray) -> ReferenceSamples:
@@ -288,23 +267,8 @@ class BatchSimulator:
             out["ok"][p] = True
 
 
-def stop_workers(wait: bool = True) -> None:
-    """Stop this process's batch worker processes, if any run."""
-    global _POOL, _STARTED
-    if _POOL is not None:
-        _POOL.shutdown(wait=wait, cancel_futures=True)
-        _POOL, _STARTED = None, []
-
-
-_POOL: ProcessPoolExecutor | None = None  # this process's workers, shared by its simulators
-_STARTED: list = []  # one start-up future per worker
-_POOL_SIZE = 0
 _WORKER_SIMULATORS: OrderedDict = OrderedDict()  # in a worker: simulator per (robot, timestep, balancing)
 _WORKER_SIMULATORS_MAX = 64  # parameter sets of an uncertainty study fit; older ones are rebuilt on demand
-
-
-def _start_worker() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: it saves and stops the run
 
 
 def _evaluate_in_worker(key: str, args: tuple, q: np.ndarray) -> dict[str, np.ndarray]:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from conftest import load_script
 
-from gaik_sim.sim import batch as batch_module
+from gaik_sim.parallel import pool
 from gaik_sim.sim.batch import BatchSimulator, _candidate_figures
 from gaik_sim.motion.jerk_limited import plan_cycle
 from gaik_sim.sim.cycle import simulate_cycle
@@ -101,19 +101,20 @@ def test_worker_processes_give_the_same_numbers_and_survive_a_dead_worker(robot,
     expected = BatchSimulator(robot, processes=1).evaluate(cycles)
     expected_off = BatchSimulator(robot, balancing=False, processes=1).evaluate(cycles[:1])
     assert expected["ok"].sum() == n - 2
+    pool.stop_workers()  # an earlier test's workers would serve the first evaluation
     with BatchSimulator(robot, processes=2) as batch:
         results = [batch.evaluate(cycles)]
-        assert batch_module._POOL is None  # the first large population: evaluated here
+        assert pool.pool_size() == 0  # the first large population: evaluated here
         results.append(batch.evaluate(cycles))  # the second one starts the workers in the background
-        assert batch_module._POOL is not None
+        assert pool.pool_size() == 2
         batch.start_workers()
         results.append(batch.evaluate(cycles))
         # A second simulator (another robot: the balancing unit off) shares the workers.
         other = BatchSimulator(robot, balancing=False, processes=2)
         assert other.evaluate(cycles)["energy_drawn_Ws"][0] == expected_off["energy_drawn_Ws"][0]
-        os.kill(batch_module._STARTED[0].result(), signal.SIGKILL)
+        os.kill(pool.worker_pids()[0], signal.SIGKILL)
         results.append(batch.evaluate(cycles))
-        assert "worker process died" in caplog.text and batch_module._POOL is None
+        assert "worker process died" in caplog.text and pool.pool_size() == 0
     for got in results:
         for key in expected:
             np.testing.assert_array_equal(got[key], expected[key], err_msg=key)

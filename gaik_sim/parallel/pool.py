@@ -1,0 +1,72 @@
+"""This process's pool of worker processes, shared by every batch simulator in it.
+
+Spawned, not forked (the parent may hold OpenMP and MuJoCo threads, which a fork does not copy); a worker
+ignores SIGINT, since Ctrl-C is the parent's: it saves and stops the run. Workers keep their own state
+(a simulator per robot and settings), so what a caller submits must be a module-level function."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+from concurrent.futures import Future, ProcessPoolExecutor
+
+__all__ = ["pool_size", "start_workers", "stop_workers", "submit", "usable_cpus", "worker_pids", "workers_ready"]
+
+_POOL: ProcessPoolExecutor | None = None
+_STARTED: list[Future] = []  # one start-up future per worker: its pid
+
+
+def usable_cpus() -> int:
+    """CPUs this process may use: OMP_NUM_THREADS when set (Ray sets it to an actor's CPUs, 1 for the
+    executor's actors), else the CPUs of its affinity mask."""
+    try:
+        return max(1, int(os.environ["OMP_NUM_THREADS"]))
+    except (KeyError, ValueError):
+        return len(os.sched_getaffinity(0))
+
+
+def _start_worker() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def start_workers(processes: int, wait: bool = True) -> None:
+    """Start `processes` workers if none run yet; `wait` until they are ready."""
+    global _POOL, _STARTED
+    if _POOL is None:
+        _POOL = ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context("spawn"),
+                                    initializer=_start_worker)
+        _STARTED = [_POOL.submit(os.getpid) for _ in range(processes)]
+    if wait:
+        for f in _STARTED:
+            f.exception()
+
+
+def workers_ready() -> bool:
+    """Whether workers run and all have started."""
+    return _POOL is not None and all(f.done() for f in _STARTED)
+
+
+def pool_size() -> int:
+    """Number of workers started (0 if none run)."""
+    return len(_STARTED) if _POOL is not None else 0
+
+
+def worker_pids() -> list[int]:
+    """Process ids of the running workers (waits for them to start)."""
+    return [f.result() for f in _STARTED] if _POOL is not None else []
+
+
+def submit(fn, *args) -> Future:
+    """Run `fn(*args)` on a worker (after all have started; a failed start raises here)."""
+    for f in _STARTED:
+        f.result()
+    return _POOL.submit(fn, *args)
+
+
+def stop_workers(wait: bool = True) -> None:
+    """Stop this process's workers, if any run (the next large evaluations start them again)."""
+    global _POOL, _STARTED
+    if _POOL is not None:
+        _POOL.shutdown(wait=wait, cancel_futures=True)
+        _POOL, _STARTED = None, []
