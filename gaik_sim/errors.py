@@ -1,6 +1,6 @@
 """The one exception root of gaik-sim: every error a user can cause derives from GaikError."""
 
-__all__ = ["GaikError", "InputError", "ModelError", "SearchFailed", "SimulationError", "shown"]
+__all__ = ["DynamicsError", "ExecutorError", "GaikError", "InputError", "ModelError", "MotionError", "SearchFailed", "SimulationError", "shown"]
 
 
 class GaikError(Exception):
@@ -27,6 +27,18 @@ class SearchFailed(GaikError):
     def __init__(self, message: str, result=None):
         super().__init__(message)
         self.result = result
+
+
+class ExecutorError(GaikError):
+    """An evaluation backend cannot start (no Ray, unreachable address) or lost a worker for good."""
+
+
+class DynamicsError(GaikError):
+    """Pinocchio's model of the MJCF does not reproduce MuJoCo's inverse dynamics."""
+
+
+class MotionError(GaikError):
+    """Ruckig cannot compute a segment's motion (the message names the segment)."""
 
 
 def shown(value, limit: int = 60) -> str:

@@ -40,7 +40,8 @@ from pathlib import Path
 
 from ..criteria.paper import OBJECTIVES, Weights
 from ..errors import InputError, shown
-from ..parallel.executors import EXECUTORS, ExecutorError, connect_ray, error_line, import_ray
+from ..parallel.executors import EXECUTORS, connect_ray, error_line, import_ray
+from ..errors import ExecutorError
 from ..fileio import (
     atomic_write_bytes,
     atomic_write_text,

@@ -19,7 +19,7 @@ import numba
 import numpy as np
 from ruckig import InputParameter, Result, Ruckig, RuckigError, Trajectory
 
-from ..errors import GaikError
+from ..errors import MotionError
 from ..model.robot import Robot
 
 __all__ = ["CycleMotion", "MotionBatch", "MotionError", "PathMotion", "Phase", "plan_cycle", "plan_cycles", "plan_segment",
@@ -27,10 +27,6 @@ __all__ = ["CycleMotion", "MotionBatch", "MotionError", "PathMotion", "Phase", "
 
 N_PHASES = 7
 _END_TOL = 1e-8  # [rad], [rad/s]: a profile integrated from the start must end at rest on the target
-
-
-class MotionError(GaikError):
-    """Ruckig cannot compute a segment's motion (the message names the segment)."""
 
 
 def segment_label(j: int, n: int) -> str:

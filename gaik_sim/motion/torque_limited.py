@@ -36,7 +36,8 @@ import numpy as np
 from scipy import sparse
 from scipy.optimize import Bounds, LinearConstraint, milp
 
-from .jerk_limited import MotionError, PathMotion, Phase, segment_label
+from .jerk_limited import PathMotion, Phase, segment_label
+from ..errors import MotionError
 
 __all__ = ["GRID_INTERVALS", "TORQUE_TOLERANCE", "path_torque", "plan_topp", "plan_topp_cycle", "plan_topp_durations"]
 

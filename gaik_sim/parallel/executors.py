@@ -32,7 +32,7 @@ from urllib.parse import urlsplit
 
 import numpy as np
 
-from ..errors import GaikError, InputError
+from ..errors import ExecutorError, GaikError, InputError
 
 __all__ = [
     "EXECUTORS",
@@ -62,10 +62,6 @@ class Evaluator(Protocol):
 
 
 EvaluatorFactory = Callable[[], Evaluator]
-
-
-class ExecutorError(GaikError):
-    """An evaluation backend cannot start (no Ray, unreachable address) or lost a worker for good."""
 
 
 def chunk_slices(n: int, n_chunks: int) -> list[slice]:

@@ -22,7 +22,8 @@ import numpy as np
 from ..criteria.paper import objective_value
 from ..criteria.electrical import candidate_figures
 from ..kinematics.compiled import cycle_criteria
-from ..motion.jerk_limited import MotionError, plan_cycles
+from ..motion.jerk_limited import plan_cycles
+from ..errors import MotionError
 from .analytic import CRITERION_KEYS
 
 __all__ = ["ENERGY_MODELS", "MAX_UNCERTAINTY_SETS", "TIME_MODELS", "ElectricalEnergyProblem", "LoopProblem",

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..fileio import atomic_write_text, write_json
-from ..motion.jerk_limited import MotionError
+from ..errors import MotionError
 from ..model.robot import MODELS_DIR, Robot
 from ..sim.cycle import simulate_cycle
 from ..sim.batch import BatchSimulator

@@ -24,16 +24,12 @@ import mujoco
 import numpy as np
 import pinocchio
 
-from ..errors import GaikError
+from ..errors import DynamicsError
 
 __all__ = ["AGREEMENT_REL", "DynamicsError", "InverseDynamics"]
 
 AGREEMENT_REL = 1e-9  # largest |tau - mj_inverse| / max |mj_inverse| the constructor accepts
 _CHECK_STATES = 32
-
-
-class DynamicsError(GaikError):
-    """Pinocchio's model of the MJCF does not reproduce MuJoCo's inverse dynamics."""
 
 
 class InverseDynamics:

@@ -13,7 +13,7 @@ import ray.cloudpickle
 
 from gaik_sim.cli.optimize import main as optimize_main
 from gaik_sim.errors import InputError
-from gaik_sim.parallel.executors import ExecutorError
+from gaik_sim.errors import ExecutorError
 from gaik_sim.fileio import read_json
 from gaik_sim.jobs.sweep import load_sweep, parse_sweep, run_entry, run_sweep
 

@@ -4,13 +4,8 @@ import numpy as np
 import pytest
 
 from gaik_sim.criteria.paper import evaluate_cycle
-from gaik_sim.motion.jerk_limited import (
-    MotionError,
-    plan_cycle,
-    plan_cycles,
-    plan_segment,
-    segment_label,
-)
+from gaik_sim.motion.jerk_limited import plan_cycle, plan_cycles, plan_segment, segment_label
+from gaik_sim.errors import MotionError
 
 DT = 0.001
 TOL = 1e-9

@@ -5,7 +5,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from gaik_sim.motion.jerk_limited import MotionError, plan_cycle
+from gaik_sim.motion.jerk_limited import plan_cycle
+from gaik_sim.errors import MotionError
 from gaik_sim.model.robot import MODELS_DIR
 from gaik_sim.sim.plant import Plant
 from gaik_sim.solution import load_solution

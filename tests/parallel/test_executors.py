@@ -13,15 +13,8 @@ import pytest
 import ray.cloudpickle
 
 from gaik_sim.errors import InputError
-from gaik_sim.parallel.executors import (
-    ExecutorError,
-    ExecutorProblem,
-    RayExecutor,
-    check_ray_address,
-    chunk_slices,
-    concat_results,
-    make_executor,
-)
+from gaik_sim.parallel.executors import ExecutorProblem, RayExecutor, check_ray_address, chunk_slices, concat_results, make_executor
+from gaik_sim.errors import ExecutorError
 from gaik_sim.search.ga import GASettings, GeneticAlgorithm
 from gaik_sim.problems.in_loop import SimulatedEnergyProblem
 from gaik_sim.problems.analytic import PaperProblem

@@ -11,7 +11,6 @@ from conftest import load_script
 from gaik_sim.parallel import pool
 from gaik_sim.sim.batch import BatchSimulator, _candidate_figures
 from gaik_sim.motion.jerk_limited import plan_cycle
-from gaik_sim.sim.cycle import simulate_cycle
 from gaik_sim.criteria.energy import energy_totals, grid_weights, segment_energy
 from gaik_sim.sim.plant import FEEDFORWARD_INTERVAL_S, Plant
 

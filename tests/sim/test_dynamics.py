@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from gaik_sim.sim.dynamics import AGREEMENT_REL, DynamicsError, InverseDynamics
+from gaik_sim.sim.dynamics import AGREEMENT_REL, InverseDynamics
+from gaik_sim.errors import DynamicsError
 from gaik_sim.motion.jerk_limited import plan_cycle
 from gaik_sim.sim.plant import FEEDFORWARD_INTERVAL_S, Plant
 
