@@ -9,8 +9,6 @@ Writes report.html, report.md, report.json and the PNG figures into the run fold
 
 from __future__ import annotations
 
-import contextlib
-import io
 import sys
 import time
 from collections.abc import Sequence
@@ -20,8 +18,11 @@ import numpy as np
 
 from ..errors import InputError
 from ..fileio import staged_folder
+from ..jobs.simulate import fresh_run_dir, simulate_run
+from ..model.mjcf import check_committed
 from ..model.robot import MODELS_DIR, load_robot
 from ..model.parameters import DEFAULT_SET_CANDIDATES
+from ..solution import load_solution
 from .common import (
     MAX_CANDIDATES,
     MIN_TIMESTEP_S,
@@ -100,20 +101,13 @@ def _progress(done: int, n: int, elapsed_s: float) -> None:
         print(f"uncertainty: {done}/{n} parameter sets simulated in {elapsed_s:.1f} s", flush=True)
 
 
-class _Failed(Exception):
-    """simulate-cycle failed (its one error line already printed) with this exit code."""
-
-
-def _simulated(args, folder: Path) -> Path:
-    """simulate-cycle of --solution into `folder` (empty); raises _Failed with its exit code."""
-    from .simulate import main as simulate_cycle
-
-    argv = ["--solution", args.solution, "--out", str(folder), "--timestep", repr(args.timestep or 0.001)]
-    argv += (["--no-balancing"] if args.no_balancing else []) + (["--robot", args.robot] if args.robot else [])
-    with contextlib.redirect_stdout(io.StringIO()):  # its table; errors still go to stderr
-        code = simulate_cycle(argv)
-    if code:
-        raise _Failed(code)
+def _simulated(args, robot, folder: Path) -> Path:
+    """The run of --solution simulated into `folder` (empty), as simulate-cycle writes it."""
+    if args.robot is None:
+        check_committed(robot, MODELS_DIR)
+    solution = load_solution(args.solution, robot)
+    simulate_run(robot, solution, args.solution, folder, timestep_s=args.timestep or 0.001,
+                 balancing=not args.no_balancing)
     return folder
 
 
@@ -130,20 +124,17 @@ def _main(argv: Sequence[str] | None) -> int:
     explicit = None
     if args.population:  # checked before anything is simulated or written
         from ..report import load_population
-        from ..solution import load_solution
 
         n = load_solution(args.solution, robot).n_points if args.solution else None
         explicit = _check_ranges(load_population(args.population, n), robot, args.population)
     if args.solution:
-        from .simulate import fresh_run_dir
-
         out = Path(args.out) if args.out else fresh_run_dir(Path(args.solution))
     else:
         out = Path(args.out) if args.out else Path(args.run)
     # One staged folder for the whole output (fileio.staged_folder): with --solution the run folder
     # and its report appear together or not at all, and the page lands last.
     with staged_folder(out, last=("summary.json", "report.html")) as stage:
-        run_dir = _simulated(args, stage) if args.solution else Path(args.run)
+        run_dir = _simulated(args, robot, stage) if args.solution else Path(args.run)
         run_input = load_run(run_dir, robot)
         if explicit is not None and explicit.shape[1] != run_input.joints_rad.shape[0]:
             raise InputError(f"{args.population}: population cycles have {explicit.shape[1]} points, the run has "
@@ -161,15 +152,8 @@ def _main(argv: Sequence[str] | None) -> int:
     return 0
 
 
-def _main_or_failed(argv: Sequence[str] | None) -> int:
-    try:
-        return _main(argv)
-    except _Failed as exc:
-        return exc.args[0]
-
-
 def main(argv: Sequence[str] | None = None) -> int:
-    return run(_main_or_failed, argv, PROG)
+    return run(_main, argv, PROG)
 
 
 if __name__ == "__main__":

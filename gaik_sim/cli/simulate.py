@@ -2,21 +2,19 @@
 
 from __future__ import annotations
 
-import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..fileio import staged_folder, write_json
-from ..record.writer import write_cycle_mcap
-from ..model.mjcf import check_committed, robot_mjcf, scene_mjcf
+from ..fileio import staged_folder
+from ..jobs.simulate import fresh_run_dir, simulate_run
+from ..model.mjcf import check_committed
 from ..model.robot import MODELS_DIR, load_robot
-from ..sim.cycle import MOTIONS, SimulationResult, simulate_cycle
+from ..sim.cycle import MOTIONS
 from ..solution import load_solution
 from .common import MAX_CANDIDATES, MIN_RATE_HZ, MIN_TIMESTEP_S, ArgumentParser, float_at_least, int_between, run
 
 PROG = "simulate-cycle"
-RUNS_DIR = Path("runs")
 MODEL_DIR = MODELS_DIR  # where the committed MJCF is checked for staleness
 
 
@@ -40,15 +38,6 @@ def build_parser() -> ArgumentParser:
     p.add_argument("--report-candidates", type=int_between(1, MAX_CANDIDATES), default=300, metavar="N",
                    help="candidate cycles of the report's ranking study (default 300)")
     return p
-
-
-def fresh_run_dir(solution_path: Path, runs_dir: Path = RUNS_DIR) -> Path:
-    """runs/sim-<stem>-NNN with the first unused NNN."""
-    stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", solution_path.stem)
-    n = 1
-    while (runs_dir / f"sim-{stem}-{n:03d}").exists():
-        n += 1
-    return runs_dir / f"sim-{stem}-{n:03d}"
 
 
 def _ratio(value: float | None) -> str:
@@ -96,38 +85,20 @@ def format_topp(summary: dict) -> str:
     return "\n".join(lines)
 
 
-def write_run(run_dir: Path, result: SimulationResult) -> Path:
-    """Write the run folder's summary.json (the last file of a run folder)."""
-    return write_json(run_dir / "summary.json", result.summary)
-
-
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
     robot = load_robot(args.robot)
     if args.robot is None:
         check_committed(robot, MODEL_DIR)
     solution = load_solution(args.solution, robot)
-    result = simulate_cycle(robot, solution.joints_clipped(robot), solution.points_m, timestep_s=args.timestep,
-                            sample_rate_hz=args.sample_rate, balancing=not args.no_balancing, motion=args.motion)
-    result.summary["solution"] = str(args.solution)
     run_dir = Path(args.out) if args.out else fresh_run_dir(Path(args.solution))
-    names = []
     # Written into a hidden staging folder that becomes the run folder at the end (fileio.staged_folder):
     # a run that fails or is killed leaves no partial run folder and no temporary files in one.
     with staged_folder(run_dir, last=("summary.json",)) as stage:
-        if not args.no_mcap:
-            mjcf_files = {"scene.xml": scene_mjcf(robot, solution.points_m, Path(args.solution).name),
-                          "irb6400fhd.xml": robot_mjcf(robot)}
-            names.append(write_cycle_mcap(stage / "cycle.mcap", result.trace, robot=robot, solution=solution,
-                                          mjcf_files=mjcf_files, rate_hz=args.mcap_rate,
-                                          settings=result.summary["settings"], summary=result.summary).name)
-        if args.report:
-            from ..report import build_report
-
-            build_report(robot, result, solution.joints_clipped(robot), stage, label=Path(args.solution).stem,
-                         candidates=args.report_candidates)
-            names.append("report.html")
-        names.append(write_run(stage, result).name)
+        result, names = simulate_run(robot, solution, args.solution, stage, timestep_s=args.timestep,
+                                     sample_rate_hz=args.sample_rate, balancing=not args.no_balancing,
+                                     motion=args.motion, mcap=not args.no_mcap, mcap_rate_hz=args.mcap_rate,
+                                     report=args.report, report_candidates=args.report_candidates)
     print(format_table(result.summary))
     for name in names:
         print(f"wrote {run_dir / name}")

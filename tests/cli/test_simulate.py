@@ -6,6 +6,7 @@ import shutil
 import pytest
 
 from gaik_sim.cli import simulate as cli
+from gaik_sim.jobs.simulate import fresh_run_dir
 from gaik_sim.record import read_cycle
 from gaik_sim.model.robot import MODELS_DIR
 
@@ -37,10 +38,10 @@ def test_no_balancing_switch(tmp_path):
 
 
 def test_fresh_run_dir_counts_up(tmp_path):
-    first = cli.fresh_run_dir(PAPER_ENERGY, tmp_path)
+    first = fresh_run_dir(PAPER_ENERGY, tmp_path)
     assert first == tmp_path / "sim-paper-energy-001"
     first.mkdir()
-    assert cli.fresh_run_dir(PAPER_ENERGY, tmp_path).name == "sim-paper-energy-002"
+    assert fresh_run_dir(PAPER_ENERGY, tmp_path).name == "sim-paper-energy-002"
 
 
 @pytest.mark.parametrize(
