@@ -1,4 +1,4 @@
-"""Solution files (`gaik-sim/solution@1`) and operating-point files (`gaik-sim/points@1`).
+"""Solution files (`gaik-sim/solution@1`); the operating points they are for come from `model.points`.
 
 A solution file holds a closed cycle's target points [m] and joint angles [rad], the objective and
 formulation it was found for, its criteria (recomputed on every load, never trusted) and the
@@ -7,7 +7,6 @@ optimizer's record. Every defect is reported as one InputError line naming the f
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -15,33 +14,26 @@ import numpy as np
 
 from .criteria.paper import OBJECTIVES, Weights, evaluate_cycle
 from .errors import InputError, shown
-from .fileio import read_json, read_toml, write_json
-from .model.robot import MODELS_DIR, Robot
+from .fileio import read_json, write_json
+from .validate import matrix
+from .model.points import POINT_MAX_M
+from .model.robot import Robot
 
 __all__ = [
     "Solution",
     "load_solution",
     "save_solution",
     "solution_document",
-    "load_points",
     "SOLUTION_FORMAT",
-    "POINTS_FORMAT",
-    "DEFAULT_POINTS_PATH",
     "PAPER_ROUNDING_TOL_RAD",
     "FORMULATIONS",
-    "POINT_MAX_M",
 ]
 
 SOLUTION_FORMAT = "gaik-sim/solution@1"
-POINTS_FORMAT = "gaik-sim/points@1"
-DEFAULT_POINTS_PATH = MODELS_DIR / "points-paper.toml"
 FORMULATIONS = ("paper", "exact", "printed")
 # The paper prints joint tables to 3 decimals: half a unit of the last digit. Its -0.489 for psi sits
 # 0.0003 rad below the -28 deg limit (tests/test_solution.py); no file may claim a larger tolerance.
 PAPER_ROUNDING_TOL_RAD = 0.0005
-# Operating points farther than this from the base [m] are refused: the arm reaches about 3 m, and
-# coordinates like 1e300 would only turn the criteria into inf.
-POINT_MAX_M = 100.0
 
 
 @dataclass(frozen=True)
@@ -67,43 +59,6 @@ class Solution:
         return np.clip(self.joints_rad, robot.lower_rad, robot.upper_rad)
 
 
-def _matrix(value, name: str, where: str, cols: int, labels: tuple[str, ...], bound: float = math.inf) -> np.ndarray:
-    """A non-empty list of rows of `cols` finite numbers, each of magnitude <= bound, as an (N, cols) array."""
-    if not isinstance(value, list) or not value:
-        raise InputError(f"{where}: '{name}' must be a non-empty list of rows of {cols} numbers")
-    out = np.empty((len(value), cols))
-    for r, row in enumerate(value):
-        if not isinstance(row, list) or len(row) != cols:
-            got = f"{len(row)} values" if isinstance(row, list) else type(row).__name__
-            raise InputError(f"{where}: {name} P{r + 1} has {got}, expected {cols}")
-        for c, v in enumerate(row):
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise InputError(f"{where}: {name} P{r + 1} {labels[c]} is {shown(v)}, expected a number")
-            try:
-                x = float(v)
-            except OverflowError:
-                x = math.inf
-            if not math.isfinite(x):
-                raise InputError(f"{where}: {name} P{r + 1} {labels[c]} is {x}, expected a finite number")
-            if abs(x) > bound:
-                raise InputError(f"{where}: {name} P{r + 1} {labels[c]} is {x:g}, expected within +-{bound:g}")
-            out[r, c] = x
-    return out
-
-
-def load_points(path: str | Path | None = None) -> np.ndarray:
-    """Operating points [m], shape (N, 3), from a `gaik-sim/points@1` TOML or JSON file."""
-    path = Path(path) if path is not None else DEFAULT_POINTS_PATH
-    data = read_toml(path, "points file") if path.suffix == ".toml" else read_json(path, "points file")
-    if not isinstance(data, dict) or data.get("format") != POINTS_FORMAT:
-        found = data.get("format") if isinstance(data, dict) else type(data).__name__
-        raise InputError(f"{path}: format must be '{POINTS_FORMAT}', found {shown(found)}")
-    points = _matrix(data.get("points_m"), "points_m", str(path), 3, ("x", "y", "z"), POINT_MAX_M)
-    if len(points) < 2:
-        raise InputError(f"{path}: a cycle needs at least 2 points, found {len(points)}")
-    return points
-
-
 def load_solution(path: str | Path, robot: Robot) -> Solution:
     """Load and validate a solution file against `robot` (shapes, finiteness, joint ranges)."""
     path = Path(path)
@@ -115,8 +70,8 @@ def load_solution(path: str | Path, robot: Robot) -> Solution:
         raise InputError(f"{where}: format must be '{SOLUTION_FORMAT}', found {shown(data.get('format'))}")
     if data.get("robot") != robot.name:
         raise InputError(f"{where}: robot is {shown(data.get('robot'))}, this model is '{robot.name}'")
-    points = _matrix(data.get("points_m"), "points_m", where, 3, ("x", "y", "z"), POINT_MAX_M)
-    joints = _matrix(data.get("joints_rad"), "joints_rad", where, 6, robot.joint_names)
+    points = matrix(data.get("points_m"), "points_m", where, 3, ("x", "y", "z"), POINT_MAX_M)
+    joints = matrix(data.get("joints_rad"), "joints_rad", where, 6, robot.joint_names)
     if joints.shape[0] != points.shape[0]:
         raise InputError(f"{where}: joints_rad has {joints.shape[0]} points, points_m has {points.shape[0]}")
     if points.shape[0] < 2:

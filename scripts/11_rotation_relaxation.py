@@ -24,7 +24,8 @@ from gaik_sim.search.exact import CycleSearch, SearchSettings
 from gaik_sim.problems.analytic import ExactProblem
 from gaik_sim.search.relaxation import cap_rad, fibonacci_directions, relaxed_search, wrist_direction
 from gaik_sim.model.robot import MODELS_DIR, load_robot
-from gaik_sim.solution import load_points, load_solution
+from gaik_sim.solution import load_solution
+from gaik_sim.model.points import load_points
 
 TARGET_A_RAD = 21.0
 

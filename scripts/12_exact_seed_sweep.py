@@ -27,7 +27,7 @@ from gaik_sim.jobs.settings import RunSettings
 from gaik_sim.errors import SearchFailed
 from gaik_sim.jobs.output import sidecar_paths
 from gaik_sim.model.robot import load_robot
-from gaik_sim.solution import load_points
+from gaik_sim.model.points import load_points
 
 
 def run_one(robot, points, objective: str, seed: int, budget_s: float | None, generations: int | None, folder: Path,

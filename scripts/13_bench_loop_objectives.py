@@ -18,7 +18,7 @@ import numpy as np
 from gaik_sim.problems.in_loop import loop_problem
 from gaik_sim.problems.analytic import PaperProblem
 from gaik_sim.model.robot import load_robot
-from gaik_sim.solution import load_points
+from gaik_sim.model.points import load_points
 
 MODELS = (("energy", "simulated", "analytic"), ("energy", "electrical", "analytic"), ("time", "analytic", "ruckig"),
           ("time", "analytic", "topp"))

@@ -31,7 +31,8 @@ from gaik_sim.criteria.paper import evaluate_cycle
 from gaik_sim.fileio import write_json
 from gaik_sim.problems.analytic import CRITERION_KEYS, ExactProblem
 from gaik_sim.model.robot import MODELS_DIR, load_robot
-from gaik_sim.solution import load_points, load_solution
+from gaik_sim.solution import load_solution
+from gaik_sim.model.points import load_points
 
 
 def run_bounds(robot, points, objectives, time_limit_s, out: Path, resume: bool) -> dict:

@@ -24,7 +24,8 @@ from gaik_sim.parallel.executors import connect_ray, make_executor
 from gaik_sim.problems.analytic import PaperProblem
 from gaik_sim.model.robot import MODELS_DIR, load_robot
 from gaik_sim.sim.batch import BatchSimulator
-from gaik_sim.solution import load_points, load_solution
+from gaik_sim.solution import load_solution
+from gaik_sim.model.points import load_points
 
 KINDS = ("serial", "threads", "ray")
 

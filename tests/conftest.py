@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, load_robot
-from gaik_sim.solution import load_points
+from gaik_sim.model.points import load_points
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER_JSON = ROOT / "tests" / "data" / "irb6400fhd_paper.json"

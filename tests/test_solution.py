@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 
 from gaik_sim.errors import InputError
 from gaik_sim.model.robot import MODELS_DIR, load_robot
-from gaik_sim.solution import PAPER_ROUNDING_TOL_RAD, load_points, load_solution, save_solution, solution_document
+from gaik_sim.solution import PAPER_ROUNDING_TOL_RAD, load_solution, save_solution, solution_document
+from gaik_sim.model.points import load_points
 
 ROBOT = load_robot()
 SOLUTIONS = MODELS_DIR / "solutions"

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from ..jobs.bound import UNITS, BoundRun, bound_cycle
 from ..bound.search import BOUND_OBJECTIVES
 from ..model.robot import load_robot
-from ..solution import load_points
+from ..model.points import load_points
 from .common import ArgumentParser, positive_float, positive_int, run
 
 PROG = "bound-cycle"

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..model.mjcf import write_models
 from ..model.robot import MODELS_DIR, load_robot
-from ..solution import DEFAULT_POINTS_PATH
+from ..model.points import DEFAULT_POINTS_PATH
 from .common import ArgumentParser, run
 
 PROG = "generate-model"

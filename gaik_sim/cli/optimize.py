@@ -16,7 +16,7 @@ from ..jobs.settings import FORMULATIONS, RunSettings, build_problem
 from ..errors import SearchFailed
 from ..jobs.output import sidecar_paths
 from ..model.robot import load_robot
-from ..solution import load_points
+from ..model.points import load_points
 from ..jobs.sweep import format_summary, load_sweep, run_sweep
 from .common import EXIT_INTERRUPTED, ArgumentParser, positive_float, positive_int, run
 

@@ -27,7 +27,6 @@ driver writes them, so a cluster's workers need no shared file system.
 
 from __future__ import annotations
 
-import difflib
 import json
 import re
 import tempfile
@@ -50,6 +49,7 @@ from ..fileio import (
     write_json,
 )
 from ..search.ga import GASettings
+from ..validate import choice_list, dataclass_fields, optional_table, positive, unknown_keys
 from ..problems.in_loop import ENERGY_MODELS
 
 __all__ = [
@@ -111,71 +111,8 @@ class Sweep:
     entries: tuple[SweepEntry, ...]
 
 
-def _unknown(source: str, table: str, keys, allowed) -> None:
-    extra = sorted(set(keys) - set(allowed))
-    if not extra:
-        return
-    key = extra[0]
-    close = difflib.get_close_matches(key, allowed, n=1)
-    hint = f" (did you mean '{close[0]}'?)" if close else ""
-    raise InputError(f"{source}: unknown key {table}{key!r}{hint}; allowed: {', '.join(allowed)}")
-
-
-def _choices(source: str, data: dict, key: str, allowed: tuple[str, ...], default: list | None) -> list[str]:
-    value = data.get(key, default)
-    if value is None:
-        raise InputError(f"{source}: '{key}' is missing, expected a list of {', '.join(allowed)}")
-    if isinstance(value, str):
-        value = [value]
-    if not isinstance(value, list) or not value:
-        raise InputError(f"{source}: '{key}' must be a non-empty list, found {value!r}")
-    for i, v in enumerate(value):
-        if v not in allowed:
-            raise InputError(f"{source}: {key}[{i}] = {v!r}, expected one of {', '.join(allowed)}")
-    if len(set(value)) != len(value):
-        raise InputError(f"{source}: '{key}' lists a value twice: {value!r}")
-    return value
-
-
-def _positive(source: str, data: dict, key: str, kind: type, high: float) -> float | int | None:
-    value = data.get(key)
-    if value is None:
-        return None
-    ok_type = isinstance(value, int) if kind is int else isinstance(value, (int, float))
-    if isinstance(value, bool) or not ok_type or not 0 < value <= high:
-        expected = "a positive integer" if kind is int else "a positive finite number"
-        raise InputError(f"{source}: {key} = {shown(value, 40)}, expected {expected} up to {high:g}")
-    return kind(value)
-
-
-def _table(source: str, data: dict, key: str) -> dict:
-    value = data.get(key, {})
-    if not isinstance(value, dict):
-        raise InputError(f"{source}: '{key}' must be a table ([{key}]), found {type(value).__name__}")
-    return value
-
-
-def _check_fields(source: str, where: str, values: dict, cls, int_ranges: dict[str, tuple[int, int]],
-                  high: float) -> None:
-    """Each given field of dataclass `cls` has its default's type: a string, a number in [0, high], or an
-    integer within `int_ranges` (fields defaulting to None). Raises one InputError naming the key."""
-    for f in fields(cls):
-        if f.name not in values:
-            continue
-        value, found = values[f.name], shown(values[f.name], 40)
-        if f.name in int_ranges:
-            lo, hi = int_ranges[f.name]
-            if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-                raise InputError(f"{source}: [{where}] {f.name} = {found}, expected an integer from {lo} to {hi}")
-        elif isinstance(f.default, str):
-            if not isinstance(value, str):
-                raise InputError(f"{source}: [{where}] {f.name} = {found}, expected a string")
-        elif isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= high:
-            raise InputError(f"{source}: [{where}] {f.name} = {found}, expected a finite number from 0 to {high:g}")
-
-
 def _weight_sets(source: str, data: dict) -> dict[str, dict]:
-    sets = _table(source, data, "weights") or {"paper": {}}
+    sets = optional_table(source, data, "weights") or {"paper": {}}
     allowed = tuple(f.name for f in fields(Weights))
     out = {}
     for name, values in sets.items():
@@ -183,8 +120,8 @@ def _weight_sets(source: str, data: dict) -> dict[str, dict]:
             raise InputError(f"{source}: weight set name {name!r} must be letters, digits, '_' and single '-'")
         if not isinstance(values, dict):
             raise InputError(f"{source}: weights.{name} must be a table ([weights.{name}]), found {values!r}")
-        _unknown(source, f"in [weights.{name}] ", values, allowed)
-        _check_fields(source, f"weights.{name}", values, Weights, {}, WEIGHT_MAX)
+        unknown_keys(source, f"in [weights.{name}] ", values, allowed)
+        dataclass_fields(source, f"weights.{name}", values, Weights, {}, WEIGHT_MAX)
         try:
             out[name] = Weights(**values).as_dict()
         except (TypeError, ValueError) as exc:
@@ -193,9 +130,9 @@ def _weight_sets(source: str, data: dict) -> dict[str, dict]:
 
 
 def _ga_settings(source: str, data: dict) -> dict:
-    values = _table(source, data, "ga")
-    _unknown(source, "in [ga] ", values, tuple(f.name for f in fields(GASettings)))
-    _check_fields(source, "ga", values, GASettings, {"population_size": (4, POPULATION_MAX)}, GA_NUMBER_MAX)
+    values = optional_table(source, data, "ga")
+    unknown_keys(source, "in [ga] ", values, tuple(f.name for f in fields(GASettings)))
+    dataclass_fields(source, "ga", values, GASettings, {"population_size": (4, POPULATION_MAX)}, GA_NUMBER_MAX)
     try:
         GASettings(**values)
     except (TypeError, ValueError) as exc:
@@ -209,7 +146,7 @@ def _points(source: str, data: dict, base: Path | None) -> list | None:
         return None
     if not isinstance(value, str):
         raise InputError(f"{source}: points = {value!r}, expected a path to a points file")
-    from ..solution import load_points
+    from ..model.points import load_points
 
     path = Path(value) if base is None or Path(value).is_absolute() else base / value
     return load_points(path).tolist()
@@ -219,12 +156,12 @@ def parse_sweep(data: dict, source: str = "sweep", base: Path | None = None) -> 
     """Validate a parsed sweep table; every defect is one InputError naming the key and the choices."""
     if not isinstance(data, dict):
         raise InputError(f"{source}: expected a table, found {type(data).__name__}")
-    _unknown(source, "", data, _TOP_KEYS)
+    unknown_keys(source, "", data, _TOP_KEYS)
     fmt = data.get("format", SWEEP_FORMAT)
     if fmt != SWEEP_FORMAT:
         raise InputError(f"{source}: format must be '{SWEEP_FORMAT}', found {fmt!r}")
-    objectives = _choices(source, data, "objectives", OBJECTIVES, None)
-    formulations = _choices(source, data, "formulations", SWEEP_FORMULATIONS, ["paper"])
+    objectives = choice_list(source, data, "objectives", OBJECTIVES, None)
+    formulations = choice_list(source, data, "formulations", SWEEP_FORMULATIONS, ["paper"])
     energy_model = data.get("energy_model", "analytic")
     if energy_model not in ENERGY_MODELS:
         raise InputError(f"{source}: energy_model = {energy_model!r}, expected one of {', '.join(ENERGY_MODELS)}")
@@ -237,8 +174,8 @@ def parse_sweep(data: dict, source: str = "sweep", base: Path | None = None) -> 
     if len(set(seeds)) != len(seeds):
         raise InputError(f"{source}: 'seeds' lists a value twice: {seeds!r}")
     common = {
-        "generations": _positive(source, data, "generations", int, GENERATIONS_MAX),
-        "time_limit_s": _positive(source, data, "time_limit_s", float, TIME_LIMIT_MAX_S),
+        "generations": positive(source, data, "generations", int, GENERATIONS_MAX),
+        "time_limit_s": positive(source, data, "time_limit_s", float, TIME_LIMIT_MAX_S),
         "energy_model": energy_model,
         "points_m": _points(source, data, base),
         "ga": _ga_settings(source, data),
@@ -271,7 +208,7 @@ def run_entry(entry: dict, folder: str) -> dict:
     from .optimize import optimize
     from .settings import RunSettings
     from ..model.robot import load_robot
-    from ..solution import load_points
+    from ..model.points import load_points
 
     points = load_points() if entry["points_m"] is None else np.asarray(entry["points_m"], dtype=float)
     run = RunSettings(objective=entry["objective"], formulation=entry["formulation"], seed=entry["seed"],

@@ -34,7 +34,7 @@ import numpy as np
 from ..errors import ModelError
 from ..fileio import atomic_write_text
 from .robot import GRAVITY_M_S2, MODELS_DIR, Robot
-from ..solution import DEFAULT_POINTS_PATH, load_points
+from .points import DEFAULT_POINTS_PATH, load_points
 
 __all__ = [
     "ROBOT_XML_PATH",

@@ -5,12 +5,13 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, partial
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError, ModelError, shown
+from .. import validate
 from ..fileio import read_toml
 
 __all__ = ["Joint", "Link", "Drive", "Cabinet", "ParameterRange", "Robot", "load_robot", "read_robot_data",
@@ -214,76 +215,13 @@ ROBOT_NAME_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_]*(?:[-.][A-Za-z0-9_]+)*")
 RESERVED_NAMES = frozenset({"world", "payload", "tool", "visual", "collision", "main"})
 
 
-def _kind(value) -> str:
-    return "a table" if isinstance(value, dict) else "a list" if isinstance(value, list) else shown(value)
-
-
-def _number(table: dict, key: str, where: str, low: float = -math.inf, high: float = math.inf,
-            low_open: bool = False, default: float | None = None) -> float:
-    """table[key] as a float within [low, high] (low excluded if low_open); absent: `default`, or refused if None."""
-    if key not in table:
-        if default is None:
-            raise ModelError(f"{where}: missing key '{key}'")
-        return default
-    value = table[key]
-    try:
-        number = float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else math.nan
-    except OverflowError:
-        number = math.nan
-    if not math.isfinite(number):
-        raise ModelError(f"{where}.{key}: expected a finite number, found {shown(value)}")
-    if number < low or (low_open and number == low):
-        raise ModelError(f"{where}.{key}: expected {'>' if low_open else '>='} {low:g}, found {number:g}")
-    if number > high:
-        raise ModelError(f"{where}.{key}: expected <= {high:g}, found {number:g}")
-    return number
-
-
-def _vector(table: dict, key: str, where: str, length: int = 3, low: float = -LENGTH_MAX_M,
-            high: float = LENGTH_MAX_M, low_open: bool = False) -> tuple[float, ...]:
-    """table[key] as `length` floats, each within the bounds of `_number`."""
-    if key not in table:
-        raise ModelError(f"{where}: missing key '{key}'")
-    value = table[key]
-    if not isinstance(value, list) or len(value) != length:
-        raise ModelError(f"{where}.{key}: expected a list of {length} numbers, found {shown(value)}")
-    return tuple(_number({f"{key}[{i}]": v}, f"{key}[{i}]", where, low, high, low_open) for i, v in enumerate(value))
-
-
-def _string(table: dict, key: str, where: str, choices: tuple[str, ...] | None = None, default: str | None = None,
-            pattern: re.Pattern | None = None) -> str:
-    """table[key] as a non-empty string, one of `choices` or matching `pattern` if given."""
-    if key not in table and default is not None:
-        return default
-    if key not in table:
-        raise ModelError(f"{where}: missing key '{key}'")
-    value = table[key]
-    if not isinstance(value, str) or not value:
-        raise ModelError(f"{where}.{key}: expected a non-empty string, found {shown(value)}")
-    if choices is not None and value not in choices:
-        raise ModelError(f"{where}.{key}: expected {', '.join(repr(c) for c in choices)}, found {shown(value)}")
-    if pattern is not None and not pattern.fullmatch(value):
-        raise ModelError(f"{where}.{key}: {shown(value)} is not a plain identifier (expected {pattern.pattern})")
-    return value
-
-
-def _subtable(table: dict, key: str, where: str) -> dict:
-    value = table.get(key)
-    if not isinstance(value, dict):
-        found = "it is missing" if value is None else f"found {_kind(value)}"
-        raise ModelError(f"{where}: expected a table [{key}], {found}")
-    return value
-
-
-def _tables(table: dict, key: str, where: str, count: int) -> list[dict]:
-    """table[key] as `count` tables ([[key]] entries)."""
-    value = table.get(key)
-    if not isinstance(value, list) or len(value) != count or not all(isinstance(v, dict) for v in value):
-        found = ("none" if value is None else f"{len(value)} entries" if isinstance(value, list) else _kind(value))
-        if isinstance(value, list) and len(value) == count:
-            found = "entries that are not tables"
-        raise ModelError(f"{where}: expected {count} [[{key}]] tables, found {found}")
-    return value
+# The robot file's checks (gaik_sim.validate); its defects are ModelErrors.
+_kind = validate.kind
+_number = partial(validate.number, error=ModelError)
+_vector = partial(validate.vector, low=-LENGTH_MAX_M, high=LENGTH_MAX_M, error=ModelError)
+_string = partial(validate.string, error=ModelError)
+_subtable = partial(validate.table, error=ModelError)
+_tables = partial(validate.tables, error=ModelError)
 
 
 _DRIVE_NUMBERS = {  # key: (low, high, low open): the per-axis drive data, one row per key as for the joints

@@ -33,7 +33,7 @@ from .render.page import page_blocks, render_html, render_markdown
 from .render.uncertainty import robustness_verdict, uncertainty_blocks
 from .studies.ranking import (
     NEAR_GROUP,
-    _energy_models,
+    energy_model_winners,
     candidate_groups,
     candidate_study,
     energy_model_of,
@@ -163,7 +163,7 @@ def build_report(
         study = candidate_study(robot, points, q, candidates, rng, batch, named=named, groups=groups)
         timing["study"] = time_study(robot, points, groups, batch, rng, named=named)
     timing["verdict"] = time_verdict(timing)
-    energy_models = _energy_models(solutions, settings["timestep_s"])
+    energy_models = energy_model_winners(solutions, settings["timestep_s"])
     bands = None
     if uncertainty > 0:
         winners = tuple(energy_models[k]["label"] for k in ("analytic", "simulated")) if energy_models["analytic"] and \

@@ -66,7 +66,7 @@ import numpy as np
 import ruckig
 import scipy
 
-from .. import __version__
+from ..version import __version__
 from ..criteria.paper import WS_PER_WH, evaluate_cycle
 from ..criteria.electrical import summary_figures as electrical_figures
 from ..criteria.energy import energy_totals, grid_weights, segment_energy

@@ -27,7 +27,7 @@ from gaik_sim.errors import InputError
 from gaik_sim.fileio import MAX_INPUT_BYTES, read_input_bytes, read_json, staged_folder
 from gaik_sim.jobs.output import CHECKPOINT_FORMAT
 from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, MODELS_DIR
-from gaik_sim.solution import DEFAULT_POINTS_PATH
+from gaik_sim.model.points import DEFAULT_POINTS_PATH
 
 SOLUTION = MODELS_DIR / "solutions" / "paper-energy.json"
 BATTERY = settings(max_examples=30, deadline=None, derandomize=True,

@@ -394,7 +394,7 @@ def test_point_at_1e300_refused_leaving_nothing(tmp_path, formulation):
     from gaik_sim.errors import InputError
     from gaik_sim.jobs.optimize import optimize
     from gaik_sim.jobs.settings import RunSettings
-    from gaik_sim.solution import load_points
+    from gaik_sim.model.points import load_points
 
     points = load_points()
     points[3] = [1e300, 0.0, 0.0]

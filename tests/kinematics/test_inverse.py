@@ -12,7 +12,7 @@ from gaik_sim.kinematics.inverse import (
     wrist_family,
 )
 from gaik_sim.kinematics.forward import tool_points
-from gaik_sim.solution import load_points
+from gaik_sim.model.points import load_points
 
 
 @pytest.fixture(scope="module")

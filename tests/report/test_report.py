@@ -39,7 +39,7 @@ from gaik_sim.report.studies.uncertainty import (
 )
 from gaik_sim.report.document import energy_rows
 from gaik_sim.report.render.uncertainty import conclusion_sentence
-from gaik_sim.report.studies.ranking import _energy_models, robust_pair, uncertainty_of
+from gaik_sim.report.studies.ranking import energy_model_winners, robust_pair, uncertainty_of
 from gaik_sim.sim.cycle import SimulationResult, simulate_cycle
 from gaik_sim.sim.batch import BatchSimulator
 from gaik_sim.sim.plant import Plant
@@ -634,7 +634,7 @@ def test_an_optimum_over_parameter_sets_is_compared_with_its_nominal_twin(robot,
                  {**row, "label": "gaik-energy-robust", "uncertainty": 8}]
     assert robust_pair(solutions) == ("gaik-energy-robust", "gaik-energy-simulated")
     assert robust_pair(solutions[:2]) is None
-    assert _energy_models(solutions, 0.001)["simulated"]["label"] == "gaik-energy-simulated"
+    assert energy_model_winners(solutions, 0.001)["simulated"]["label"] == "gaik-energy-simulated"
     assert uncertainty_of({"optimizer": {"settings": {"uncertainty": 8}}}) == 8 == uncertainty_of({"optimizer": {"uncertainty": 8}})
     assert uncertainty_of({"optimizer": {}}) == 0 == uncertainty_of({"optimizer": {"uncertainty": True}})
     # The same cycle under both names saves exactly nothing in every set: the conclusion fails robustly.

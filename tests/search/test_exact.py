@@ -9,7 +9,7 @@ import pytest
 from gaik_sim.search.exact import CycleSearch, SearchSettings
 from gaik_sim.problems.analytic import ExactProblem
 from gaik_sim.model.robot import load_robot
-from gaik_sim.solution import load_points
+from gaik_sim.model.points import load_points
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from .fmt import fmt_ratio, num, pct
 from ..studies.timing import ruckig_text
-from .verdict import _meaning, _pooled_note, electrical_overview, energy_overview
+from .verdict import meaning, pooled_note, electrical_overview, energy_overview
 
 _MOTION_TEXT = {"ruckig": "jerk-limited ruckig motion with guessed acceleration limits",
                 "topp": "torque-limited time-optimal motion of simulate-cycle --motion topp"}
@@ -175,7 +175,7 @@ def _candidate_blocks(doc: dict) -> list[Block]:
                         "points on a rising curve.", image=doc["figures"]["candidates"]),
         Block("table", header=("candidates", "n", "Spearman rho (95 % bootstrap)", "pairs misordered", "rank of eq. (4)'s pick",
                                "its extra energy"), rows=tuple(rows)),
-        *(Block("p", line) for line in _meaning(cand, doc["label"]) + _pooled_note(cand)),
+        *(Block("p", line) for line in meaning(cand, doc["label"]) + pooled_note(cand)),
     ]
     if failed:
         out.append(Block("note", f"{failed} candidates could not be simulated and are left out."))

@@ -188,7 +188,7 @@ def _pick(st: dict) -> str:
             f"{pct(st['excess_over_sim_best'])} more than the best")
 
 
-def _meaning(cand: dict, label: str) -> list[str]:
+def meaning(cand: dict, label: str) -> list[str]:
     """Plain sentences on what the ranking statistics mean for an optimiser that trusts eq. (4)."""
     out = []
     groups = cand["per_group"]
@@ -214,7 +214,7 @@ def _meaning(cand: dict, label: str) -> list[str]:
     return out
 
 
-def _pooled_note(cand: dict) -> list[str]:
+def pooled_note(cand: dict) -> list[str]:
     """Why the pooled rho can exceed every group's: eq. (4) separates the groups, not the cycles within them."""
     rhos = [st["spearman_rho"] for st in cand["per_group"].values() if np.isfinite(st["spearman_rho"])]
     pooled = cand["all"]["spearman_rho"]

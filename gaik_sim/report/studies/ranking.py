@@ -177,7 +177,7 @@ def robust_pair(solutions: list[dict]) -> tuple[str, str] | None:
     return None
 
 
-def _energy_models(solutions: list[dict], timestep_s: float) -> dict:
+def energy_model_winners(solutions: list[dict], timestep_s: float) -> dict:
     """The eq. (4)-energy and the simulated-energy winners of our exact formulation (on the nominal data), if
     both files exist."""
     ours = [s for s in solutions if s["objective"] == "energy" and s["formulation"] == "exact" and not s.get("uncertainty")]

@@ -1,0 +1,3 @@
+"""gaik-sim's version (pyproject.toml reads it from here)."""
+
+__version__ = "0.1.0"
