@@ -10,7 +10,7 @@ from ..criteria.paper import OBJECTIVES, Weights
 from ..errors import InputError
 from ..search.exact import CycleSearch, SearchSettings
 from ..parallel.executors import ExecutorProblem
-from ..search.ga import GASearch, GASettings, GeneticAlgorithm
+from ..search.ga import GASearch, GASettings
 from ..problems.in_loop import (
     ENERGY_MODELS,
     MAX_UNCERTAINTY_SETS,
@@ -21,10 +21,7 @@ from ..problems.analytic import ExactProblem, PaperProblem
 from ..model.robot import Robot
 
 
-__all__ = ["EXACT_TIME_LIMIT_S", "FORMULATIONS", "MEMORY_BUDGET_BYTES", "PAPER_GENERATIONS", "RunSettings", "build_problem", "build_search"]
-
-FORMULATIONS = ("paper", "exact")
-
+__all__ = ["EXACT_TIME_LIMIT_S", "FORMULATIONS", "Formulation", "MEMORY_BUDGET_BYTES", "PAPER_GENERATIONS", "RunSettings", "build_problem", "build_search"]
 
 PAPER_GENERATIONS = 750_000  # the paper's protocol
 
@@ -118,22 +115,44 @@ class RunSettings:
         return out
 
 
+@dataclass(frozen=True)
+class Formulation:
+    """A formulation of the cycle problem and the search that solves it (an entry of FORMULATIONS).
+
+    problem: built as problem(robot, points_m, objective, weights, **options), options being the RunSettings
+    fields named in problem_options; search: built as search(problem, settings, seed), settings being the
+    RunSettings field named `settings`, with `working_bytes(n_points, settings)`; takes_executor: whether
+    its populations can be evaluated on an executor."""
+
+    problem: type
+    search: type
+    settings: str
+    problem_options: tuple[str, ...] = ()
+    takes_executor: bool = False
+
+
+# The registry of formulations and their searches, by name.
+FORMULATIONS = {
+    "paper": Formulation(PaperProblem, GASearch, "ga", takes_executor=True),
+    "exact": Formulation(ExactProblem, CycleSearch, "search", problem_options=("slack_m",)),
+}
+
+
 def build_problem(robot: Robot, points_m: np.ndarray, run: RunSettings):
     """The problem of a run (picklable through `functools.partial`: executors build one per worker)."""
-    if run.formulation == "paper":
-        problem = PaperProblem(robot, points_m, run.objective, run.weights)
-    else:
-        problem = ExactProblem(robot, points_m, run.objective, run.weights, slack_m=run.slack_m)
+    f = FORMULATIONS[run.formulation]
+    options = {name: getattr(run, name) for name in f.problem_options}
+    problem = f.problem(robot, points_m, run.objective, run.weights, **options)
     return loop_problem(problem, run.energy_model, run.time_model, run.uncertainty, run.seed)
 
 
 def _check_memory(n_points: int, run: RunSettings) -> None:
     """Refuse a number of points whose search would not fit in MEMORY_BUDGET_BYTES (before building anything:
     the GA's population grows as points^2, the exact DP's table as points x bank^2)."""
+    f = FORMULATIONS[run.formulation]
+
     def need(n: int) -> int:
-        if run.formulation == "paper":
-            return GeneticAlgorithm.working_bytes(6 * n, run.ga)
-        return CycleSearch.working_bytes(n, run.search)
+        return f.search.working_bytes(n, getattr(run, f.settings))
 
     if need(n_points) > MEMORY_BUDGET_BYTES:
         most = next((n for n in range(n_points, 0, -1) if need(n) <= MEMORY_BUDGET_BYTES), 0)
@@ -147,10 +166,9 @@ def build_search(robot: Robot, points_m: np.ndarray, run: RunSettings, executor=
     InputError if the search would need more than MEMORY_BUDGET_BYTES for these points."""
     _check_memory(len(points_m), run)
     problem = build_problem(robot, points_m, run)
-    if run.formulation == "paper":
-        ga_problem = problem if executor is None else ExecutorProblem(problem, executor)
-        return problem, GASearch(ga_problem, run.ga, run.seed)
-    if executor is not None:
+    f = FORMULATIONS[run.formulation]
+    if executor is not None and not f.takes_executor:
         raise InputError("an executor serves the paper formulation's GA populations; the exact search "
                          "evaluates one cycle at a time (spread exact runs with --sweep)")
-    return problem, CycleSearch(problem, run.search, run.seed)
+    searched = problem if executor is None else ExecutorProblem(problem, executor)
+    return problem, f.search(searched, getattr(run, f.settings), run.seed)

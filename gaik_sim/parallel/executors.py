@@ -52,7 +52,6 @@ __all__ = [
     "make_executor",
 ]
 
-EXECUTORS = ("serial", "threads", "ray")
 RAY_CONNECT_TIMEOUT_S = 5.0
 DEFAULT_MAX_RESTARTS = 3
 
@@ -90,6 +89,11 @@ class _Executor:
 class SerialExecutor(_Executor):
     """One evaluator in this process; the whole population in one call (the reference backend)."""
 
+    @classmethod
+    def build(cls, factory: EvaluatorFactory, *, workers: int, ray_address: str | None, chunks_per_worker: int,
+              max_restarts: int) -> SerialExecutor:
+        return cls(factory)
+
     def __init__(self, factory: EvaluatorFactory):
         self.workers = 1
         self._evaluator = factory()
@@ -106,6 +110,11 @@ class ThreadExecutor(_Executor):
 
     Pays off where the evaluator releases the GIL (MuJoCo rollout, numba `nogil` kernels, large numpy ops).
     """
+
+    @classmethod
+    def build(cls, factory: EvaluatorFactory, *, workers: int, ray_address: str | None, chunks_per_worker: int,
+              max_restarts: int) -> ThreadExecutor:
+        return cls(factory, workers, chunks_per_worker)
 
     def __init__(self, factory: EvaluatorFactory, workers: int = 2, chunks_per_worker: int = 1):
         self.workers = int(workers)
@@ -195,6 +204,11 @@ class RayExecutor(_Executor):
     balance on uneven chunks. A dead actor is restarted up to `max_restarts` times and its chunk retried.
     """
 
+    @classmethod
+    def build(cls, factory: EvaluatorFactory, *, workers: int, ray_address: str | None, chunks_per_worker: int,
+              max_restarts: int) -> RayExecutor:
+        return cls(factory, workers, ray_address, chunks_per_worker, max_restarts)
+
     def __init__(self, factory: EvaluatorFactory, workers: int = 2, ray_address: str | None = None,
                  chunks_per_worker: int = 1, max_restarts: int = DEFAULT_MAX_RESTARTS):
         self._ray = import_ray()
@@ -249,16 +263,17 @@ def error_line(exc: BaseException) -> str:
     return text.splitlines()[0] if text else type(exc).__name__
 
 
+# The registry of evaluation backends: each class by name, built through its `build` classmethod.
+EXECUTORS = {"serial": SerialExecutor, "threads": ThreadExecutor, "ray": RayExecutor}
+
+
 def make_executor(kind: str, factory: EvaluatorFactory, *, workers: int = 2, ray_address: str | None = None,
                   chunks_per_worker: int = 1, max_restarts: int = DEFAULT_MAX_RESTARTS):
     """The executor named `kind` (one of EXECUTORS) over evaluators built by `factory`."""
-    if kind == "serial":
-        return SerialExecutor(factory)
-    if kind == "threads":
-        return ThreadExecutor(factory, workers, chunks_per_worker)
-    if kind == "ray":
-        return RayExecutor(factory, workers, ray_address, chunks_per_worker, max_restarts)
-    raise InputError(f"executor={kind!r}, expected one of {', '.join(EXECUTORS)}")
+    if kind not in EXECUTORS:
+        raise InputError(f"executor={kind!r}, expected one of {', '.join(EXECUTORS)}")
+    return EXECUTORS[kind].build(factory, workers=workers, ray_address=ray_address, chunks_per_worker=chunks_per_worker,
+                                 max_restarts=max_restarts)
 
 
 class ExecutorProblem:

@@ -29,8 +29,6 @@ from .analytic import CRITERION_KEYS
 __all__ = ["ENERGY_MODELS", "MAX_UNCERTAINTY_SETS", "TIME_MODELS", "ElectricalEnergyProblem", "LoopProblem",
            "RuckigTimeProblem", "SimulatedEnergyProblem", "ToppTimeProblem", "loop_problem"]
 
-ENERGY_MODELS = ("analytic", "simulated", "electrical")
-TIME_MODELS = ("analytic", "ruckig", "topp")
 MAX_UNCERTAINTY_SETS = 64  # each set holds a compiled model and costs one batch evaluation per population
 MEMO_SIZE = 4096  # cycles; the exact search re-evaluates its incumbent, the GA its elite
 
@@ -197,28 +195,30 @@ class ToppTimeProblem(LoopProblem):
         return {"duration_s": out}
 
 
+# The registries: each model's problem class by name; "analytic" keeps the paper's criterion (no wrapper).
+ENERGY_MODELS = {"analytic": None, "simulated": SimulatedEnergyProblem, "electrical": ElectricalEnergyProblem}
+TIME_MODELS = {"analytic": None, "ruckig": RuckigTimeProblem, "topp": ToppTimeProblem}
+
+
 def loop_problem(base, energy_model: str = "analytic", time_model: str = "analytic", uncertainty: int = 0,
                  seed: int = 0):
     """`base` itself (both models analytic) or wrapped in the LoopProblem of its model; `uncertainty` > 0
     (energy models simulated / electrical): the mean over that many parameter sets drawn with `seed`."""
     if energy_model not in ENERGY_MODELS or time_model not in TIME_MODELS:
         raise ValueError(f"energy_model={energy_model!r}, time_model={time_model!r}: expected one of "
-                         f"{ENERGY_MODELS} and {TIME_MODELS}")
+                         f"{tuple(ENERGY_MODELS)} and {tuple(TIME_MODELS)}")
     if energy_model != "analytic" and time_model != "analytic":
         raise ValueError("an energy model and a time model cannot both replace a criterion (one objective)")
     if uncertainty and energy_model == "analytic":
         raise ValueError("uncertainty sets need the simulated or electrical energy model")
     if energy_model != "analytic":
-        cls = SimulatedEnergyProblem if energy_model == "simulated" else ElectricalEnergyProblem
         simulators = None
         if uncertainty:
             from ..sim.batch import BatchSimulator
             from ..model.parameters import parameter_sets
 
             simulators = [BatchSimulator(r) for r in parameter_sets(base.robot, uncertainty, seed)[1]]
-        return cls(base, simulators)
-    if time_model == "ruckig":
-        return RuckigTimeProblem(base)
-    if time_model == "topp":
-        return ToppTimeProblem(base)
+        return ENERGY_MODELS[energy_model](base, simulators)
+    if time_model != "analytic":
+        return TIME_MODELS[time_model](base)
     return base

@@ -239,6 +239,11 @@ class GeneticAlgorithm:
 class GASearch:
     """The paper's GA on a problem, behind the driver's interface (`step`, `best_x`, `state_dict`, ...)."""
 
+    @staticmethod
+    def working_bytes(n_points: int, settings: GASettings = GASettings()) -> int:
+        """Estimated peak memory [bytes] of a generation on a cycle of `n_points` (6 genes a point)."""
+        return GeneticAlgorithm.working_bytes(6 * n_points, settings)
+
     def __init__(self, problem, settings: GASettings, seed: int):
         self.problem = problem
         self.ga = GeneticAlgorithm(problem.lower, problem.upper, settings, seed)

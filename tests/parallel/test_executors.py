@@ -13,7 +13,7 @@ import pytest
 import ray.cloudpickle
 
 from gaik_sim.errors import InputError
-from gaik_sim.parallel.executors import ExecutorProblem, RayExecutor, check_ray_address, chunk_slices, concat_results, make_executor
+from gaik_sim.parallel.executors import EXECUTORS, ExecutorProblem, RayExecutor, check_ray_address, chunk_slices, concat_results, make_executor
 from gaik_sim.errors import ExecutorError
 from gaik_sim.search.ga import GASettings, GeneticAlgorithm
 from gaik_sim.problems.in_loop import SimulatedEnergyProblem
@@ -70,12 +70,14 @@ def test_unreachable_and_malformed_addresses_fail_fast():
         check_ray_address("no-port-here")
 
 
-def test_every_executor_returns_the_serial_numbers(ray_local, factory, population):
+@pytest.mark.parametrize("kind", EXECUTORS)
+def test_every_executor_returns_the_serial_numbers(ray_local, factory, population, kind):
+    """The registry's API: each backend, built by name, evaluates a population to the serial numbers."""
     expected = factory().evaluate(population)
     assert np.isfinite(expected).all() and np.unique(expected).size == len(population)
-    for kind in ("serial", "threads", "ray"):
-        with make_executor(kind, factory, workers=2, chunks_per_worker=3) as ex:
-            assert np.array_equal(ex.evaluate(population), expected), kind
+    with make_executor(kind, factory, workers=2, chunks_per_worker=3) as ex:
+        assert isinstance(ex, EXECUTORS[kind]) and ex.workers == (1 if kind == "serial" else 2)
+        assert np.array_equal(ex.evaluate(population), expected), kind
 
 
 def test_ga_run_is_identical_across_executors(ray_local, factory):

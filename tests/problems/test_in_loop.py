@@ -7,6 +7,8 @@ import pytest
 from gaik_sim.criteria.paper import Weights, evaluate_cycle
 from gaik_sim.criteria.electrical import cycle_electrical
 from gaik_sim.problems.in_loop import (
+    ENERGY_MODELS,
+    TIME_MODELS,
     ElectricalEnergyProblem,
     RuckigTimeProblem,
     SimulatedEnergyProblem,
@@ -139,3 +141,17 @@ def test_cost_benchmark_script_with_tiny_budgets(capsys):
     assert [r["model"] for r in rows] == ["simulated", "electrical", "ruckig", "topp"]
     assert all(r["cpu_ms"] > 0 and r["failed"] == 0 for r in rows)
     assert "CPU [ms/cycle]" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("kind, model", [("energy", m) for m in ENERGY_MODELS] + [("time", m) for m in TIME_MODELS])
+def test_every_registered_model_scores_the_paper_cycles(robot, points, cycles, kind, model):
+    """The registries' API: every energy and time model wraps the paper problem of its objective (or keeps it,
+    "analytic"), scores a population (P, N*6) as (P,) finite fitness values and records its figures."""
+    base = PaperProblem(robot, points, kind, W)
+    prob = loop_problem(base, energy_model=model) if kind == "energy" else loop_problem(base, time_model=model)
+    assert (prob is base) == (model == "analytic")
+    fitness = prob.evaluate(cycles[:2])
+    assert fitness.shape == (2,) and np.all(np.isfinite(fitness))
+    if model != "analytic":
+        assert prob.objective == kind and prob.model == model
+        assert np.isfinite(prob.record(cycles[0])[f"{model}_{prob.figure}"])
