@@ -1,11 +1,14 @@
 """The one energy integral of gaik-sim: energy drawn (positive power only, no recovery) and net [W*s]
-from time-ordered samples of joint torque [N*m] and velocity [rad/s], as left-Riemann sums."""
+from time-ordered samples of joint torque [N*m] and velocity [rad/s], as left-Riemann sums (each
+sample's power held over its own interval). The simulation's summary (`segment_energy`), the batch
+evaluator (`sample_energy`) and the recording's running series (`running_energy_Ws`) all use it."""
 
+import numba
 import numpy as np
 
 from .paper import WS_PER_WH
 
-__all__ = ["energy_totals", "grid_weights", "segment_energy"]
+__all__ = ["energy_totals", "grid_weights", "running_energy_Ws", "sample_energy", "segment_energy"]
 
 
 def grid_weights(t_s: np.ndarray, end_s: float, interval_s: float) -> np.ndarray:
@@ -61,3 +64,41 @@ def energy_totals(per_segment: list[dict], limit: np.ndarray) -> dict:
         "peak_power_W": max(s["peak_power_W"] for s in per_segment),
         "peak_power_joint_W": np.max([s["peak_power_joint_W"] for s in per_segment], axis=0).tolist(),
     }
+
+
+def running_energy_Ws(power_W: np.ndarray, dt_s: np.ndarray | float) -> np.ndarray:
+    """Energy [W*s] up to each sample (T, ...) of `power_W` [W] sampled every `dt_s` [s] (scalar or (T,)):
+    zero at the first sample, then the left-Riemann sum of the samples before."""
+    power = np.asarray(power_W, dtype=float)
+    dt = np.broadcast_to(np.asarray(dt_s, dtype=float), power.shape[:1]).reshape((-1,) + (1,) * (power.ndim - 1))
+    return np.concatenate([np.zeros((1,) + power.shape[1:]), np.cumsum(power[:-1] * dt[:-1], axis=0)])
+
+
+@numba.njit(cache=True, nogil=True)
+def sample_energy(tau, qd, dt, offsets, limit):
+    """One pass over the samples (S, 6) of each candidate k (rows offsets[k]:offsets[k + 1]): energy drawn
+    and net [W*s] (left Riemann sums of tau * qd * dt per joint, drawn counting positive power only,
+    then summed over the joints), max over joints of max |tau| / limit, and whether every tau is finite."""
+    P, nj = offsets.shape[0] - 1, tau.shape[1]
+    drawn, net, peak = np.zeros(P), np.zeros(P), np.zeros(P)
+    finite = np.ones(P, dtype=np.bool_)
+    d, n, m = np.empty(nj), np.empty(nj), np.empty(nj)
+    for k in range(P):
+        d[:] = 0.0
+        n[:] = 0.0
+        m[:] = 0.0
+        for s in range(offsets[k], offsets[k + 1]):
+            for i in range(nj):
+                t = tau[s, i]
+                power = t * qd[s, i] * dt[s]
+                n[i] += power
+                if power > 0.0:
+                    d[i] += power
+                m[i] = max(m[i], abs(t))
+                if not np.isfinite(t):
+                    finite[k] = False
+        for i in range(nj):
+            drawn[k] += d[i]
+            net[k] += n[i]
+            peak[k] = max(peak[k], m[i] / limit[i])
+    return drawn, net, peak, finite

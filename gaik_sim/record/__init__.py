@@ -28,7 +28,7 @@ from .schema import (
     TOPICS,
     stamp_ns,
 )
-from .writer import decimate, running_integral, write_cycle_mcap
+from .writer import decimate, write_cycle_mcap
 
 __all__ = [
     "CHUNK_SIZE_BYTES",
@@ -46,7 +46,6 @@ __all__ = [
     "decimate",
     "model_primitives",
     "read_cycle",
-    "running_integral",
     "stamp_ns",
     "write_cycle_mcap",
 ]

@@ -30,23 +30,17 @@ from ..fileio import atomic_write_bytes
 from ..model.robot import Robot
 from ..solution import Solution
 from ..sim.trace import CycleTrace
+from ..criteria.energy import running_energy_Ws
 from .schema import BASE, CHUNK_SIZE_BYTES, CHUNK_WINDOW_S, EPOCH_NS, FLOAT32_MANTISSA_BITS, LOG_NAME, METRICS_DIGITS, METRICS_SCHEMA, REACHED_TOL_M, TF_DECIMALS, TOPICS, VERSIONED_PACKAGES, WORLD, stamp_ns, timestamp
 from .scene import GeomPrimitive, link_entity, model_primitives, path_entity, points_entity, relative_chain
 
-__all__ = ["Message", "decimate", "running_integral", "write_cycle_mcap"]
+__all__ = ["Message", "decimate", "write_cycle_mcap"]
 
 def _joint_states(stamp: Timestamp, names, q, qd, qdd, tau) -> JointStates:
     return JointStates(timestamp=stamp, joints=[
         JointState(name=n, position=a, velocity=b, acceleration=c, effort=d)
         for n, a, b, c, d in zip(names, q, qd, qdd, tau)
     ])
-
-
-def running_integral(values: np.ndarray, time_s: np.ndarray) -> np.ndarray:
-    """Trapezoidal running integral over the sample axis (axis 0) of `values` sampled at `time_s` [s]."""
-    dt = np.diff(time_s).reshape((-1,) + (1,) * (values.ndim - 1))
-    steps = 0.5 * (values[1:] + values[:-1]) * dt
-    return np.concatenate([np.zeros((1,) + values.shape[1:]), np.cumsum(steps, axis=0)])
 
 
 def _quantized(values: np.ndarray, mantissa_bits: int) -> np.ndarray:
@@ -73,7 +67,8 @@ def _sample_index(trace: CycleTrace, t_s) -> np.ndarray:
     return np.clip(np.searchsorted(trace.time_s, np.asarray(t_s) - 0.5 * trace.sample_dt_s), 0, trace.n_samples - 1)
 
 
-def _events(trace: CycleTrace, arrival_error_m: np.ndarray, drawn_Ws: np.ndarray) -> list[tuple[float, int, str]]:
+def _events(trace: CycleTrace, arrival_error_m: np.ndarray, drawn_Ws: np.ndarray,
+            summary: Mapping | None) -> list[tuple[float, int, str]]:
     """(time [s], Log level, message) of segment starts/ends, arrivals, saturation and final figures
     (the phases of a topp run: `_phase_events`)."""
     n, names = trace.points_m.shape[0], trace.joint_names
@@ -101,8 +96,12 @@ def _events(trace: CycleTrace, arrival_error_m: np.ndarray, drawn_Ws: np.ndarray
     reached = int(np.sum(arrival_error_m[:n] <= REACHED_TOL_M))
     track = np.abs(trace.q_rad - trace.q_ref_rad).max(axis=0)
     peak = np.abs(trace.torque_Nm).max(axis=0) / trace.torque_limit_Nm
-    net_Ws = float(running_integral(trace.power_W.sum(axis=1), trace.time_s)[-1])
-    ev.append((t_end, Log.INFO, f"cycle time {trace.segment_end_s[-1]:.3f} s; energy drawn {drawn_Ws[-1].sum():.0f} W*s "
+    if summary is not None:  # the simulation's own figures, from every physics step
+        drawn_total, net_Ws = (summary["totals"]["simulated"][k] for k in ("energy_drawn_Ws", "energy_net_Ws"))
+    else:
+        drawn_total = float(drawn_Ws[-1].sum())
+        net_Ws = float(running_energy_Ws(trace.power_W.sum(axis=1), trace.sample_dt_s)[-1])
+    ev.append((t_end, Log.INFO, f"cycle time {trace.segment_end_s[-1]:.3f} s; energy drawn {drawn_total:.0f} W*s "
                f"(net {net_Ws:.0f} W*s); points reached {reached}/{n}, summed error {arrival_error_m[:n].sum() * 1e3:.1f} mm"))
     ev.append((t_end, Log.INFO, "max tracking error [mrad]: " + ", ".join(f"{a} {b * 1e3:.2f}" for a, b in zip(names, track))))
     ev.append((t_end, Log.INFO, "peak |torque| / limit: " + ", ".join(f"{a} {b:.2f}" for a, b in zip(names, peak))))
@@ -229,7 +228,7 @@ def _phase_events(summary: Mapping | None) -> list[tuple[float, int, str]]:
 def _event_messages(trace: CycleTrace, arrival_error_m: np.ndarray, drawn_Ws: np.ndarray,
                     summary: Mapping | None = None) -> list[Message]:
     out = []
-    for t, level, text in _events(trace, arrival_error_m, drawn_Ws) + _phase_events(summary):
+    for t, level, text in _events(trace, arrival_error_m, drawn_Ws, summary) + _phase_events(summary):
         t_ns = int(stamp_ns(t))
         out.append((t_ns, "/events", Log(timestamp=timestamp(t_ns), level=level, message=text, name=LOG_NAME).SerializeToString()))
     return out
@@ -304,7 +303,7 @@ def write_cycle_mcap(
     stamps = stamp_ns(trace.time_s).tolist()
     ts = [timestamp(t) for t in stamps]
     arrival_error = _arrival_error_m(trace)
-    drawn = running_integral(np.maximum(trace.power_W, 0.0), trace.time_s)
+    drawn = running_energy_Ws(np.maximum(trace.power_W, 0.0), trace.sample_dt_s)
     bits = int(mantissa_bits)
     messages = (_tf_messages(trace, frames, stamps, ts, bits) + _joint_messages(trace, drawn, stamps, ts, bits)
                 + _scene_messages(trace, model_primitives(model, frames), frames, arrival_error, stamps, ts, bits)

@@ -16,7 +16,6 @@ from collections import OrderedDict
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from .dynamics import InverseDynamics
@@ -26,6 +25,7 @@ from ..parallel.executors import chunk_slices, concat_results
 from ..parallel.pool import usable_cpus
 from ..motion.jerk_limited import MotionBatch, plan_cycles
 from ..model.robot import Robot
+from ..criteria.energy import sample_energy
 from .plant import FEEDFORWARD_INTERVAL_S, Plant, bad_steps, split_state
 
 __all__ = ["BatchSimulator", "ReferenceSamples"]
@@ -59,36 +59,6 @@ class ReferenceSamples:
         if self.ok.any():
             out[self.ok] = ufunc.reduceat(x, self.offsets[:-1][self.ok], axis=0)
         return out
-
-
-@numba.njit(cache=True, nogil=True)
-def _candidate_figures(tau, qd, dt, offsets, limit):
-    """One pass over the samples (S, 6) of each candidate k (rows offsets[k]:offsets[k + 1]): energy drawn
-    and net [W*s] (left Riemann sums of tau * qd * dt per joint, drawn counting positive power only,
-    then summed over the joints), max over joints of max |tau| / limit, and whether every tau is finite."""
-    P, nj = offsets.shape[0] - 1, tau.shape[1]
-    drawn, net, peak = np.zeros(P), np.zeros(P), np.zeros(P)
-    finite = np.ones(P, dtype=np.bool_)
-    d, n, m = np.empty(nj), np.empty(nj), np.empty(nj)
-    for k in range(P):
-        d[:] = 0.0
-        n[:] = 0.0
-        m[:] = 0.0
-        for s in range(offsets[k], offsets[k + 1]):
-            for i in range(nj):
-                t = tau[s, i]
-                power = t * qd[s, i] * dt[s]
-                n[i] += power
-                if power > 0.0:
-                    d[i] += power
-                m[i] = max(m[i], abs(t))
-                if not np.isfinite(t):
-                    finite[k] = False
-        for i in range(nj):
-            drawn[k] += d[i]
-            net[k] += n[i]
-            peak[k] = max(peak[k], m[i] / limit[i])
-    return drawn, net, peak, finite
 
 
 class BatchSimulator:
@@ -217,12 +187,12 @@ class BatchSimulator:
         offsets = np.cumsum(offsets)
         ok = np.zeros(q.shape[0], dtype=bool)
         # qd is a polynomial in finite knots of a motion within the joint ranges: only tau can be non-finite
-        ok[planned] = _candidate_figures(tau, qd, dt, offs, self.plant.limit_Nm)[3]
+        ok[planned] = sample_energy(tau, qd, dt, offs, self.plant.limit_Nm)[3]
         return ReferenceSamples(ok=ok, motion_time_s=np.where(ok, motions.duration_s, np.nan), offsets=offsets,
                                 t_s=t, dt_s=dt, q_rad=qs, qd_rad_s=qd, qdd_rad_s2=qdd, torque_Nm=tau)
 
     def _reduce(self, ref: ReferenceSamples) -> dict[str, np.ndarray]:
-        drawn, net, peak, _ = _candidate_figures(ref.torque_Nm, ref.qd_rad_s, ref.dt_s, ref.offsets,
+        drawn, net, peak, _ = sample_energy(ref.torque_Nm, ref.qd_rad_s, ref.dt_s, ref.offsets,
                                                  self.plant.limit_Nm)
         out = {"energy_drawn_Ws": drawn, "energy_net_Ws": net, "motion_time_s": ref.motion_time_s.copy(),
                "peak_torque_ratio": peak}
@@ -259,11 +229,10 @@ class BatchSimulator:
             tau = sensors[b, :n, :6]
             if not (np.isfinite(tau).all() and np.isfinite(qvel).all()):
                 continue
-            power = tau * qvel * plant.dt
-            out["energy_drawn_Ws"][p] = np.maximum(power, 0.0).sum()
-            out["energy_net_Ws"][p] = power.sum()
+            drawn, net, peak, _ = sample_energy(tau, qvel, np.full(n, plant.dt), np.array([0, n]), plant.limit_Nm)
+            out["energy_drawn_Ws"][p], out["energy_net_Ws"][p] = drawn[0], net[0]
             out["motion_time_s"][p] = motions.duration_s[p]
-            out["peak_torque_ratio"][p] = (np.abs(tau) / plant.limit_Nm).max()
+            out["peak_torque_ratio"][p] = peak[0]
             out["ok"][p] = True
 
 

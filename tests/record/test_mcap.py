@@ -17,6 +17,7 @@ from mcap.writer import Writer
 
 from conftest import load_script
 from gaik_sim import record as mcaplog
+from gaik_sim.criteria.energy import running_energy_Ws
 from gaik_sim.cli import simulate as simulate_cli
 from gaik_sim.errors import InputError
 from gaik_sim.fileio import read_json
@@ -134,7 +135,7 @@ def test_tool_frame_at_each_arrival_is_the_simulated_tool_point(recorded, simula
 def test_energy_from_logged_torques_matches_the_summary(recorded, simulated):
     _, rec = recorded
     power = rec.torque_Nm * rec.qd_rad_s
-    drawn = mcaplog.running_integral(np.maximum(power, 0.0), rec.time_s)[-1]
+    drawn = running_energy_Ws(np.maximum(power, 0.0), np.diff(rec.time_s, append=rec.time_s[-1]))[-1]
     sim = simulated.summary["totals"]["simulated"]
     assert drawn.sum() == pytest.approx(sim["energy_drawn_Ws"], rel=0.01)
     np.testing.assert_allclose(drawn, sim["energy_drawn_joint_Ws"], atol=0.01 * sim["energy_drawn_Ws"])
@@ -212,7 +213,7 @@ def test_events_segments_saturation_and_final_figures(tmp_path, trace, robot, so
     final = [e for e in rec.events if e[2].startswith("cycle time")]
     t_end = max(trace.time_s[-1], trace.segment_end_s[-1])
     assert len(final) == 1 and final[0][0] == pytest.approx(t_end) == max(e[0] for e in rec.events)
-    drawn = mcaplog.running_integral(np.maximum(trace.power_W, 0.0), trace.time_s)[-1].sum()
+    drawn = running_energy_Ws(np.maximum(trace.power_W, 0.0), trace.sample_dt_s)[-1].sum()
     assert f"energy drawn {drawn:.0f} W*s" in final[0][2]
     arrivals = [e for e in rec.events if e[2].startswith("arrived at")]
     assert len(arrivals) == len(trace.points_m) + 1  # every point, then the return to P1
@@ -291,7 +292,7 @@ def test_simulate_cycle_writes_cycle_mcap_beside_summary(tmp_path, capsys):
     summary = read_json(run_dir / "summary.json")
     rec = mcaplog.read_cycle(run_dir / "cycle.mcap")
     assert np.diff(rec.time_s).mean() == pytest.approx(1 / 50)
-    drawn = mcaplog.running_integral(np.maximum(rec.torque_Nm * rec.qd_rad_s, 0.0), rec.time_s)[-1].sum()
+    drawn = running_energy_Ws(np.maximum(rec.torque_Nm * rec.qd_rad_s, 0.0), np.diff(rec.time_s, append=rec.time_s[-1]))[-1].sum()
     assert drawn == pytest.approx(summary["totals"]["simulated"]["energy_drawn_Ws"], rel=0.01)
     assert rec.attachments["irb6400fhd.xml"] == ROBOT_XML_PATH.read_bytes()  # the committed model was simulated
 

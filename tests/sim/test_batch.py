@@ -9,9 +9,9 @@ import pytest
 from conftest import load_script
 
 from gaik_sim.parallel import pool
-from gaik_sim.sim.batch import BatchSimulator, _candidate_figures
+from gaik_sim.sim.batch import BatchSimulator
 from gaik_sim.motion.jerk_limited import plan_cycle
-from gaik_sim.criteria.energy import energy_totals, grid_weights, segment_energy
+from gaik_sim.criteria.energy import energy_totals, grid_weights, sample_energy, segment_energy
 from gaik_sim.sim.plant import FEEDFORWARD_INTERVAL_S, Plant
 
 
@@ -126,7 +126,7 @@ def test_one_pass_figures_equal_numpy_and_flag_non_finite_torques(rng):
     offsets = np.array([0, 12, 12, 30, 35, 40])
     tau[31, 3], tau[36, 0] = np.nan, -np.inf
     limit = rng.uniform(50.0, 150.0, 6)
-    drawn, net, peak, finite = _candidate_figures(tau, qd, dt, offsets, limit)
+    drawn, net, peak, finite = sample_energy(tau, qd, dt, offsets, limit)
     assert finite.tolist() == [True, True, True, False, False]
     for k in (0, 2):
         rows = slice(offsets[k], offsets[k + 1])
