@@ -17,7 +17,10 @@ from ..fileio import read_toml
 __all__ = ["Joint", "Link", "Drive", "Cabinet", "ParameterRange", "Robot", "load_robot", "read_robot_data",
            "robot_from_data", "parameter_ranges", "MODELS_DIR", "DEFAULT_ROBOT_PATH", "GRAVITY_M_S2"]
 
-MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+# Installed from a wheel, the models ship inside the package (gaik_sim/models); in a source tree
+# (editable install, a clone on PYTHONPATH) they are the top-level models/ folder beside it.
+_PACKAGED_MODELS = Path(__file__).resolve().parents[1] / "models"
+MODELS_DIR = _PACKAGED_MODELS if _PACKAGED_MODELS.is_dir() else Path(__file__).resolve().parents[2] / "models"
 DEFAULT_ROBOT_PATH = MODELS_DIR / "irb6400fhd.toml"
 ROBOT_FORMAT = "gaik-sim/robot@1"
 GRAVITY_M_S2 = 9.81
