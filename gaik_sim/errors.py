@@ -1,6 +1,7 @@
 """The one exception root of gaik-sim: every error a user can cause derives from GaikError."""
 
-__all__ = ["DynamicsError", "ExecutorError", "GaikError", "InputError", "ModelError", "MotionError", "SearchFailed", "SimulationError", "shown"]
+__all__ = ["DynamicsError", "ExecutorError", "GaikError", "InputError", "Interrupted", "ModelError", "MotionError",
+           "OutputError", "SearchFailed", "SimulationError", "shown"]
 
 
 class GaikError(Exception):
@@ -9,6 +10,16 @@ class GaikError(Exception):
 
 class InputError(GaikError):
     """A user-supplied file or option is missing, malformed or out of range."""
+
+
+class OutputError(GaikError):
+    """An output cannot be written (no space, quota, file too large, I/O error, too many open files); names
+    the file and the reason. The file's previous complete version, if any, is left in place."""
+
+    def __init__(self, message: str, path=None, reason: str | None = None):
+        super().__init__(message)
+        self.path = path
+        self.reason = reason
 
 
 class ModelError(GaikError):
@@ -39,6 +50,17 @@ class DynamicsError(GaikError):
 
 class MotionError(GaikError):
     """Ruckig cannot compute a segment's motion (the message names the segment)."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """A stop request by signal (SIGINT or SIGTERM), raised where the run stops at once; `signum` is the signal.
+
+    Not a GaikError on purpose: like KeyboardInterrupt (which it is) it passes every `except Exception`, so
+    cleanup runs and the CLI exits 128 + signum (130 for SIGINT, 143 for SIGTERM)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = int(signum)
 
 
 def shown(value, limit: int = 60) -> str:

@@ -1,6 +1,8 @@
 """File input and output. Inputs: bounded reads of regular files only, strict JSON and TOML (no duplicate
 keys, no huge integers), every failure one InputError line. Outputs: atomic files and whole run folders, so
-nothing is ever left half-written under its final name; canonical JSON."""
+nothing is ever left half-written under its final name; canonical JSON. A write that fails (no space,
+quota, file too large, I/O error, too many open files) is one OutputError naming the file and the reason;
+the temporary file is removed and the file's previous complete version, if any, stays in place."""
 
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ from glob import escape as glob_escape
 from pathlib import Path
 from typing import Any
 
-from .errors import InputError
+from .errors import InputError, OutputError
 
 __all__ = [
     "MAX_INPUT_BYTES",
@@ -25,6 +27,7 @@ __all__ = [
     "atomic_write_bytes",
     "atomic_write_text",
     "dumps_json",
+    "os_reason",
     "read_input_bytes",
     "read_json",
     "read_toml",
@@ -47,14 +50,26 @@ def _umask() -> int:
 _FILE_MODE = 0o666 & ~_umask()  # what open() would give: mkstemp's 0600 is too strict for outputs
 
 
+def os_reason(exc: OSError) -> str:
+    """The reason of an OSError for a one-line message: its strerror ("No space left on device")."""
+    return exc.strerror or str(exc) or type(exc).__name__
+
+
+def _write_failed(path: Path, exc: OSError, existed: bool) -> OutputError:
+    kept = "; its previous version is kept" if existed else ""
+    return OutputError(f"{path}: cannot write ({os_reason(exc)}){kept}", path=path, reason=os_reason(exc))
+
+
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
-    """Write `data` to a temporary file beside `path`, fsync it, then rename it onto `path`."""
+    """Write `data` to a temporary file beside `path`, fsync it, then rename it onto `path`. Any failure
+    removes the temporary file and leaves `path` as it was; an OSError becomes an OutputError naming `path`."""
     path = Path(path)
+    existed = path.exists()
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     except OSError as exc:
-        raise InputError(f"{path}: cannot write ({exc.strerror or exc})") from None
+        raise _write_failed(path, exc, existed) from None
     try:
         os.fchmod(fd, _FILE_MODE)
         with os.fdopen(fd, "wb") as fh:
@@ -62,10 +77,20 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
+    except OSError as exc:
+        _remove(Path(tmp))
+        raise _write_failed(path, exc, existed) from None
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        _remove(Path(tmp))
         raise
     return path
+
+
+def _remove(path: Path) -> None:
+    try:
+        path.unlink(missing_ok=True)
+    except OSError:  # the folder itself went away or became unwritable: nothing more to do
+        pass
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
@@ -219,25 +244,43 @@ def staged_folder(final: str | os.PathLike, last: Sequence[str] = ()) -> Iterato
     final = Path(final)
     if final.exists() and not final.is_dir():
         raise InputError(f"{final}: exists and is not a folder")
+    existed = final.is_dir()
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
         _remove_dead_stages(final)
         stage = Path(tempfile.mkdtemp(prefix=f".{final.name}.partial-{os.getpid()}-", dir=final.parent))
     except OSError as exc:
-        raise InputError(f"{final}: cannot write ({exc.strerror or exc})") from None
+        raise OutputError(f"{final}: cannot write ({os_reason(exc)})", path=final, reason=os_reason(exc)) from None
     try:
-        yield stage
-        os.chmod(stage, 0o777 & ~_umask())
         try:
-            os.rename(stage, final)  # fails if `final` exists and is not empty
-            return
-        except OSError:
-            if not final.is_dir():
-                raise
-        names = sorted(p.name for p in stage.iterdir())
-        for name in [n for n in names if n not in last] + [n for n in last if n in names]:
-            os.replace(stage / name, final / name)
-        stage.rmdir()
+            yield stage
+            os.chmod(stage, 0o777 & ~_umask())
+            try:
+                os.rename(stage, final)  # fails if `final` exists and is not empty
+                return
+            except OSError:
+                if not final.is_dir():
+                    raise
+            names = sorted(p.name for p in stage.iterdir())
+            for name in [n for n in names if n not in last] + [n for n in last if n in names]:
+                os.replace(stage / name, final / name)
+            stage.rmdir()
+        except (OSError, OutputError) as exc:
+            raise _stage_failed(final, stage, exc, existed) from None
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
+
+
+def _stage_failed(final: Path, stage: Path, exc: OSError | OutputError, existed: bool) -> OutputError:
+    """The failure of a staged write as one line naming the file under its final name, and what is kept."""
+    where = getattr(exc, "path", None) or getattr(exc, "filename", None)
+    kept = f"{final} keeps its previous files" if existed else f"no {final} written"
+    if isinstance(exc, OutputError) and not exc.reason:
+        return OutputError(f"{exc}; {kept}", path=exc.path)
+    reason = exc.reason if isinstance(exc, OutputError) else os_reason(exc)
+    try:
+        shown = final / Path(where).relative_to(stage) if where else final
+    except (ValueError, TypeError):  # not a file of the stage (an input, a system file): named as it is
+        return OutputError(f"{where}: {reason}; {kept}", path=where, reason=reason)
+    return OutputError(f"{shown}: cannot write ({reason}); {kept}", path=shown, reason=reason)

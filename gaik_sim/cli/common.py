@@ -3,16 +3,33 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from collections.abc import Callable, Sequence
 
 from ..errors import GaikError
+from ..fileio import os_reason
+from ..stopping import exit_code, signal_name, sigterm_interrupts
 
-__all__ = ["ArgumentParser", "run", "one_line", "positive_float", "positive_int", "float_at_least", "int_between",
-           "EXIT_INPUT", "EXIT_INTERRUPTED", "MIN_TIMESTEP_S", "MIN_RATE_HZ", "MAX_CANDIDATES"]
+__all__ = [
+    "EXIT_INPUT",
+    "EXIT_INTERRUPTED",
+    "EXIT_TERMINATED",
+    "MAX_CANDIDATES",
+    "MIN_RATE_HZ",
+    "MIN_TIMESTEP_S",
+    "ArgumentParser",
+    "float_at_least",
+    "int_between",
+    "one_line",
+    "positive_float",
+    "positive_int",
+    "run",
+]
 
 EXIT_INPUT = 2
-EXIT_INTERRUPTED = 130
+EXIT_INTERRUPTED = 130  # SIGINT (Ctrl-C): 128 + 2
+EXIT_TERMINATED = 143  # SIGTERM: 128 + 15
 MIN_TIMESTEP_S = 1e-5  # --timestep: 100 kHz physics; the simulation itself refuses steps above 2 ms
 MIN_RATE_HZ = 1.0  # --sample-rate, --mcap-rate
 MAX_CANDIDATES = 100_000  # the energy report's ranking study: about 10 ms each
@@ -21,7 +38,7 @@ MAX_CANDIDATES = 100_000  # the energy report's ranking study: about 10 ms each
 class ArgumentParser(argparse.ArgumentParser):
     """argparse, but a usage error is one line on stderr and exit code 2."""
 
-    def error(self, message: str):  # noqa: D401 - argparse API
+    def error(self, message: str):
         self.exit(EXIT_INPUT, f"{self.prog}: error: {one_line(message)} (see --help)\n")
 
 
@@ -84,20 +101,29 @@ def int_between(low: int, high: int):
 
 
 def run(main: Callable[[Sequence[str] | None], int | None], argv: Sequence[str] | None = None, prog: str = "") -> int:
-    """Run a command body; a GaikError becomes one stderr line and exit 2, Ctrl-C exit 130. MuJoCo's
-    warnings (collected by gaik_sim.model.mjcf) never reach stderr on their own: a run that succeeds despite
-    them ends with one note line."""
+    """Run a command body; a GaikError becomes one stderr line and exit 2, and so does an OSError no layer
+    below named (an output that cannot be written: fileio raises OutputError for its own writes). Ctrl-C exits
+    130; SIGTERM is handled like it (gaik_sim.stopping) and exits 143. MuJoCo's warnings (collected by
+    gaik_sim.model.mjcf) never reach stderr on their own: a run that succeeds despite them ends with one note line."""
+    name = prog or "gaik-sim"
     _mujoco_warnings().clear()  # only this command's
     try:
-        code = int(main(argv) or 0)
+        with sigterm_interrupts():
+            code = int(main(argv) or 0)
         warned = _mujoco_warnings()
         if warned:
-            print(f"{prog or 'gaik-sim'}: note: MuJoCo warned {len(warned)} time(s), first: {warned[0]}", file=sys.stderr)
+            print(f"{name}: note: MuJoCo warned {len(warned)} time(s), first: {warned[0]}", file=sys.stderr)
             warned.clear()
         return code
     except GaikError as exc:
-        print(f"{prog or 'gaik-sim'}: error: {one_line(str(exc))}", file=sys.stderr)
+        print(f"{name}: error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_INPUT
-    except KeyboardInterrupt:
-        print(f"{prog or 'gaik-sim'}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"{name}: error: {one_line(where + os_reason(exc))}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        print(f"{name}: interrupted" if signum == signal.SIGINT else f"{name}: stopped by {signal_name(signum)}",
+              file=sys.stderr)
+        return exit_code(signum)

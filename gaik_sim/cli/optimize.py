@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,7 +19,8 @@ from ..jobs.output import sidecar_paths
 from ..model.robot import load_robot
 from ..model.points import load_points
 from ..jobs.sweep import format_summary, load_sweep, run_sweep
-from .common import EXIT_INTERRUPTED, ArgumentParser, positive_float, positive_int, run
+from ..stopping import exit_code
+from .common import ArgumentParser, positive_float, positive_int, run
 
 PROG = "optimize-cycle"
 EXIT_FAILED = 1  # the search broke mid-run (its best so far and checkpoint are saved); 2 is bad input
@@ -111,7 +113,7 @@ def _main(argv: Sequence[str] | None) -> int:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return EXIT_FAILED
     print(f"{PROG}: {result.message}; checkpoint {sidecar_paths(Path(args.out))[0].name}", file=sys.stderr)
-    return EXIT_INTERRUPTED if result.stop == "interrupted" else 0
+    return exit_code(result.signal or signal.SIGINT) if result.stop == "interrupted" else 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:

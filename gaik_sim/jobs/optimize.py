@@ -14,17 +14,17 @@ from __future__ import annotations
 
 import signal
 import sys
-import threading
 import time
 from pathlib import Path
 from typing import TextIO
 
 import numpy as np
 
-from ..errors import GaikError, InputError, SearchFailed
+from ..errors import GaikError, InputError, OutputError, SearchFailed
 from ..fileio import write_json
 from ..model.robot import Robot
 from ..solution import save_solution
+from ..stopping import graceful_stop
 from .settings import RunSettings, build_search
 from .output import CHECKPOINT_FORMAT, RunResult, check_writable, existing_output, load_checkpoint, output_lock, run_fingerprint, sidecar_paths, solution_for_run
 
@@ -40,12 +40,15 @@ def _progress_line(problem, search, elapsed: float) -> str:
 
 def optimize(robot: Robot, points_m: np.ndarray, run: RunSettings, out: str | Path, *, resume: bool = False,
              progress: TextIO | None = sys.stderr, progress_interval_s: float | None = None, executor=None) -> RunResult:
-    """Run a search to its stopping rule (or Ctrl-C), with checkpoints; write the best solution by the output policy.
+    """Run a search to its stopping rule (or Ctrl-C / SIGTERM), with checkpoints; write the best solution by the output policy.
     `executor` (gaik_sim.parallel.executors, paper formulation only) evaluates the GA's populations; the caller closes it.
 
     Only one run at a time writes an output (a second is refused, InputError). An InputError leaves no file
     this run created. An exception inside the search ends the run as "failed": the best so far (complete:
-    false, optimizer.failure) and the checkpoint are still written, then SearchFailed is raised."""
+    false, optimizer.failure) and the checkpoint are still written, then SearchFailed is raised. A write that
+    fails (OutputError: no space, quota, I/O error) stops the run; the other outputs are still attempted (each
+    keeps its previous complete version if it cannot be written), then OutputError is raised naming the first.
+    A first SIGINT or SIGTERM ends the run as "interrupted" after the current generation (result.signal)."""
     out = Path(out)
     check_writable(out)
     with output_lock(out):
@@ -53,8 +56,8 @@ def optimize(robot: Robot, points_m: np.ndarray, run: RunSettings, out: str | Pa
         new_files = [p for p in (out, checkpoint, record) if not p.exists()]
         try:
             return _optimize_locked(robot, points_m, run, out, resume, progress, progress_interval_s, executor)
-        except SearchFailed:
-            raise  # its best so far and checkpoint are the point of it
+        except (SearchFailed, OutputError):
+            raise  # its best so far and checkpoint (whatever could be written) are the point of it
         except GaikError:
             for p in new_files:
                 p.unlink(missing_ok=True)
@@ -85,50 +88,60 @@ def _optimize_locked(robot, points_m, run: RunSettings, out: Path, resume: bool,
     def save_checkpoint() -> None:
         write_json(checkpoint, {"format": CHECKPOINT_FORMAT, "run": fingerprint, "state": search.state_dict(), "elapsed_s": elapsed()})
 
-    stop, failure = "generations", None
-    # The first Ctrl-C lets the current generation finish (the state stays consistent for the
-    # checkpoint); a second one interrupts at once and the unfinished generation is dropped.
-    pressed: list[bool] = []
-
-    def on_sigint(signum, frame):
-        if pressed:
-            raise KeyboardInterrupt
-        pressed.append(True)
-
-    in_main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, on_sigint) if in_main else None
-    try:
-        while not pressed:
-            if n_max is not None and search.generation >= n_max:
-                stop = "generations"
-                break
-            if t_max is not None and elapsed() >= t_max:
-                stop = "time-limit"
-                break
-            search.step()
-            now = time.perf_counter()
-            if progress is not None and now - last_print >= interval:
-                progress.write(_progress_line(problem, search, elapsed()) + ("\r" if tty else "\n"))
-                progress.flush()
-                last_print = now
-            if now - last_ckpt >= run.checkpoint_interval_s:
-                save_checkpoint()
-                last_ckpt = time.perf_counter()
-    except KeyboardInterrupt:
-        search.discard_step()
-        pressed.append(True)
-    except Exception as exc:  # noqa: BLE001 - whatever breaks inside the search, the best so far is kept
-        search.discard_step()
-        stop = "failed"
-        failure = f"{type(exc).__name__} at generation {search.generation}: {(str(exc).splitlines() or [''])[0]}"
-    finally:
-        if in_main:
-            signal.signal(signal.SIGINT, previous)
-    if pressed and failure is None:
+    stop, failure, write_error = "generations", None, None
+    # The first Ctrl-C or SIGTERM lets the current generation finish (the state stays consistent for the
+    # checkpoint); a second one interrupts at once and the unfinished generation is dropped (gaik_sim.stopping).
+    with graceful_stop() as request:
+        try:
+            while not request.requested:
+                if n_max is not None and search.generation >= n_max:
+                    stop = "generations"
+                    break
+                if t_max is not None and elapsed() >= t_max:
+                    stop = "time-limit"
+                    break
+                search.step()
+                now = time.perf_counter()
+                if progress is not None and now - last_print >= interval:
+                    progress.write(_progress_line(problem, search, elapsed()) + ("\r" if tty else "\n"))
+                    progress.flush()
+                    last_print = now
+                if now - last_ckpt >= run.checkpoint_interval_s:
+                    save_checkpoint()
+                    last_ckpt = time.perf_counter()
+        except OutputError as exc:  # the periodic checkpoint (after a whole generation): the run cannot go on
+            write_error = exc
+        except KeyboardInterrupt as exc:
+            search.discard_step()
+            if request.signum is None:
+                request.signum = getattr(exc, "signum", signal.SIGINT)
+        except Exception as exc:  # noqa: BLE001 - whatever breaks inside the search, the best so far is kept
+            search.discard_step()
+            stop = "failed"
+            failure = f"{type(exc).__name__} at generation {search.generation}: {(str(exc).splitlines() or [''])[0]}"
+    if request.requested and failure is None:
         stop = "interrupted"
-    save_checkpoint()
+    # A write that fails (no space, quota, I/O error) ends the run; every other output is still attempted,
+    # each atomic: what cannot be written keeps its previous complete version. Then one OutputError (exit 2).
+    errors: list[OutputError] = []
+
+    def attempt(write) -> bool:
+        try:
+            write()
+            return True
+        except OutputError as exc:
+            errors.append(exc)
+            return False
+
+    if write_error is not None:
+        errors.append(write_error)
+        stop, failure = "failed", f"OutputError at generation {search.generation}: {write_error}"
+    else:
+        attempt(save_checkpoint)
     wall = time.perf_counter() - t0
     if search.best_x is None:
+        if errors:
+            raise OutputError(f"{errors[0]}; no feasible cycle found yet, {out.name} not written", path=errors[0].path)
         if failure is not None:
             raise SearchFailed(f"search failed ({failure}) before any feasible cycle; {checkpoint.name} written", None)
         raise InputError("no feasible cycle found before the run stopped")
@@ -144,20 +157,25 @@ def _optimize_locked(robot, points_m, run: RunSettings, out: Path, resume: bool,
         else:
             written = not old_complete and f < f_old
         why = "written" if written else f"kept the existing {'better' if f_old <= f else 'complete'} solution (fitness {f_old:.6g})"
-    if written:
-        save_solution(out, doc)
+    if written and not attempt(lambda: save_solution(out, doc)):
+        written, why = False, "not written" + (" (its previous version is kept)" if existing is not None else "")
     gens = search.generation - gen0
-    write_json(record, {
+    attempt(lambda: write_json(record, {
         "solution": out.name, "stop": stop, "written": written, "wall_time_s": wall, "wall_time_total_s": spent + wall,
         "generations": search.generation, "generations_this_run": gens,
         "generations_per_s": gens / wall if wall > 0 else None, "evaluations": search.evaluations,
         "fitness": f, "resumed": resume, "failure": failure,
-    })
+    }))
     if progress is not None:
         progress.write(_progress_line(problem, search, elapsed()) + "\n")
     rate = f" ({gens / wall:.4g} generations/s)" if wall > 0 else ""
-    message = f"{stop}: best {f:.6g} after {search.generation} generations{rate}; {out}: {why}"
-    result = RunResult(document=doc, written=written, stop=stop, wall_time_s=wall, message=message)
+    how = f"{stop} by {request.name}" if stop == "interrupted" and request.signum != signal.SIGINT else stop
+    message = f"{how}: best {f:.6g} after {search.generation} generations{rate}; {out}: {why}"
+    result = RunResult(document=doc, written=written, stop=stop, wall_time_s=wall, message=message,
+                       signal=request.signum if stop == "interrupted" else None)
+    if errors:
+        raise OutputError(f"{errors[0]}; the run stopped at generation {search.generation} with best {f:.6g}: "
+                          f"{out.name} {why}", path=errors[0].path)
     if failure is not None:
         raise SearchFailed(f"search failed ({failure}); best so far {f:.6g}, {out}: {why} (incomplete); "
                            f"{checkpoint.name} written, continue with --resume", result)

@@ -43,6 +43,7 @@ class RunResult:
     stop: str  # "generations", "time-limit", "interrupted" or "failed"
     wall_time_s: float
     message: str
+    signal: int | None = None  # the signal (SIGINT, SIGTERM) that stopped an "interrupted" run
 
 
 def check_writable(out: Path) -> None:
