@@ -58,9 +58,10 @@ class Interrupted(KeyboardInterrupt):
     Not a GaikError on purpose: like KeyboardInterrupt (which it is) it passes every `except Exception`, so
     cleanup runs and the CLI exits 128 + signum (130 for SIGINT, 143 for SIGTERM)."""
 
-    def __init__(self, signum: int):
+    def __init__(self, signum: int, note: str = ""):
         super().__init__(signum)
         self.signum = int(signum)
+        self.note = note  # what was kept, for the CLI's one line
 
 
 def shown(value, limit: int = 60) -> str:

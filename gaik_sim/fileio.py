@@ -11,6 +11,7 @@ import json
 import math
 import os
 import shutil
+import signal
 import stat
 import tempfile
 import tomllib
@@ -19,7 +20,7 @@ from glob import escape as glob_escape
 from pathlib import Path
 from typing import Any
 
-from .errors import InputError, OutputError
+from .errors import InputError, Interrupted, OutputError
 
 __all__ = [
     "MAX_INPUT_BYTES",
@@ -267,6 +268,10 @@ def staged_folder(final: str | os.PathLike, last: Sequence[str] = ()) -> Iterato
             stage.rmdir()
         except (OSError, OutputError) as exc:
             raise _stage_failed(final, stage, exc, existed) from None
+    except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM (gaik_sim.stopping): stopped, and what is kept
+        shutil.rmtree(stage, ignore_errors=True)
+        kept = f"{final} keeps its previous files" if existed else f"no {final} written"
+        raise Interrupted(getattr(exc, "signum", signal.SIGINT), kept) from None
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise

@@ -9,7 +9,8 @@ from ..jobs.bound import UNITS, BoundRun, bound_cycle
 from ..bound.search import BOUND_OBJECTIVES
 from ..model.robot import load_robot
 from ..model.points import load_points
-from .common import ArgumentParser, positive_float, positive_int, run
+from ..stopping import graceful_stop
+from .common import EXIT_INTERRUPTED, ArgumentParser, positive_float, positive_int, run
 
 PROG = "bound-cycle"
 
@@ -42,14 +43,20 @@ def _main(argv: Sequence[str] | None) -> int:
     robot = load_robot(args.robot)
     points = load_points(args.points)
     settings = BoundRun(objective=args.objective, time_limit_s=args.time_limit, iterations=args.iterations)
-    doc = bound_cycle(robot, points, settings, args.out, solution=args.solution, resume=args.resume,
-                      progress=None if args.quiet else sys.stderr)
+    with graceful_stop() as request:  # shared with bound_cycle's: which signal stopped it
+        doc = bound_cycle(robot, points, settings, args.out, solution=args.solution, resume=args.resume,
+                          progress=None if args.quiet else sys.stderr)
     unit = UNITS[args.objective]
     best = doc["best_known"]
-    print(f"{args.objective}: bound {doc['bound']:.6g} {unit}, best known {best['value']:.6g} {unit} "
-          f"({best['solution']}), gap {100 * doc['gap']:.3f} %")
+    bound = "no bound yet" if doc["bound"] is None else f"bound {doc['bound']:.6g} {unit}"
+    gap = "" if doc["gap"] is None else f", gap {100 * doc['gap']:.3f} %"
+    print(f"{args.objective}: {bound}, best known {best['value']:.6g} {unit} ({best['solution']}){gap}")
     print(f"{doc['iterations']} iterations, {doc['open_cells']:,} open cells, {doc['time']['wall_s']:.0f} s wall, "
           f"{doc['time']['cpu_s']:.0f} s CPU, stop: {doc['stop']}; written to {args.out}")
+    if doc["stop"] == "interrupted":
+        print(f"{PROG}: interrupted by {request.name or 'SIGINT'}: {args.out} keeps iteration {doc['iterations']} "
+              f"({bound}{gap}, {doc['open_cells']:,} open cells); continue with --resume", file=sys.stderr)
+        return request.exit_code or EXIT_INTERRUPTED
     return 0
 
 

@@ -123,7 +123,7 @@ def run(main: Callable[[Sequence[str] | None], int | None], argv: Sequence[str] 
         print(f"{name}: error: {one_line(where + os_reason(exc))}", file=sys.stderr)
         return EXIT_INPUT
     except KeyboardInterrupt as exc:
-        signum = getattr(exc, "signum", signal.SIGINT)
-        print(f"{name}: interrupted" if signum == signal.SIGINT else f"{name}: stopped by {signal_name(signum)}",
-              file=sys.stderr)
+        signum, note = getattr(exc, "signum", signal.SIGINT), getattr(exc, "note", "")
+        said = "interrupted" if signum == signal.SIGINT else f"stopped by {signal_name(signum)}"
+        print(f"{name}: {said}{'; ' + note if note else ''}", file=sys.stderr)
         return exit_code(signum)

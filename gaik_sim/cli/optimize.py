@@ -19,7 +19,7 @@ from ..jobs.output import sidecar_paths
 from ..model.robot import load_robot
 from ..model.points import load_points
 from ..jobs.sweep import format_summary, load_sweep, run_sweep
-from ..stopping import exit_code
+from ..stopping import exit_code, graceful_stop
 from .common import ArgumentParser, positive_float, positive_int, run
 
 PROG = "optimize-cycle"
@@ -70,12 +70,20 @@ def build_parser() -> ArgumentParser:
 def _sweep_main(args) -> int:
     sweep = load_sweep(args.sweep)
     say = (lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
-    outcomes = run_sweep(sweep, args.out, executor=args.executor, workers=args.workers,
-                         ray_address=args.ray_address, progress=say)
+    with graceful_stop() as request:  # shared with run_sweep's: which signal stopped it
+        outcomes = run_sweep(sweep, args.out, executor=args.executor, workers=args.workers,
+                             ray_address=args.ray_address, progress=say)
     sys.stdout.write(format_summary(outcomes))
     failed = [o.entry.name for o in outcomes if o.status == "failed"]
     if failed:
         print(f"{PROG}: {len(failed)} of {len(outcomes)} sweep entries failed: {', '.join(failed)}", file=sys.stderr)
+    if request.requested:
+        count = {k: sum(o.status == k for o in outcomes) for k in ("done", "kept", "interrupted")}
+        print(f"{PROG}: sweep interrupted by {request.name}: {count['done'] + count['kept']} entries finished, "
+              f"{count['interrupted']} interrupted (best so far and checkpoint kept), "
+              f"{len(sweep.entries) - len(outcomes)} not started; summary.json written, a re-run continues",
+              file=sys.stderr)
+        return request.exit_code
     return 1 if failed else 0
 
 

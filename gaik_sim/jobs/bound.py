@@ -12,6 +12,7 @@ bound.json (`gaik-sim/bound@1`, written atomically after every iteration and on 
 
 from __future__ import annotations
 
+import signal
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,6 +25,7 @@ from ..fileio import read_json, write_json
 from ..problems.analytic import CRITERION_KEYS, ExactProblem
 from ..model.robot import MODELS_DIR, Robot
 from ..solution import load_solution
+from ..stopping import graceful_stop
 from ..bound.search import BOUND_OBJECTIVES, BoundSearch, BoundSettings
 
 __all__ = ["BOUNDS_DIR", "BOUND_FORMAT", "BoundRun", "best_known", "bound_cycle", "load_bound"]
@@ -149,7 +151,9 @@ def progress_line(search: BoundSearch, best: float, unit: str, wall_s: float, cp
 
 def bound_cycle(robot: Robot, points_m: np.ndarray, run: BoundRun, out: str | Path, *, solution: str | Path | None = None,
                 resume: bool = False, progress: TextIO | None = None) -> dict:
-    """Run (or continue) the bound; returns the document written to `out`."""
+    """Run (or continue) the bound; returns the document written to `out`. A first SIGINT or SIGTERM ends the
+    run after the current iteration (a second at once, the iteration dropped) with stop "interrupted"; the
+    caller's `stopping.graceful_stop()` block, if any, holds which signal it was."""
     out = Path(out)
     if out.exists() and out.is_dir():
         raise InputError(f"{out}: is a directory, expected a bound file name")
@@ -178,27 +182,30 @@ def bound_cycle(robot: Robot, points_m: np.ndarray, run: BoundRun, out: str | Pa
 
     if not resume:
         save("running")  # an unwritable output fails now, not after the first iteration
-    while True:
-        if search.open_cells == 0:
-            stop = "closed"
-            break
-        if run.iterations is not None and search.iteration - started >= run.iterations:
-            stop = "iterations"
-            break
-        if run.stop_time_s is not None and time.perf_counter() - wall0 >= run.stop_time_s:
-            stop = "time-limit"
-            break
-        snapshot = search.state_dict()
-        try:
-            search.step()
-        except KeyboardInterrupt:
-            search.load_state_dict(snapshot)  # the unfinished iteration is dropped whole
-            save("interrupted")
-            raise
-        spent = {"wall_s": time.perf_counter() - wall0, "cpu_s": time.process_time() - cpu0}
-        history.append([search.iteration, search.bound if np.isfinite(search.bound) else None, spent["wall_s"]])
-        save("running")
-        if progress is not None:
-            print(f"bound-cycle: {progress_line(search, best[0], unit, spent['wall_s'], spent['cpu_s'])}",
-                  file=progress, flush=True)
-    return save(stop)
+    # The first Ctrl-C or SIGTERM lets the current iteration finish; a second drops it whole (gaik_sim.stopping).
+    with graceful_stop() as request:
+        while not request.requested:
+            if search.open_cells == 0:
+                stop = "closed"
+                break
+            if run.iterations is not None and search.iteration - started >= run.iterations:
+                stop = "iterations"
+                break
+            if run.stop_time_s is not None and time.perf_counter() - wall0 >= run.stop_time_s:
+                stop = "time-limit"
+                break
+            snapshot = search.state_dict()
+            try:
+                search.step()
+            except KeyboardInterrupt as exc:
+                search.load_state_dict(snapshot)  # the unfinished iteration is dropped whole
+                if request.signum is None:
+                    request.signum = getattr(exc, "signum", signal.SIGINT)
+                break
+            spent = {"wall_s": time.perf_counter() - wall0, "cpu_s": time.process_time() - cpu0}
+            history.append([search.iteration, search.bound if np.isfinite(search.bound) else None, spent["wall_s"]])
+            save("running")
+            if progress is not None:
+                print(f"bound-cycle: {progress_line(search, best[0], unit, spent['wall_s'], spent['cpu_s'])}",
+                      file=progress, flush=True)
+    return save("interrupted" if request.requested else stop)

@@ -32,7 +32,7 @@ import re
 import tempfile
 import time
 from collections.abc import Callable, Iterator
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import asdict, dataclass, field, fields
 from itertools import product
 from pathlib import Path
@@ -51,6 +51,7 @@ from ..fileio import (
 from ..search.ga import GASettings
 from ..validate import choice_list, dataclass_fields, optional_table, positive, unknown_keys
 from ..problems.in_loop import ENERGY_MODELS
+from ..stopping import StopRequest, graceful_stop
 
 __all__ = [
     "RESULT_FORMAT",
@@ -222,7 +223,9 @@ def run_entry(entry: dict, folder: str) -> dict:
 
 @dataclass
 class SweepOutcome:
-    """One entry's fate: status "done" (ran now), "kept" (finished earlier) or "failed" (error says why)."""
+    """One entry's fate: status "done" (ran now), "kept" (finished earlier), "failed" (error says why) or
+    "interrupted" (stopped by SIGINT/SIGTERM: its best so far and checkpoint written, no result.json, so a
+    re-run runs it again)."""
 
     entry: SweepEntry
     status: str
@@ -257,11 +260,13 @@ def _jsonable(obj):
     return json.loads(json.dumps(obj))
 
 
-def _write_outcome(folder: Path, entry: SweepEntry, payload: dict) -> dict:
+def _write_outcome(folder: Path, entry: SweepEntry, payload: dict, finished: bool = True) -> dict:
+    """The entry's files, then (`finished`) result.json, which marks the entry done for a re-run."""
     for name, data in payload["files"].items():
         atomic_write_bytes(folder / name, data)
     doc = {"format": RESULT_FORMAT, "entry": entry.as_dict(), "result": payload["result"]}
-    write_json(folder / RESULT_FILE, doc)
+    if finished:
+        write_json(folder / RESULT_FILE, doc)
     return doc
 
 
@@ -270,10 +275,14 @@ def _describe(exc: BaseException) -> str:
 
 
 def _completions(pending: list[SweepEntry], runner: Runner, executor: str, workers: int,
-                 ray_address: str | None, max_retries: int) -> Iterator[tuple[SweepEntry, dict | None, str | None]]:
-    """(entry, payload, error) for each pending entry, in the order they finish."""
+                 ray_address: str | None, max_retries: int,
+                 request: StopRequest) -> Iterator[tuple[SweepEntry, dict | None, str | None]]:
+    """(entry, payload, error) for each pending entry, in the order they finish. Once `request` is set no
+    entry starts; running ones finish their current generation (they share the request), Ray tasks are cancelled."""
     if executor == "serial":
         for entry in pending:
+            if request.requested:
+                return
             try:
                 yield entry, _run_entry_files(runner, entry.as_dict()), None
             except Exception as exc:  # noqa: BLE001 - one failed entry must not lose the others
@@ -282,23 +291,41 @@ def _completions(pending: list[SweepEntry], runner: Runner, executor: str, worke
     if executor == "threads":
         with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="gaik-sweep") as pool:
             futures = {pool.submit(_run_entry_files, runner, e.as_dict()): e for e in pending}
-            for fut in as_completed(futures):
-                exc = fut.exception()
-                yield futures[fut], (None if exc else fut.result()), (_describe(exc) if exc else None)
+            waiting = set(futures)
+            while waiting:
+                done, waiting = wait(waiting, timeout=0.5, return_when=FIRST_COMPLETED)
+                if request.requested:
+                    for fut in waiting:
+                        fut.cancel()  # not started yet: dropped
+                for fut in done:
+                    if fut.cancelled():
+                        continue
+                    exc = fut.exception()
+                    yield futures[fut], (None if exc else fut.result()), (_describe(exc) if exc else None)
         return
     ray = import_ray()
     owns = connect_ray(ray_address, num_cpus=workers)
     try:
         task = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)(_run_entry_files)
         refs = {task.remote(runner, e.as_dict()): e for e in pending}
-        waiting = list(refs)
+        waiting, cancelled = list(refs), False
         while waiting:
-            ready, waiting = ray.wait(waiting, num_returns=1)
+            ready, waiting = ray.wait(waiting, num_returns=1, timeout=0.5)
+            if request.requested and not cancelled:
+                for ref in waiting:
+                    ray.cancel(ref)  # a running task gets KeyboardInterrupt: its entry saves its best so far
+                cancelled = True
+            if not ready:
+                continue
             entry = refs[ready[0]]
             try:
                 yield entry, ray.get(ready[0]), None
+            except ray.exceptions.TaskCancelledError:
+                continue
             except ray.exceptions.RayTaskError as exc:
                 cause = exc.cause if getattr(exc, "cause", None) is not None else exc
+                if cancelled and isinstance(cause, KeyboardInterrupt):
+                    continue
                 yield entry, None, _describe(cause)
             except ray.exceptions.RayError as exc:
                 yield entry, None, f"worker lost after {max_retries} retries: {_describe(exc)}"
@@ -328,15 +355,22 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, runner: Runner = run_entry, *, 
     pending = [e for e in sweep.entries if e.name not in outcomes]
     say = progress or (lambda line: None)
     say(f"sweep: {len(sweep.entries)} entries, {len(outcomes)} finished earlier, {len(pending)} to run ({executor})")
+    # The first SIGINT/SIGTERM: no entry starts, running ones stop after their generation and are written
+    # (best so far, checkpoint) without result.json; a second stops at once (gaik_sim.stopping).
     try:
-        for entry, payload, error in _completions(pending, runner, executor, workers, ray_address, max_retries):
-            if error is None:
-                doc = _write_outcome(out_dir / entry.name, entry, payload)
-                outcomes[entry.name] = SweepOutcome(entry, "done", doc["result"])
-                say(f"  done   {entry.name} ({payload['result']['wall_s']:.1f} s)")
-            else:
-                outcomes[entry.name] = SweepOutcome(entry, "failed", error=error)
-                say(f"  FAILED {entry.name}: {error}")
+        with graceful_stop() as request:
+            for entry, payload, error in _completions(pending, runner, executor, workers, ray_address, max_retries,
+                                                      request):
+                if error is None:
+                    interrupted = payload["result"].get("stop") == "interrupted"
+                    doc = _write_outcome(out_dir / entry.name, entry, payload, finished=not interrupted)
+                    status = "interrupted" if interrupted else "done"
+                    outcomes[entry.name] = SweepOutcome(entry, status, doc["result"])
+                    say(f"  {status:<6} {entry.name} ({payload['result']['wall_s']:.1f} s)"
+                        + ("; best so far kept, a re-run runs it again" if interrupted else ""))
+                else:
+                    outcomes[entry.name] = SweepOutcome(entry, "failed", error=error)
+                    say(f"  FAILED {entry.name}: {error}")
     finally:
         ordered = [outcomes[e.name] for e in sweep.entries if e.name in outcomes]
         if ordered:
