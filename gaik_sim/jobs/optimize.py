@@ -158,7 +158,8 @@ def _optimize_locked(robot, points_m, run: RunSettings, out: Path, resume: bool,
             written = not old_complete and f < f_old
         why = "written" if written else f"kept the existing {'better' if f_old <= f else 'complete'} solution (fitness {f_old:.6g})"
     if written and not attempt(lambda: save_solution(out, doc)):
-        written, why = False, "not written" + (" (its previous version is kept)" if existing is not None else "")
+        kept = "; its previous version is kept" if existing is not None else ""
+        written, why = False, f"not written ({errors[-1].reason}{kept})"
     gens = search.generation - gen0
     attempt(lambda: write_json(record, {
         "solution": out.name, "stop": stop, "written": written, "wall_time_s": wall, "wall_time_total_s": spent + wall,
