@@ -2,7 +2,7 @@
 
     python scripts/00_import_paper_solutions.py [--out models/solutions]
 
-Source: tests/data/irb6400fhd_paper.json (the paper's tables as printed). The values are kept as
+Source: models/paper/irb6400fhd_paper.json (the paper's tables as printed). The values are kept as
 printed, to 3 decimals; the files state the rounding tolerance (half a unit of the last digit) that
 lets psi = -0.489 rad, 0.0003 rad below the -28 deg limit, load.
 """
@@ -17,7 +17,7 @@ from gaik_sim.model.robot import load_robot
 from gaik_sim.solution import PAPER_ROUNDING_TOL_RAD, save_solution, solution_document
 
 ROOT = Path(__file__).resolve().parent.parent
-PAPER_JSON = ROOT / "tests" / "data" / "irb6400fhd_paper.json"
+PAPER_JSON = ROOT / "models" / "paper" / "irb6400fhd_paper.json"
 
 
 def paper_documents(paper: dict) -> dict[str, dict]:
@@ -42,10 +42,10 @@ def paper_documents(paper: dict) -> dict[str, dict]:
     return docs
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "models" / "solutions"))
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     paper = json.loads(PAPER_JSON.read_text())
     for objective, doc in paper_documents(paper).items():
         path = save_solution(Path(args.out) / f"paper-{objective}.json", doc)

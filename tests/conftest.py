@@ -1,4 +1,4 @@
-"""Shared fixtures: the robot, the paper's data (tests/data, a copy of the paper's tables) and script loading."""
+"""Shared fixtures: the robot, the paper's data (models/paper, a copy of the paper's tables) and script loading."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, load_robot
 from gaik_sim.model.points import load_points
 
 ROOT = Path(__file__).resolve().parent.parent
-PAPER_JSON = ROOT / "tests" / "data" / "irb6400fhd_paper.json"
+PAPER_JSON = ROOT / "models" / "paper" / "irb6400fhd_paper.json"
 OBJECTIVES = ("time", "angle", "energy", "combined")
 
 

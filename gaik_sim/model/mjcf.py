@@ -48,7 +48,6 @@ __all__ = [
     "compile_robot",
     "check_committed",
     "write_models",
-    "joint_xml_names",
     "base_foot_z",
 ]
 
@@ -109,10 +108,6 @@ def _text(root: ET.Element, header: str) -> str:
 def data_fingerprint(robot: Robot) -> str:
     """sha256 of the robot data file's bytes: the generated files carry it so staleness is visible."""
     return hashlib.sha256(Path(robot.source).read_bytes()).hexdigest()
-
-
-def joint_xml_names(robot: Robot) -> list[str]:
-    return [f"{name}_joint" for name in robot.joint_names]
 
 
 def _offsets(robot: Robot) -> list[tuple[float, float, float]]:

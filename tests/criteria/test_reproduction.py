@@ -2,7 +2,7 @@
 
 import pytest
 
-from conftest import load_script
+from conftest import ROOT, load_script
 
 
 @pytest.fixture(scope="module")
@@ -42,3 +42,11 @@ def test_only_p9_is_out_of_reach(reproduction, robot, paper):
     assert distances[8] == pytest.approx(0.0513, abs=0.0005)
     assert reach[8]["at_limit"] == ["psi"]
     assert max(distances[:8] + distances[9:]) < 1e-6
+
+
+def test_the_paper_solution_files_are_what_the_import_script_writes(tmp_path):
+    """models/solutions/paper-*.json are the paper's printed tables (models/paper) through scripts/00."""
+    load_script("00_import_paper_solutions.py").main(["--out", str(tmp_path)])
+    for objective in ("time", "angle", "energy", "combined"):
+        name = f"paper-{objective}.json"
+        assert (tmp_path / name).read_bytes() == (ROOT / "models" / "solutions" / name).read_bytes(), name

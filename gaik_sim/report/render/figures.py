@@ -1,4 +1,4 @@
-"""The report's figures: matplotlib on the Agg backend (the optional `report` extra), PNGs without version
+"""The report's figures: matplotlib on the Agg backend, PNGs without version
 metadata so equal inputs give equal bytes."""
 
 from __future__ import annotations
@@ -7,7 +7,6 @@ import io
 
 import numpy as np
 
-from ...errors import InputError
 from ...fileio import atomic_write_bytes
 
 FIGURE_DPI = 100
@@ -20,11 +19,9 @@ _MARK_COLORS = ("#000000", "#c44e52", "#4c72b0", "#55a868", "#8172b3", "#dd8452"
 
 
 def _pyplot():
-    """matplotlib.pyplot on the Agg backend, or an InputError naming the optional extra."""
-    try:
-        import matplotlib
-    except ImportError:
-        raise InputError("the energy report needs matplotlib: pip install 'gaik-sim[report]'") from None
+    """matplotlib.pyplot on the Agg backend (no display needed)."""
+    import matplotlib
+
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
 
