@@ -3,10 +3,10 @@
     python scripts/11_rotation_relaxation.py [--directions 2000 6000 20000] [--budget-s 60] [--seeds 0 1]
         [--local DEG N SAMPLES]
 
-1. `relax.relaxed_search` on grids of increasing size: the cheapest closed cycle of a superset of the exact
+1. `search.relaxation.relaxed_search` on grids of increasing size: the cheapest closed cycle of a superset of the exact
    formulation (a wrist motion charged only the angle v turns, never more than its rotation), exact on the
    grid, with the direction spacing [deg] and the wall time.
-2. The exact search (`exact.CycleSearch`, default settings) for the angle objective with and without the
+2. The exact search (`search.exact.CycleSearch`, default settings) for the angle objective with and without the
    relaxed seed, --budget-s each, per seed: the best A [rad] reached (issue 3's target: <= 21.0 rad).
 3. With --local: the relaxation on N directions within DEG of the best cycle's wrist direction
    (models/solutions/gaik-angle.json), P9 at SAMPLES configurations: how far the basin goes down.

@@ -3,7 +3,7 @@
     python scripts/12_exact_seed_sweep.py [--seeds 0 1 ... 9] [--objectives time angle energy combined]
                                           [--budget-s 10] [--generations N] [--relaxed-directions N] [--out DIR]
 
-Runs `optimize.optimize` (what `optimize-cycle --formulation exact` runs) once per objective x seed, each
+Runs `jobs.optimize.optimize` (what `optimize-cycle --formulation exact` runs) once per objective x seed, each
 into its own folder under --out (default: a temporary folder, removed afterwards), and prints per run:
 its stop reason (a failure inside the search is "failed", with the exception), the best criterion,
 iterations, restarts, how often a bank came out empty and was refilled (`CycleSearch.bank_fallbacks`,

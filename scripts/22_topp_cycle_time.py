@@ -3,7 +3,7 @@
     python scripts/22_topp_cycle_time.py [--repeats 7] [--forward] [--grids 50,100,200] [--ranking N] [--batch N]
 
 1. Planning speed: wall and CPU time (time.process_time) to plan the paper's energy cycle (10 segments)
-   under the torque limits (`topp.plan_topp`, default grid), split into the inverse dynamics that give
+   under the torque limits (`motion.torque_limited.plan_topp`, default grid), split into the inverse dynamics that give
    the path coefficients and the LP; the best of `--repeats` (target <= 50 ms).
 2. Per cycle (the paper's four and every committed gaik-*.json): eq. (5)'s T, the ruckig time and its
    peak inverse-dynamics torque / limit, the torque-limited time, and the share of the torque-limited
@@ -16,7 +16,7 @@
    generator; P9, out of reach, as in gaik-time.json) and N near gaik-time.json (wrists +-0.5 rad): Spearman's rho with a 95 % bootstrap
    interval, the fraction of pairs ordered the wrong way, and where each model's fastest cycle ranks
    by the torque-limited time.
-6. With --batch N: the cost per cycle of `topp.plan_topp_durations` (the report's candidates) on N random
+6. With --batch N: the cost per cycle of `motion.torque_limited.plan_topp_durations` (the report's candidates) on N random
    feasible cycles, one or ten cycles per LP, with Pinocchio's inverse dynamics and with mj_inverse.
 """
 
@@ -121,7 +121,7 @@ def ranking(robot, points_m, around_rad, n: int, seed: int, resamples: int = 100
 
 
 def batch_planning(robot, points_m, n: int, seed: int) -> list[dict]:
-    """Wall and CPU time [s] per cycle of `topp.plan_topp_durations` on n random feasible cycles: one cycle per LP
+    """Wall and CPU time [s] per cycle of `motion.torque_limited.plan_topp_durations` on n random feasible cycles: one cycle per LP
     and ten, with Pinocchio's batched inverse dynamics (the report's candidates) and with mj_inverse."""
     from gaik_sim.kinematics.inverse import nearest_reachable
     from gaik_sim.report import random_feasible_cycles

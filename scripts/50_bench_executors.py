@@ -3,9 +3,9 @@ the time Ray adds to every generation.
 
     python scripts/50_bench_executors.py [--workers 2] [--candidates 96] [--repeats 3]
 
-Simulated fitness: `simulate.BatchSimulator` (ruckig motion + MuJoCo rollout, 5 ms step, one MjData
+Simulated fitness: `sim.batch.BatchSimulator` (ruckig motion + MuJoCo rollout, 5 ms step, one MjData
 per worker) on cycles near the paper's four printed solutions (joints + N(0, 0.05 rad)).
-Analytic fitness: `problem.PaperProblem` (FF_combined) on one generation of 240 random cycles.
+Analytic fitness: `problems.analytic.PaperProblem` (FF_combined) on one generation of 240 random cycles.
 Ray overhead per generation: one 240 x 60 population through Ray actors whose evaluator returns
 zeros at once, i.e. the round trip of splitting, sending, and collecting the chunks.
 Ray's start-up (local instance, actors building their evaluators) is timed separately.

@@ -1,14 +1,14 @@
 """Certified lower bounds on the exact formulation's optimum of T, A or E (`bound-cycle`).
 
-The feasible set is `problem.ExactProblem`'s: configurations inside the joint ranges whose tool point
+The feasible set is `problems.analytic.ExactProblem`'s: configurations inside the joint ranges whose tool point
 lies within limit_m[j] of point j (1e-6 m for a reachable point, the nearest distance plus the shared
 slack for a point out of reach). Why every step under-estimates:
 
 1. Parametrisation. A configuration is (arm branch, reach direction v, tool point p): v is the unit
-   vector from the wrist centre to the tool point in the psi frame (`relax.wrist_direction`); given p
-   and v, omega, theta, psi are one of four closed-form branches (`ik.arm_from_reach`: omega from the
+   vector from the wrist centre to the tool point in the psi frame (`search.relaxation.wrist_direction`); given p
+   and v, omega, theta, psi are one of four closed-form branches (`kinematics.inverse.arm_from_reach`: omega from the
    y equation, two solutions; the elbow from the planar triangle, two solutions; nothing else). rho's
-   range keeps v within `relax.cap_rad` of x. So every feasible configuration has p in the ball of
+   range keeps v within `search.relaxation.cap_rad` of x. So every feasible configuration has p in the ball of
    radius limit_m + 1e-9 about its point, v in the cap, and its arm joints = the branch's.
 2. Relaxation (the wrist). The wrist's turn moves v by at most |d phi| + |d rho| + s |d epsilon| [rad]:
    phi and rho rotate v about one axis each; epsilon turns R4 x + t about x, moving its direction by
@@ -18,7 +18,7 @@ slack for a point out of reach). Why every step under-estimates:
      E_seg >= sum_arm e_i |d q_i| + min(e_phi, e_rho, e_eps / s) angle(v_a, v_b)       (e_i [W*s/rad]),
      T_seg >= max(max_arm |d q_i| / vel_i, angle(v_a, v_b) / (vel_phi + vel_rho + s vel_eps)),
    the sum for A and E with the wrist's true cost replaced by its least cost of turning v, and for T
-   because |d q_i| <= vel_i T_seg for every joint (`relax.relaxed_weights` uses the same wrist weights:
+   because |d q_i| <= vel_i T_seg for every joint (`search.relaxation.relaxed_weights` uses the same wrist weights:
    for E, rho's 5.0 W*s/deg, not epsilon's 2.6, since epsilon turns v only by s per rad).
 3. Cells. The sphere of v is cut into (lat, lon) cells (pole along y); each cell of each point gives a
    state per arm branch and omega piece: intervals of omega, theta, psi containing the joints of every

@@ -1,12 +1,12 @@
 """Rigorous enclosures of the arm joints over a cell of reach directions and a box of tool points.
 
 A cell is a box in (lat, lon) [rad] of the unit reach direction v = (cos lat cos lon, sin lat,
-cos lat sin lon) (pole along the psi axis y, see `ik.reach_vector`); a tool-point box is a box in
+cos lat sin lon) (pole along the psi axis y, see `kinematics.inverse.reach_vector`); a tool-point box is a box in
 (x, y, z) [m]. `arm_enclosure` returns, per arm branch, intervals that contain omega, theta, psi of
-every configuration `ik.arm_from_reach` gives for a direction in the cell and a point in the box, and
+every configuration `kinematics.inverse.arm_from_reach` gives for a direction in the cell and a point in the box, and
 marks a branch empty where no such configuration exists inside the joint ranges.
 
-The closed form it encloses (the same as `ik.arm_from_reach`, rewritten so each quantity is a monotone
+The closed form it encloses (the same as `kinematics.inverse.arm_from_reach`, rewritten so each quantity is a monotone
 function of few others): with u = R3 x + L v, m^2 = ux^2 + uz^2, beta = atan2(ux, uz) (ux > 0),
   omega = phi0 - asin(uy / rxy)              (omega branch 0),  phi0 - pi + asin(uy / rxy)  (branch 1)
   a     = +-sqrt(rxy^2 - uy^2) - R1,  D^2 = a^2 + pz^2
@@ -185,7 +185,7 @@ def direction_box(lat, lon):
 def arm_enclosure(robot, lat, lon, p_lo, p_hi):
     """Per cell i (lat[0][i]..lat[1][i], lon likewise) and tool-point box p_lo[i]..p_hi[i] (M, 3) [m]:
     lo, hi (M, 4, 3) [rad] of omega (unwrapped: see `omega_pieces`), theta, psi (inside their ranges) per
-    arm branch b (omega branch b // 2, psi branch b % 2, as `ik.arm_from_reach`), and ok (M, 4): False
+    arm branch b (omega branch b // 2, psi branch b % 2, as `kinematics.inverse.arm_from_reach`), and ok (M, 4): False
     where the branch holds no configuration inside the ranges."""
     M = lat[0].shape[0]
     L = _const(np.hypot(robot.R4_m + robot.tool_m[0], np.hypot(robot.tool_m[1], robot.tool_m[2])))

@@ -39,7 +39,7 @@ class RunSettings:
     generations / time_limit_s: stop at whichever comes first; with neither, the paper formulation runs
     the paper's 750,000 generations and the exact one 300 s. slack_m [m]: exact formulation,
     the positioning slack the points out of reach share (ExactProblem). energy_model / time_model: the
-    energy or time of the objective from eq. (4) / (5) ("analytic") or measured in the loop (`loop`);
+    energy or time of the objective from eq. (4) / (5) ("analytic") or measured in the loop (`problems.in_loop`);
     uncertainty: with a simulated or electrical energy model, the mean over that many parameter sets
     drawn with the run's seed (0: the nominal robot).
     """

@@ -200,7 +200,7 @@ def load_sweep(path: str | Path) -> Sweep:
 # -- running ---------------------------------------------------------------------------------------
 
 def run_entry(entry: dict, folder: str) -> dict:
-    """The default runner: `optimize.optimize` of one entry into `folder/best.json` (no progress line).
+    """The default runner: `jobs.optimize.optimize` of one entry into `folder/best.json` (no progress line).
 
     Returns the figures of the summary table: fitness, D_tr_m, T_s, A_rad, E_Ws, generations, evaluations, stop.
     """

@@ -1,4 +1,4 @@
-"""Compiled (numba) twin of `kinematics.tool_points` + `criteria.evaluate_cycle` for the GA's hot loop.
+"""Compiled (numba) twin of `kinematics.forward.tool_points` + `criteria.paper.evaluate_cycle` for the GA's hot loop.
 
 One fused kernel per population: tool point, error per point and the segment criteria of every cycle,
 no temporaries. It equals the numpy reference to 1e-12 (tests/test_fastkin.py). Profiling showed the
@@ -67,7 +67,7 @@ def _kernel(q, points, c, D, T, A, E):
 
 
 def cycle_criteria(constants: np.ndarray, q_rad: np.ndarray, points_m: np.ndarray) -> CycleCriteria:
-    """`criteria.evaluate_cycle` for a population `q_rad` (P, N, 6) [rad]; `constants` from `robot_constants`."""
+    """`criteria.paper.evaluate_cycle` for a population `q_rad` (P, N, 6) [rad]; `constants` from `robot_constants`."""
     q = np.ascontiguousarray(q_rad, dtype=np.float64)
     if q.ndim != 3 or q.shape[2] != 6 or q.shape[1] != points_m.shape[0]:
         raise ValueError(f"q_rad.shape={q.shape}, expected (P, {points_m.shape[0]}, 6)")

@@ -145,7 +145,7 @@ def reach_length_m(robot: Robot) -> float:
 
 def wrist_for_direction(robot: Robot, v: np.ndarray) -> np.ndarray:
     """Wrist angles (phi, rho, epsilon = 0) [rad] (..., 3) whose reach u - R3 x points along the unit vector
-    v (..., 3) (psi frame); rho is in its range wherever rho's range lets v point (`relax.cap_rad`)."""
+    v (..., 3) (psi frame); rho is in its range wherever rho's range lets v point (`search.relaxation.cap_rad`)."""
     v = np.asarray(v, dtype=float)
     tx, ty, tz = robot.tool_m
     n = np.array([robot.R4_m + tx, ty, tz]) / reach_length_m(robot)  # R4 x + Rx(0) t, normalised

@@ -1,7 +1,7 @@
 """MJCF generator: `models/irb6400fhd.xml` and `models/scene.xml` from the robot data file only.
 
 Layout follows MuJoCo Menagerie (universal_robots_ur5e): compiler, option, default, asset, worldbody,
-actuator, sensor, keyframe. Body i is link i of `kinematics.link_frames`: its origin sits on joint i's
+actuator, sensor, keyframe. Body i is link i of `kinematics.forward.link_frames`: its origin sits on joint i's
 axis and the joint rotates it about that origin, so MuJoCo's body frames equal the analytic frames;
 the `tool` site sits at `robot.tool_m` in link6 and the payload is a body on the flange at its
 centre of mass.

@@ -1,7 +1,7 @@
 """Parameter sets for the uncertainty study: every [assumed] number with a stated range in the robot data
 file (`<key>_range`, robot.ranges) sampled by a seeded Latin hypercube design (scipy.stats.qmc), each set
 turned into a full Robot by the loader that reads the data file (robot.robot_from_data), so its MJCF comes
-from the same `mjcf.robot_mjcf` as `generate-model`'s. A range of zero width keeps its nominal value and
+from the same `model.mjcf.robot_mjcf` as `generate-model`'s. A range of zero width keeps its nominal value and
 takes no dimension of the design: it cannot move any figure, and adding one leaves the other values as
 they were.
 

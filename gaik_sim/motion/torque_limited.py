@@ -279,7 +279,7 @@ def _phases(a, b, c, d, x, dq, vmax, tmax, knot_t_cycle, moving, names) -> list[
 
 
 def plan_topp(plant, joints_rad: np.ndarray, intervals: int = GRID_INTERVALS) -> PathMotion:
-    """`plan_topp_cycle` on a `simulate._Plant`: its inverse dynamics (mj_inverse; sensors off while
+    """`plan_topp_cycle` on a `sim.plant.Plant`: its inverse dynamics (mj_inverse; sensors off while
     planning, the torque needs none), torque limits and joint damping, the robot's velocity limits."""
     model = plant.model
     flags = model.opt.disableflags

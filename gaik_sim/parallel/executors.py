@@ -3,7 +3,7 @@
 An *evaluator factory* is a picklable callable with no arguments that builds an *evaluator*: any
 object with `evaluate(chunk) -> array (k,) | dict of (k,) arrays`, whose result for a candidate does
 not depend on the other candidates of its chunk (every problem in `gaik_sim.problems.analytic` and
-`simulate.BatchSimulator` qualify). Each worker builds its own evaluator once (a thread's own
+`sim.batch.BatchSimulator` qualify). Each worker builds its own evaluator once (a thread's own
 MjData, a Ray actor's own MuJoCo model) and keeps it for the whole run. `evaluate(population)`
 splits the population into contiguous chunks (`chunk_slices`), evaluates them on the workers and
 concatenates the results in order, so every executor returns the same numbers for the same input.

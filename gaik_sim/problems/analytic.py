@@ -67,7 +67,7 @@ class ExactProblem:
     """Positioning as a constraint, the criterion T [s], A [rad], E [W*s] or FF_combined minimised.
 
     A reachable point must be reached within REACHABLE_TOL_M; the points out of reach share the slack
-    `slack_m` [m] beyond their nearest reachable distance (`ik.nearest_reachable`), at most 1 mm each.
+    `slack_m` [m] beyond their nearest reachable distance (`kinematics.inverse.nearest_reachable`), at most 1 mm each.
     So D_tr <= sum of nearest distances + slack_m (0.0513 + 0.0009 m for the paper's points).
 
     Genes are the N x 6 joint angles [rad]; `evaluate` is NaN for a cycle that breaks the constraint.

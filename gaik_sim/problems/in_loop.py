@@ -2,12 +2,12 @@
 
 A LoopProblem wraps a PaperProblem or ExactProblem of its objective (every other attribute is the wrapped
 problem's) and replaces one criterion by a measured figure (`measure`, per cycle, memoised):
-  energy: "simulated"  energy drawn by the motors [W*s] (`simulate.BatchSimulator.evaluate`),
+  energy: "simulated"  energy drawn by the motors [W*s] (`sim.batch.BatchSimulator.evaluate`),
           "electrical" energy at the meter [W*s] (`electrical` on `BatchSimulator.reference_samples`);
-          with uncertainty sets, the mean over one simulator per parameter set (`uncertainty.parameter_sets`);
-  time:   "ruckig"     cycle time of the jerk-limited motions [s] (`motion.plan_cycles`, no dynamics),
-          "topp"       cycle time of the torque-limited time-optimal motions [s] (`topp.plan_topp`).
-Fitness: paper, FF_<objective> of eqs. (10)-(13) with the figure in place of E or T (`criteria.objective_value`);
+          with uncertainty sets, the mean over one simulator per parameter set (`model.parameters.parameter_sets`);
+  time:   "ruckig"     cycle time of the jerk-limited motions [s] (`motion.jerk_limited.plan_cycles`, no dynamics),
+          "topp"       cycle time of the torque-limited time-optimal motions [s] (`motion.torque_limited.plan_topp`).
+Fitness: paper, FF_<objective> of eqs. (10)-(13) with the figure in place of E or T (`criteria.paper.objective_value`);
 exact, the figure where the positioning constraint holds, NaN elsewhere. A cycle whose motion, plan or
 simulation fails (in any parameter set) scores NaN. Search methods that need per-segment costs (the exact
 search's DP and SLP) keep eq. (4) / (5) as their surrogate and accept a cycle only on this fitness.
@@ -137,7 +137,7 @@ class SimulatedEnergyProblem(_SimulatorEnergy):
 
 
 class ElectricalEnergyProblem(_SimulatorEnergy):
-    """E = energy at the meter [W*s] (`electrical.candidate_figures` of the inverse-dynamics torques and
+    """E = energy at the meter [W*s] (`criteria.electrical.candidate_figures` of the inverse-dynamics torques and
     velocities along the ruckig reference, `BatchSimulator.reference_samples`, with the cabinet's standby)."""
 
     model = "electrical"
@@ -154,7 +154,7 @@ class ElectricalEnergyProblem(_SimulatorEnergy):
 
 
 class RuckigTimeProblem(LoopProblem):
-    """T = cycle time of ruckig's jerk-limited motions [s] (`motion.plan_cycles`; kinematic limits only)."""
+    """T = cycle time of ruckig's jerk-limited motions [s] (`motion.jerk_limited.plan_cycles`; kinematic limits only)."""
 
     objective = "time"
     model = "ruckig"
@@ -168,7 +168,7 @@ class RuckigTimeProblem(LoopProblem):
 
 class ToppTimeProblem(LoopProblem):
     """T = cycle time of the torque- and velocity-limited time-optimal motions along the straight
-    joint-space segments [s] (`topp.plan_topp` on the MuJoCo model, about 50 ms a cycle); NaN where no
+    joint-space segments [s] (`motion.torque_limited.plan_topp` on the MuJoCo model, about 50 ms a cycle); NaN where no
     motion within the torque limits exists."""
 
     objective = "time"

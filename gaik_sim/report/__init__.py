@@ -1,12 +1,12 @@
 """The energy report: the paper's per-degree energy model (eq. 4) against torque-based physics.
 
-One module per concern: `stats` (rank statistics), `balance` (potential energy, static torques, the
-per-segment energy breakdown), `study` (candidate cycles, solution files), `timing` (the time section: eq. (5),
-ruckig and torque-limited time, the time ranking study), `verdict` (the sentences),
-`figures` (matplotlib, Agg backend, the optional `report` extra), `page` (blocks rendered to HTML and
-Markdown), `bands` (the uncertainty study over parameter sets), `robustness` (its words and page section),
-`document` (`build_report`: report.json, the page, the figures) and `run` (reading a run folder or a
-checkpoint back). The document (`report.json`) holds every number the page shows, so the
+The studies compute the numbers (`studies`): `stats` (rank statistics), `balance` (potential energy,
+static torques, the per-segment energy breakdown), `ranking` (candidate cycles, solution files), `timing`
+(the time section: eq. (5), ruckig and torque-limited time, the time ranking study), `uncertainty` (the
+bands over parameter sets), `bounds` (the committed bounds). Rendering shows them (`render`): `verdict`
+(the sentences), `figures` (matplotlib, Agg backend), `page` (blocks rendered to HTML and Markdown),
+`uncertainty` (the bands' words and page section), `fmt` (number formats). `document` (`build_report`:
+report.json, the page, the figures) joins the two, and `inputs` reads a run folder or a checkpoint back. The document (`report.json`) holds every number the page shows, so the
 page is a deterministic function of it: same inputs and seed -> byte-identical files.
 """
 

@@ -1,8 +1,8 @@
 """The exact-positioning search: per-point banks of IK solutions, and the best closed cycle through them.
 
 Every configuration that reaches a point is a wrist (phi, rho, epsilon) plus one of four arm branches
-(`ik.arm_ik`); a point out of reach is met at its nearest point by a one-parameter wrist family
-(`ik.wrist_family`). T, A, E and FF_combined are sums over segments of a cost of two consecutive
+(`kinematics.inverse.arm_ik`); a point out of reach is met at its nearest point by a one-parameter wrist family
+(`kinematics.inverse.wrist_family`). T, A, E and FF_combined are sums over segments of a cost of two consecutive
 configurations (plus, for FF_combined, a cost per configuration). So each iteration
   1. fills a bank per point: the incumbent's configuration, its exact twins (wrist flip
      phi + pi / -rho / epsilon + pi, 2 pi shifts of phi and epsilon inside their +-300 deg), wrist
@@ -12,10 +12,10 @@ configurations (plus, for FF_combined, a cost per configuration). So each iterat
   2. finds the cheapest closed cycle through the banks, exactly, by dynamic programming over the
      ring (min-plus products, `_cycle_dp`, numba);
   3. keeps it if it is no worse (the incumbent is in the banks, so the cost never rises).
-On a stall the incumbent is refined by sequential linear programming (`refine.refine_cycle`); when that
+On a stall the incumbent is refined by sequential linear programming (`search.refine.refine_cycle`); when that
 no longer pays the search restarts (from scratch, or as a kick of a few points of the best cycle).
 For A and E the first iteration's banks come from the optimum of the wrist-direction relaxation
-(`relax.relaxed_search`) instead: its arm joints with a grid of wrists each.
+(`search.relaxation.relaxed_search`) instead: its arm joints with a grid of wrists each.
 """
 
 from __future__ import annotations
@@ -49,13 +49,13 @@ class SearchSettings:
     cost at bank_size x N x restart_bank_size^2); local_samples / global_samples: wrist
     samples per point per iteration (each yields up to 4 configurations); sigma_min_rad / sigma_max_rad:
     range of the log-uniform local step; stall_iterations: iterations without a relative gain of
-    1e-9 before the incumbent is refined by SLP (`refine.refine_cycle`, at most polish_lps linear
+    1e-9 before the incumbent is refined by SLP (`search.refine.refine_cycle`, at most polish_lps linear
     programs); if that gains less than 1e-6 (relative) or the restart has run max_restart_iterations,
     the search restarts: from global banks, or every other time from the best cycle with a run of
     2..kick_points consecutive points kicked to global samples (0 = never kick). relaxed_directions: for
     the angle and energy objectives the first incumbent is the optimum of the wrist-direction relaxation
-    on a grid of that many directions (`relax.relaxed_search`; 0 = start from global banks), its wrists
-    chosen by the DP among relaxed_phi_samples values of phi per point (`ik.wrist_family`)."""
+    on a grid of that many directions (`search.relaxation.relaxed_search`; 0 = start from global banks), its wrists
+    chosen by the DP among relaxed_phi_samples values of phi per point (`kinematics.inverse.wrist_family`)."""
 
     bank_size: int = 192
     restart_bank_size: int = 768
@@ -184,7 +184,7 @@ class CycleSearch:
         return out, np.all((out >= self._lo) & (out <= self._hi), axis=-1)
 
     def _family(self, q: np.ndarray, phi: np.ndarray) -> np.ndarray:
-        """Configurations with q's arm joints and tool point for wrist angles phi (`ik.wrist_family`)."""
+        """Configurations with q's arm joints and tool point for wrist angles phi (`kinematics.inverse.wrist_family`)."""
         sol, valid = wrist_family(self.problem.robot, q, phi)
         return sol[valid]
 
@@ -256,7 +256,7 @@ class CycleSearch:
         return found
 
     def _relaxed_banks(self) -> list[np.ndarray] | None:
-        """Banks from the relaxation's optimum (`relax.relaxed_search`): each point's arm joints and tool point
+        """Banks from the relaxation's optimum (`search.relaxation.relaxed_search`): each point's arm joints and tool point
         with every phi of a grid (a wrist still across points that share a direction costs nothing).
         None if the grid holds no closed cycle, or the relaxation would need more than
         RELAXATION_BUDGET_BYTES (the search then starts from global banks)."""

@@ -267,7 +267,7 @@ class GASearch:
 
     def load_state_dict(self, state: dict) -> None:
         """Restore a state; its fitness values must be those of its genes (re-evaluated; for a slow
-        in-the-loop model, `loop`, only the best, one simulation, not the whole population)."""
+        in-the-loop model, `problems.in_loop`, only the best, one simulation, not the whole population)."""
         self.ga.load_state_dict(state)
         ga = self.ga
         if ga.best_x is not None:

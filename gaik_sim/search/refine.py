@@ -6,7 +6,7 @@ slowest). A linear program over the joint steps finds such vertices directly: mi
 criterion (epigraph variables for |dq| and the per-segment max) subject to the linearised positioning
 constraints (J_j dq_j = -r_j for a reachable point, grad D_j . dq_j <= limit_j - D_j for one out of
 reach), the joint ranges and a trust region |dq| <= radius. Each step is pulled back onto the
-constraint set by `ik.solve_ik` and kept only if the true criterion falls. scipy's HiGHS solves the LPs.
+constraint set by `kinematics.inverse.solve_ik` and kept only if the true criterion falls. scipy's HiGHS solves the LPs.
 """
 
 from __future__ import annotations

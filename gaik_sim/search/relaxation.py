@@ -1,8 +1,8 @@
 """A relaxation of the exact formulation over wrist directions, and a global search on it.
 
 A configuration reaching point P is an arm branch plus the wrist's reach direction v, the unit vector
-from the wrist centre to the tool point in the psi frame (`ik.reach_vector`, |R4 x + t| fixed): the
-arm joints are a closed-form function of (P, v, branch) (`ik.arm_from_reach`), and rho's range keeps
+from the wrist centre to the tool point in the psi frame (`kinematics.inverse.reach_vector`, |R4 x + t| fixed): the
+arm joints are a closed-form function of (P, v, branch) (`kinematics.inverse.arm_from_reach`), and rho's range keeps
 v within `cap_rad` of x. A wrist motion turns v by at most |d phi| + |d rho| + s |d epsilon|: phi and
 rho turn v about one axis each, epsilon turns only the tool's offset t about x, which moves v's
 direction by at most s = |(t_y, t_z)| / |R4 x + t| = 0.196 per rad (`wrist_turn_factor`). So for an
@@ -148,7 +148,7 @@ def relaxed_search(
     inside the ranges; `directions`: a count for `fibonacci_directions` over the cap, or the unit
     directions (M, 3) themselves) and each out-of-reach point at one of `feasible_samples`: exact over that grid (not a bound: the continuous minimum may lie between
     grid points). Returns (relaxed cost, cycle (N, 6) [rad]) whose wrists give the chosen directions
-    (`ik.wrist_for_direction`; choose among their `ik.wrist_family` for the true cost). limit: cycles
+    (`kinematics.inverse.wrist_for_direction`; choose among their `kinematics.inverse.wrist_family` for the true cost). limit: cycles
     above it are not followed. (inf, empty) if no cycle is below it, or some point has no grid state."""
     robot = problem.robot
     w_arm, w_wrist = relaxed_weights(problem)

@@ -67,8 +67,8 @@ class BatchSimulator:
     bad candidate.
 
     mode "inverse" (default): energy and torque from inverse dynamics along each ruckig reference on
-    the FEEDFORWARD_INTERVAL_S grid, no forward run: the motions planned (`motion.plan_cycles`) and
-    sampled at once, the torques of all samples in one call of `dynamics.InverseDynamics` (Pinocchio;
+    the FEEDFORWARD_INTERVAL_S grid, no forward run: the motions planned (`motion.jerk_limited.plan_cycles`) and
+    sampled at once, the torques of all samples in one call of `sim.dynamics.InverseDynamics` (Pinocchio;
     equal to mj_inverse, whose Python loop is `simulate_cycle`'s reference), energies and peak torque in
     one compiled pass over the samples. A population of at least PARALLEL_MIN candidates is shared out
     over worker processes (`processes`, default `usable_cpus()`; one set per Python process, shared by

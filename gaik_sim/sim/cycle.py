@@ -1,7 +1,7 @@
 """Simulation in the loop: a cycle's ruckig motion through the MuJoCo model of the arm.
 
-The reference is ruckig's jerk-limited motion (`motion.plan_cycle`) or, with motion="topp", the
-torque-limited time-optimal motion along the same straight joint-space lines (`topp.plan_topp`).
+The reference is ruckig's jerk-limited motion (`motion.jerk_limited.plan_cycle`) or, with motion="topp", the
+torque-limited time-optimal motion along the same straight joint-space lines (`motion.torque_limited.plan_topp`).
 Two views of the same motion:
 - inverse dynamics along the exact reference (`mj_inverse`): the motor torque the motion needs;
   the balancing spring is a passive joint force, so it is never part of a motor torque;
@@ -102,7 +102,7 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
 
     timestep_s: physics step [s]; sample_rate_hz: trace sample rate [Hz] (its interval must be a
     multiple of the timestep); balancing: keep the axis-2 balancing spring; motion: the reference the
-    servo follows, "ruckig" (jerk-limited) or "topp" (torque-limited time-optimal, `topp`).
+    servo follows, "ruckig" (jerk-limited) or "topp" (torque-limited time-optimal, `motion.torque_limited`).
     Raises MotionError (ruckig or topp) or SimulationError (unstable, warnings), both naming the segment."""
     if motion not in MOTIONS:
         raise InputError(f"motion={motion!r}, expected one of {', '.join(MOTIONS)}")

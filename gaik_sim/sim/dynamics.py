@@ -1,7 +1,7 @@
 """Batched inverse dynamics of the arm: Pinocchio's RNEA on the generated MJCF, equal to MuJoCo's mj_inverse.
 
 MuJoCo stays the physics of every forward run and the reference (`simulate_cycle`'s inverse dynamics,
-the tests); this is the batch path of `batch.BatchSimulator`, where one Python call per `mj_inverse`
+the tests); this is the batch path of `sim.batch.BatchSimulator`, where one Python call per `mj_inverse`
 cost more than the dynamics. `InverseDynamics.torque` evaluates any number of states in one C++ call
 (`pinocchio.rneaInParallel`, OpenMP threads, the GIL held only around it):
 

@@ -1,5 +1,5 @@
 """The compiled arm in MuJoCo: inverse dynamics, open-loop rollouts and their checks (the building
-block of `cycle.simulate_cycle` and `batch.BatchSimulator`)."""
+block of `cycle.simulate_cycle` and `sim.batch.BatchSimulator`)."""
 
 import hashlib
 

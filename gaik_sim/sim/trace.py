@@ -1,4 +1,4 @@
-"""The sampled record of one simulated cycle: what `simulate` produces and `mcaplog`/`report` consume.
+"""The sampled record of one simulated cycle: what `sim.cycle` produces and `record`/`report` consume.
 
 All arrays share the sample axis T (uniform samples at `sample_dt_s`, first sample at t = 0).
 Joint arrays are (T, 6) in chain order; body arrays are (T, B, ...) in `body_names` order

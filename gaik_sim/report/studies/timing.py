@@ -26,7 +26,7 @@ def cycle_times(summary: dict, topp_motion=None, topp_error: str | None = None) 
     ratios, and the limits that set the torque-limited motion's pace.
 
     The torque-limited figures are the summary's `topp` blocks in a --motion topp run, or, for a ruckig run,
-    those of `topp_motion` (the `topp.PathMotion` of the run's cycle); None with `topp_error` (why the cycle has
+    those of `topp_motion` (the `motion.torque_limited.PathMotion` of the run's cycle); None with `topp_error` (why the cycle has
     no motion within the limits): NaN."""
     segs, tot = summary["segments"], summary["totals"]
     if summary["settings"].get("motion", "ruckig") == "topp":
@@ -64,7 +64,7 @@ def _row(label: str, T_p2p_s: float, ruckig_s: float, topp_s: float, phases: lis
 def time_study(robot: Robot, points_m: np.ndarray, groups: dict[str, np.ndarray], batch, rng: np.random.Generator,
                named: dict[str, np.ndarray] | None = None, resamples: int = 1000) -> dict:
     """Eq. (5) and ruckig's time against the torque-limited time over the candidate `groups` (label -> (n, N, 6)
-    [rad], the energy study's), planned by `topp.plan_topp_durations` with `batch`'s limits and inverse dynamics
+    [rad], the energy study's), planned by `motion.torque_limited.plan_topp_durations` with `batch`'s limits and inverse dynamics
     (a BatchSimulator: Pinocchio in inverse mode). `named` cycles (N, 6) are reported as marks, not counted as
     candidates, and planned with MuJoCo's mj_inverse as simulate-cycle --motion topp plans them (it adds a joint
     limit's constraint force where a cycle sits on a limit, as the paper's cycles do). `resamples`: bootstrap

@@ -1,12 +1,12 @@
 """The uncertainty study: the report's headline figures recomputed for N parameter sets (every [assumed] number
-of the robot data file drawn within its stated range, `uncertainty.parameter_sets`), each set a full robot
+of the robot data file drawn within its stated range, `model.parameters.parameter_sets`), each set a full robot
 with its own BatchSimulator; per figure the median and 5-95 % band, per conclusion the fraction of sets in
 which it holds, per figure the rank correlation of every parameter with it (sensitivity) and the parameters
 that move it beyond chance (`influential`).
 
 Every set simulates the same cycles: the reported one, the solution files and a subset of the ranking
 study's candidates (the first of each group, in proportion). The statistics are the nominal study's
-(`study.study_statistics`); the nominal column is the same computation with the nominal robot, so with
+(`report.studies.ranking.study_statistics`); the nominal column is the same computation with the nominal robot, so with
 every range of zero width each band collapses onto it.
 """
 
