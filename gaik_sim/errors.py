@@ -1,7 +1,18 @@
 """The one exception root of gaik-sim: every error a user can cause derives from GaikError."""
 
-__all__ = ["DynamicsError", "ExecutorError", "GaikError", "InputError", "Interrupted", "ModelError", "MotionError",
-           "OutputError", "SearchFailed", "SimulationError", "shown"]
+__all__ = [
+    "DynamicsError",
+    "ExecutorError",
+    "GaikError",
+    "InputError",
+    "Interrupted",
+    "ModelError",
+    "MotionError",
+    "OutputError",
+    "SearchFailed",
+    "SimulationError",
+    "shown",
+]
 
 
 class GaikError(Exception):

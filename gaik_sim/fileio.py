@@ -58,7 +58,9 @@ def os_reason(exc: OSError) -> str:
 
 def _write_failed(path: Path, exc: OSError, existed: bool) -> OutputError:
     kept = "; its previous version is kept" if existed else ""
-    return OutputError(f"{path}: cannot write ({os_reason(exc)}){kept}", path=path, reason=os_reason(exc))
+    return OutputError(
+        f"{path}: cannot write ({os_reason(exc)}){kept}", path=path, reason=os_reason(exc)
+    )
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
@@ -119,13 +121,18 @@ def write_json(path: str | os.PathLike, obj: Any) -> Path:
     return atomic_write_text(path, dumps_json(obj))
 
 
-def read_input_bytes(path: str | os.PathLike, what: str = "file", max_bytes: int = MAX_INPUT_BYTES) -> bytes:
+def read_input_bytes(
+    path: str | os.PathLike, what: str = "file", max_bytes: int = MAX_INPUT_BYTES
+) -> bytes:
     """The bytes of a regular file (symlinks followed) of at most `max_bytes`; anything else (missing,
     a folder, a device, a FIFO, a socket, too large, unreadable) is one InputError line naming the file."""
     path = Path(path)
     try:
         # O_NONBLOCK: opening a FIFO must not wait for a writer; the fstat below refuses it.
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0))
+        fd = os.open(
+            path,
+            os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0),
+        )
     except FileNotFoundError:
         raise InputError(f"{path}: {what} not found") from None
     except IsADirectoryError:
@@ -133,9 +140,15 @@ def read_input_bytes(path: str | os.PathLike, what: str = "file", max_bytes: int
     except OSError as exc:
         raise InputError(f"{path}: cannot read {what} ({exc.strerror or exc})") from None
     info = os.fstat(fd)
-    problem = (f"is a directory, expected a {what}" if stat.S_ISDIR(info.st_mode)
-               else f"not a regular file (a device, FIFO or socket), expected a {what}" if not stat.S_ISREG(info.st_mode)
-               else f"{info.st_size} bytes, a {what} holds at most {max_bytes}" if info.st_size > max_bytes else None)
+    problem = (
+        f"is a directory, expected a {what}"
+        if stat.S_ISDIR(info.st_mode)
+        else f"not a regular file (a device, FIFO or socket), expected a {what}"
+        if not stat.S_ISREG(info.st_mode)
+        else f"{info.st_size} bytes, a {what} holds at most {max_bytes}"
+        if info.st_size > max_bytes
+        else None
+    )
     if problem:
         os.close(fd)
         raise InputError(f"{path}: {problem}")
@@ -181,11 +194,15 @@ def read_json(path: str | os.PathLike, what: str = "file") -> Any:
     path = Path(path)
     text = _input_text(path, what)
     try:
-        return json.loads(text, parse_constant=float, parse_int=_bounded_int, object_pairs_hook=_no_duplicates)
+        return json.loads(
+            text, parse_constant=float, parse_int=_bounded_int, object_pairs_hook=_no_duplicates
+        )
     except _Refused as exc:
         raise InputError(f"{path}: {what} holds {exc}") from None
     except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
+        raise InputError(
+            f"{path}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
+        ) from None
     except RecursionError:
         raise InputError(f"{path}: not valid JSON (nested too deeply)") from None
 
@@ -194,7 +211,13 @@ def _huge_int(value: Any, where: str = "") -> str | None:
     """The key path of the first integer with more than MAX_INT_DIGITS digits, None if there is none."""
     if isinstance(value, int) and not isinstance(value, bool):
         return where or "the document" if abs(value) >= 10**MAX_INT_DIGITS else None
-    items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
+    items = (
+        value.items()
+        if isinstance(value, dict)
+        else enumerate(value)
+        if isinstance(value, list)
+        else ()
+    )
     for key, item in items:
         found = _huge_int(item, f"{where}.{key}" if isinstance(key, str) else f"{where}[{key}]")
         if found:
@@ -210,11 +233,18 @@ def read_toml(path: str | os.PathLike, what: str = "file") -> dict:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
-    except (ValueError, RecursionError) as exc:  # e.g. an integer beyond Python's 4,300-digit conversion limit
-        raise InputError(f"{path}: not valid TOML ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
+    except (
+        ValueError,
+        RecursionError,
+    ) as exc:  # e.g. an integer beyond Python's 4,300-digit conversion limit
+        raise InputError(
+            f"{path}: not valid TOML ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"
+        ) from None
     found = _huge_int(data)
     if found:
-        raise InputError(f"{path}: {what} holds an integer of more than {MAX_INT_DIGITS} digits at {found.lstrip('.')}")
+        raise InputError(
+            f"{path}: {what} holds an integer of more than {MAX_INT_DIGITS} digits at {found.lstrip('.')}"
+        )
     return data
 
 
@@ -222,7 +252,7 @@ def _remove_dead_stages(final: Path) -> None:
     """Remove the staging folders of `final` left by processes that no longer run (killed ones)."""
     prefix = f".{final.name}.partial-"
     for stage in final.parent.glob(f"{glob_escape(prefix)}*"):
-        pid = stage.name[len(prefix):].split("-", 1)[0]
+        pid = stage.name[len(prefix) :].split("-", 1)[0]
         if not pid.isdigit() or not stage.is_dir():
             continue
         try:
@@ -249,9 +279,13 @@ def staged_folder(final: str | os.PathLike, last: Sequence[str] = ()) -> Iterato
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
         _remove_dead_stages(final)
-        stage = Path(tempfile.mkdtemp(prefix=f".{final.name}.partial-{os.getpid()}-", dir=final.parent))
+        stage = Path(
+            tempfile.mkdtemp(prefix=f".{final.name}.partial-{os.getpid()}-", dir=final.parent)
+        )
     except OSError as exc:
-        raise OutputError(f"{final}: cannot write ({os_reason(exc)})", path=final, reason=os_reason(exc)) from None
+        raise OutputError(
+            f"{final}: cannot write ({os_reason(exc)})", path=final, reason=os_reason(exc)
+        ) from None
     try:
         try:
             yield stage
@@ -268,7 +302,9 @@ def staged_folder(final: str | os.PathLike, last: Sequence[str] = ()) -> Iterato
             stage.rmdir()
         except (OSError, OutputError) as exc:
             raise _stage_failed(final, stage, exc, existed) from None
-    except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM (gaik_sim.stopping): stopped, and what is kept
+    except (
+        KeyboardInterrupt
+    ) as exc:  # Ctrl-C, SIGTERM (gaik_sim.stopping): stopped, and what is kept
         shutil.rmtree(stage, ignore_errors=True)
         kept = f"{final} keeps its previous files" if existed else f"no {final} written"
         raise Interrupted(getattr(exc, "signum", signal.SIGINT), kept) from None
@@ -277,7 +313,9 @@ def staged_folder(final: str | os.PathLike, last: Sequence[str] = ()) -> Iterato
         raise
 
 
-def _stage_failed(final: Path, stage: Path, exc: OSError | OutputError, existed: bool) -> OutputError:
+def _stage_failed(
+    final: Path, stage: Path, exc: OSError | OutputError, existed: bool
+) -> OutputError:
     """The failure of a staged write as one line naming the file under its final name, and what is kept."""
     where = getattr(exc, "path", None) or getattr(exc, "filename", None)
     kept = f"{final} keeps its previous files" if existed else f"no {final} written"
@@ -286,6 +324,9 @@ def _stage_failed(final: Path, stage: Path, exc: OSError | OutputError, existed:
     reason = exc.reason if isinstance(exc, OutputError) else os_reason(exc)
     try:
         shown = final / Path(where).relative_to(stage) if where else final
-    except (ValueError, TypeError):  # not a file of the stage (an input, a system file): named as it is
+    except (
+        ValueError,
+        TypeError,
+    ):  # not a file of the stage (an input, a system file): named as it is
         return OutputError(f"{where}: {reason}; {kept}", path=where, reason=reason)
     return OutputError(f"{shown}: cannot write ({reason}); {kept}", path=shown, reason=reason)

@@ -15,9 +15,9 @@ import numpy as np
 from .criteria.paper import OBJECTIVES, Weights, evaluate_cycle
 from .errors import InputError, shown
 from .fileio import read_json, write_json
-from .validate import matrix
 from .model.points import POINT_MAX_M
 from .model.robot import Robot
+from .validate import matrix
 
 __all__ = [
     "Solution",
@@ -67,18 +67,30 @@ def load_solution(path: str | Path, robot: Robot) -> Solution:
     if not isinstance(data, dict):
         raise InputError(f"{where}: expected a JSON object, found {type(data).__name__}")
     if data.get("format") != SOLUTION_FORMAT:
-        raise InputError(f"{where}: format must be '{SOLUTION_FORMAT}', found {shown(data.get('format'))}")
+        raise InputError(
+            f"{where}: format must be '{SOLUTION_FORMAT}', found {shown(data.get('format'))}"
+        )
     if data.get("robot") != robot.name:
-        raise InputError(f"{where}: robot is {shown(data.get('robot'))}, this model is '{robot.name}'")
+        raise InputError(
+            f"{where}: robot is {shown(data.get('robot'))}, this model is '{robot.name}'"
+        )
     points = matrix(data.get("points_m"), "points_m", where, 3, ("x", "y", "z"), POINT_MAX_M)
     joints = matrix(data.get("joints_rad"), "joints_rad", where, 6, robot.joint_names)
     if joints.shape[0] != points.shape[0]:
-        raise InputError(f"{where}: joints_rad has {joints.shape[0]} points, points_m has {points.shape[0]}")
+        raise InputError(
+            f"{where}: joints_rad has {joints.shape[0]} points, points_m has {points.shape[0]}"
+        )
     if points.shape[0] < 2:
         raise InputError(f"{where}: a cycle needs at least 2 points, found {points.shape[0]}")
     tol = data.get("joint_range_tolerance_rad", 0.0)
-    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0 <= tol <= PAPER_ROUNDING_TOL_RAD:
-        raise InputError(f"{where}: joint_range_tolerance_rad must be within [0, {PAPER_ROUNDING_TOL_RAD}], found {tol!r}")
+    if (
+        isinstance(tol, bool)
+        or not isinstance(tol, (int, float))
+        or not 0 <= tol <= PAPER_ROUNDING_TOL_RAD
+    ):
+        raise InputError(
+            f"{where}: joint_range_tolerance_rad must be within [0, {PAPER_ROUNDING_TOL_RAD}], found {tol!r}"
+        )
     lo, hi = robot.lower_rad - tol, robot.upper_rad + tol
     bad = np.argwhere((joints < lo) | (joints > hi))
     if bad.size:
@@ -91,7 +103,9 @@ def load_solution(path: str | Path, robot: Robot) -> Solution:
         value = data.get(key)
         allowed = OBJECTIVES if key == "objective" else FORMULATIONS
         if value is not None and value not in allowed:
-            raise InputError(f"{where}: {key} is {shown(value)}, expected one of {', '.join(allowed)} or null")
+            raise InputError(
+                f"{where}: {key} is {shown(value)}, expected one of {', '.join(allowed)} or null"
+            )
     optimizer = data.get("optimizer", {})
     if not isinstance(optimizer, dict):
         raise InputError(f"{where}: optimizer must be an object, found {type(optimizer).__name__}")

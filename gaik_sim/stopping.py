@@ -24,7 +24,14 @@ from collections.abc import Iterator
 
 from .errors import Interrupted
 
-__all__ = ["STOP_SIGNALS", "StopRequest", "exit_code", "graceful_stop", "signal_name", "sigterm_interrupts"]
+__all__ = [
+    "STOP_SIGNALS",
+    "StopRequest",
+    "exit_code",
+    "graceful_stop",
+    "signal_name",
+    "sigterm_interrupts",
+]
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 

@@ -12,17 +12,43 @@ import numpy as np
 
 from .errors import GaikError, InputError, shown
 
-__all__ = ["choice_list", "dataclass_fields", "kind", "matrix", "number", "optional_table", "positive", "string", "table",
-           "tables", "unknown_keys", "vector"]
+__all__ = [
+    "choice_list",
+    "dataclass_fields",
+    "kind",
+    "matrix",
+    "number",
+    "optional_table",
+    "positive",
+    "string",
+    "table",
+    "tables",
+    "unknown_keys",
+    "vector",
+]
 
 
 def kind(value) -> str:
     """What a value found in a file is, for an error message."""
-    return "a table" if isinstance(value, dict) else "a list" if isinstance(value, list) else shown(value)
+    return (
+        "a table"
+        if isinstance(value, dict)
+        else "a list"
+        if isinstance(value, list)
+        else shown(value)
+    )
 
 
-def number(table: dict, key: str, where: str, low: float = -math.inf, high: float = math.inf,
-           low_open: bool = False, default: float | None = None, error: type[GaikError] = InputError) -> float:
+def number(
+    table: dict,
+    key: str,
+    where: str,
+    low: float = -math.inf,
+    high: float = math.inf,
+    low_open: bool = False,
+    default: float | None = None,
+    error: type[GaikError] = InputError,
+) -> float:
     """table[key] as a float within [low, high] (low excluded if low_open); absent: `default`, or refused if None."""
     if key not in table:
         if default is None:
@@ -30,32 +56,55 @@ def number(table: dict, key: str, where: str, low: float = -math.inf, high: floa
         return default
     value = table[key]
     try:
-        number = float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else math.nan
+        number = (
+            float(value)
+            if isinstance(value, (int, float)) and not isinstance(value, bool)
+            else math.nan
+        )
     except OverflowError:
         number = math.nan
     if not math.isfinite(number):
         raise error(f"{where}.{key}: expected a finite number, found {shown(value)}")
     if number < low or (low_open and number == low):
-        raise error(f"{where}.{key}: expected {'>' if low_open else '>='} {low:g}, found {number:g}")
+        raise error(
+            f"{where}.{key}: expected {'>' if low_open else '>='} {low:g}, found {number:g}"
+        )
     if number > high:
         raise error(f"{where}.{key}: expected <= {high:g}, found {number:g}")
     return number
 
 
-def vector(table: dict, key: str, where: str, length: int = 3, low: float = -math.inf,
-           high: float = math.inf, low_open: bool = False, error: type[GaikError] = InputError) -> tuple[float, ...]:
+def vector(
+    table: dict,
+    key: str,
+    where: str,
+    length: int = 3,
+    low: float = -math.inf,
+    high: float = math.inf,
+    low_open: bool = False,
+    error: type[GaikError] = InputError,
+) -> tuple[float, ...]:
     """table[key] as `length` floats, each within the bounds of `number`."""
     if key not in table:
         raise error(f"{where}: missing key '{key}'")
     value = table[key]
     if not isinstance(value, list) or len(value) != length:
         raise error(f"{where}.{key}: expected a list of {length} numbers, found {shown(value)}")
-    return tuple(number({f"{key}[{i}]": v}, f"{key}[{i}]", where, low, high, low_open, error=error)
-                 for i, v in enumerate(value))
+    return tuple(
+        number({f"{key}[{i}]": v}, f"{key}[{i}]", where, low, high, low_open, error=error)
+        for i, v in enumerate(value)
+    )
 
 
-def string(table: dict, key: str, where: str, choices: tuple[str, ...] | None = None, default: str | None = None,
-           pattern: re.Pattern | None = None, error: type[GaikError] = InputError) -> str:
+def string(
+    table: dict,
+    key: str,
+    where: str,
+    choices: tuple[str, ...] | None = None,
+    default: str | None = None,
+    pattern: re.Pattern | None = None,
+    error: type[GaikError] = InputError,
+) -> str:
     """table[key] as a non-empty string, one of `choices` or matching `pattern` if given."""
     if key not in table and default is not None:
         return default
@@ -65,9 +114,13 @@ def string(table: dict, key: str, where: str, choices: tuple[str, ...] | None = 
     if not isinstance(value, str) or not value:
         raise error(f"{where}.{key}: expected a non-empty string, found {shown(value)}")
     if choices is not None and value not in choices:
-        raise error(f"{where}.{key}: expected {', '.join(repr(c) for c in choices)}, found {shown(value)}")
+        raise error(
+            f"{where}.{key}: expected {', '.join(repr(c) for c in choices)}, found {shown(value)}"
+        )
     if pattern is not None and not pattern.fullmatch(value):
-        raise error(f"{where}.{key}: {shown(value)} is not a plain identifier (expected {pattern.pattern})")
+        raise error(
+            f"{where}.{key}: {shown(value)} is not a plain identifier (expected {pattern.pattern})"
+        )
     return value
 
 
@@ -80,18 +133,32 @@ def table(table: dict, key: str, where: str, error: type[GaikError] = InputError
     return value
 
 
-def tables(table: dict, key: str, where: str, count: int, error: type[GaikError] = InputError) -> list[dict]:
+def tables(
+    table: dict, key: str, where: str, count: int, error: type[GaikError] = InputError
+) -> list[dict]:
     """table[key] as `count` tables ([[key]] entries)."""
     value = table.get(key)
-    if not isinstance(value, list) or len(value) != count or not all(isinstance(v, dict) for v in value):
-        found = ("none" if value is None else f"{len(value)} entries" if isinstance(value, list) else kind(value))
+    if (
+        not isinstance(value, list)
+        or len(value) != count
+        or not all(isinstance(v, dict) for v in value)
+    ):
+        found = (
+            "none"
+            if value is None
+            else f"{len(value)} entries"
+            if isinstance(value, list)
+            else kind(value)
+        )
         if isinstance(value, list) and len(value) == count:
             found = "entries that are not tables"
         raise error(f"{where}: expected {count} [[{key}]] tables, found {found}")
     return value
 
 
-def matrix(value, name: str, where: str, cols: int, labels: tuple[str, ...], bound: float = math.inf) -> np.ndarray:
+def matrix(
+    value, name: str, where: str, cols: int, labels: tuple[str, ...], bound: float = math.inf
+) -> np.ndarray:
     """A non-empty list of rows of `cols` finite numbers, each of magnitude <= bound, as an (N, cols) array."""
     if not isinstance(value, list) or not value:
         raise InputError(f"{where}: '{name}' must be a non-empty list of rows of {cols} numbers")
@@ -102,15 +169,21 @@ def matrix(value, name: str, where: str, cols: int, labels: tuple[str, ...], bou
             raise InputError(f"{where}: {name} P{r + 1} has {got}, expected {cols}")
         for c, v in enumerate(row):
             if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise InputError(f"{where}: {name} P{r + 1} {labels[c]} is {shown(v)}, expected a number")
+                raise InputError(
+                    f"{where}: {name} P{r + 1} {labels[c]} is {shown(v)}, expected a number"
+                )
             try:
                 x = float(v)
             except OverflowError:
                 x = math.inf
             if not math.isfinite(x):
-                raise InputError(f"{where}: {name} P{r + 1} {labels[c]} is {x}, expected a finite number")
+                raise InputError(
+                    f"{where}: {name} P{r + 1} {labels[c]} is {x}, expected a finite number"
+                )
             if abs(x) > bound:
-                raise InputError(f"{where}: {name} P{r + 1} {labels[c]} is {x:g}, expected within +-{bound:g}")
+                raise InputError(
+                    f"{where}: {name} P{r + 1} {labels[c]} is {x:g}, expected within +-{bound:g}"
+                )
             out[r, c] = x
     return out
 
@@ -125,7 +198,9 @@ def unknown_keys(source: str, table: str, keys, allowed) -> None:
     raise InputError(f"{source}: unknown key {table}{key!r}{hint}; allowed: {', '.join(allowed)}")
 
 
-def choice_list(source: str, data: dict, key: str, allowed: tuple[str, ...], default: list | None) -> list[str]:
+def choice_list(
+    source: str, data: dict, key: str, allowed: tuple[str, ...], default: list | None
+) -> list[str]:
     value = data.get(key, default)
     if value is None:
         raise InputError(f"{source}: '{key}' is missing, expected a list of {', '.join(allowed)}")
@@ -148,7 +223,9 @@ def positive(source: str, data: dict, key: str, kind: type, high: float) -> floa
     ok_type = isinstance(value, int) if kind is int else isinstance(value, (int, float))
     if isinstance(value, bool) or not ok_type or not 0 < value <= high:
         expected = "a positive integer" if kind is int else "a positive finite number"
-        raise InputError(f"{source}: {key} = {shown(value, 40)}, expected {expected} up to {high:g}")
+        raise InputError(
+            f"{source}: {key} = {shown(value, 40)}, expected {expected} up to {high:g}"
+        )
     return kind(value)
 
 
@@ -156,12 +233,15 @@ def optional_table(source: str, data: dict, key: str) -> dict:
     """data[key] if it is a table, {} if absent."""
     value = data.get(key, {})
     if not isinstance(value, dict):
-        raise InputError(f"{source}: '{key}' must be a table ([{key}]), found {type(value).__name__}")
+        raise InputError(
+            f"{source}: '{key}' must be a table ([{key}]), found {type(value).__name__}"
+        )
     return value
 
 
-def dataclass_fields(source: str, where: str, values: dict, cls, int_ranges: dict[str, tuple[int, int]],
-                  high: float) -> None:
+def dataclass_fields(
+    source: str, where: str, values: dict, cls, int_ranges: dict[str, tuple[int, int]], high: float
+) -> None:
     """Each given field of dataclass `cls` has its default's type: a string, a number in [0, high], or an
     integer within `int_ranges` (fields defaulting to None). Raises one InputError naming the key."""
     for f in fields(cls):
@@ -171,9 +251,15 @@ def dataclass_fields(source: str, where: str, values: dict, cls, int_ranges: dic
         if f.name in int_ranges:
             lo, hi = int_ranges[f.name]
             if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-                raise InputError(f"{source}: [{where}] {f.name} = {found}, expected an integer from {lo} to {hi}")
+                raise InputError(
+                    f"{source}: [{where}] {f.name} = {found}, expected an integer from {lo} to {hi}"
+                )
         elif isinstance(f.default, str):
             if not isinstance(value, str):
                 raise InputError(f"{source}: [{where}] {f.name} = {found}, expected a string")
-        elif isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= high:
-            raise InputError(f"{source}: [{where}] {f.name} = {found}, expected a finite number from 0 to {high:g}")
+        elif (
+            isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= high
+        ):
+            raise InputError(
+                f"{source}: [{where}] {f.name} = {found}, expected a finite number from 0 to {high:g}"
+            )

@@ -31,7 +31,11 @@ def paper_documents(paper: dict) -> dict[str, dict]:
             paper["operating_points"],
             objective=objective,
             formulation="printed",
-            optimizer={"name": "paper-ga", "source": f"seed paper, Table {entry['table']}", "generations": paper["ga"]["generations"]},
+            optimizer={
+                "name": "paper-ga",
+                "source": f"seed paper, Table {entry['table']}",
+                "generations": paper["ga"]["generations"],
+            },
             joint_range_tolerance_rad=PAPER_ROUNDING_TOL_RAD,
             notes=(
                 f"Joint angles as printed in Table {entry['table']} (3 decimals, +-0.0005 rad rounding). "

@@ -20,12 +20,17 @@ import time
 
 import numpy as np
 
-from gaik_sim.search.exact import CycleSearch, SearchSettings
-from gaik_sim.problems.analytic import ExactProblem
-from gaik_sim.search.relaxation import cap_rad, fibonacci_directions, relaxed_search, wrist_direction
-from gaik_sim.model.robot import MODELS_DIR, load_robot
-from gaik_sim.solution import load_solution
 from gaik_sim.model.points import load_points
+from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.problems.analytic import ExactProblem
+from gaik_sim.search.exact import CycleSearch, SearchSettings
+from gaik_sim.search.relaxation import (
+    cap_rad,
+    fibonacci_directions,
+    relaxed_search,
+    wrist_direction,
+)
+from gaik_sim.solution import load_solution
 
 TARGET_A_RAD = 21.0
 
@@ -40,26 +45,40 @@ def grid_study(problem: ExactProblem, directions: list[int]) -> list[dict]:
     for n in directions:
         started = time.perf_counter()
         value, _ = relaxed_search(problem, n)
-        rows.append({"directions": n, "spacing_deg": spacing_deg(cap_rad(problem.robot), n), "relaxed_A_rad": value,
-                     "wall_s": time.perf_counter() - started})
+        rows.append(
+            {
+                "directions": n,
+                "spacing_deg": spacing_deg(cap_rad(problem.robot), n),
+                "relaxed_A_rad": value,
+                "wall_s": time.perf_counter() - started,
+            }
+        )
         r = rows[-1]
-        print(f"  {n:>7} directions (spacing {r['spacing_deg']:.2f} deg): relaxed optimum {value:.4f} rad "
-              f"in {r['wall_s']:.1f} s", flush=True)
+        print(
+            f"  {n:>7} directions (spacing {r['spacing_deg']:.2f} deg): relaxed optimum {value:.4f} rad "
+            f"in {r['wall_s']:.1f} s",
+            flush=True,
+        )
     return rows
 
 
 def search_study(problem: ExactProblem, budget_s: float, seeds: list[int]) -> dict:
     out = {}
-    for label, settings in (("relaxed seed", SearchSettings()),
-                            ("IK branches only", dataclasses.replace(SearchSettings(), relaxed_directions=0))):
+    for label, settings in (
+        ("relaxed seed", SearchSettings()),
+        ("IK branches only", dataclasses.replace(SearchSettings(), relaxed_directions=0)),
+    ):
         for seed in seeds:
             search = CycleSearch(problem, settings, seed=seed)
             started = time.perf_counter()
             while time.perf_counter() - started < budget_s:
                 search.step()
             out[(label, seed)] = search.best_fitness
-            print(f"  {label:<17} seed {seed}: A = {search.best_fitness:.4f} rad after {budget_s:.0f} s "
-                  f"({search.generation} iterations, {search.restarts} restarts)", flush=True)
+            print(
+                f"  {label:<17} seed {seed}: A = {search.best_fitness:.4f} rad after {budget_s:.0f} s "
+                f"({search.generation} iterations, {search.restarts} restarts)",
+                flush=True,
+            )
     return out
 
 
@@ -70,18 +89,29 @@ def local_study(problem: ExactProblem, radius_deg: float, n: int, samples: int) 
     started = time.perf_counter()
     value, _ = relaxed_search(problem, V, out_of_reach_samples=samples)
     spacing = spacing_deg(np.radians(radius_deg), len(V))
-    row = {"radius_deg": radius_deg, "directions": len(V), "spacing_deg": spacing, "samples": samples,
-           "relaxed_A_rad": value, "wall_s": time.perf_counter() - started}
-    print(f"3. relaxation on {len(V)} directions within {radius_deg:g} deg of gaik-angle's (spacing {spacing:.3f} deg), "
-          f"P9 at {samples} configurations: optimum {value:.4f} rad in {row['wall_s']:.0f} s (gaik-angle: "
-          f"{problem.evaluate(best.joints_rad.reshape(1, -1))[0]:.4f} rad)", flush=True)
+    row = {
+        "radius_deg": radius_deg,
+        "directions": len(V),
+        "spacing_deg": spacing,
+        "samples": samples,
+        "relaxed_A_rad": value,
+        "wall_s": time.perf_counter() - started,
+    }
+    print(
+        f"3. relaxation on {len(V)} directions within {radius_deg:g} deg of gaik-angle's (spacing {spacing:.3f} deg), "
+        f"P9 at {samples} configurations: optimum {value:.4f} rad in {row['wall_s']:.0f} s (gaik-angle: "
+        f"{problem.evaluate(best.joints_rad.reshape(1, -1))[0]:.4f} rad)",
+        flush=True,
+    )
     return row
 
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--directions", type=int, nargs="+", default=[2000, 6000, 20000])
-    ap.add_argument("--budget-s", type=float, default=60.0, help="wall time per search run [s] (0: skip part 2)")
+    ap.add_argument(
+        "--budget-s", type=float, default=60.0, help="wall time per search run [s] (0: skip part 2)"
+    )
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     ap.add_argument("--local", type=float, nargs=3, default=None, metavar=("DEG", "N", "SAMPLES"))
     args = ap.parse_args(argv)
@@ -93,9 +123,13 @@ def main(argv=None) -> dict:
         print(f"2. exact search, angle objective, {args.budget_s:.0f} s per run:")
         result["search"] = search_study(problem, args.budget_s, args.seeds)
         best = min(result["search"].values())
-        print(f"best A {best:.4f} rad; target <= {TARGET_A_RAD} rad: {'met' if best <= TARGET_A_RAD else 'not met'}")
+        print(
+            f"best A {best:.4f} rad; target <= {TARGET_A_RAD} rad: {'met' if best <= TARGET_A_RAD else 'not met'}"
+        )
     if args.local is not None:
-        result["local"] = local_study(problem, args.local[0], int(args.local[1]), int(args.local[2]))
+        result["local"] = local_study(
+            problem, args.local[0], int(args.local[1]), int(args.local[2])
+        )
     return result
 
 

@@ -15,13 +15,17 @@ import time
 
 import numpy as np
 
-from gaik_sim.problems.in_loop import loop_problem
-from gaik_sim.problems.analytic import PaperProblem
-from gaik_sim.model.robot import load_robot
 from gaik_sim.model.points import load_points
+from gaik_sim.model.robot import load_robot
+from gaik_sim.problems.analytic import PaperProblem
+from gaik_sim.problems.in_loop import loop_problem
 
-MODELS = (("energy", "simulated", "analytic"), ("energy", "electrical", "analytic"), ("time", "analytic", "ruckig"),
-          ("time", "analytic", "topp"))
+MODELS = (
+    ("energy", "simulated", "analytic"),
+    ("energy", "electrical", "analytic"),
+    ("time", "analytic", "ruckig"),
+    ("time", "analytic", "topp"),
+)
 
 
 def measure(cycles: int = 240, topp_cycles: int = 40, seed: int = 0) -> list[dict]:
@@ -37,21 +41,40 @@ def measure(cycles: int = 240, topp_cycles: int = 40, seed: int = 0) -> list[dic
         wall0, cpu0 = time.perf_counter(), time.process_time()
         fitness = problem.evaluate(x)
         cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
-        rows.append({"model": problem.model, "cycles": n, "cpu_ms": 1e3 * cpu / n, "wall_ms": 1e3 * wall / n,
-                     "failed": int(np.isnan(fitness).sum())})
+        rows.append(
+            {
+                "model": problem.model,
+                "cycles": n,
+                "cpu_ms": 1e3 * cpu / n,
+                "wall_ms": 1e3 * wall / n,
+                "failed": int(np.isnan(fitness).sum()),
+            }
+        )
     return rows
 
 
 def format_table(rows: list[dict]) -> str:
-    lines = [f"{'model':<12} {'cycles':>6} {'CPU [ms/cycle]':>15} {'wall [ms/cycle]':>16} {'failed':>6}"]
-    lines += [f"{r['model']:<12} {r['cycles']:>6} {r['cpu_ms']:>15.2f} {r['wall_ms']:>16.2f} {r['failed']:>6}" for r in rows]
+    lines = [
+        f"{'model':<12} {'cycles':>6} {'CPU [ms/cycle]':>15} {'wall [ms/cycle]':>16} {'failed':>6}"
+    ]
+    lines += [
+        f"{r['model']:<12} {r['cycles']:>6} {r['cpu_ms']:>15.2f} {r['wall_ms']:>16.2f} {r['failed']:>6}"
+        for r in rows
+    ]
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> list[dict]:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--cycles", type=int, default=240, help="cycles per energy / ruckig model (default 240, a GA population)")
-    p.add_argument("--topp-cycles", type=int, default=40, help="cycles for the topp model (default 40)")
+    p.add_argument(
+        "--cycles",
+        type=int,
+        default=240,
+        help="cycles per energy / ruckig model (default 240, a GA population)",
+    )
+    p.add_argument(
+        "--topp-cycles", type=int, default=40, help="cycles for the topp model (default 40)"
+    )
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)
     rows = measure(args.cycles, args.topp_cycles, args.seed)

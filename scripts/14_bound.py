@@ -25,14 +25,13 @@ from pathlib import Path
 
 import numpy as np
 
-from gaik_sim.jobs.bound import BoundRun, bound_cycle
-from gaik_sim.jobs.bound import BOUNDS_DIR, UNITS, load_bound
 from gaik_sim.criteria.paper import evaluate_cycle
 from gaik_sim.fileio import write_json
-from gaik_sim.problems.analytic import CRITERION_KEYS, ExactProblem
-from gaik_sim.model.robot import MODELS_DIR, load_robot
-from gaik_sim.solution import load_solution
+from gaik_sim.jobs.bound import BOUNDS_DIR, UNITS, BoundRun, bound_cycle, load_bound
 from gaik_sim.model.points import load_points
+from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.problems.analytic import CRITERION_KEYS, ExactProblem
+from gaik_sim.solution import load_solution
 
 
 def run_bounds(robot, points, objectives, time_limit_s, out: Path, resume: bool) -> dict:
@@ -42,38 +41,70 @@ def run_bounds(robot, points, objectives, time_limit_s, out: Path, resume: bool)
         started, cpu = time.perf_counter(), time.process_time()
         if path.exists() and not resume:
             path.unlink()
-        docs[objective] = bound_cycle(robot, points, BoundRun(objective, time_limit_s=time_limit_s), path,
-                                      resume=resume and path.exists())
+        docs[objective] = bound_cycle(
+            robot,
+            points,
+            BoundRun(objective, time_limit_s=time_limit_s),
+            path,
+            resume=resume and path.exists(),
+        )
         d = docs[objective]
-        print(f"1. {objective:<6} bound {d['bound']:.6g} {UNITS[objective]}, best known {d['best_known']['value']:.6g}, "
-              f"gap {100 * d['gap']:.3f} %, {d['iterations']} iterations, {d['open_cells']:,} open cells; this run "
-              f"{time.perf_counter() - started:.0f} s wall, {time.process_time() - cpu:.0f} s CPU "
-              f"(in all {d['time']['wall_s']:.0f} s wall, {d['time']['cpu_s']:.0f} s CPU)", flush=True)
+        print(
+            f"1. {objective:<6} bound {d['bound']:.6g} {UNITS[objective]}, best known {d['best_known']['value']:.6g}, "
+            f"gap {100 * d['gap']:.3f} %, {d['iterations']} iterations, {d['open_cells']:,} open cells; this run "
+            f"{time.perf_counter() - started:.0f} s wall, {time.process_time() - cpu:.0f} s CPU "
+            f"(in all {d['time']['wall_s']:.0f} s wall, {d['time']['cpu_s']:.0f} s CPU)",
+            flush=True,
+        )
     return docs
 
 
 def distances(robot, points, docs: dict, compare: list[str]) -> list[dict]:
     rows = []
-    files = [MODELS_DIR / "solutions" / f"{k}-{o}.json" for k in ("paper", "gaik")
-             for o in ("time", "angle", "energy", "combined")]
+    files = [
+        MODELS_DIR / "solutions" / f"{k}-{o}.json"
+        for k in ("paper", "gaik")
+        for o in ("time", "angle", "energy", "combined")
+    ]
     for path in files + [Path(c) for c in compare]:
         sol = load_solution(path, robot)
         crit = evaluate_cycle(robot, sol.joints_rad, points).totals()
         for objective, d in docs.items():
             value = float(crit[CRITERION_KEYS[objective]])
-            feasible = bool(np.isfinite(ExactProblem(robot, points, objective).evaluate(sol.joints_rad.reshape(1, -1))[0]))
-            rows.append({"solution": path.name, "objective": objective, "value": value, "feasible": feasible,
-                         "distance": (value - d["bound"]) / value, "D_tr_m": float(crit["D_tr_m"])})
-            print(f"2. {path.name:<20} {objective:<6} {value:>10.5g} {UNITS[objective]:<3} D_tr {crit['D_tr_m']:.4f} m "
-                  f"{'feasible' if feasible else 'infeasible'}: {100 * rows[-1]['distance']:+.2f} % from the bound",
-                  flush=True)
+            feasible = bool(
+                np.isfinite(
+                    ExactProblem(robot, points, objective).evaluate(sol.joints_rad.reshape(1, -1))[
+                        0
+                    ]
+                )
+            )
+            rows.append(
+                {
+                    "solution": path.name,
+                    "objective": objective,
+                    "value": value,
+                    "feasible": feasible,
+                    "distance": (value - d["bound"]) / value,
+                    "D_tr_m": float(crit["D_tr_m"]),
+                }
+            )
+            print(
+                f"2. {path.name:<20} {objective:<6} {value:>10.5g} {UNITS[objective]:<3} D_tr {crit['D_tr_m']:.4f} m "
+                f"{'feasible' if feasible else 'infeasible'}: {100 * rows[-1]['distance']:+.2f} % from the bound",
+                flush=True,
+            )
     return rows
 
 
 def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--time-limit", type=float, default=600.0)
-    p.add_argument("--objectives", nargs="+", default=["angle", "energy", "time"], choices=["time", "angle", "energy"])
+    p.add_argument(
+        "--objectives",
+        nargs="+",
+        default=["angle", "energy", "time"],
+        choices=["time", "angle", "energy"],
+    )
     p.add_argument("--out", default="runs/bound")
     p.add_argument("--resume", action="store_true")
     p.add_argument("--compare", nargs="*", default=[])
@@ -87,10 +118,14 @@ def main(argv=None) -> dict:
         where = BOUNDS_DIR if args.committed else Path(args.out)
         docs = {o: load_bound(where / f"{o}.json", o) for o in args.objectives}
     else:
-        docs = run_bounds(robot, points, args.objectives, args.time_limit, Path(args.out), args.resume)
+        docs = run_bounds(
+            robot, points, args.objectives, args.time_limit, Path(args.out), args.resume
+        )
     if args.commit:
         for objective, d in docs.items():
-            write_json(BOUNDS_DIR / f"{objective}.json", {k: v for k, v in d.items() if k != "cells"})
+            write_json(
+                BOUNDS_DIR / f"{objective}.json", {k: v for k, v in d.items() if k != "cells"}
+            )
     return {"bounds": docs, "distances": distances(robot, points, docs, args.compare)}
 
 

@@ -36,10 +36,10 @@ import time
 
 import numpy as np
 
-from gaik_sim.sim.batch import BatchSimulator
-from gaik_sim.motion.jerk_limited import plan_cycle, plan_cycles
 from gaik_sim.jobs.settings import RunSettings, build_search
 from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.motion.jerk_limited import plan_cycle, plan_cycles
+from gaik_sim.sim.batch import BatchSimulator
 from gaik_sim.sim.cycle import simulate_cycle
 from gaik_sim.sim.plant import FEEDFORWARD_INTERVAL_S, Plant
 from gaik_sim.solution import load_solution
@@ -89,11 +89,16 @@ def best_of_both(fn, repeats: int) -> tuple[float, float]:
     return wall, cpu
 
 
-def perturbed(robot, cycles: np.ndarray, n: int, seed: int = 1, sigma_rad: float = 0.05) -> np.ndarray:
+def perturbed(
+    robot, cycles: np.ndarray, n: int, seed: int = 1, sigma_rad: float = 0.05
+) -> np.ndarray:
     """(n, N, 6) [rad]: cycles drawn from `cycles` (K, N, 6) plus N(0, sigma) noise, inside the joint ranges."""
     rng = np.random.default_rng(seed)
-    return np.clip(cycles[rng.integers(0, len(cycles), n)] + rng.normal(0, sigma_rad, (n,) + cycles.shape[1:]),
-                   robot.lower_rad, robot.upper_rad)
+    return np.clip(
+        cycles[rng.integers(0, len(cycles), n)] + rng.normal(0, sigma_rad, (n,) + cycles.shape[1:]),
+        robot.lower_rad,
+        robot.upper_rad,
+    )
 
 
 def inverse_speed(robot, candidates: np.ndarray, repeats: int, loop_candidates: int = 48) -> dict:
@@ -114,19 +119,31 @@ def inverse_speed(robot, candidates: np.ndarray, repeats: int, loop_candidates: 
     n_loop = min(P, loop_candidates)
     m = int(np.searchsorted(cand, n_loop))
     plant = Plant(robot, 0.002, True)
-    loop_wall, loop_cpu = best_of_both(lambda: plant.inverse_dynamics(q[:m], qd[:m], qdd[:m]), repeats)
+    loop_wall, loop_cpu = best_of_both(
+        lambda: plant.inverse_dynamics(q[:m], qd[:m], qdd[:m]), repeats
+    )
     ref = batch.reference_samples(candidates)
-    dyn = {th: best_of_both(lambda th=th: BatchSimulator(robot, threads=th).dynamics.torque(q, qd, qdd), repeats)
-           for th in (1, 2)}
+    dyn = {
+        th: best_of_both(
+            lambda th=th: BatchSimulator(robot, threads=th).dynamics.torque(q, qd, qdd), repeats
+        )
+        for th in (1, 2)
+    }
     ms = 1e3 / P
     return {
-        "candidates": P, "samples": len(t),
+        "candidates": P,
+        "samples": len(t),
         "processes": workers.processes,
-        "batch_per_s": P / wall, "batch_cpu_ms": cpu * ms,
-        "one_process_per_s": P / one_wall, "one_process_cpu_ms": one_cpu * ms,
-        "loop_per_s": n_loop / loop_wall, "loop_cpu_ms": 1e3 * loop_cpu / n_loop,
-        "ratio": (P / wall) / (n_loop / loop_wall), "ratio_cpu": (1e3 * loop_cpu / n_loop) / (cpu * ms),
-        "mj_inverse_us": 1e6 * loop_wall / m, "pinocchio_us": {th: 1e6 * dyn[th][0] / len(t) for th in dyn},
+        "batch_per_s": P / wall,
+        "batch_cpu_ms": cpu * ms,
+        "one_process_per_s": P / one_wall,
+        "one_process_cpu_ms": one_cpu * ms,
+        "loop_per_s": n_loop / loop_wall,
+        "loop_cpu_ms": 1e3 * loop_cpu / n_loop,
+        "ratio": (P / wall) / (n_loop / loop_wall),
+        "ratio_cpu": (1e3 * loop_cpu / n_loop) / (cpu * ms),
+        "mj_inverse_us": 1e6 * loop_wall / m,
+        "pinocchio_us": {th: 1e6 * dyn[th][0] / len(t) for th in dyn},
         "parts_cpu_ms": {
             "plan (ruckig)": best_of_both(lambda: plan_cycles(robot, candidates), repeats)[1] * ms,
             "sample": best_of_both(lambda: motions.sample(cand, t), repeats)[1] * ms,
@@ -139,8 +156,11 @@ def inverse_speed(robot, candidates: np.ndarray, repeats: int, loop_candidates: 
 
 def ga_speed(robot, points: np.ndarray, generations: int) -> dict:
     """Generations per second of the simulated-energy GA (paper formulation), after its first generation."""
-    _, search = build_search(robot, points, RunSettings(objective="energy", formulation="paper", energy_model="simulated",
-                                                         seed=0))
+    _, search = build_search(
+        robot,
+        points,
+        RunSettings(objective="energy", formulation="paper", energy_model="simulated", seed=0),
+    )
     with BatchSimulator(robot) as batch:
         batch.start_workers()  # this process's workers, which the GA's simulators share
         search.step()
@@ -148,7 +168,11 @@ def ga_speed(robot, points: np.ndarray, generations: int) -> dict:
         for _ in range(generations):
             search.step()
         wall, cpu = time.perf_counter() - t0, cpu_time_s() - c0
-    return {"generations": generations, "per_s": generations / wall, "cpu_s_per_generation": cpu / generations}
+    return {
+        "generations": generations,
+        "per_s": generations / wall,
+        "cpu_s_per_generation": cpu / generations,
+    }
 
 
 def realtime_factors(robot, q: np.ndarray, points: np.ndarray, repeats: int) -> list[dict]:
@@ -163,9 +187,16 @@ def realtime_factors(robot, q: np.ndarray, points: np.ndarray, repeats: int) -> 
         physics = best_of(lambda: plant.run(initial, ctrl), repeats)
         whole = best_of(lambda: simulate_cycle(robot, cycle, points), repeats)
         whole_cpu = best_of(lambda: simulate_cycle(robot, cycle, points), repeats, cpu=True)
-        out.append({"cycle": name, "motion_s": motion.duration_s, "rollout_x": motion.duration_s / physics,
-                    "simulate_cycle_x": motion.duration_s / whole, "simulate_cycle_s": whole,
-                    "simulate_cycle_cpu_x": motion.duration_s / whole_cpu})
+        out.append(
+            {
+                "cycle": name,
+                "motion_s": motion.duration_s,
+                "rollout_x": motion.duration_s / physics,
+                "simulate_cycle_x": motion.duration_s / whole,
+                "simulate_cycle_s": whole,
+                "simulate_cycle_cpu_x": motion.duration_s / whole_cpu,
+            }
+        )
     return out
 
 
@@ -173,18 +204,38 @@ def command_wall_s(repeats: int) -> float:
     """Wall time [s] of `simulate-cycle --solution models/solutions/paper-energy.json` in a new process."""
     solution = MODELS_DIR / "solutions" / "paper-energy.json"
     with tempfile.TemporaryDirectory() as tmp:
+
         def once(i=[0]):
             i[0] += 1
-            subprocess.run([sys.executable, "-m", "gaik_sim.cli.simulate", "--solution", str(solution),
-                            "--out", os.path.join(tmp, f"run{i[0]}")], check=True, stdout=subprocess.DEVNULL)
+            subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "gaik_sim.cli.simulate",
+                    "--solution",
+                    str(solution),
+                    "--out",
+                    os.path.join(tmp, f"run{i[0]}"),
+                ],
+                check=True,
+                stdout=subprocess.DEVNULL,
+            )
+
         return best_of(once, repeats)
 
 
-def batch_figures(robot, q: np.ndarray, points: np.ndarray, n_candidates: int, repeats: int, seed: int = 1) -> list[dict]:
+def batch_figures(
+    robot, q: np.ndarray, points: np.ndarray, n_candidates: int, repeats: int, seed: int = 1
+) -> list[dict]:
     """Candidates per second of each batch mode, and the largest relative difference of its energy drawn
     from the 1 ms forward simulation over the four paper cycles."""
     candidates = perturbed(robot, q, n_candidates, seed)
-    reference = np.array([simulate_cycle(robot, c, points).summary["totals"]["simulated"]["energy_drawn_Ws"] for c in q])
+    reference = np.array(
+        [
+            simulate_cycle(robot, c, points).summary["totals"]["simulated"]["energy_drawn_Ws"]
+            for c in q
+        ]
+    )
     out = []
     for mode, dt in (("inverse", 0.002), ("forward", 0.002), ("forward", 0.001)):
         with BatchSimulator(robot, mode=mode, timestep_s=dt, threads=2) as batch:
@@ -192,8 +243,15 @@ def batch_figures(robot, q: np.ndarray, points: np.ndarray, n_candidates: int, r
             batch.evaluate(candidates)
             wall, cpu = best_of_both(lambda: batch.evaluate(candidates), repeats)
             energy = batch.evaluate(q)["energy_drawn_Ws"]
-        out.append({"mode": mode, "timestep_s": dt, "candidates_per_s": n_candidates / wall,
-                    "cpu_ms": 1e3 * cpu / n_candidates, "max_rel_diff_vs_1ms": float(np.max(np.abs(energy / reference - 1)))})
+        out.append(
+            {
+                "mode": mode,
+                "timestep_s": dt,
+                "candidates_per_s": n_candidates / wall,
+                "cpu_ms": 1e3 * cpu / n_candidates,
+                "max_rel_diff_vs_1ms": float(np.max(np.abs(energy / reference - 1))),
+            }
+        )
     return out
 
 
@@ -202,50 +260,92 @@ def main(argv=None) -> int:
     p.add_argument("--candidates", type=int, default=240)
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--ga-generations", type=int, default=5)
-    p.add_argument("--forward-candidates", type=int, default=32, help="candidates of the batch modes table")
-    p.add_argument("--skip-cycles", action="store_true", help="skip the per-cycle real-time factors and the command")
+    p.add_argument(
+        "--forward-candidates", type=int, default=32, help="candidates of the batch modes table"
+    )
+    p.add_argument(
+        "--skip-cycles",
+        action="store_true",
+        help="skip the per-cycle real-time factors and the command",
+    )
     args = p.parse_args(argv)
     robot = load_robot()
     q, points = paper_cycles(robot)
     load_start = os.getloadavg()[0]
     print(f"cores: {os.cpu_count()}, load average: {load_start:.2f}")
     r = inverse_speed(robot, perturbed(robot, q[2:3], args.candidates), args.repeats)
-    print(f"inverse dynamics, {r['candidates']} perturbed paper-energy cycles ({r['samples']:,} samples at 10 ms):")
-    print(f"  batch path ({r['processes']} worker processes): {r['batch_per_s']:8.1f} candidates/s wall, "
-          f"{r['batch_cpu_ms']:.3f} ms CPU each")
-    print(f"  batch path in one process:      {r['one_process_per_s']:8.1f} candidates/s wall, "
-          f"{r['one_process_cpu_ms']:.3f} ms CPU each (Pinocchio on 2 OpenMP threads)")
-    print(f"  per-sample mj_inverse loop:     {r['loop_per_s']:8.1f} candidates/s wall, {r['loop_cpu_ms']:.3f} ms CPU each "
-          f"({r['mj_inverse_us']:.2f} us per call)")
-    print(f"  ratio: {r['ratio']:.1f} x by wall time, {r['ratio_cpu']:.1f} x by CPU time; Pinocchio "
-          f"{r['pinocchio_us'][1]:.2f} us per sample on 1 thread, {r['pinocchio_us'][2]:.2f} on 2 (wall)")
-    print("  parts of the batch path [ms CPU per candidate]: "
-          + ", ".join(f"{k} {v:.3f}" for k, v in r["parts_cpu_ms"].items()))
+    print(
+        f"inverse dynamics, {r['candidates']} perturbed paper-energy cycles ({r['samples']:,} samples at 10 ms):"
+    )
+    print(
+        f"  batch path ({r['processes']} worker processes): {r['batch_per_s']:8.1f} candidates/s wall, "
+        f"{r['batch_cpu_ms']:.3f} ms CPU each"
+    )
+    print(
+        f"  batch path in one process:      {r['one_process_per_s']:8.1f} candidates/s wall, "
+        f"{r['one_process_cpu_ms']:.3f} ms CPU each (Pinocchio on 2 OpenMP threads)"
+    )
+    print(
+        f"  per-sample mj_inverse loop:     {r['loop_per_s']:8.1f} candidates/s wall, {r['loop_cpu_ms']:.3f} ms CPU each "
+        f"({r['mj_inverse_us']:.2f} us per call)"
+    )
+    print(
+        f"  ratio: {r['ratio']:.1f} x by wall time, {r['ratio_cpu']:.1f} x by CPU time; Pinocchio "
+        f"{r['pinocchio_us'][1]:.2f} us per sample on 1 thread, {r['pinocchio_us'][2]:.2f} on 2 (wall)"
+    )
+    print(
+        "  parts of the batch path [ms CPU per candidate]: "
+        + ", ".join(f"{k} {v:.3f}" for k, v in r["parts_cpu_ms"].items())
+    )
     load = os.getloadavg()[0]
     g = ga_speed(robot, points, args.ga_generations)
-    print(f"simulated-energy GA (240 per generation): {g['per_s']:.2f} generations/s wall, "
-          f"{g['cpu_s_per_generation']:.3f} s CPU per generation; load average {load:.2f}")
+    print(
+        f"simulated-energy GA (240 per generation): {g['per_s']:.2f} generations/s wall, "
+        f"{g['cpu_s_per_generation']:.3f} s CPU per generation; load average {load:.2f}"
+    )
     if not args.skip_cycles:
-        print(f"{'cycle':<10} {'motion [s]':>10} {'rollout [x RT]':>15} {'simulate_cycle [x RT]':>22} {'[ms]':>7} "
-              f"{'by CPU time [x RT]':>19}")
+        print(
+            f"{'cycle':<10} {'motion [s]':>10} {'rollout [x RT]':>15} {'simulate_cycle [x RT]':>22} {'[ms]':>7} "
+            f"{'by CPU time [x RT]':>19}"
+        )
         for r in realtime_factors(robot, q, points, args.repeats):
-            print(f"{r['cycle']:<10} {r['motion_s']:>10.2f} {r['rollout_x']:>15.0f} {r['simulate_cycle_x']:>22.0f} "
-                  f"{1000 * r['simulate_cycle_s']:>7.1f} {r['simulate_cycle_cpu_x']:>19.0f}")
-        print(f"simulate-cycle --solution models/solutions/paper-energy.json: {command_wall_s(args.repeats):.2f} s wall "
-              f"(new process, MCAP included)")
-    print(f"{'batch mode':<10} {'timestep [s]':>12} {'candidates/s':>13} {'ms CPU each':>12} {'energy vs 1 ms forward':>23}")
+            print(
+                f"{r['cycle']:<10} {r['motion_s']:>10.2f} {r['rollout_x']:>15.0f} {r['simulate_cycle_x']:>22.0f} "
+                f"{1000 * r['simulate_cycle_s']:>7.1f} {r['simulate_cycle_cpu_x']:>19.0f}"
+            )
+        print(
+            f"simulate-cycle --solution models/solutions/paper-energy.json: {command_wall_s(args.repeats):.2f} s wall "
+            f"(new process, MCAP included)"
+        )
+    print(
+        f"{'batch mode':<10} {'timestep [s]':>12} {'candidates/s':>13} {'ms CPU each':>12} {'energy vs 1 ms forward':>23}"
+    )
     modes = batch_figures(robot, q, points, args.forward_candidates, args.repeats)
     for m in modes:
-        print(f"{m['mode']:<10} {m['timestep_s']:>12.3f} {m['candidates_per_s']:>13.1f} {m['cpu_ms']:>12.2f} "
-              f"{100 * m['max_rel_diff_vs_1ms']:>22.3f}%")
+        print(
+            f"{m['mode']:<10} {m['timestep_s']:>12.3f} {m['candidates_per_s']:>13.1f} {m['cpu_ms']:>12.2f} "
+            f"{100 * m['max_rel_diff_vs_1ms']:>22.3f}%"
+        )
     forward = next(m for m in modes if m["mode"] == "forward")
-    print(f"summary (load average {load_start:.2f} at the start, {os.getloadavg()[0]:.2f} at the end; CPU time counts "
-          f"the worker processes):")
-    print(f"  inverse batch path:          {r['batch_per_s']:8.1f} candidates/s wall, {r['batch_cpu_ms']:.3f} ms CPU each")
-    print(f"  per-sample mj_inverse loop:  {r['loop_per_s']:8.1f} candidates/s wall, {r['loop_cpu_ms']:.3f} ms CPU each")
-    print(f"  ratio:                       {r['ratio']:8.1f} x by wall time (issue 11: >= 8 x), {r['ratio_cpu']:.1f} x by CPU time")
-    print(f"  forward mode (2 ms):         {forward['candidates_per_s']:8.1f} candidates/s wall, {forward['cpu_ms']:.2f} ms CPU each")
-    print(f"  simulated-energy GA:         {g['per_s']:8.2f} generations/s wall, {g['cpu_s_per_generation']:.3f} s CPU each")
+    print(
+        f"summary (load average {load_start:.2f} at the start, {os.getloadavg()[0]:.2f} at the end; CPU time counts "
+        f"the worker processes):"
+    )
+    print(
+        f"  inverse batch path:          {r['batch_per_s']:8.1f} candidates/s wall, {r['batch_cpu_ms']:.3f} ms CPU each"
+    )
+    print(
+        f"  per-sample mj_inverse loop:  {r['loop_per_s']:8.1f} candidates/s wall, {r['loop_cpu_ms']:.3f} ms CPU each"
+    )
+    print(
+        f"  ratio:                       {r['ratio']:8.1f} x by wall time (issue 11: >= 8 x), {r['ratio_cpu']:.1f} x by CPU time"
+    )
+    print(
+        f"  forward mode (2 ms):         {forward['candidates_per_s']:8.1f} candidates/s wall, {forward['cpu_ms']:.2f} ms CPU each"
+    )
+    print(
+        f"  simulated-energy GA:         {g['per_s']:8.2f} generations/s wall, {g['cpu_s_per_generation']:.3f} s CPU each"
+    )
     return 0
 
 

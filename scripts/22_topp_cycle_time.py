@@ -29,13 +29,13 @@ import time
 import numpy as np
 
 from gaik_sim.criteria.paper import evaluate_cycle
-from gaik_sim.motion.jerk_limited import plan_cycle
 from gaik_sim.model.robot import MODELS_DIR, load_robot
-from gaik_sim.sim.cycle import simulate_cycle
+from gaik_sim.motion.jerk_limited import plan_cycle
+from gaik_sim.motion.torque_limited import GRID_INTERVALS, plan_topp, plan_topp_durations
 from gaik_sim.sim.batch import BatchSimulator
+from gaik_sim.sim.cycle import simulate_cycle
 from gaik_sim.sim.plant import Plant
 from gaik_sim.solution import load_solution
-from gaik_sim.motion.torque_limited import GRID_INTERVALS, plan_topp, plan_topp_durations
 
 SOLUTIONS = MODELS_DIR / "solutions"
 PAPER = ("time", "angle", "energy", "combined")
@@ -43,8 +43,9 @@ PAPER = ("time", "angle", "energy", "combined")
 
 def cycles() -> list:
     """(name, path) of the paper's four cycles and every committed gaik-*.json."""
-    return [(f"paper-{n}", SOLUTIONS / f"paper-{n}.json") for n in PAPER] + \
-        [(p.stem, p) for p in sorted(SOLUTIONS.glob("gaik-*.json"))]
+    return [(f"paper-{n}", SOLUTIONS / f"paper-{n}.json") for n in PAPER] + [
+        (p.stem, p) for p in sorted(SOLUTIONS.glob("gaik-*.json"))
+    ]
 
 
 def planning_time(robot, plant, q, repeats: int) -> dict:
@@ -66,8 +67,12 @@ def planning_time(robot, plant, q, repeats: int) -> dict:
             spent.update(wall=0.0, cpu=0.0)
             w, c = time.perf_counter(), time.process_time()
             plan_topp(plant, q)
-            run = {"wall_s": time.perf_counter() - w, "cpu_s": time.process_time() - c,
-                   "id_wall_s": spent["wall"], "id_cpu_s": spent["cpu"]}
+            run = {
+                "wall_s": time.perf_counter() - w,
+                "cpu_s": time.process_time() - c,
+                "id_wall_s": spent["wall"],
+                "id_cpu_s": spent["cpu"],
+            }
             if best is None or run["cpu_s"] < best["cpu_s"]:
                 best = run
     finally:
@@ -92,9 +97,15 @@ def cycle_row(robot, plant, name, path) -> dict:
     _, _, _, tau = plant.reference_dynamics(ruckig, ruckig.duration_s)
     topp = plan_topp(plant, q)
     kind, joint = limit_shares(topp, robot.joint_names)
-    return {"name": name, "T_eq5_s": float(evaluate_cycle(robot, q, sol.points_m).T_s), "ruckig_s": ruckig.duration_s,
-            "ruckig_peak": float((np.abs(tau) / plant.limit_Nm).max()), "topp_s": topp.duration_s,
-            "torque_share": kind["torque"], "joint_share": joint}
+    return {
+        "name": name,
+        "T_eq5_s": float(evaluate_cycle(robot, q, sol.points_m).T_s),
+        "ruckig_s": ruckig.duration_s,
+        "ruckig_peak": float((np.abs(tau) / plant.limit_Nm).max()),
+        "topp_s": topp.duration_s,
+        "torque_share": kind["torque"],
+        "joint_share": joint,
+    }
 
 
 def forward_row(robot, path) -> dict:
@@ -102,8 +113,15 @@ def forward_row(robot, path) -> dict:
     sol = load_solution(path, robot)
     out = {}
     for motion in ("ruckig", "topp"):
-        s = simulate_cycle(robot, sol.joints_clipped(robot), sol.points_m, motion=motion).summary["totals"]["simulated"]
-        out[motion] = (s["peak_torque_ratio"], s["saturated_fraction"], s["tracking_error_max_rad"], s["energy_drawn_Ws"])
+        s = simulate_cycle(robot, sol.joints_clipped(robot), sol.points_m, motion=motion).summary[
+            "totals"
+        ]["simulated"]
+        out[motion] = (
+            s["peak_torque_ratio"],
+            s["saturated_fraction"],
+            s["tracking_error_max_rad"],
+            s["energy_drawn_Ws"],
+        )
     return out
 
 
@@ -115,8 +133,12 @@ def ranking(robot, points_m, around_rad, n: int, seed: int, resamples: int = 100
 
     rng = np.random.default_rng(seed)
     # A point out of reach (P9) keeps around_rad's configuration (gaik-time: the nearest reachable one).
-    groups = {"random": random_feasible_cycles(robot, points_m, n, rng, fallback_rad=around_rad),
-              "near": random_feasible_cycles(robot, points_m, n, rng, around_rad=around_rad, spread_rad=NEAR_SPREAD_RAD)}
+    groups = {
+        "random": random_feasible_cycles(robot, points_m, n, rng, fallback_rad=around_rad),
+        "near": random_feasible_cycles(
+            robot, points_m, n, rng, around_rad=around_rad, spread_rad=NEAR_SPREAD_RAD
+        ),
+    }
     return time_study(robot, points_m, groups, BatchSimulator(robot), rng, resamples=resamples)
 
 
@@ -127,18 +149,32 @@ def batch_planning(robot, points_m, n: int, seed: int) -> list[dict]:
     from gaik_sim.report import random_feasible_cycles
 
     nearest, _, _ = nearest_reachable(robot, points_m, seeds=48, rng=0)
-    cand = random_feasible_cycles(robot, points_m, n, np.random.default_rng(seed), fallback_rad=nearest)
+    cand = random_feasible_cycles(
+        robot, points_m, n, np.random.default_rng(seed), fallback_rad=nearest
+    )
     batch = BatchSimulator(robot)
-    limits = {"velocity_rad_s": robot.velocity_rad_s, "torque_limit_Nm": batch.plant.limit_Nm,
-              "damping_Nms_per_rad": batch.plant.model.dof_damping}
+    limits = {
+        "velocity_rad_s": robot.velocity_rad_s,
+        "torque_limit_Nm": batch.plant.limit_Nm,
+        "damping_Nms_per_rad": batch.plant.model.dof_damping,
+    }
     rows, ref = [], None
-    for name, dynamics in (("pinocchio", batch.dynamics.torque), ("mj_inverse", batch.plant.inverse_dynamics)):
+    for name, dynamics in (
+        ("pinocchio", batch.dynamics.torque),
+        ("mj_inverse", batch.plant.inverse_dynamics),
+    ):
         for per_lp in (1, 10):
             w, c = time.perf_counter(), time.process_time()
             out = plan_topp_durations(cand, inverse_dynamics=dynamics, per_lp=per_lp, **limits)
-            rows.append({"dynamics": name, "per_lp": per_lp, "wall_s": (time.perf_counter() - w) / n,
-                         "cpu_s": (time.process_time() - c) / n,
-                         "max_diff_s": 0.0 if ref is None else float(np.nanmax(np.abs(out - ref)))})
+            rows.append(
+                {
+                    "dynamics": name,
+                    "per_lp": per_lp,
+                    "wall_s": (time.perf_counter() - w) / n,
+                    "cpu_s": (time.process_time() - c) / n,
+                    "max_diff_s": 0.0 if ref is None else float(np.nanmax(np.abs(out - ref))),
+                }
+            )
             ref = out if ref is None else ref
     return rows
 
@@ -146,64 +182,99 @@ def batch_planning(robot, points_m, n: int, seed: int) -> list[dict]:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=int, default=7, help="planning-time repeats (best is printed)")
-    p.add_argument("--forward", action="store_true", help="also run the forward simulations (about 2 s per cycle)")
+    p.add_argument(
+        "--forward",
+        action="store_true",
+        help="also run the forward simulations (about 2 s per cycle)",
+    )
     p.add_argument("--grids", default="50,100,200", help="pieces per segment for the grid study")
-    p.add_argument("--ranking", type=int, default=0, metavar="N", help="also the ranking study on N + N candidates")
+    p.add_argument(
+        "--ranking",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also the ranking study on N + N candidates",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the ranking study's candidates")
-    p.add_argument("--batch", type=int, default=0, metavar="N", help="also time plan_topp_durations on N random cycles")
+    p.add_argument(
+        "--batch",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also time plan_topp_durations on N random cycles",
+    )
     args = p.parse_args(argv)
     robot = load_robot()
     plant = Plant(robot, 0.001, True)
     q_energy = load_solution(SOLUTIONS / "paper-energy.json", robot).joints_clipped(robot)
 
     t = planning_time(robot, plant, q_energy, max(1, args.repeats))
-    print(f"planning the paper energy cycle (10 segments, {GRID_INTERVALS} pieces each), best of {args.repeats}: "
-          f"{t['wall_s'] * 1e3:.1f} ms wall, {t['cpu_s'] * 1e3:.1f} ms CPU (target <= 50 ms); "
-          f"inverse dynamics {t['id_cpu_s'] * 1e3:.1f} ms CPU, LP and the rest {(t['cpu_s'] - t['id_cpu_s']) * 1e3:.1f} ms CPU")
+    print(
+        f"planning the paper energy cycle (10 segments, {GRID_INTERVALS} pieces each), best of {args.repeats}: "
+        f"{t['wall_s'] * 1e3:.1f} ms wall, {t['cpu_s'] * 1e3:.1f} ms CPU (target <= 50 ms); "
+        f"inverse dynamics {t['id_cpu_s'] * 1e3:.1f} ms CPU, LP and the rest {(t['cpu_s'] - t['id_cpu_s']) * 1e3:.1f} ms CPU"
+    )
 
     names = robot.joint_names
-    print(f"\n{'cycle':<22} {'eq.(5) [s]':>10} {'ruckig [s]':>10} {'ruckig peak':>11} {'topp [s]':>9} "
-          f"{'/ruckig':>7} {'/eq.(5)':>7} {'torque-ltd':>10}  time share set by joint ({', '.join(names)})")
+    print(
+        f"\n{'cycle':<22} {'eq.(5) [s]':>10} {'ruckig [s]':>10} {'ruckig peak':>11} {'topp [s]':>9} "
+        f"{'/ruckig':>7} {'/eq.(5)':>7} {'torque-ltd':>10}  time share set by joint ({', '.join(names)})"
+    )
     for name, path in cycles():
         r = cycle_row(robot, plant, name, path)
         share = " ".join(f"{r['joint_share'][n]:.2f}" for n in names)
-        print(f"{name:<22} {r['T_eq5_s']:>10.3f} {r['ruckig_s']:>10.3f} {r['ruckig_peak']:>11.3f} {r['topp_s']:>9.3f} "
-              f"{r['topp_s'] / r['ruckig_s']:>7.3f} {r['topp_s'] / r['T_eq5_s']:>7.3f} {r['torque_share']:>10.2f}  {share}")
+        print(
+            f"{name:<22} {r['T_eq5_s']:>10.3f} {r['ruckig_s']:>10.3f} {r['ruckig_peak']:>11.3f} {r['topp_s']:>9.3f} "
+            f"{r['topp_s'] / r['ruckig_s']:>7.3f} {r['topp_s'] / r['T_eq5_s']:>7.3f} {r['torque_share']:>10.2f}  {share}"
+        )
 
     grids = [int(g) for g in args.grids.split(",") if g]
     times = [plan_topp(plant, q_energy, intervals=k).duration_s for k in grids]
-    print("\npaper energy cycle, torque-limited time by pieces per segment: "
-          + ", ".join(f"{k}: {t:.4f} s" for k, t in zip(grids, times)))
+    print(
+        "\npaper energy cycle, torque-limited time by pieces per segment: "
+        + ", ".join(f"{k}: {t:.4f} s" for k, t in zip(grids, times))
+    )
 
     if args.forward:
         head = "peak/lim  saturated  tracking [rad]  drawn [W*s]"
         print(f"\nforward run (1 ms)     ruckig: {head}   topp: {head}")
         for name, path in cycles():
             f = forward_row(robot, path)
-            cols = "   ".join(f"{pk:>16.3f} {100 * sat:>8.1f} % {tr:>14.2e} {e:>12.0f}" for pk, sat, tr, e in (f["ruckig"], f["topp"]))
+            cols = "   ".join(
+                f"{pk:>16.3f} {100 * sat:>8.1f} % {tr:>14.2e} {e:>12.0f}"
+                for pk, sat, tr, e in (f["ruckig"], f["topp"])
+            )
             print(f"{name:<22} {cols}")
 
     if args.batch > 0:
         print(f"\nplan_topp_durations on {args.batch} random feasible cycles, per cycle:")
         points = load_solution(SOLUTIONS / "paper-energy.json", robot).points_m
         for r in batch_planning(robot, points, args.batch, args.seed):
-            print(f"  {r['dynamics']:<10} {r['per_lp']:>2} per LP: {r['wall_s'] * 1e3:6.1f} ms wall, "
-                  f"{r['cpu_s'] * 1e3:6.1f} ms CPU  (largest difference to the first row {r['max_diff_s']:.1e} s)")
+            print(
+                f"  {r['dynamics']:<10} {r['per_lp']:>2} per LP: {r['wall_s'] * 1e3:6.1f} ms wall, "
+                f"{r['cpu_s'] * 1e3:6.1f} ms CPU  (largest difference to the first row {r['max_diff_s']:.1e} s)"
+            )
 
     if args.ranking > 0:
         best = load_solution(SOLUTIONS / "gaik-time.json", robot)
         w, c = time.perf_counter(), time.process_time()
         study = ranking(robot, best.points_m, best.joints_clipped(robot), args.ranking, args.seed)
-        print(f"\nranking against the torque-limited time ({args.ranking} candidates per group, seed {args.seed}; "
-              f"{time.perf_counter() - w:.1f} s wall, {time.process_time() - c:.1f} s CPU):")
+        print(
+            f"\nranking against the torque-limited time ({args.ranking} candidates per group, seed {args.seed}; "
+            f"{time.perf_counter() - w:.1f} s wall, {time.process_time() - c:.1f} s CPU):"
+        )
         for label, g in study["groups"].items():
             topp = np.array(g["topp_s"])
-            print(f"{label:<7} n={len(topp)} (failed {g['failed']}); torque-limited {topp.min():.3f} to {topp.max():.3f} s")
+            print(
+                f"{label:<7} n={len(topp)} (failed {g['failed']}); torque-limited {topp.min():.3f} to {topp.max():.3f} s"
+            )
             for model, ra in study["per_group"][label].items():
                 lo, hi = ra["spearman_interval_95"]
-                print(f"  {model:<7} rho={ra['spearman_rho']:.2f} [{lo:.2f}, {hi:.2f}], {100 * ra['discordant_pair_fraction']:.0f} % of pairs "
-                      f"misordered; its fastest ranks {ra['analytic_best_sim_rank']} of {len(topp)} "
-                      f"(+{100 * ra['excess_over_sim_best']:.1f} % over the fastest)")
+                print(
+                    f"  {model:<7} rho={ra['spearman_rho']:.2f} [{lo:.2f}, {hi:.2f}], {100 * ra['discordant_pair_fraction']:.0f} % of pairs "
+                    f"misordered; its fastest ranks {ra['analytic_best_sim_rank']} of {len(topp)} "
+                    f"(+{100 * ra['excess_over_sim_best']:.1f} % over the fastest)"
+                )
     return 0
 
 

@@ -42,8 +42,14 @@ def json_encoded_size(path: Path) -> int:
 
     def stamp_fix(obj, t_ns):
         if isinstance(obj, dict):
-            return {k: ({"sec": t_ns // 1_000_000_000, "nsec": t_ns % 1_000_000_000} if k == "timestamp"
-                        else stamp_fix(v, t_ns)) for k, v in obj.items()}
+            return {
+                k: (
+                    {"sec": t_ns // 1_000_000_000, "nsec": t_ns % 1_000_000_000}
+                    if k == "timestamp"
+                    else stamp_fix(v, t_ns)
+                )
+                for k, v in obj.items()
+            }
         if isinstance(obj, list):
             return [stamp_fix(v, t_ns) for v in obj]
         return obj
@@ -57,11 +63,18 @@ def json_encoded_size(path: Path) -> int:
             if channel.message_encoding == "json":
                 data = message.data
             else:
-                decoded = DecoderFactory().decoder_for(channel.message_encoding, schema)(message.data)
-                doc = json_format.MessageToDict(decoded, preserving_proto_field_name=True,
-                                                always_print_fields_with_no_presence=True)
+                decoded = DecoderFactory().decoder_for(channel.message_encoding, schema)(
+                    message.data
+                )
+                doc = json_format.MessageToDict(
+                    decoded,
+                    preserving_proto_field_name=True,
+                    always_print_fields_with_no_presence=True,
+                )
                 data = json.dumps(stamp_fix(doc, message.log_time), separators=(",", ":")).encode()
-            writer.add_message(channels[channel.topic], message.log_time, data, message.publish_time)
+            writer.add_message(
+                channels[channel.topic], message.log_time, data, message.publish_time
+            )
     writer.finish()
     return len(buf.getvalue())
 
@@ -70,14 +83,31 @@ def bench(solution_path: Path = PAPER_ENERGY, rate_hz: float = 100.0, repeats: i
     """Simulate one cycle, then time `write_cycle_mcap` (best of `repeats`) and measure the file."""
     robot = load_robot()
     solution = load_solution(solution_path, robot)
-    result = simulate_cycle(robot, solution.joints_clipped(robot), solution.points_m, timestep_s=0.001,
-                            sample_rate_hz=rate_hz, balancing=True)
-    mjcf_files = {"scene.xml": SCENE_XML_PATH.read_text(), "irb6400fhd.xml": ROBOT_XML_PATH.read_text()}
+    result = simulate_cycle(
+        robot,
+        solution.joints_clipped(robot),
+        solution.points_m,
+        timestep_s=0.001,
+        sample_rate_hz=rate_hz,
+        balancing=True,
+    )
+    mjcf_files = {
+        "scene.xml": SCENE_XML_PATH.read_text(),
+        "irb6400fhd.xml": ROBOT_XML_PATH.read_text(),
+    }
 
     def write(path: Path, **kw) -> float:
         t0 = time.perf_counter()
-        mcaplog.write_cycle_mcap(path, result.trace, robot=robot, solution=solution, mjcf_files=mjcf_files,
-                                 settings=result.summary["settings"], summary=result.summary, **kw)
+        mcaplog.write_cycle_mcap(
+            path,
+            result.trace,
+            robot=robot,
+            solution=solution,
+            mjcf_files=mjcf_files,
+            settings=result.summary["settings"],
+            summary=result.summary,
+            **kw,
+        )
         return time.perf_counter() - t0
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -91,9 +121,15 @@ def bench(solution_path: Path = PAPER_ENERGY, rate_hz: float = 100.0, repeats: i
         mcaplog.read_cycle(path)
         read_s = time.perf_counter() - t0
     return {
-        "solution": str(solution_path), "rate_hz": rate_hz, "samples": result.trace.n_samples,
-        "cycle_s": float(result.trace.time_s[-1]), "write_s": min(times), "size_bytes": size,
-        "exact_size_bytes": exact_size, "json_size_bytes": json_size, "read_s": read_s,
+        "solution": str(solution_path),
+        "rate_hz": rate_hz,
+        "samples": result.trace.n_samples,
+        "cycle_s": float(result.trace.time_s[-1]),
+        "write_s": min(times),
+        "size_bytes": size,
+        "exact_size_bytes": exact_size,
+        "json_size_bytes": json_size,
+        "read_s": read_s,
     }
 
 
@@ -103,11 +139,17 @@ def main(argv=None) -> int:
     p.add_argument("--rate", type=float, default=100.0, help="recording sample rate [Hz]")
     args = p.parse_args(argv)
     r = bench(args.solution, args.rate)
-    print(f"{Path(r['solution']).name}: {r['cycle_s']:.2f} s of cycle, {r['samples']} samples at {r['rate_hz']:g} Hz")
-    print(f"MCAP written in {r['write_s']:.3f} s (target < {TARGET_WRITE_S:g} s), "
-          f"{r['size_bytes']:,} bytes (target < {TARGET_SIZE_BYTES:,}); read back in {r['read_s']:.3f} s")
-    print(f"with exact doubles (mantissa_bits=52): {r['exact_size_bytes']:,} bytes; "
-          f"same messages JSON-encoded: {r['json_size_bytes']:,} bytes ({r['json_size_bytes'] / r['size_bytes']:.2f} x)")
+    print(
+        f"{Path(r['solution']).name}: {r['cycle_s']:.2f} s of cycle, {r['samples']} samples at {r['rate_hz']:g} Hz"
+    )
+    print(
+        f"MCAP written in {r['write_s']:.3f} s (target < {TARGET_WRITE_S:g} s), "
+        f"{r['size_bytes']:,} bytes (target < {TARGET_SIZE_BYTES:,}); read back in {r['read_s']:.3f} s"
+    )
+    print(
+        f"with exact doubles (mantissa_bits=52): {r['exact_size_bytes']:,} bytes; "
+        f"same messages JSON-encoded: {r['json_size_bytes']:,} bytes ({r['json_size_bytes'] / r['size_bytes']:.2f} x)"
+    )
     ok = r["write_s"] < TARGET_WRITE_S and r["size_bytes"] < TARGET_SIZE_BYTES
     print("targets met" if ok else "TARGET MISSED")
     return 0 if ok else 1

@@ -14,8 +14,8 @@ import sys
 from pathlib import Path
 
 from gaik_sim.criteria.electrical import cycle_electrical
-from gaik_sim.report import solution_files
 from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.report import solution_files
 from gaik_sim.sim.cycle import simulate_cycle
 from gaik_sim.solution import load_solution
 
@@ -28,17 +28,39 @@ def electrical_row(robot, path: Path) -> dict:
     res = simulate_cycle(robot, sol.joints_clipped(robot), sol.points_m)
     tot = res.summary["totals"]
     el = tot["electrical"]
-    per_axis = cycle_electrical(robot, res.trace.torque_Nm, res.trace.qd_rad_s, res.trace.sample_dt_s, shared_bus=False)
-    values = (tot["analytic"]["E_Ws"], tot["simulated"]["energy_drawn_Ws"], tot["simulated"]["energy_net_Ws"],
-              el["energy_Ws"], el["copper_loss_Ws"], el["gear_loss_Ws"], el["drive_loss_Ws"], el["dumped_Ws"], el["standby_Ws"])
-    return {"name": path.stem, **{k: v / 1e3 for k, v in zip(COLUMNS, values)}, "mean_kW": el["mean_power_W"] / 1e3,
-            "per_axis_bus": float(per_axis["energy_Ws"]) / 1e3}
+    per_axis = cycle_electrical(
+        robot, res.trace.torque_Nm, res.trace.qd_rad_s, res.trace.sample_dt_s, shared_bus=False
+    )
+    values = (
+        tot["analytic"]["E_Ws"],
+        tot["simulated"]["energy_drawn_Ws"],
+        tot["simulated"]["energy_net_Ws"],
+        el["energy_Ws"],
+        el["copper_loss_Ws"],
+        el["gear_loss_Ws"],
+        el["drive_loss_Ws"],
+        el["dumped_Ws"],
+        el["standby_Ws"],
+    )
+    return {
+        "name": path.stem,
+        **{k: v / 1e3 for k, v in zip(COLUMNS, values)},
+        "mean_kW": el["mean_power_W"] / 1e3,
+        "per_axis_bus": float(per_axis["energy_Ws"]) / 1e3,
+    }
 
 
 def format_table(rows: list[dict]) -> str:
-    head = f"{'solution [kW*s]':24s}" + "".join(f"{c:>9s}" for c in COLUMNS) + f"{'mean [kW]':>10s}{'bus/axis':>10s}"
-    lines = [head] + [f"{r['name']:24s}" + "".join(f"{r[c]:9.2f}" for c in COLUMNS) + f"{r['mean_kW']:10.2f}"
-                      f"{r['per_axis_bus']:10.2f}" for r in rows]
+    head = (
+        f"{'solution [kW*s]':24s}"
+        + "".join(f"{c:>9s}" for c in COLUMNS)
+        + f"{'mean [kW]':>10s}{'bus/axis':>10s}"
+    )
+    lines = [head] + [
+        f"{r['name']:24s}" + "".join(f"{r[c]:9.2f}" for c in COLUMNS) + f"{r['mean_kW']:10.2f}"
+        f"{r['per_axis_bus']:10.2f}"
+        for r in rows
+    ]
     return "\n".join(lines)
 
 

@@ -20,12 +20,12 @@ import time
 
 import numpy as np
 
+from gaik_sim.model.points import load_points
+from gaik_sim.model.robot import MODELS_DIR, load_robot
 from gaik_sim.parallel.executors import connect_ray, make_executor
 from gaik_sim.problems.analytic import PaperProblem
-from gaik_sim.model.robot import MODELS_DIR, load_robot
 from gaik_sim.sim.batch import BatchSimulator
 from gaik_sim.solution import load_solution
-from gaik_sim.model.points import load_points
 
 KINDS = ("serial", "threads", "ray")
 
@@ -39,8 +39,12 @@ class NullEvaluator:
 
 def near_paper_cycles(robot, n: int, seed: int = 0) -> np.ndarray:
     """(n, 10, 6) [rad]: the paper's printed cycles plus N(0, 0.05 rad) noise, inside the ranges."""
-    printed = np.stack([load_solution(MODELS_DIR / "solutions" / f"paper-{k}.json", robot).joints_clipped(robot)
-                        for k in ("time", "angle", "energy", "combined")])
+    printed = np.stack(
+        [
+            load_solution(MODELS_DIR / "solutions" / f"paper-{k}.json", robot).joints_clipped(robot)
+            for k in ("time", "angle", "energy", "combined")
+        ]
+    )
     rng = np.random.default_rng(seed)
     q = printed[rng.integers(0, len(printed), n)] + rng.normal(0.0, 0.05, (n,) + printed.shape[1:])
     return np.clip(q, robot.lower_rad, robot.upper_rad)
@@ -61,7 +65,9 @@ def measure(workers: int = 2, candidates: int = 96, repeats: int = 3, kinds=KIND
     """All figures as a dict: {"simulated"|"analytic": {kind: candidates_per_s}, "ray": {...}}."""
     robot, points = load_robot(), load_points()
     out: dict = {"workers": workers, "simulated": {}, "analytic": {}, "ray": {}}
-    if "ray" in kinds:  # Ray's workers cannot import this script by name: ship NullEvaluator by value
+    if (
+        "ray" in kinds
+    ):  # Ray's workers cannot import this script by name: ship NullEvaluator by value
         import ray.cloudpickle
 
         ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
@@ -71,10 +77,16 @@ def measure(workers: int = 2, candidates: int = 96, repeats: int = 3, kinds=KIND
         out["ray"]["init_s"] = time.perf_counter() - t0
     try:
         cases = {
-            "simulated": (functools.partial(BatchSimulator, robot, threads=1), near_paper_cycles(robot, candidates)),
-            "analytic": (functools.partial(PaperProblem, robot, points, "combined"),
-                         np.random.default_rng(1).uniform(np.tile(robot.lower_rad, 10), np.tile(robot.upper_rad, 10),
-                                                          (240, 60))),
+            "simulated": (
+                functools.partial(BatchSimulator, robot, threads=1),
+                near_paper_cycles(robot, candidates),
+            ),
+            "analytic": (
+                functools.partial(PaperProblem, robot, points, "combined"),
+                np.random.default_rng(1).uniform(
+                    np.tile(robot.lower_rad, 10), np.tile(robot.upper_rad, 10), (240, 60)
+                ),
+            ),
         }
         for case, (factory, population) in cases.items():
             for kind in kinds:
@@ -86,7 +98,9 @@ def measure(workers: int = 2, candidates: int = 96, repeats: int = 3, kinds=KIND
         if "ray" in kinds:
             population = cases["analytic"][1]
             with make_executor("ray", NullEvaluator, workers=workers) as ex:
-                out["ray"]["overhead_per_generation_s"] = time_per_call(ex, population, max(repeats, 20))
+                out["ray"]["overhead_per_generation_s"] = time_per_call(
+                    ex, population, max(repeats, 20)
+                )
     finally:
         if owns_ray:
             import ray
@@ -97,16 +111,20 @@ def measure(workers: int = 2, candidates: int = 96, repeats: int = 3, kinds=KIND
 
 def format_report(fig: dict) -> str:
     w = fig["workers"]
-    lines = [f"candidate cycles per second ({w} workers for threads and ray; 2 cores)",
-             f"{'fitness':<12}" + "".join(f"{k:>12}" for k in fig["simulated"])]
+    lines = [
+        f"candidate cycles per second ({w} workers for threads and ray; 2 cores)",
+        f"{'fitness':<12}" + "".join(f"{k:>12}" for k in fig["simulated"]),
+    ]
     for case in ("simulated", "analytic"):
         lines.append(f"{case:<12}" + "".join(f"{v:>12,.0f}" for v in fig[case].values()))
     if fig["ray"]:
         ray_fig = fig["ray"]
-        lines.append(f"Ray overhead per generation (240 x 60 population, {w} chunks): "
-                     f"{ray_fig['overhead_per_generation_s'] * 1e3:.2f} ms; "
-                     f"start-up: ray.init {ray_fig.get('init_s', 0.0):.1f} s, {w} actors building "
-                     f"their simulators {ray_fig['actors_start_s']:.1f} s")
+        lines.append(
+            f"Ray overhead per generation (240 x 60 population, {w} chunks): "
+            f"{ray_fig['overhead_per_generation_s'] * 1e3:.2f} ms; "
+            f"start-up: ray.init {ray_fig.get('init_s', 0.0):.1f} s, {w} actors building "
+            f"their simulators {ray_fig['actors_start_s']:.1f} s"
+        )
     return "\n".join(lines)
 
 

@@ -36,10 +36,40 @@ LAUNCH = "import sys; from gaik_sim.cli.{} import main; sys.exit(main())"
 # name, cli module, arguments ({out}: the run's output folder); the exact search and topp need an option
 # the OLD tree's --help must offer (else that command is skipped with a note)
 COMMANDS = [
-    ("paper", "optimize", ["--formulation", "paper", "--objective", "energy", "--seed", "3", "--generations", "2000",
-                           "--quiet", "--out", "{out}/paper/best.json"]),
-    ("exact", "optimize", ["--formulation", "exact", "--objective", "time", "--seed", "1", "--generations", "20",
-                           "--quiet", "--out", "{out}/exact/best.json"]),
+    (
+        "paper",
+        "optimize",
+        [
+            "--formulation",
+            "paper",
+            "--objective",
+            "energy",
+            "--seed",
+            "3",
+            "--generations",
+            "2000",
+            "--quiet",
+            "--out",
+            "{out}/paper/best.json",
+        ],
+    ),
+    (
+        "exact",
+        "optimize",
+        [
+            "--formulation",
+            "exact",
+            "--objective",
+            "time",
+            "--seed",
+            "1",
+            "--generations",
+            "20",
+            "--quiet",
+            "--out",
+            "{out}/exact/best.json",
+        ],
+    ),
     ("evaluate", "evaluate", ["--solution", SOLUTION, "--json"]),
     ("sim", "simulate", ["--solution", SOLUTION, "--out", "{out}/sim"]),
     ("topp", "simulate", ["--solution", SOLUTION, "--motion", "topp", "--out", "{out}/topp"]),
@@ -47,10 +77,16 @@ COMMANDS = [
 ]
 NEEDS = {"exact": ("optimize", "--generations"), "topp": ("simulate", "topp")}
 # command, artefact (relative to the run folder), how it is compared
-CHECKS = [("paper", "paper/best.json", "bytes"), ("exact", "exact/best.json", "bytes"),
-          ("evaluate", "evaluate.stdout", "bytes"), ("sim", "sim/summary.json", "json"),
-          ("sim", "sim/cycle.mcap", "bytes"), ("topp", "topp/summary.json", "json"),
-          ("topp", "topp/cycle.mcap", "bytes"), ("report", "report/report.json", "json")]
+CHECKS = [
+    ("paper", "paper/best.json", "bytes"),
+    ("exact", "exact/best.json", "bytes"),
+    ("evaluate", "evaluate.stdout", "bytes"),
+    ("sim", "sim/summary.json", "json"),
+    ("sim", "sim/cycle.mcap", "bytes"),
+    ("topp", "topp/summary.json", "json"),
+    ("topp", "topp/cycle.mcap", "bytes"),
+    ("report", "report/report.json", "json"),
+]
 
 
 class Abort(Exception):
@@ -58,7 +94,9 @@ class Abort(Exception):
 
 
 def python(tree: Path, env: dict, code: str, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-c", code, *args], cwd=tree, env=env, capture_output=True, check=False)
+    return subprocess.run(
+        [sys.executable, "-c", code, *args], cwd=tree, env=env, capture_output=True, check=False
+    )
 
 
 def last_line(stderr: bytes) -> str:
@@ -67,13 +105,20 @@ def last_line(stderr: bytes) -> str:
 
 
 def tree_env(tree: Path, cache: Path) -> dict:
-    return {**os.environ, "PYTHONPATH": str(tree), "PYTHONDONTWRITEBYTECODE": "1", "NUMBA_CACHE_DIR": str(cache)}
+    return {
+        **os.environ,
+        "PYTHONPATH": str(tree),
+        "PYTHONDONTWRITEBYTECODE": "1",
+        "NUMBA_CACHE_DIR": str(cache),
+    }
 
 
 def check_import(tree: Path, env: dict) -> None:
     """gaik_sim and the cli modules used must come from `tree`; gaik_sim.__file__ is printed."""
     modules = ["gaik_sim"] + sorted({f"gaik_sim.cli.{m}" for _, m, _ in COMMANDS})
-    code = "import importlib, sys; [print(importlib.import_module(m).__file__) for m in sys.argv[1:]]"
+    code = (
+        "import importlib, sys; [print(importlib.import_module(m).__file__) for m in sys.argv[1:]]"
+    )
     proc = python(tree, env, code, *modules)
     files = proc.stdout.decode().split()
     print(f"{tree}: gaik_sim.__file__ = {files[0] if files else '?'}")
@@ -118,7 +163,11 @@ def compare_json(old: bytes, again: bytes, new: bytes) -> tuple[str | None, str,
     what = f"parsed JSON, {len(keys)} leaves"
     for k in keys:
         if a.get(k) != c.get(k):
-            return f"first difference at {k}: old {a.get(k, '<missing>')}, new {c.get(k, '<missing>')}", what, noisy
+            return (
+                f"first difference at {k}: old {a.get(k, '<missing>')}, new {c.get(k, '<missing>')}",
+                what,
+                noisy,
+            )
     return None, what, noisy
 
 
@@ -138,11 +187,18 @@ def compare_bytes(old: bytes, again: bytes, new: bytes) -> tuple[str | None, str
     noisy: list[int] = []
     if old != again:
         if len(old) != len(again):
-            return f"OLD tree itself is nondeterministic: {len(old)} then {len(again)} bytes", "bytes", []
+            return (
+                f"OLD tree itself is nondeterministic: {len(old)} then {len(again)} bytes",
+                "bytes",
+                [],
+            )
         noisy = [i for i, (x, y) in enumerate(zip(old, again, strict=True)) if x != y]
     what = f"bytes, {len(old):,}" + (f" ({len(noisy)} masked)" if noisy else "")
     masked = set(noisy)
-    first = next((i for i, (x, y) in enumerate(zip(old, new, strict=False)) if x != y and i not in masked), None)
+    first = next(
+        (i for i, (x, y) in enumerate(zip(old, new, strict=False)) if x != y and i not in masked),
+        None,
+    )
     if first is None and len(old) != len(new):
         first = min(len(old), len(new))
     if first is None:
@@ -164,8 +220,12 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("old", type=Path, help="reference source tree")
     p.add_argument("new", type=Path, help="source tree to check against it")
-    p.add_argument("--work", type=Path, default=None, help="empty or new output folder (default: a temporary one, "
-                                                           "removed if every check passes)")
+    p.add_argument(
+        "--work",
+        type=Path,
+        default=None,
+        help="empty or new output folder (default: a temporary one, removed if every check passes)",
+    )
     args = p.parse_args()
     old, new = args.old.resolve(), args.new.resolve()
     work = args.work.resolve() if args.work else Path(tempfile.mkdtemp(prefix="gaik-same-outputs-"))
@@ -192,7 +252,9 @@ def main() -> int:
             raise Abort(f"OLD tree failed: {errors[label]}")
     exact = work / "old-1" / "exact" / "best.run.json"
     if exact.exists() and json.loads(exact.read_text()).get("stop") != "generations":
-        print("NOTE  exact: the OLD run did not stop on its iteration budget; its output may depend on wall time")
+        print(
+            "NOTE  exact: the OLD run did not stop on its iteration budget; its output may depend on wall time"
+        )
     failed = 0
     for name, artefact, how in CHECKS:
         if name not in {c[0] for c in commands}:
@@ -202,13 +264,19 @@ def main() -> int:
         elif not (runs["new"] / artefact).exists():
             why, what, noisy = "missing in NEW tree", how, []
         else:
-            old_1, old_2, got = ((runs[k] / artefact).read_bytes() for k in ("old-1", "old-2", "new"))
+            old_1, old_2, got = (
+                (runs[k] / artefact).read_bytes() for k in ("old-1", "old-2", "new")
+            )
             why, what, noisy = (compare_json if how == "json" else compare_bytes)(old_1, old_2, got)
         failed += why is not None
         print(f"{'FAIL' if why else 'PASS'}  {artefact}: {what}" + (f"; {why}" if why else ""))
-        print(f"      nondeterministic in OLD tree, excluded: {', '.join(noisy) if noisy else 'nothing'}")
-    print(f"{'all checks passed' if not failed else f'{failed} check(s) failed'} "
-          f"in {time.perf_counter() - started:.0f} s")
+        print(
+            f"      nondeterministic in OLD tree, excluded: {', '.join(noisy) if noisy else 'nothing'}"
+        )
+    print(
+        f"{'all checks passed' if not failed else f'{failed} check(s) failed'} "
+        f"in {time.perf_counter() - started:.0f} s"
+    )
     if not failed and args.work is None:
         shutil.rmtree(work)
     return 1 if failed else 0

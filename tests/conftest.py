@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, load_robot
 from gaik_sim.model.points import load_points
+from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, load_robot
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER_JSON = ROOT / "models" / "paper" / "irb6400fhd_paper.json"
@@ -77,6 +77,12 @@ def ray_local():
     """One local 2-CPU Ray instance for every test that needs Ray (tests/test_executor.py, test_sweep.py)."""
     import ray
 
-    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level="error")
+    ray.init(
+        address="local",
+        num_cpus=2,
+        include_dashboard=False,
+        log_to_driver=False,
+        logging_level="error",
+    )
     yield ray
     ray.shutdown()

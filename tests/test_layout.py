@@ -57,7 +57,7 @@ def test_no_import_cycle():
         stack.append(m)
         for t in graph[m]:
             if state.get(t) == 1:
-                pytest.fail("import cycle: " + " -> ".join(stack[stack.index(t):] + [t]))
+                pytest.fail("import cycle: " + " -> ".join(stack[stack.index(t) :] + [t]))
             if t not in state:
                 visit(t)
         stack.pop()
@@ -69,8 +69,13 @@ def test_no_import_cycle():
 
 
 def test_no_private_name_is_imported_across_modules():
-    private = [f"{m}: {t}.{n}" for m, p in MODULES.items() for t, names in _imports(m, p) for n in names
-               if n.startswith("_") and not n.startswith("__")]
+    private = [
+        f"{m}: {t}.{n}"
+        for m, p in MODULES.items()
+        for t, names in _imports(m, p)
+        for n in names
+        if n.startswith("_") and not n.startswith("__")
+    ]
     assert not private, private
 
 

@@ -32,7 +32,9 @@ TWO_PI = 2.0 * np.pi
 _ABS = 1e-15  # absolute widening of transcendental results [rad or 1]
 
 
-_ULP = 2.3e-16  # above 2^-52: |x| * _ULP + 1e-300 is at least one ulp of x, subnormals and 0 included
+_ULP = (
+    2.3e-16  # above 2^-52: |x| * _ULP + 1e-300 is at least one ulp of x, subnormals and 0 included
+)
 
 
 def _dn(x, k=1):
@@ -63,14 +65,16 @@ def _sub(a, b):
 def _mul(a, b):
     p = (a[0] * b[0], a[0] * b[1], a[1] * b[0], a[1] * b[1])
     return _dn(np.minimum(np.minimum(p[0], p[1]), np.minimum(p[2], p[3]))), _up(
-        np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3])))
+        np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3]))
+    )
 
 
 def _div_pos(a, b):
     """a / b for b > 0 throughout."""
     p = (a[0] / b[0], a[0] / b[1], a[1] / b[0], a[1] / b[1])
     return _dn(np.minimum(np.minimum(p[0], p[1]), np.minimum(p[2], p[3]))), _up(
-        np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3])))
+        np.maximum(np.maximum(p[0], p[1]), np.maximum(p[2], p[3]))
+    )
 
 
 def _sqr(a):
@@ -82,7 +86,11 @@ def _sqr(a):
 def _sqrt(a, ok):
     """sqrt over the non-negative part; ok cleared where the interval is entirely negative."""
     ok = ok & (a[1] >= 0)
-    return np.maximum(_dn(np.sqrt(np.maximum(a[0], 0.0))), 0.0), _up(np.sqrt(np.maximum(a[1], 0.0))), ok
+    return (
+        np.maximum(_dn(np.sqrt(np.maximum(a[0], 0.0))), 0.0),
+        _up(np.sqrt(np.maximum(a[1], 0.0))),
+        ok,
+    )
 
 
 def _acos(a, ok):
@@ -111,7 +119,9 @@ def _cos(a):
 
 
 def _sin(a):
-    return _cos((a[0] - np.pi / 2, a[1] - np.pi / 2))  # sin x = cos(x - pi/2); the shift's rounding is within _cos's margin
+    return _cos(
+        (a[0] - np.pi / 2, a[1] - np.pi / 2)
+    )  # sin x = cos(x - pi/2); the shift's rounding is within _cos's margin
 
 
 def _atan2_box(y, x):
@@ -122,8 +132,12 @@ def _atan2_box(y, x):
     hi = np.maximum(np.maximum(corners[0], corners[1]), np.maximum(corners[2], corners[3]))
     cut = (x[1] < 0) & (y[0] <= 0) & (y[1] >= 0)
     wrapped = [np.where(c < 0, c + TWO_PI, c) for c in corners]
-    lo = np.where(cut, np.minimum(np.minimum(wrapped[0], wrapped[1]), np.minimum(wrapped[2], wrapped[3])), lo)
-    hi = np.where(cut, np.maximum(np.maximum(wrapped[0], wrapped[1]), np.maximum(wrapped[2], wrapped[3])), hi)
+    lo = np.where(
+        cut, np.minimum(np.minimum(wrapped[0], wrapped[1]), np.minimum(wrapped[2], wrapped[3])), lo
+    )
+    hi = np.where(
+        cut, np.maximum(np.maximum(wrapped[0], wrapped[1]), np.maximum(wrapped[2], wrapped[3])), hi
+    )
     origin = (x[0] <= 0) & (x[1] >= 0) & (y[0] <= 0) & (y[1] >= 0)
     return np.where(origin, -np.pi - 1e-9, _tdn(lo)), np.where(origin, np.pi + 1e-9, _tup(hi))
 
@@ -165,7 +179,9 @@ def cell_directions(lat, lon):
     angle <= |d lat| + cos(lat) |d lon|), widened for rounding."""
     clat, clon = 0.5 * (lat[0] + lat[1]), 0.5 * (lon[0] + lon[1])
     hlat, hlon = 0.5 * (lat[1] - lat[0]), 0.5 * (lon[1] - lon[0])
-    cosmax = np.where((lat[0] <= 0) & (lat[1] >= 0), 1.0, np.maximum(np.cos(lat[0]), np.cos(lat[1])))
+    cosmax = np.where(
+        (lat[0] <= 0) & (lat[1] >= 0), 1.0, np.maximum(np.cos(lat[0]), np.cos(lat[1]))
+    )
     radius = (hlat + np.minimum(cosmax * (1 + 1e-12), 1.0) * hlon) * (1 + 1e-12) + 1e-12
     v = np.stack([np.cos(clat) * np.cos(clon), np.sin(clat), np.cos(clat) * np.sin(clon)], -1)
     return v / np.linalg.norm(v, axis=-1, keepdims=True), radius
@@ -175,8 +191,10 @@ def direction_box(lat, lon):
     """Interval enclosures of vx, vy, vz over (lat, lon) cells, lat within [-pi/2, pi/2]."""
     vy = _tdn(np.sin(lat[0])), _tup(np.sin(lat[1]))
     c0, c1 = np.cos(lat[0]), np.cos(lat[1])
-    coslat = (np.maximum(_tdn(np.minimum(c0, c1)), 0.0),
-              np.where((lat[0] <= 0) & (lat[1] >= 0), 1.0, _tup(np.maximum(c0, c1))))
+    coslat = (
+        np.maximum(_tdn(np.minimum(c0, c1)), 0.0),
+        np.where((lat[0] <= 0) & (lat[1] >= 0), 1.0, _tup(np.maximum(c0, c1))),
+    )
     vx = _mul(coslat, _cos(lon))
     vz = _mul(coslat, _sin(lon))
     return vx, vy, vz
@@ -194,7 +212,10 @@ def arm_enclosure(robot, lat, lon, p_lo, p_hi):
     ux, uy, uz = _add(R3, _mul(L, vx)), _mul(L, vy), _mul(L, vz)
     m2 = _add(_sqr(ux), _sqr(uz))
     # Also m^2 = R3^2 + L^2 (1 - vy^2) + 2 R3 L vx (v is a unit vector): intersect the two enclosures.
-    alt = _add(_add(_sqr(R3), _mul(_sqr(L), _sub((1.0, 1.0), _sqr(vy)))), _mul(_mul((2.0, 2.0), _mul(R3, L)), vx))
+    alt = _add(
+        _add(_sqr(R3), _mul(_sqr(L), _sub((1.0, 1.0), _sqr(vy)))),
+        _mul(_mul((2.0, 2.0), _mul(R3, L)), vx),
+    )
     m2 = np.maximum(m2[0], alt[0]), np.minimum(m2[1], alt[1])
     ok0 = np.ones(M, dtype=bool)
     m_lo, m_hi, ok0 = _sqrt(m2, ok0 & (m2[0] <= m2[1]))
@@ -223,8 +244,12 @@ def arm_enclosure(robot, lat, lon, p_lo, p_hi):
         D2 = _add(_sqr(a), _sqr(pz))
         D_lo, D_hi, ok1 = _sqrt(D2, ok0)
         D = np.maximum(D_lo, 1e-300), D_hi
-        c_lo, c_hi, okc = _acos(_div_pos(_sub(_sub(D2, R2sq), m2), _mul(_mul((2.0, 2.0), R2), m)), ok1)
-        al_lo, al_hi, oka = _acos(_div_pos(_sub(_add(D2, R2sq), m2), _mul(_mul((2.0, 2.0), R2), D)), ok1)
+        c_lo, c_hi, okc = _acos(
+            _div_pos(_sub(_sub(D2, R2sq), m2), _mul(_mul((2.0, 2.0), R2), m)), ok1
+        )
+        al_lo, al_hi, oka = _acos(
+            _div_pos(_sub(_add(D2, R2sq), m2), _mul(_mul((2.0, 2.0), R2), D)), ok1
+        )
         gam = _atan2_box(a, pz)
         for sb, sign in ((0, 1.0), (1, -1.0)):
             b = 2 * ob + sb

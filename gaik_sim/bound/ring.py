@@ -50,8 +50,10 @@ def _pack(st):
 
 def pair_cost(la, ha, ca, Ra, lb, hb, cb, Rb, w, ww, mode):
     """The lower bound of one segment between two states (lo (3,), hi (3,), c (3,), R), see the module docstring."""
-    X, Y = (_pack((np.atleast_2d(lo), np.atleast_2d(hi), np.atleast_2d(c), np.atleast_1d(R)))
-            for lo, hi, c, R in ((la, ha, ca, Ra), (lb, hb, cb, Rb)))
+    X, Y = (
+        _pack((np.atleast_2d(lo), np.atleast_2d(hi), np.atleast_2d(c), np.atleast_1d(R)))
+        for lo, hi, c, R in ((la, ha, ca, Ra), (lb, hb, cb, Rb))
+    )
     return float(_cost_of(X, Y, np.ascontiguousarray(w, dtype=float), float(ww), int(mode)))
 
 
@@ -143,7 +145,9 @@ def ring_bounds(states, w, w_wrist, mode, limit=np.inf, max_starts=64):
     order = [(start + k) % N for k in range(N)]
     w = np.ascontiguousarray(w, dtype=float)
     ww, limit = float(w_wrist), float(limit)
-    cut = limit * (1 + 1e-12) + 1e-12  # pruning at cut (not limit) keeps every ring below limit despite rounding
+    cut = (
+        limit * (1 + 1e-12) + 1e-12
+    )  # pruning at cut (not limit) keeps every ring below limit despite rounding
     st = [states[order[k]] for k in range(N)] + [states[start]]
     P = [_pack(x) for x in st]
     # Open chain: f[k] from any start state to k, g[k] from k to any end state.
@@ -166,7 +170,9 @@ def ring_bounds(states, w, w_wrist, mode, limit=np.inf, max_starts=64):
     group, S = start_groups(_subset(st[0], keep[0]), max_starts)
     F = [np.zeros((len(group), S))]
     for k in range(N):
-        F.append(_forward(F[-1], Q[k], Q[k + 1], w, ww, mode, cut, k == 0, g[k + 1][idx[k + 1]], group))
+        F.append(
+            _forward(F[-1], Q[k], Q[k + 1], w, ww, mode, cut, k == 0, g[k + 1][idx[k + 1]], group)
+        )
     closing = F[N][np.arange(len(group)), group]
     ring = float(np.min(closing))
     B = [None] * (N + 1)

@@ -23,7 +23,9 @@ from .ring import ring_bounds
 __all__ = ["BOUND_OBJECTIVES", "BoundSearch", "BoundSettings", "bound_weights", "point_states"]
 
 BOUND_OBJECTIVES = ("time", "angle", "energy")
-BALL_MARGIN_M = 1e-9  # the feasibility test allows D <= limit + 1e-12 (and rounds); the balls take 1e-9 more
+BALL_MARGIN_M = (
+    1e-9  # the feasibility test allows D <= limit + 1e-12 (and rounds); the balls take 1e-9 more
+)
 
 
 def bound_weights(problem: ExactProblem) -> tuple[np.ndarray, float, int]:
@@ -37,8 +39,14 @@ def bound_weights(problem: ExactProblem) -> tuple[np.ndarray, float, int]:
         return e[:3] * (1 - 1e-12), min(e[3], e[4], e[5] / s) * (1 - 1e-12), 0
     if problem.objective == "time":
         vel = np.radians(robot.velocity_deg_s)
-        return (1.0 / vel[:3]) * (1 - 1e-12), (1.0 / (vel[3] + vel[4] + s * vel[5])) * (1 - 1e-12), 1
-    raise ValueError(f"objective={problem.objective!r}, expected one of {', '.join(BOUND_OBJECTIVES)}")
+        return (
+            (1.0 / vel[:3]) * (1 - 1e-12),
+            (1.0 / (vel[3] + vel[4] + s * vel[5])) * (1 - 1e-12),
+            1,
+        )
+    raise ValueError(
+        f"objective={problem.objective!r}, expected one of {', '.join(BOUND_OBJECTIVES)}"
+    )
 
 
 @dataclass(frozen=True)
@@ -61,8 +69,14 @@ class BoundSettings:
     def __post_init__(self):
         if min(self.lat_cells, self.lon_cells, self.max_split, self.subcells) < 1:
             raise ValueError(f"{self}: expected lat_cells, lon_cells, max_split, subcells >= 1")
-        if not 0 < self.split_fraction <= 1 or not self.p_side_factor > 0 or not self.min_p_side_m > 0:
-            raise ValueError(f"{self}: expected 0 < split_fraction <= 1, p_side_factor > 0, min_p_side_m > 0")
+        if (
+            not 0 < self.split_fraction <= 1
+            or not self.p_side_factor > 0
+            or not self.min_p_side_m > 0
+        ):
+            raise ValueError(
+                f"{self}: expected 0 < split_fraction <= 1, p_side_factor > 0, min_p_side_m > 0"
+            )
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -73,7 +87,9 @@ def _states_from_boxes(robot, lat, lon, lo, hi, ok, cells):
     n_cells = lat[0].shape[0]
     out_lo, out_hi, out_cell = [], [], []
     for b in range(4):
-        for plo, phi, pok in omega_pieces((lo[:, b, 0], hi[:, b, 0]), robot.lower_rad[0], robot.upper_rad[0]):
+        for plo, phi, pok in omega_pieces(
+            (lo[:, b, 0], hi[:, b, 0]), robot.lower_rad[0], robot.upper_rad[0]
+        ):
             keep = ok[:, b] & pok
             if not keep.any():
                 continue
@@ -95,7 +111,9 @@ def _states_from_boxes(robot, lat, lon, lo, hi, ok, cells):
     return np.concatenate(out_lo)[order], np.concatenate(out_hi)[order], cell[order]
 
 
-def point_states(robot, cells: np.ndarray, centre_m: np.ndarray, radius_m: float, settings: BoundSettings):
+def point_states(
+    robot, cells: np.ndarray, centre_m: np.ndarray, radius_m: float, settings: BoundSettings
+):
     """States of one point: cells (K, 4) [lat_lo, lat_hi, lon_lo, lon_hi] [rad], the tolerance ball
     (centre_m (3,), radius_m). Returns (lo (S, 3), hi (S, 3), centre directions (S, 3), radii (S,),
     cell index (S,)): one state per cell, arm branch and omega piece that holds a configuration.
@@ -105,7 +123,9 @@ def point_states(robot, cells: np.ndarray, centre_m: np.ndarray, radius_m: float
     v, radius = cell_directions(lat_all, lon_all)
     vx = direction_box(lat_all, lon_all)[0]
     in_cap = vx[1] >= np.cos(cap_rad(robot)) - 1e-12  # rho's range keeps v within the cap
-    target = np.maximum(settings.p_side_factor * reach_length_m(robot) * radius, settings.min_p_side_m)
+    target = np.maximum(
+        settings.p_side_factor * reach_length_m(robot) * radius, settings.min_p_side_m
+    )
     # Parts: n x n subcells of every cell in the cap (their rows keep the cell's index).
     n = settings.subcells
     t = np.arange(n + 1) / n
@@ -114,7 +134,9 @@ def point_states(robot, cells: np.ndarray, centre_m: np.ndarray, radius_m: float
     lat_p = cells[kept, 0:1] + (cells[kept, 1:2] - cells[kept, 0:1]) * t[None]
     lon_p = cells[kept, 2:3] + (cells[kept, 3:4] - cells[kept, 2:3]) * t[None]
     lat_p[:, -1], lon_p[:, -1] = cells[kept, 1], cells[kept, 3]  # the parts cover the cell exactly
-    parts = np.stack([lat_p[:, i], lat_p[:, i + 1], lon_p[:, k], lon_p[:, k + 1]], -1).reshape(-1, 4)
+    parts = np.stack([lat_p[:, i], lat_p[:, i + 1], lon_p[:, k], lon_p[:, k + 1]], -1).reshape(
+        -1, 4
+    )
     part_of = np.repeat(kept, n * n)
     cell = np.arange(len(parts))
     side = 2.0 * radius_m
@@ -122,8 +144,13 @@ def point_states(robot, cells: np.ndarray, centre_m: np.ndarray, radius_m: float
     rows_lo, rows_hi, rows_ok, rows_cell = [], [], [], []
     offsets = np.array([[(k >> i) & 1 for i in range(3)] for k in range(8)], dtype=float)
     while cell.size:
-        lo, hi, ok = arm_enclosure(robot, (parts[cell, 0], parts[cell, 1]), (parts[cell, 2], parts[cell, 3]),
-                                   box_lo - 1e-12, box_lo + side + 1e-12)  # no rounding gap between boxes
+        lo, hi, ok = arm_enclosure(
+            robot,
+            (parts[cell, 0], parts[cell, 1]),
+            (parts[cell, 2], parts[cell, 3]),
+            box_lo - 1e-12,
+            box_lo + side + 1e-12,
+        )  # no rounding gap between boxes
         alive = ok.any(axis=1)
         done = alive & (side <= target[part_of[cell]])
         rows_lo.append(lo[done])
@@ -141,9 +168,22 @@ def point_states(robot, cells: np.ndarray, centre_m: np.ndarray, radius_m: float
         meet = np.sum(gap * gap, axis=1) * (1 - 1e-12) <= radius_m * radius_m
         cell, box_lo = cell[meet], box_lo[meet]
     if not rows_lo:  # no cell in the cap
-        return np.empty((0, 3)), np.empty((0, 3)), np.empty((0, 3)), np.empty(0), np.empty(0, dtype=np.int64)
-    lo, hi, cell_of = _states_from_boxes(robot, lat_all, lon_all, np.concatenate(rows_lo), np.concatenate(rows_hi),
-                                         np.concatenate(rows_ok), np.concatenate(rows_cell))
+        return (
+            np.empty((0, 3)),
+            np.empty((0, 3)),
+            np.empty((0, 3)),
+            np.empty(0),
+            np.empty(0, dtype=np.int64),
+        )
+    lo, hi, cell_of = _states_from_boxes(
+        robot,
+        lat_all,
+        lon_all,
+        np.concatenate(rows_lo),
+        np.concatenate(rows_hi),
+        np.concatenate(rows_ok),
+        np.concatenate(rows_cell),
+    )
     return lo, hi, v[cell_of], radius[cell_of], cell_of
 
 
@@ -151,7 +191,9 @@ def initial_cells(settings: BoundSettings) -> np.ndarray:
     """The first grid (K, 4): lat_cells x lon_cells boxes over lat [-pi/2, pi/2] x lon [-pi, pi]."""
     lat = np.linspace(-np.pi / 2, np.pi / 2, settings.lat_cells + 1)
     lon = np.linspace(-np.pi, np.pi, settings.lon_cells + 1)
-    la, lo = np.meshgrid(np.arange(settings.lat_cells), np.arange(settings.lon_cells), indexing="ij")
+    la, lo = np.meshgrid(
+        np.arange(settings.lat_cells), np.arange(settings.lon_cells), indexing="ij"
+    )
     la, lo = la.ravel(), lo.ravel()
     return np.column_stack([lat[la], lat[la + 1], lon[lo], lon[lo + 1]])
 
@@ -162,15 +204,25 @@ def split_cells(cells: np.ndarray) -> np.ndarray:
     cosmax = np.where((lat0 <= 0) & (lat1 >= 0), 1.0, np.maximum(np.cos(lat0), np.cos(lat1)))
     by_lat = (lat1 - lat0) >= cosmax * (lon1 - lon0)
     mlat, mlon = 0.5 * (lat0 + lat1), 0.5 * (lon0 + lon1)
-    a = np.where(by_lat[:, None], np.column_stack([lat0, mlat, lon0, lon1]), np.column_stack([lat0, lat1, lon0, mlon]))
-    b = np.where(by_lat[:, None], np.column_stack([mlat, lat1, lon0, lon1]), np.column_stack([lat0, lat1, mlon, lon1]))
+    a = np.where(
+        by_lat[:, None],
+        np.column_stack([lat0, mlat, lon0, lon1]),
+        np.column_stack([lat0, lat1, lon0, mlon]),
+    )
+    b = np.where(
+        by_lat[:, None],
+        np.column_stack([mlat, lat1, lon0, lon1]),
+        np.column_stack([lat0, lat1, mlon, lon1]),
+    )
     return np.stack([a, b], axis=1).reshape(-1, 4)
 
 
 class BoundSearch:
     """The branch and bound; `cells` (per point, (K, 4)) is its whole state besides the counters."""
 
-    def __init__(self, problem: ExactProblem, limit: float, settings: BoundSettings = BoundSettings()):
+    def __init__(
+        self, problem: ExactProblem, limit: float, settings: BoundSettings = BoundSettings()
+    ):
         self.problem, self.limit, self.settings = problem, float(limit), settings
         self.w, self.w_wrist, self.mode = bound_weights(problem)
         self.radius_m = problem.limit_m + BALL_MARGIN_M
@@ -179,20 +231,28 @@ class BoundSearch:
         self.iteration = 0
         self.bound = -np.inf  # best valid bound so far
         self.last_ring = -np.inf
-        self.closed = 0  # cells closed (every ring through them above the limit), summed over iterations
+        self.closed = (
+            0  # cells closed (every ring through them above the limit), summed over iterations
+        )
         self.states_per_point: list[int] = []
-        self._cached = [None] * problem.n_points  # per point: the states of its first cells, kept from the last step
+        self._cached = [
+            None
+        ] * problem.n_points  # per point: the states of its first cells, kept from the last step
 
     def _point_states(self, j: int):
         """point_states of point j's cells, computing only those not cached (a cell's states depend on it alone)."""
         prob = self.problem
         cached = self._cached[j]
         n0 = 0 if cached is None else int(cached[5])
-        lo, hi, v, r, c = point_states(prob.robot, self.cells[j][n0:], self.centre_m[j], self.radius_m[j], self.settings)
+        lo, hi, v, r, c = point_states(
+            prob.robot, self.cells[j][n0:], self.centre_m[j], self.radius_m[j], self.settings
+        )
         if cached is None:
             return lo, hi, v, r, c
-        return (*(np.concatenate([a, b]) for a, b in zip(cached[:4], (lo, hi, v, r))),
-                np.concatenate([cached[4], c + n0]))
+        return (
+            *(np.concatenate([a, b]) for a, b in zip(cached[:4], (lo, hi, v, r))),
+            np.concatenate([cached[4], c + n0]),
+        )
 
     def step(self) -> None:
         """One iteration: states, ring bound, close cells above the limit, split the lowest open cells."""
@@ -228,7 +288,11 @@ class BoundSearch:
             stay = keep & ~split
             self.cells[j] = np.concatenate([self.cells[j][stay], split_cells(self.cells[j][split])])
             rows = stay[cell_of[j]]  # the states of the cells that stay, renumbered
-            self._cached[j] = (*(x[rows] for x in states[j]), (np.cumsum(stay) - 1)[cell_of[j][rows]], int(stay.sum()))
+            self._cached[j] = (
+                *(x[rows] for x in states[j]),
+                (np.cumsum(stay) - 1)[cell_of[j][rows]],
+                int(stay.sum()),
+            )
         self.iteration += 1
 
     @property
@@ -236,8 +300,12 @@ class BoundSearch:
         return int(sum(c.shape[0] for c in self.cells))
 
     def state_dict(self) -> dict:
-        return {"iteration": self.iteration, "bound": self.bound if np.isfinite(self.bound) else None,
-                "closed": self.closed, "cells": [c.tolist() for c in self.cells]}
+        return {
+            "iteration": self.iteration,
+            "bound": self.bound if np.isfinite(self.bound) else None,
+            "closed": self.closed,
+            "cells": [c.tolist() for c in self.cells],
+        }
 
     def load_state_dict(self, state: dict) -> None:
         """Restore `state_dict()` output (ValueError/KeyError/TypeError on a malformed one)."""

@@ -5,10 +5,10 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from ..jobs.bound import UNITS, BoundRun, bound_cycle
 from ..bound.search import BOUND_OBJECTIVES
-from ..model.robot import load_robot
+from ..jobs.bound import UNITS, BoundRun, bound_cycle
 from ..model.points import load_points
+from ..model.robot import load_robot
 from ..stopping import graceful_stop
 from .common import EXIT_INTERRUPTED, ArgumentParser, positive_float, positive_int, run
 
@@ -24,14 +24,34 @@ def build_parser() -> ArgumentParser:
             "(best - bound) / best. Writes OUT (gaik-sim/bound@1) after every iteration."
         ),
     )
-    p.add_argument("--objective", required=True, choices=BOUND_OBJECTIVES, help="criterion: time, angle or energy")
-    p.add_argument("--points", default=None, help="operating points file (default: models/points-paper.toml)")
-    p.add_argument("--robot", default=None, help="robot data file (default: models/irb6400fhd.toml)")
-    p.add_argument("--solution", default=None, metavar="S.json",
-                   help="best known cycle (default: models/solutions/gaik-<objective>.json); cells above it are closed")
-    p.add_argument("--time-limit", type=positive_float, default=None, metavar="SEC",
-                   help="stop after SEC seconds of wall time, checked between iterations (default 600 without --iterations)")
-    p.add_argument("--iterations", type=positive_int, default=None, help="stop after N more iterations")
+    p.add_argument(
+        "--objective",
+        required=True,
+        choices=BOUND_OBJECTIVES,
+        help="criterion: time, angle or energy",
+    )
+    p.add_argument(
+        "--points", default=None, help="operating points file (default: models/points-paper.toml)"
+    )
+    p.add_argument(
+        "--robot", default=None, help="robot data file (default: models/irb6400fhd.toml)"
+    )
+    p.add_argument(
+        "--solution",
+        default=None,
+        metavar="S.json",
+        help="best known cycle (default: models/solutions/gaik-<objective>.json); cells above it are closed",
+    )
+    p.add_argument(
+        "--time-limit",
+        type=positive_float,
+        default=None,
+        metavar="SEC",
+        help="stop after SEC seconds of wall time, checked between iterations (default 600 without --iterations)",
+    )
+    p.add_argument(
+        "--iterations", type=positive_int, default=None, help="stop after N more iterations"
+    )
     p.add_argument("--out", default="bound.json", help="bound file (default: bound.json)")
     p.add_argument("--resume", action="store_true", help="continue the bound in OUT")
     p.add_argument("--quiet", action="store_true", help="no progress line")
@@ -42,20 +62,36 @@ def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
     robot = load_robot(args.robot)
     points = load_points(args.points)
-    settings = BoundRun(objective=args.objective, time_limit_s=args.time_limit, iterations=args.iterations)
+    settings = BoundRun(
+        objective=args.objective, time_limit_s=args.time_limit, iterations=args.iterations
+    )
     with graceful_stop() as request:  # shared with bound_cycle's: which signal stopped it
-        doc = bound_cycle(robot, points, settings, args.out, solution=args.solution, resume=args.resume,
-                          progress=None if args.quiet else sys.stderr)
+        doc = bound_cycle(
+            robot,
+            points,
+            settings,
+            args.out,
+            solution=args.solution,
+            resume=args.resume,
+            progress=None if args.quiet else sys.stderr,
+        )
     unit = UNITS[args.objective]
     best = doc["best_known"]
     bound = "no bound yet" if doc["bound"] is None else f"bound {doc['bound']:.6g} {unit}"
     gap = "" if doc["gap"] is None else f", gap {100 * doc['gap']:.3f} %"
-    print(f"{args.objective}: {bound}, best known {best['value']:.6g} {unit} ({best['solution']}){gap}")
-    print(f"{doc['iterations']} iterations, {doc['open_cells']:,} open cells, {doc['time']['wall_s']:.0f} s wall, "
-          f"{doc['time']['cpu_s']:.0f} s CPU, stop: {doc['stop']}; written to {args.out}")
+    print(
+        f"{args.objective}: {bound}, best known {best['value']:.6g} {unit} ({best['solution']}){gap}"
+    )
+    print(
+        f"{doc['iterations']} iterations, {doc['open_cells']:,} open cells, {doc['time']['wall_s']:.0f} s wall, "
+        f"{doc['time']['cpu_s']:.0f} s CPU, stop: {doc['stop']}; written to {args.out}"
+    )
     if doc["stop"] == "interrupted":
-        print(f"{PROG}: interrupted by {request.name or 'SIGINT'}: {args.out} keeps iteration {doc['iterations']} "
-              f"({bound}{gap}, {doc['open_cells']:,} open cells); continue with --resume", file=sys.stderr)
+        print(
+            f"{PROG}: interrupted by {request.name or 'SIGINT'}: {args.out} keeps iteration {doc['iterations']} "
+            f"({bound}{gap}, {doc['open_cells']:,} open cells); continue with --resume",
+            file=sys.stderr,
+        )
         return request.exit_code or EXIT_INTERRUPTED
     return 0
 

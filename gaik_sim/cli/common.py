@@ -94,13 +94,19 @@ def int_between(low: int, high: int):
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected an integer, found {text!r}") from None
         if not low <= value <= high:
-            raise argparse.ArgumentTypeError(f"expected an integer from {low} to {high:,}, found {text!r}")
+            raise argparse.ArgumentTypeError(
+                f"expected an integer from {low} to {high:,}, found {text!r}"
+            )
         return value
 
     return integer
 
 
-def run(main: Callable[[Sequence[str] | None], int | None], argv: Sequence[str] | None = None, prog: str = "") -> int:
+def run(
+    main: Callable[[Sequence[str] | None], int | None],
+    argv: Sequence[str] | None = None,
+    prog: str = "",
+) -> int:
     """Run a command body; a GaikError becomes one stderr line and exit 2, and so does an OSError no layer
     below named (an output that cannot be written: fileio raises OutputError for its own writes). Ctrl-C exits
     130; SIGTERM is handled like it (gaik_sim.stopping) and exits 143. MuJoCo's warnings (collected by
@@ -112,7 +118,10 @@ def run(main: Callable[[Sequence[str] | None], int | None], argv: Sequence[str] 
             code = int(main(argv) or 0)
         warned = _mujoco_warnings()
         if warned:
-            print(f"{name}: note: MuJoCo warned {len(warned)} time(s), first: {warned[0]}", file=sys.stderr)
+            print(
+                f"{name}: note: MuJoCo warned {len(warned)} time(s), first: {warned[0]}",
+                file=sys.stderr,
+            )
             warned.clear()
         return code
     except GaikError as exc:

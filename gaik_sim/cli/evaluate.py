@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from ..criteria.paper import Weights, evaluate_cycle, objective_value, OBJECTIVES
+from ..criteria.paper import OBJECTIVES, Weights, evaluate_cycle, objective_value
 from ..fileio import dumps_json
 from ..model.robot import load_robot
 from ..solution import load_solution
@@ -15,10 +15,17 @@ PROG = "evaluate-cycle"
 
 
 def build_parser() -> ArgumentParser:
-    p = ArgumentParser(prog=PROG, description="Evaluate a cycle's positioning error, time, rotation and energy (paper eqs. 3-13).")
+    p = ArgumentParser(
+        prog=PROG,
+        description="Evaluate a cycle's positioning error, time, rotation and energy (paper eqs. 3-13).",
+    )
     p.add_argument("--solution", required=True, help="solution file (gaik-sim/solution@1)")
-    p.add_argument("--robot", default=None, help="robot data file (default: models/irb6400fhd.toml)")
-    p.add_argument("--json", action="store_true", help="print machine-readable JSON instead of a table")
+    p.add_argument(
+        "--robot", default=None, help="robot data file (default: models/irb6400fhd.toml)"
+    )
+    p.add_argument(
+        "--json", action="store_true", help="print machine-readable JSON instead of a table"
+    )
     return p
 
 
@@ -37,11 +44,19 @@ def format_table(ev: dict, names: Sequence[str] | None = None) -> str:
     lines = [f"{'segment':<10} {'D_from [m]':>11} {'T [s]':>8} {'A [rad]':>9} {'E [W*s]':>10}"]
     for j in range(n):
         label = f"P{j + 1}->P{(j + 1) % n + 1}"
-        lines.append(f"{label:<10} {ev['D_m'][j]:>11.4f} {ev['T_seg_s'][j]:>8.3f} {ev['A_seg_rad'][j]:>9.3f} {ev['E_seg_Ws'][j]:>10.1f}")
-    lines.append(f"{'total':<10} {ev['D_tr_m']:>11.4f} {ev['T_s']:>8.3f} {ev['A_rad']:>9.3f} {ev['E_Ws']:>10.1f}")
-    lines.append(f"E = {ev['E_Wh']:.3f} W*h;  " + ", ".join(f"FF_{k} = {v:.2f}" for k, v in ev["FF"].items()))
+        lines.append(
+            f"{label:<10} {ev['D_m'][j]:>11.4f} {ev['T_seg_s'][j]:>8.3f} {ev['A_seg_rad'][j]:>9.3f} {ev['E_seg_Ws'][j]:>10.1f}"
+        )
+    lines.append(
+        f"{'total':<10} {ev['D_tr_m']:>11.4f} {ev['T_s']:>8.3f} {ev['A_rad']:>9.3f} {ev['E_Ws']:>10.1f}"
+    )
+    lines.append(
+        f"E = {ev['E_Wh']:.3f} W*h;  " + ", ".join(f"FF_{k} = {v:.2f}" for k, v in ev["FF"].items())
+    )
     w = ev["weights"]
-    lines.append(f"(FF weights act on D in {w['D_unit']} and E in {w['E_unit']}, as in the paper's eqs. 10-13)")
+    lines.append(
+        f"(FF weights act on D in {w['D_unit']} and E in {w['E_unit']}, as in the paper's eqs. 10-13)"
+    )
     return "\n".join(lines)
 
 

@@ -7,17 +7,24 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..model.mjcf import write_models
-from ..model.robot import MODELS_DIR, load_robot
 from ..model.points import DEFAULT_POINTS_PATH
+from ..model.robot import MODELS_DIR, load_robot
 from .common import ArgumentParser, run
 
 PROG = "generate-model"
 
 
 def build_parser() -> ArgumentParser:
-    p = ArgumentParser(prog=PROG, description="Generate the MuJoCo model (MJCF) of the arm and its scene from the robot data file.")
-    p.add_argument("--robot", default=None, help="robot data file (default: models/irb6400fhd.toml)")
-    p.add_argument("--points", default=str(DEFAULT_POINTS_PATH), help="operating points for the scene's sites")
+    p = ArgumentParser(
+        prog=PROG,
+        description="Generate the MuJoCo model (MJCF) of the arm and its scene from the robot data file.",
+    )
+    p.add_argument(
+        "--robot", default=None, help="robot data file (default: models/irb6400fhd.toml)"
+    )
+    p.add_argument(
+        "--points", default=str(DEFAULT_POINTS_PATH), help="operating points for the scene's sites"
+    )
     p.add_argument("--out", default=str(MODELS_DIR), help="output folder (default: models/)")
     return p
 

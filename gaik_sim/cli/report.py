@@ -20,8 +20,8 @@ from ..errors import InputError
 from ..fileio import staged_folder
 from ..jobs.simulate import fresh_run_dir, simulate_run
 from ..model.mjcf import check_committed
-from ..model.robot import MODELS_DIR, load_robot
 from ..model.parameters import DEFAULT_SET_CANDIDATES
+from ..model.robot import MODELS_DIR, load_robot
 from ..solution import load_solution
 from .common import (
     MAX_CANDIDATES,
@@ -38,31 +38,80 @@ MAX_PARAMETER_SETS = 4096
 
 
 def build_parser() -> ArgumentParser:
-    p = ArgumentParser(prog=PROG, description="Compare the paper's per-degree energy model (eq. 4) with the energy the "
-                                              "simulated motors draw, and write the comparison as a page.")
+    p = ArgumentParser(
+        prog=PROG,
+        description="Compare the paper's per-degree energy model (eq. 4) with the energy the "
+        "simulated motors draw, and write the comparison as a page.",
+    )
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--run", help="simulate-cycle run folder (summary.json and cycle.mcap)")
-    src.add_argument("--solution", help="solution file to simulate and report on (gaik-sim/solution@1)")
-    p.add_argument("--out", default=None,
-                   help="output folder (default: the run folder; with --solution a fresh runs/sim-<name>-NNN)")
-    p.add_argument("--candidates", type=int_between(0, MAX_CANDIDATES), default=DEFAULT_CANDIDATES,
-                   help=f"candidate cycles simulated for the ranking study (default {DEFAULT_CANDIDATES}; 0 = none)")
-    p.add_argument("--seed", type=int_between(0, 2**63 - 1), default=0, help="seed of the random candidate cycles (default 0)")
-    p.add_argument("--solutions-dir", default=str(MODELS_DIR / "solutions"),
-                   help="folder of the paper's and our solution files compared side by side (default models/solutions)")
-    p.add_argument("--population", default=None, metavar="CHECKPOINT",
-                   help="optimize-cycle checkpoint whose final GA population joins the candidates (default: the "
-                        "checkpoint beside the solution file, if it holds a population)")
-    p.add_argument("--timestep", type=float_at_least(MIN_TIMESTEP_S, " s"), default=None, help="physics timestep with --solution [s] (default 0.001)")
-    p.add_argument("--no-balancing", action="store_true", help="with --solution: remove the axis-2 balancing spring")
-    p.add_argument("--robot", default=None, help="robot data file (default: models/irb6400fhd.toml)")
-    p.add_argument("--uncertainty", type=int_between(0, MAX_PARAMETER_SETS), default=0, metavar="N",
-                   help="parameter sets (every [assumed] number within its stated range) over which each headline "
-                        "figure is given as a band (default 0: none)")
-    p.add_argument("--uncertainty-seed", type=int_between(0, 2**63 - 1), default=0,
-                   help="seed of the parameter sets' Sobol design (default 0)")
-    p.add_argument("--uncertainty-candidates", type=int_between(0, MAX_CANDIDATES), default=DEFAULT_SET_CANDIDATES,
-                   metavar="K", help=f"ranking-study candidates simulated per parameter set (default {DEFAULT_SET_CANDIDATES})")
+    src.add_argument(
+        "--solution", help="solution file to simulate and report on (gaik-sim/solution@1)"
+    )
+    p.add_argument(
+        "--out",
+        default=None,
+        help="output folder (default: the run folder; with --solution a fresh runs/sim-<name>-NNN)",
+    )
+    p.add_argument(
+        "--candidates",
+        type=int_between(0, MAX_CANDIDATES),
+        default=DEFAULT_CANDIDATES,
+        help=f"candidate cycles simulated for the ranking study (default {DEFAULT_CANDIDATES}; 0 = none)",
+    )
+    p.add_argument(
+        "--seed",
+        type=int_between(0, 2**63 - 1),
+        default=0,
+        help="seed of the random candidate cycles (default 0)",
+    )
+    p.add_argument(
+        "--solutions-dir",
+        default=str(MODELS_DIR / "solutions"),
+        help="folder of the paper's and our solution files compared side by side (default models/solutions)",
+    )
+    p.add_argument(
+        "--population",
+        default=None,
+        metavar="CHECKPOINT",
+        help="optimize-cycle checkpoint whose final GA population joins the candidates (default: the "
+        "checkpoint beside the solution file, if it holds a population)",
+    )
+    p.add_argument(
+        "--timestep",
+        type=float_at_least(MIN_TIMESTEP_S, " s"),
+        default=None,
+        help="physics timestep with --solution [s] (default 0.001)",
+    )
+    p.add_argument(
+        "--no-balancing",
+        action="store_true",
+        help="with --solution: remove the axis-2 balancing spring",
+    )
+    p.add_argument(
+        "--robot", default=None, help="robot data file (default: models/irb6400fhd.toml)"
+    )
+    p.add_argument(
+        "--uncertainty",
+        type=int_between(0, MAX_PARAMETER_SETS),
+        default=0,
+        metavar="N",
+        help="parameter sets (every [assumed] number within its stated range) over which each headline "
+        "figure is given as a band (default 0: none)",
+    )
+    p.add_argument(
+        "--uncertainty-seed",
+        type=int_between(0, 2**63 - 1),
+        default=0,
+        help="seed of the parameter sets' Sobol design (default 0)",
+    )
+    p.add_argument(
+        "--uncertainty-candidates",
+        type=int_between(0, MAX_CANDIDATES),
+        default=DEFAULT_SET_CANDIDATES,
+        metavar="K",
+        help=f"ranking-study candidates simulated per parameter set (default {DEFAULT_SET_CANDIDATES})",
+    )
     return p
 
 
@@ -90,8 +139,10 @@ def _check_ranges(population, robot, name: str):
     bad = np.argwhere((population < robot.lower_rad) | (population > robot.upper_rad))
     if bad.size:
         p, j, c = bad[0]
-        raise InputError(f"{name}: population cycle {p + 1} P{j + 1} joint {robot.joint_names[c]} = "
-                         f"{population[p, j, c]:.6g} rad is outside its range")
+        raise InputError(
+            f"{name}: population cycle {p + 1} P{j + 1} joint {robot.joint_names[c]} = "
+            f"{population[p, j, c]:.6g} rad is outside its range"
+        )
     return population
 
 
@@ -106,8 +157,14 @@ def _simulated(args, robot, folder: Path) -> Path:
     if args.robot is None:
         check_committed(robot, MODELS_DIR)
     solution = load_solution(args.solution, robot)
-    simulate_run(robot, solution, args.solution, folder, timestep_s=args.timestep or 0.001,
-                 balancing=not args.no_balancing)
+    simulate_run(
+        robot,
+        solution,
+        args.solution,
+        folder,
+        timestep_s=args.timestep or 0.001,
+        balancing=not args.no_balancing,
+    )
     return folder
 
 
@@ -117,7 +174,9 @@ def _main(argv: Sequence[str] | None) -> int:
     from ..report import build_report, load_run
 
     if args.run and (args.timestep is not None or args.no_balancing):
-        raise InputError("--timestep and --no-balancing apply only with --solution: a run folder keeps the settings it was simulated with")
+        raise InputError(
+            "--timestep and --no-balancing apply only with --solution: a run folder keeps the settings it was simulated with"
+        )
     robot = load_robot(args.robot)
     if not Path(args.solutions_dir).is_dir():
         raise InputError(f"{args.solutions_dir}: solutions folder not found")
@@ -137,18 +196,33 @@ def _main(argv: Sequence[str] | None) -> int:
         run_dir = _simulated(args, robot, stage) if args.solution else Path(args.run)
         run_input = load_run(run_dir, robot)
         if explicit is not None and explicit.shape[1] != run_input.joints_rad.shape[0]:
-            raise InputError(f"{args.population}: population cycles have {explicit.shape[1]} points, the run has "
-                             f"{run_input.joints_rad.shape[0]}")
+            raise InputError(
+                f"{args.population}: population cycles have {explicit.shape[1]} points, the run has "
+                f"{run_input.joints_rad.shape[0]}"
+            )
         population, source = _population(args, run_input, explicit, robot)
-        doc = build_report(robot, run_input.result, run_input.joints_rad, stage, label=run_input.label,
-                           solutions_dir=args.solutions_dir, candidates=args.candidates, seed=args.seed,
-                           population_rad=population, population_source=source, uncertainty=args.uncertainty,
-                           uncertainty_seed=args.uncertainty_seed, uncertainty_candidates=args.uncertainty_candidates,
-                           progress=_progress if args.uncertainty else None)
+        doc = build_report(
+            robot,
+            run_input.result,
+            run_input.joints_rad,
+            stage,
+            label=run_input.label,
+            solutions_dir=args.solutions_dir,
+            candidates=args.candidates,
+            seed=args.seed,
+            population_rad=population,
+            population_source=source,
+            uncertainty=args.uncertainty,
+            uncertainty_seed=args.uncertainty_seed,
+            uncertainty_candidates=args.uncertainty_candidates,
+            progress=_progress if args.uncertainty else None,
+        )
     for line in doc["verdict"]:
         print(f"- {line}")
-    print(f"wrote {out / 'report.html'}, report.md, report.json and {len(doc['figures'])} figures "
-          f"in {time.perf_counter() - started:.1f} s")
+    print(
+        f"wrote {out / 'report.html'}, report.md, report.json and {len(doc['figures'])} figures "
+        f"in {time.perf_counter() - started:.1f} s"
+    )
     return 0
 
 

@@ -15,8 +15,15 @@ def grid_weights(t_s: np.ndarray, end_s: float, interval_s: float) -> np.ndarray
     """Left-Riemann weights [s] of a uniform grid of `interval_s` [s], clipped to the motion's end."""
     return np.diff(np.minimum(np.append(t_s, t_s[-1] + interval_s), end_s))
 
-def segment_energy(torque: np.ndarray, qd: np.ndarray, dt: np.ndarray | float, seg: np.ndarray, n_seg: int,
-            limit: np.ndarray) -> list[dict]:
+
+def segment_energy(
+    torque: np.ndarray,
+    qd: np.ndarray,
+    dt: np.ndarray | float,
+    seg: np.ndarray,
+    n_seg: int,
+    limit: np.ndarray,
+) -> list[dict]:
     """Per-segment energy and torque figures from time-ordered samples of torque and velocity
     (left Riemann sums); `seg` is each sample's segment, non-decreasing."""
     power = torque * qd
@@ -33,17 +40,19 @@ def segment_energy(torque: np.ndarray, qd: np.ndarray, dt: np.ndarray | float, s
     for j in range(n_seg):
         lo, hi = bounds[j], bounds[j + 1]
         peak = np.abs(torque[lo:hi]).max(axis=0) if hi > lo else np.zeros(6)
-        out.append({
-            "energy_drawn_Ws": float(drawn[j].sum()),
-            "energy_net_Ws": float(net[j].sum()),
-            "energy_drawn_joint_Ws": drawn[j].tolist(),
-            "energy_net_joint_Ws": net[j].tolist(),
-            "peak_torque_joint_Nm": peak.tolist(),
-            "peak_torque_ratio_joint": (peak / limit).tolist(),
-            "torque_margin_joint_Nm": (limit - peak).tolist(),
-            "peak_power_W": float(power[lo:hi].sum(axis=1).max()) if hi > lo else 0.0,
-            "peak_power_joint_W": power[lo:hi].max(axis=0).tolist() if hi > lo else [0.0] * 6,
-        })
+        out.append(
+            {
+                "energy_drawn_Ws": float(drawn[j].sum()),
+                "energy_net_Ws": float(net[j].sum()),
+                "energy_drawn_joint_Ws": drawn[j].tolist(),
+                "energy_net_joint_Ws": net[j].tolist(),
+                "peak_torque_joint_Nm": peak.tolist(),
+                "peak_torque_ratio_joint": (peak / limit).tolist(),
+                "torque_margin_joint_Nm": (limit - peak).tolist(),
+                "peak_power_W": float(power[lo:hi].sum(axis=1).max()) if hi > lo else 0.0,
+                "peak_power_joint_W": power[lo:hi].max(axis=0).tolist() if hi > lo else [0.0] * 6,
+            }
+        )
     return out
 
 
@@ -62,7 +71,9 @@ def energy_totals(per_segment: list[dict], limit: np.ndarray) -> dict:
         "peak_torque_ratio": float((peak / limit).max()),
         "torque_margin_joint_Nm": (limit - peak).tolist(),
         "peak_power_W": max(s["peak_power_W"] for s in per_segment),
-        "peak_power_joint_W": np.max([s["peak_power_joint_W"] for s in per_segment], axis=0).tolist(),
+        "peak_power_joint_W": np.max(
+            [s["peak_power_joint_W"] for s in per_segment], axis=0
+        ).tolist(),
     }
 
 
@@ -70,8 +81,12 @@ def running_energy_Ws(power_W: np.ndarray, dt_s: np.ndarray | float) -> np.ndarr
     """Energy [W*s] up to each sample (T, ...) of `power_W` [W] sampled every `dt_s` [s] (scalar or (T,)):
     zero at the first sample, then the left-Riemann sum of the samples before."""
     power = np.asarray(power_W, dtype=float)
-    dt = np.broadcast_to(np.asarray(dt_s, dtype=float), power.shape[:1]).reshape((-1,) + (1,) * (power.ndim - 1))
-    return np.concatenate([np.zeros((1,) + power.shape[1:]), np.cumsum(power[:-1] * dt[:-1], axis=0)])
+    dt = np.broadcast_to(np.asarray(dt_s, dtype=float), power.shape[:1]).reshape(
+        (-1,) + (1,) * (power.ndim - 1)
+    )
+    return np.concatenate(
+        [np.zeros((1,) + power.shape[1:]), np.cumsum(power[:-1] * dt[:-1], axis=0)]
+    )
 
 
 @numba.njit(cache=True, nogil=True)

@@ -126,8 +126,15 @@ def evaluate_cycle(robot: Robot, q_rad: np.ndarray, points_m: np.ndarray) -> Cyc
     """All criteria of cycles `q_rad` [rad], shape (..., N, 6), against targets `points_m` [m], (N, 3)."""
     q = np.asarray(q_rad, dtype=float)
     points = np.asarray(points_m, dtype=float)
-    if q.ndim < 2 or q.shape[-1] != 6 or q.shape[-2] != points.shape[0] or points.shape[-1:] != (3,):
-        raise ValueError(f"q_rad.shape={q.shape} and points_m.shape={points.shape}, expected (..., N, 6) and (N, 3)")
+    if (
+        q.ndim < 2
+        or q.shape[-1] != 6
+        or q.shape[-2] != points.shape[0]
+        or points.shape[-1:] != (3,)
+    ):
+        raise ValueError(
+            f"q_rad.shape={q.shape} and points_m.shape={points.shape}, expected (..., N, 6) and (N, 3)"
+        )
     D = np.linalg.norm(tool_points(robot, q) - points, axis=-1)
     dq_deg = np.degrees(np.abs(segment_deltas(q)))
     return CycleCriteria(
@@ -138,7 +145,9 @@ def evaluate_cycle(robot: Robot, q_rad: np.ndarray, points_m: np.ndarray) -> Cyc
     )
 
 
-def objective_value(crit: CycleCriteria, objective: str, weights: Weights = Weights()) -> np.ndarray:
+def objective_value(
+    crit: CycleCriteria, objective: str, weights: Weights = Weights()
+) -> np.ndarray:
     """FF_time, FF_angle, FF_energy or FF_combined (eqs. 10-13) in the units `weights` names."""
     D = crit.D_tr_m * weights.D_scale
     E = crit.E_Ws * weights.E_scale
@@ -149,5 +158,10 @@ def objective_value(crit: CycleCriteria, objective: str, weights: Weights = Weig
     if objective == "energy":
         return D + weights.delta * E
     if objective == "combined":
-        return D + weights.combined_E * E + weights.combined_T * crit.T_s + weights.combined_A * crit.A_rad
+        return (
+            D
+            + weights.combined_E * E
+            + weights.combined_T * crit.T_s
+            + weights.combined_A * crit.A_rad
+        )
     raise ValueError(f"objective={objective!r}, expected one of {', '.join(OBJECTIVES)}")

@@ -20,20 +20,22 @@ from typing import TextIO
 
 import numpy as np
 
+from ..bound.search import BOUND_OBJECTIVES, BoundSearch, BoundSettings
 from ..errors import InputError
 from ..fileio import read_json, write_json
-from ..problems.analytic import CRITERION_KEYS, ExactProblem
 from ..model.robot import MODELS_DIR, Robot
+from ..problems.analytic import CRITERION_KEYS, ExactProblem
 from ..solution import load_solution
 from ..stopping import graceful_stop
-from ..bound.search import BOUND_OBJECTIVES, BoundSearch, BoundSettings
 
 __all__ = ["BOUNDS_DIR", "BOUND_FORMAT", "BoundRun", "best_known", "bound_cycle", "load_bound"]
 
 BOUND_FORMAT = "gaik-sim/bound@1"
 DEFAULT_TIME_LIMIT_S = 600.0
 UNITS = {"time": "s", "angle": "rad", "energy": "W*s"}
-BOUNDS_DIR = MODELS_DIR / "bounds"  # the committed bounds (<objective>.json, cells dropped: `scripts/14_bound.py --commit`)
+BOUNDS_DIR = (
+    MODELS_DIR / "bounds"
+)  # the committed bounds (<objective>.json, cells dropped: `scripts/14_bound.py --commit`)
 
 
 @dataclass(frozen=True)
@@ -49,7 +51,9 @@ class BoundRun:
 
     def __post_init__(self):
         if self.objective not in BOUND_OBJECTIVES:
-            raise InputError(f"objective {self.objective!r}: bounds exist for {', '.join(BOUND_OBJECTIVES)}")
+            raise InputError(
+                f"objective {self.objective!r}: bounds exist for {', '.join(BOUND_OBJECTIVES)}"
+            )
         if self.time_limit_s is not None and not self.time_limit_s > 0:
             raise InputError(f"time limit must be positive, found {self.time_limit_s}")
         if self.iterations is not None and self.iterations <= 0:
@@ -57,21 +61,33 @@ class BoundRun:
 
     @property
     def stop_time_s(self) -> float | None:
-        return DEFAULT_TIME_LIMIT_S if self.time_limit_s is None and self.iterations is None else self.time_limit_s
+        return (
+            DEFAULT_TIME_LIMIT_S
+            if self.time_limit_s is None and self.iterations is None
+            else self.time_limit_s
+        )
 
 
-def best_known(problem: ExactProblem, solution_path: str | Path | None, sol=None) -> tuple[float, str]:
+def best_known(
+    problem: ExactProblem, solution_path: str | Path | None, sol=None
+) -> tuple[float, str]:
     """(criterion value, path) of the best known cycle: `solution_path`, or the committed
     models/solutions/gaik-<objective>.json (sol: that file already loaded); it must be feasible in the exact
     formulation on these points."""
     path = solution_file(problem.objective, solution_path)
     sol = load_solution(path, problem.robot) if sol is None else sol
-    if sol.points_m.shape != problem.points_m.shape or not np.allclose(sol.points_m, problem.points_m, atol=1e-12):
-        raise InputError(f"{path}: its points are not the points bounded (pass --solution with a cycle for them)")
+    if sol.points_m.shape != problem.points_m.shape or not np.allclose(
+        sol.points_m, problem.points_m, atol=1e-12
+    ):
+        raise InputError(
+            f"{path}: its points are not the points bounded (pass --solution with a cycle for them)"
+        )
     value = float(problem.evaluate(sol.joints_rad.reshape(1, -1))[0])
     if not np.isfinite(value):
-        raise InputError(f"{path}: the cycle is not feasible in the exact formulation (a point beyond its limit), "
-                         "so it cannot serve as the best known cycle")
+        raise InputError(
+            f"{path}: the cycle is not feasible in the exact formulation (a point beyond its limit), "
+            "so it cannot serve as the best known cycle"
+        )
     try:  # the committed files by their repository path, so bound.json does not depend on the checkout
         shown = str(path.resolve().relative_to(MODELS_DIR.parent))
     except ValueError:
@@ -80,16 +96,32 @@ def best_known(problem: ExactProblem, solution_path: str | Path | None, sol=None
 
 
 def solution_file(objective: str, solution_path: str | Path | None) -> Path:
-    return Path(solution_path) if solution_path is not None else MODELS_DIR / "solutions" / f"gaik-{objective}.json"
+    return (
+        Path(solution_path)
+        if solution_path is not None
+        else MODELS_DIR / "solutions" / f"gaik-{objective}.json"
+    )
 
 
 def _settings_record(robot: Robot, problem: ExactProblem, run: BoundRun) -> dict:
-    return {"bound": run.settings.as_dict(), "slack_m": run.slack_m, "points_m": problem.points_m.tolist(),
-            "robot": robot.name, "limit_m": problem.limit_m.tolist()}
+    return {
+        "bound": run.settings.as_dict(),
+        "slack_m": run.slack_m,
+        "points_m": problem.points_m.tolist(),
+        "robot": robot.name,
+        "limit_m": problem.limit_m.tolist(),
+    }
 
 
-def _document(search: BoundSearch, run: BoundRun, best: tuple[float, str], record: dict, elapsed: dict,
-              history: list, stop: str) -> dict:
+def _document(
+    search: BoundSearch,
+    run: BoundRun,
+    best: tuple[float, str],
+    record: dict,
+    elapsed: dict,
+    history: list,
+    stop: str,
+) -> dict:
     value, path = best
     bound = search.bound if np.isfinite(search.bound) else None
     return {
@@ -116,13 +148,23 @@ def _load(out: Path, search: BoundSearch, run: BoundRun, best: tuple[float, str]
         raise InputError(f"{out}: not a bound file (format must be '{BOUND_FORMAT}')")
     for key, want in (("objective", run.objective), ("settings", record)):
         if doc.get(key) != want:
-            raise InputError(f"{out}: was run with another {key} ({doc.get(key)!r:.80}); cannot resume")
+            raise InputError(
+                f"{out}: was run with another {key} ({doc.get(key)!r:.80}); cannot resume"
+            )
     if doc.get("best_known", {}).get("value") != best[0]:
-        raise InputError(f"{out}: was bounded against a best known value of {doc.get('best_known', {}).get('value')}, "
-                         f"this run's is {best[0]}; cannot resume")
+        raise InputError(
+            f"{out}: was bounded against a best known value of {doc.get('best_known', {}).get('value')}, "
+            f"this run's is {best[0]}; cannot resume"
+        )
     try:
-        search.load_state_dict({"iteration": doc["iterations"], "bound": doc["bound"], "closed": doc["closed_cells"],
-                                "cells": doc["cells"]})
+        search.load_state_dict(
+            {
+                "iteration": doc["iterations"],
+                "bound": doc["bound"],
+                "closed": doc["closed_cells"],
+                "cells": doc["cells"],
+            }
+        )
         elapsed = {"wall_s": float(doc["time"]["wall_s"]), "cpu_s": float(doc["time"]["cpu_s"])}
         history = [list(h) for h in doc["history"]]
     except (KeyError, TypeError, ValueError) as exc:
@@ -134,23 +176,47 @@ def load_bound(path: str | Path, objective: str) -> dict:
     """A bound file's document (`bound-cycle --out`, or its committed copy without the cells, models/bounds/), checked
     to be a finite, positive bound of `objective`; InputError (one line) otherwise."""
     doc = read_json(path, "bound file")
-    if not isinstance(doc, dict) or doc.get("format") != BOUND_FORMAT or doc.get("objective") != objective:
-        raise InputError(f"{path}: not a bound file of the {objective} objective (format '{BOUND_FORMAT}')")
-    bound, best = doc.get("bound"), doc.get("best_known", {}).get("value") if isinstance(doc.get("best_known"), dict) else None
-    if not all(isinstance(x, (int, float)) and not isinstance(x, bool) and 0 < x < 1e12 for x in (bound, best)):
-        raise InputError(f"{path}: bound and best_known.value must be positive numbers, found {bound!r}, {best!r}")
+    if (
+        not isinstance(doc, dict)
+        or doc.get("format") != BOUND_FORMAT
+        or doc.get("objective") != objective
+    ):
+        raise InputError(
+            f"{path}: not a bound file of the {objective} objective (format '{BOUND_FORMAT}')"
+        )
+    bound, best = (
+        doc.get("bound"),
+        doc.get("best_known", {}).get("value") if isinstance(doc.get("best_known"), dict) else None,
+    )
+    if not all(
+        isinstance(x, (int, float)) and not isinstance(x, bool) and 0 < x < 1e12
+        for x in (bound, best)
+    ):
+        raise InputError(
+            f"{path}: bound and best_known.value must be positive numbers, found {bound!r}, {best!r}"
+        )
     return doc
 
 
 def progress_line(search: BoundSearch, best: float, unit: str, wall_s: float, cpu_s: float) -> str:
     gap = (best - search.bound) / best * 100 if np.isfinite(search.bound) else float("nan")
-    return (f"iteration {search.iteration}: bound {search.bound:.6g} {unit} (gap {gap:.3f} %, best {best:.6g}), "
-            f"{search.open_cells:,} open cells, {sum(search.states_per_point):,} states, "
-            f"{wall_s:.0f} s wall, {cpu_s:.0f} s CPU")
+    return (
+        f"iteration {search.iteration}: bound {search.bound:.6g} {unit} (gap {gap:.3f} %, best {best:.6g}), "
+        f"{search.open_cells:,} open cells, {sum(search.states_per_point):,} states, "
+        f"{wall_s:.0f} s wall, {cpu_s:.0f} s CPU"
+    )
 
 
-def bound_cycle(robot: Robot, points_m: np.ndarray, run: BoundRun, out: str | Path, *, solution: str | Path | None = None,
-                resume: bool = False, progress: TextIO | None = None) -> dict:
+def bound_cycle(
+    robot: Robot,
+    points_m: np.ndarray,
+    run: BoundRun,
+    out: str | Path,
+    *,
+    solution: str | Path | None = None,
+    resume: bool = False,
+    progress: TextIO | None = None,
+) -> dict:
     """Run (or continue) the bound; returns the document written to `out`. A first SIGINT or SIGTERM ends the
     run after the current iteration (a second at once, the iteration dropped) with stop "interrupted"; the
     caller's `stopping.graceful_stop()` block, if any, holds which signal it was."""
@@ -161,7 +227,9 @@ def bound_cycle(robot: Robot, points_m: np.ndarray, run: BoundRun, out: str | Pa
         raise InputError(f"{out}: exists; pass --resume to continue it, or remove it")
     if resume and not out.exists():
         raise InputError(f"{out}: bound file not found, nothing to resume")
-    sol = load_solution(solution_file(run.objective, solution), robot)  # a bad file is refused before the setup
+    sol = load_solution(
+        solution_file(run.objective, solution), robot
+    )  # a bad file is refused before the setup
     problem = ExactProblem(robot, points_m, run.objective, slack_m=run.slack_m)
     best = best_known(problem, solution, sol)
     search = BoundSearch(problem, best[0], run.settings)
@@ -203,9 +271,18 @@ def bound_cycle(robot: Robot, points_m: np.ndarray, run: BoundRun, out: str | Pa
                     request.signum = getattr(exc, "signum", signal.SIGINT)
                 break
             spent = {"wall_s": time.perf_counter() - wall0, "cpu_s": time.process_time() - cpu0}
-            history.append([search.iteration, search.bound if np.isfinite(search.bound) else None, spent["wall_s"]])
+            history.append(
+                [
+                    search.iteration,
+                    search.bound if np.isfinite(search.bound) else None,
+                    spent["wall_s"],
+                ]
+            )
             save("running")
             if progress is not None:
-                print(f"bound-cycle: {progress_line(search, best[0], unit, spent['wall_s'], spent['cpu_s'])}",
-                      file=progress, flush=True)
+                print(
+                    f"bound-cycle: {progress_line(search, best[0], unit, spent['wall_s'], spent['cpu_s'])}",
+                    file=progress,
+                    flush=True,
+                )
     return save("interrupted" if request.requested else stop)

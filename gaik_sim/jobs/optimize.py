@@ -25,21 +25,43 @@ from ..fileio import write_json
 from ..model.robot import Robot
 from ..solution import save_solution
 from ..stopping import graceful_stop
+from .output import (
+    CHECKPOINT_FORMAT,
+    RunResult,
+    check_writable,
+    existing_output,
+    load_checkpoint,
+    output_lock,
+    run_fingerprint,
+    sidecar_paths,
+    solution_for_run,
+)
 from .settings import RunSettings, build_search
-from .output import CHECKPOINT_FORMAT, RunResult, check_writable, existing_output, load_checkpoint, output_lock, run_fingerprint, sidecar_paths, solution_for_run
 
 __all__ = ["optimize"]
+
 
 def _progress_line(problem, search, elapsed: float) -> str:
     if search.best_x is None:
         return f"gen {search.generation:>9d}  (no feasible cycle yet)  {elapsed:6.0f} s"
     c = problem.criteria(search.best_x)
-    return (f"gen {search.generation:>9d}  best {search.best_fitness:.6g}  D {float(c.D_tr_m):.4f} m  T {float(c.T_s):.3f} s  "
-            f"A {float(c.A_rad):.3f} rad  E {float(c.E_Ws):.0f} W*s  {elapsed:6.0f} s")
+    return (
+        f"gen {search.generation:>9d}  best {search.best_fitness:.6g}  D {float(c.D_tr_m):.4f} m  T {float(c.T_s):.3f} s  "
+        f"A {float(c.A_rad):.3f} rad  E {float(c.E_Ws):.0f} W*s  {elapsed:6.0f} s"
+    )
 
 
-def optimize(robot: Robot, points_m: np.ndarray, run: RunSettings, out: str | Path, *, resume: bool = False,
-             progress: TextIO | None = sys.stderr, progress_interval_s: float | None = None, executor=None) -> RunResult:
+def optimize(
+    robot: Robot,
+    points_m: np.ndarray,
+    run: RunSettings,
+    out: str | Path,
+    *,
+    resume: bool = False,
+    progress: TextIO | None = sys.stderr,
+    progress_interval_s: float | None = None,
+    executor=None,
+) -> RunResult:
     """Run a search to its stopping rule (or Ctrl-C / SIGTERM), with checkpoints; write the best solution by the output policy.
     `executor` (gaik_sim.parallel.executors, paper formulation only) evaluates the GA's populations; the caller closes it.
 
@@ -55,7 +77,9 @@ def optimize(robot: Robot, points_m: np.ndarray, run: RunSettings, out: str | Pa
         checkpoint, record = sidecar_paths(out)
         new_files = [p for p in (out, checkpoint, record) if not p.exists()]
         try:
-            return _optimize_locked(robot, points_m, run, out, resume, progress, progress_interval_s, executor)
+            return _optimize_locked(
+                robot, points_m, run, out, resume, progress, progress_interval_s, executor
+            )
         except (SearchFailed, OutputError):
             raise  # its best so far and checkpoint (whatever could be written) are the point of it
         except GaikError:
@@ -64,8 +88,16 @@ def optimize(robot: Robot, points_m: np.ndarray, run: RunSettings, out: str | Pa
             raise
 
 
-def _optimize_locked(robot, points_m, run: RunSettings, out: Path, resume: bool, progress, progress_interval_s,
-                     executor) -> RunResult:
+def _optimize_locked(
+    robot,
+    points_m,
+    run: RunSettings,
+    out: Path,
+    resume: bool,
+    progress,
+    progress_interval_s,
+    executor,
+) -> RunResult:
     checkpoint, record = sidecar_paths(out)
     problem, search = build_search(robot, points_m, run, executor)
     existing = existing_output(out, robot, run, problem)
@@ -86,7 +118,15 @@ def _optimize_locked(robot, points_m, run: RunSettings, out: Path, resume: bool,
         return spent + time.perf_counter() - t0
 
     def save_checkpoint() -> None:
-        write_json(checkpoint, {"format": CHECKPOINT_FORMAT, "run": fingerprint, "state": search.state_dict(), "elapsed_s": elapsed()})
+        write_json(
+            checkpoint,
+            {
+                "format": CHECKPOINT_FORMAT,
+                "run": fingerprint,
+                "state": search.state_dict(),
+                "elapsed_s": elapsed(),
+            },
+        )
 
     stop, failure, write_error = "generations", None, None
     # The first Ctrl-C or SIGTERM lets the current generation finish (the state stays consistent for the
@@ -103,13 +143,17 @@ def _optimize_locked(robot, points_m, run: RunSettings, out: Path, resume: bool,
                 search.step()
                 now = time.perf_counter()
                 if progress is not None and now - last_print >= interval:
-                    progress.write(_progress_line(problem, search, elapsed()) + ("\r" if tty else "\n"))
+                    progress.write(
+                        _progress_line(problem, search, elapsed()) + ("\r" if tty else "\n")
+                    )
                     progress.flush()
                     last_print = now
                 if now - last_ckpt >= run.checkpoint_interval_s:
                     save_checkpoint()
                     last_ckpt = time.perf_counter()
-        except OutputError as exc:  # the periodic checkpoint (after a whole generation): the run cannot go on
+        except (
+            OutputError
+        ) as exc:  # the periodic checkpoint (after a whole generation): the run cannot go on
             write_error = exc
         except KeyboardInterrupt as exc:
             search.discard_step()
@@ -141,9 +185,15 @@ def _optimize_locked(robot, points_m, run: RunSettings, out: Path, resume: bool,
     wall = time.perf_counter() - t0
     if search.best_x is None:
         if errors:
-            raise OutputError(f"{errors[0]}; no feasible cycle found yet, {out.name} not written", path=errors[0].path)
+            raise OutputError(
+                f"{errors[0]}; no feasible cycle found yet, {out.name} not written",
+                path=errors[0].path,
+            )
         if failure is not None:
-            raise SearchFailed(f"search failed ({failure}) before any feasible cycle; {checkpoint.name} written", None)
+            raise SearchFailed(
+                f"search failed ({failure}) before any feasible cycle; {checkpoint.name} written",
+                None,
+            )
         raise InputError("no feasible cycle found before the run stopped")
     doc = solution_for_run(robot, problem, search, run, stop, failure)
     complete = stop not in ("interrupted", "failed")
@@ -156,28 +206,61 @@ def _optimize_locked(robot, points_m, run: RunSettings, out: Path, resume: bool,
             written = f <= f_old or not old_complete
         else:
             written = not old_complete and f < f_old
-        why = "written" if written else f"kept the existing {'better' if f_old <= f else 'complete'} solution (fitness {f_old:.6g})"
+        why = (
+            "written"
+            if written
+            else f"kept the existing {'better' if f_old <= f else 'complete'} solution (fitness {f_old:.6g})"
+        )
     if written and not attempt(lambda: save_solution(out, doc)):
         kept = "; its previous version is kept" if existing is not None else ""
         written, why = False, f"not written ({errors[-1].reason}{kept})"
     gens = search.generation - gen0
-    attempt(lambda: write_json(record, {
-        "solution": out.name, "stop": stop, "written": written, "wall_time_s": wall, "wall_time_total_s": spent + wall,
-        "generations": search.generation, "generations_this_run": gens,
-        "generations_per_s": gens / wall if wall > 0 else None, "evaluations": search.evaluations,
-        "fitness": f, "resumed": resume, "failure": failure,
-    }))
+    attempt(
+        lambda: write_json(
+            record,
+            {
+                "solution": out.name,
+                "stop": stop,
+                "written": written,
+                "wall_time_s": wall,
+                "wall_time_total_s": spent + wall,
+                "generations": search.generation,
+                "generations_this_run": gens,
+                "generations_per_s": gens / wall if wall > 0 else None,
+                "evaluations": search.evaluations,
+                "fitness": f,
+                "resumed": resume,
+                "failure": failure,
+            },
+        )
+    )
     if progress is not None:
         progress.write(_progress_line(problem, search, elapsed()) + "\n")
     rate = f" ({gens / wall:.4g} generations/s)" if wall > 0 else ""
-    how = f"{stop} by {request.name}" if stop == "interrupted" and request.signum != signal.SIGINT else stop
+    how = (
+        f"{stop} by {request.name}"
+        if stop == "interrupted" and request.signum != signal.SIGINT
+        else stop
+    )
     message = f"{how}: best {f:.6g} after {search.generation} generations{rate}; {out}: {why}"
-    result = RunResult(document=doc, written=written, stop=stop, wall_time_s=wall, message=message,
-                       signal=request.signum if stop == "interrupted" else None)
+    result = RunResult(
+        document=doc,
+        written=written,
+        stop=stop,
+        wall_time_s=wall,
+        message=message,
+        signal=request.signum if stop == "interrupted" else None,
+    )
     if errors:
-        raise OutputError(f"{errors[0]}; the run stopped at generation {search.generation} with best {f:.6g}: "
-                          f"{out.name} {why}", path=errors[0].path)
+        raise OutputError(
+            f"{errors[0]}; the run stopped at generation {search.generation} with best {f:.6g}: "
+            f"{out.name} {why}",
+            path=errors[0].path,
+        )
     if failure is not None:
-        raise SearchFailed(f"search failed ({failure}); best so far {f:.6g}, {out}: {why} (incomplete); "
-                           f"{checkpoint.name} written, continue with --resume", result)
+        raise SearchFailed(
+            f"search failed ({failure}); best so far {f:.6g}, {out}: {why} (incomplete); "
+            f"{checkpoint.name} written, continue with --resume",
+            result,
+        )
     return result

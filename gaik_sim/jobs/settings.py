@@ -8,20 +8,28 @@ import numpy as np
 
 from ..criteria.paper import OBJECTIVES, Weights
 from ..errors import InputError
-from ..search.exact import CycleSearch, SearchSettings
+from ..model.robot import Robot
 from ..parallel.executors import ExecutorProblem
-from ..search.ga import GASearch, GASettings
+from ..problems.analytic import ExactProblem, PaperProblem
 from ..problems.in_loop import (
     ENERGY_MODELS,
     MAX_UNCERTAINTY_SETS,
     TIME_MODELS,
     loop_problem,
 )
-from ..problems.analytic import ExactProblem, PaperProblem
-from ..model.robot import Robot
+from ..search.exact import CycleSearch, SearchSettings
+from ..search.ga import GASearch, GASettings
 
-
-__all__ = ["EXACT_TIME_LIMIT_S", "FORMULATIONS", "Formulation", "MEMORY_BUDGET_BYTES", "PAPER_GENERATIONS", "RunSettings", "build_problem", "build_search"]
+__all__ = [
+    "EXACT_TIME_LIMIT_S",
+    "FORMULATIONS",
+    "Formulation",
+    "MEMORY_BUDGET_BYTES",
+    "PAPER_GENERATIONS",
+    "RunSettings",
+    "build_problem",
+    "build_search",
+]
 
 PAPER_GENERATIONS = 750_000  # the paper's protocol
 
@@ -29,7 +37,9 @@ PAPER_GENERATIONS = 750_000  # the paper's protocol
 EXACT_TIME_LIMIT_S = 300.0
 
 
-MEMORY_BUDGET_BYTES = 2 * 2**30  # a search estimated to need more (GeneticAlgorithm / CycleSearch.working_bytes) is refused
+MEMORY_BUDGET_BYTES = (
+    2 * 2**30
+)  # a search estimated to need more (GeneticAlgorithm / CycleSearch.working_bytes) is refused
 
 
 @dataclass(frozen=True)
@@ -60,23 +70,47 @@ class RunSettings:
 
     def __post_init__(self):
         if self.objective not in OBJECTIVES:
-            raise InputError(f"objective {self.objective!r} is unknown, expected one of {', '.join(OBJECTIVES)}")
+            raise InputError(
+                f"objective {self.objective!r} is unknown, expected one of {', '.join(OBJECTIVES)}"
+            )
         if self.formulation not in FORMULATIONS:
-            raise InputError(f"formulation {self.formulation!r} is unknown, expected one of {', '.join(FORMULATIONS)}")
+            raise InputError(
+                f"formulation {self.formulation!r} is unknown, expected one of {', '.join(FORMULATIONS)}"
+            )
         if self.energy_model not in ENERGY_MODELS:
-            raise InputError(f"energy model {self.energy_model!r} is unknown, expected one of {', '.join(ENERGY_MODELS)}")
+            raise InputError(
+                f"energy model {self.energy_model!r} is unknown, expected one of {', '.join(ENERGY_MODELS)}"
+            )
         if self.energy_model != "analytic" and self.objective != "energy":
-            raise InputError(f"--energy-model {self.energy_model} needs --objective energy, found {self.objective}")
+            raise InputError(
+                f"--energy-model {self.energy_model} needs --objective energy, found {self.objective}"
+            )
         if self.time_model not in TIME_MODELS:
-            raise InputError(f"time model {self.time_model!r} is unknown, expected one of {', '.join(TIME_MODELS)}")
+            raise InputError(
+                f"time model {self.time_model!r} is unknown, expected one of {', '.join(TIME_MODELS)}"
+            )
         if self.time_model != "analytic" and self.objective != "time":
-            raise InputError(f"--time-model {self.time_model} needs --objective time, found {self.objective}")
+            raise InputError(
+                f"--time-model {self.time_model} needs --objective time, found {self.objective}"
+            )
         u = self.uncertainty
-        if isinstance(u, bool) or not isinstance(u, (int, np.integer)) or not 0 <= u <= MAX_UNCERTAINTY_SETS:
-            raise InputError(f"--uncertainty must be an integer in [0, {MAX_UNCERTAINTY_SETS}], found {u!r}")
+        if (
+            isinstance(u, bool)
+            or not isinstance(u, (int, np.integer))
+            or not 0 <= u <= MAX_UNCERTAINTY_SETS
+        ):
+            raise InputError(
+                f"--uncertainty must be an integer in [0, {MAX_UNCERTAINTY_SETS}], found {u!r}"
+            )
         if u and self.energy_model == "analytic":
-            raise InputError("--uncertainty needs --energy-model simulated or electrical (eq. (4) has no uncertain parameters)")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or not 0 <= self.seed < 2**63:
+            raise InputError(
+                "--uncertainty needs --energy-model simulated or electrical (eq. (4) has no uncertain parameters)"
+            )
+        if (
+            isinstance(self.seed, bool)
+            or not isinstance(self.seed, (int, np.integer))
+            or not 0 <= self.seed < 2**63
+        ):
             raise InputError(f"seed must be an integer in [0, 2**63), found {self.seed!r}")
         if self.generations is not None and self.generations <= 0:
             raise InputError(f"generations must be positive, found {self.generations}")
@@ -156,8 +190,10 @@ def _check_memory(n_points: int, run: RunSettings) -> None:
 
     if need(n_points) > MEMORY_BUDGET_BYTES:
         most = next((n for n in range(n_points, 0, -1) if need(n) <= MEMORY_BUDGET_BYTES), 0)
-        raise InputError(f"{n_points} points: the {run.formulation} search would need about {need(n_points) / 2**30:.1f} GiB "
-                         f"(budget {MEMORY_BUDGET_BYTES / 2**30:.0f} GiB); it holds at most {most} points")
+        raise InputError(
+            f"{n_points} points: the {run.formulation} search would need about {need(n_points) / 2**30:.1f} GiB "
+            f"(budget {MEMORY_BUDGET_BYTES / 2**30:.0f} GiB); it holds at most {most} points"
+        )
 
 
 def build_search(robot: Robot, points_m: np.ndarray, run: RunSettings, executor=None):
@@ -168,7 +204,9 @@ def build_search(robot: Robot, points_m: np.ndarray, run: RunSettings, executor=
     problem = build_problem(robot, points_m, run)
     f = FORMULATIONS[run.formulation]
     if executor is not None and not f.takes_executor:
-        raise InputError("an executor serves the paper formulation's GA populations; the exact search "
-                         "evaluates one cycle at a time (spread exact runs with --sweep)")
+        raise InputError(
+            "an executor serves the paper formulation's GA populations; the exact search "
+            "evaluates one cycle at a time (spread exact runs with --sweep)"
+        )
     searched = problem if executor is None else ExecutorProblem(problem, executor)
     return problem, f.search(searched, getattr(run, f.settings), run.seed)

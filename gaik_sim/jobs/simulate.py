@@ -32,28 +32,59 @@ def write_run(run_dir: Path, result: SimulationResult) -> Path:
     return write_json(run_dir / "summary.json", result.summary)
 
 
-def simulate_run(robot: Robot, solution: Solution, solution_path: str | Path, folder: Path, *,
-                 timestep_s: float = 0.001, sample_rate_hz: float = 100.0, balancing: bool = True,
-                 motion: str = "ruckig", mcap: bool = True, mcap_rate_hz: float = 100.0, report: bool = False,
-                 report_candidates: int = 300) -> tuple[SimulationResult, list[str]]:
+def simulate_run(
+    robot: Robot,
+    solution: Solution,
+    solution_path: str | Path,
+    folder: Path,
+    *,
+    timestep_s: float = 0.001,
+    sample_rate_hz: float = 100.0,
+    balancing: bool = True,
+    motion: str = "ruckig",
+    mcap: bool = True,
+    mcap_rate_hz: float = 100.0,
+    report: bool = False,
+    report_candidates: int = 300,
+) -> tuple[SimulationResult, list[str]]:
     """Simulate `solution` and write its run into `folder`: cycle.mcap (unless not `mcap`), report.html
     and its files (if `report`), summary.json last. Returns the result and the names written, in order."""
     solution_path = Path(solution_path)
     joints = solution.joints_clipped(robot)
-    result = simulate_cycle(robot, joints, solution.points_m, timestep_s=timestep_s, sample_rate_hz=sample_rate_hz,
-                            balancing=balancing, motion=motion)
+    result = simulate_cycle(
+        robot,
+        joints,
+        solution.points_m,
+        timestep_s=timestep_s,
+        sample_rate_hz=sample_rate_hz,
+        balancing=balancing,
+        motion=motion,
+    )
     result.summary["solution"] = str(solution_path)
     names = []
     if mcap:
-        mjcf_files = {"scene.xml": scene_mjcf(robot, solution.points_m, solution_path.name),
-                      "irb6400fhd.xml": robot_mjcf(robot)}
-        names.append(write_cycle_mcap(folder / "cycle.mcap", result.trace, robot=robot, solution=solution,
-                                      mjcf_files=mjcf_files, rate_hz=mcap_rate_hz,
-                                      settings=result.summary["settings"], summary=result.summary).name)
+        mjcf_files = {
+            "scene.xml": scene_mjcf(robot, solution.points_m, solution_path.name),
+            "irb6400fhd.xml": robot_mjcf(robot),
+        }
+        names.append(
+            write_cycle_mcap(
+                folder / "cycle.mcap",
+                result.trace,
+                robot=robot,
+                solution=solution,
+                mjcf_files=mjcf_files,
+                rate_hz=mcap_rate_hz,
+                settings=result.summary["settings"],
+                summary=result.summary,
+            ).name
+        )
     if report:
         from ..report import build_report
 
-        build_report(robot, result, joints, folder, label=solution_path.stem, candidates=report_candidates)
+        build_report(
+            robot, result, joints, folder, label=solution_path.stem, candidates=report_candidates
+        )
         names.append("report.html")
     names.append(write_run(folder, result).name)
     return result, names

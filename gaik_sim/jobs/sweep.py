@@ -38,9 +38,7 @@ from itertools import product
 from pathlib import Path
 
 from ..criteria.paper import OBJECTIVES, Weights
-from ..errors import InputError, shown
-from ..parallel.executors import EXECUTORS, connect_ray, error_line, import_ray
-from ..errors import ExecutorError
+from ..errors import ExecutorError, InputError, shown
 from ..fileio import (
     atomic_write_bytes,
     atomic_write_text,
@@ -48,10 +46,11 @@ from ..fileio import (
     read_toml,
     write_json,
 )
-from ..search.ga import GASettings
-from ..validate import choice_list, dataclass_fields, optional_table, positive, unknown_keys
+from ..parallel.executors import EXECUTORS, connect_ray, error_line, import_ray
 from ..problems.in_loop import ENERGY_MODELS
+from ..search.ga import GASettings
 from ..stopping import StopRequest, graceful_stop
+from ..validate import choice_list, dataclass_fields, optional_table, positive, unknown_keys
 
 __all__ = [
     "RESULT_FORMAT",
@@ -71,11 +70,23 @@ SWEEP_FORMAT = "gaik-sim/sweep@1"
 RESULT_FORMAT = "gaik-sim/sweep-result@1"
 SWEEP_FORMULATIONS = ("paper", "exact")
 RESULT_FILE = "result.json"
-_TOP_KEYS = ("format", "objectives", "formulations", "seeds", "generations", "time_limit_s", "energy_model",
-             "points", "ga", "weights")
+_TOP_KEYS = (
+    "format",
+    "objectives",
+    "formulations",
+    "seeds",
+    "generations",
+    "time_limit_s",
+    "energy_model",
+    "points",
+    "ga",
+    "weights",
+)
 _NAME = re.compile(r"^[A-Za-z0-9_]+(?:-[A-Za-z0-9_]+)*$")
 Runner = Callable[[dict, str], dict]
-POPULATION_MAX = 10_000  # [ga] population_size: 40 x the paper's 240; larger ones only exhaust memory
+POPULATION_MAX = (
+    10_000  # [ga] population_size: 40 x the paper's 240; larger ones only exhaust memory
+)
 SEED_MAX = 2**63 - 1
 GA_NUMBER_MAX = 10.0  # [ga] rates, fractions, pressure and ranges are all of order 1
 WEIGHT_MAX = 1e6  # [weights.*]: the paper's are 5 to 20
@@ -118,9 +129,13 @@ def _weight_sets(source: str, data: dict) -> dict[str, dict]:
     out = {}
     for name, values in sets.items():
         if not _NAME.match(name):
-            raise InputError(f"{source}: weight set name {name!r} must be letters, digits, '_' and single '-'")
+            raise InputError(
+                f"{source}: weight set name {name!r} must be letters, digits, '_' and single '-'"
+            )
         if not isinstance(values, dict):
-            raise InputError(f"{source}: weights.{name} must be a table ([weights.{name}]), found {values!r}")
+            raise InputError(
+                f"{source}: weights.{name} must be a table ([weights.{name}]), found {values!r}"
+            )
         unknown_keys(source, f"in [weights.{name}] ", values, allowed)
         dataclass_fields(source, f"weights.{name}", values, Weights, {}, WEIGHT_MAX)
         try:
@@ -133,7 +148,9 @@ def _weight_sets(source: str, data: dict) -> dict[str, dict]:
 def _ga_settings(source: str, data: dict) -> dict:
     values = optional_table(source, data, "ga")
     unknown_keys(source, "in [ga] ", values, tuple(f.name for f in fields(GASettings)))
-    dataclass_fields(source, "ga", values, GASettings, {"population_size": (4, POPULATION_MAX)}, GA_NUMBER_MAX)
+    dataclass_fields(
+        source, "ga", values, GASettings, {"population_size": (4, POPULATION_MAX)}, GA_NUMBER_MAX
+    )
     try:
         GASettings(**values)
     except (TypeError, ValueError) as exc:
@@ -165,13 +182,24 @@ def parse_sweep(data: dict, source: str = "sweep", base: Path | None = None) -> 
     formulations = choice_list(source, data, "formulations", SWEEP_FORMULATIONS, ["paper"])
     energy_model = data.get("energy_model", "analytic")
     if energy_model not in ENERGY_MODELS:
-        raise InputError(f"{source}: energy_model = {energy_model!r}, expected one of {', '.join(ENERGY_MODELS)}")
+        raise InputError(
+            f"{source}: energy_model = {energy_model!r}, expected one of {', '.join(ENERGY_MODELS)}"
+        )
     if energy_model != "analytic" and objectives != ["energy"]:
-        raise InputError(f"{source}: energy_model = {energy_model!r} needs objectives = [\"energy\"], found {objectives!r}")
+        raise InputError(
+            f'{source}: energy_model = {energy_model!r} needs objectives = ["energy"], found {objectives!r}'
+        )
     seeds = data.get("seeds", [0])
-    if (not isinstance(seeds, list) or not seeds
-            or any(isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= SEED_MAX for s in seeds)):
-        raise InputError(f"{source}: seeds = {shown(seeds)}, expected a non-empty list of non-negative integers below 2**63")
+    if (
+        not isinstance(seeds, list)
+        or not seeds
+        or any(
+            isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= SEED_MAX for s in seeds
+        )
+    ):
+        raise InputError(
+            f"{source}: seeds = {shown(seeds)}, expected a non-empty list of non-negative integers below 2**63"
+        )
     if len(set(seeds)) != len(seeds):
         raise InputError(f"{source}: 'seeds' lists a value twice: {seeds!r}")
     common = {
@@ -199,6 +227,7 @@ def load_sweep(path: str | Path) -> Sweep:
 
 # -- running ---------------------------------------------------------------------------------------
 
+
 def run_entry(entry: dict, folder: str) -> dict:
     """The default runner: `jobs.optimize.optimize` of one entry into `folder/best.json` (no progress line).
 
@@ -206,19 +235,33 @@ def run_entry(entry: dict, folder: str) -> dict:
     """
     import numpy as np
 
+    from ..model.points import load_points
+    from ..model.robot import load_robot
     from .optimize import optimize
     from .settings import RunSettings
-    from ..model.robot import load_robot
-    from ..model.points import load_points
 
-    points = load_points() if entry["points_m"] is None else np.asarray(entry["points_m"], dtype=float)
-    run = RunSettings(objective=entry["objective"], formulation=entry["formulation"], seed=entry["seed"],
-                      generations=entry["generations"], time_limit_s=entry["time_limit_s"],
-                      ga=GASettings(**entry["ga"]), weights=Weights(**entry["weights"]), energy_model=entry["energy_model"])
+    points = (
+        load_points() if entry["points_m"] is None else np.asarray(entry["points_m"], dtype=float)
+    )
+    run = RunSettings(
+        objective=entry["objective"],
+        formulation=entry["formulation"],
+        seed=entry["seed"],
+        generations=entry["generations"],
+        time_limit_s=entry["time_limit_s"],
+        ga=GASettings(**entry["ga"]),
+        weights=Weights(**entry["weights"]),
+        energy_model=entry["energy_model"],
+    )
     result = optimize(load_robot(), points, run, Path(folder) / "best.json", progress=None)
     crit, opt = result.document["criteria"], result.document["optimizer"]
-    return {"fitness": opt["fitness"], **{k: crit[k] for k in ("D_tr_m", "T_s", "A_rad", "E_Ws")},
-            "generations": opt["generations"], "evaluations": opt["evaluations"], "stop": result.stop}
+    return {
+        "fitness": opt["fitness"],
+        **{k: crit[k] for k in ("D_tr_m", "T_s", "A_rad", "E_Ws")},
+        "generations": opt["generations"],
+        "evaluations": opt["evaluations"],
+        "stop": result.stop,
+    }
 
 
 @dataclass
@@ -239,7 +282,11 @@ def _run_entry_files(runner: Runner, entry: dict) -> dict:
         started = time.perf_counter()
         result = runner(entry, tmp)
         wall_s = time.perf_counter() - started
-        files = {p.name: p.read_bytes() for p in sorted(Path(tmp).iterdir()) if p.is_file() and p.name != RESULT_FILE}
+        files = {
+            p.name: p.read_bytes()
+            for p in sorted(Path(tmp).iterdir())
+            if p.is_file() and p.name != RESULT_FILE
+        }
     return {"files": files, "result": {**result, "wall_s": wall_s}}
 
 
@@ -250,9 +297,13 @@ def _finished(folder: Path, entry: SweepEntry) -> dict | None:
         return None
     doc = read_json(path, "sweep result")
     if not isinstance(doc, dict) or doc.get("format") != RESULT_FORMAT:
-        raise InputError(f"{path}: not a sweep result ({RESULT_FORMAT}); remove it or use another --out")
+        raise InputError(
+            f"{path}: not a sweep result ({RESULT_FORMAT}); remove it or use another --out"
+        )
     if doc.get("entry") != _jsonable(entry.as_dict()):
-        raise InputError(f"{path}: entry {entry.name} was run with other settings; use another --out")
+        raise InputError(
+            f"{path}: entry {entry.name} was run with other settings; use another --out"
+        )
     return doc
 
 
@@ -274,9 +325,15 @@ def _describe(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {error_line(exc)}"
 
 
-def _completions(pending: list[SweepEntry], runner: Runner, executor: str, workers: int,
-                 ray_address: str | None, max_retries: int,
-                 request: StopRequest) -> Iterator[tuple[SweepEntry, dict | None, str | None]]:
+def _completions(
+    pending: list[SweepEntry],
+    runner: Runner,
+    executor: str,
+    workers: int,
+    ray_address: str | None,
+    max_retries: int,
+    request: StopRequest,
+) -> Iterator[tuple[SweepEntry, dict | None, str | None]]:
     """(entry, payload, error) for each pending entry, in the order they finish. Once `request` is set no
     entry starts; running ones finish their current generation (they share the request), Ray tasks are cancelled."""
     if executor == "serial":
@@ -301,19 +358,27 @@ def _completions(pending: list[SweepEntry], runner: Runner, executor: str, worke
                     if fut.cancelled():
                         continue
                     exc = fut.exception()
-                    yield futures[fut], (None if exc else fut.result()), (_describe(exc) if exc else None)
+                    yield (
+                        futures[fut],
+                        (None if exc else fut.result()),
+                        (_describe(exc) if exc else None),
+                    )
         return
     ray = import_ray()
     owns = connect_ray(ray_address, num_cpus=workers)
     try:
-        task = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)(_run_entry_files)
+        task = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)(
+            _run_entry_files
+        )
         refs = {task.remote(runner, e.as_dict()): e for e in pending}
         waiting, cancelled = list(refs), False
         while waiting:
             ready, waiting = ray.wait(waiting, num_returns=1, timeout=0.5)
             if request.requested and not cancelled:
                 for ref in waiting:
-                    ray.cancel(ref)  # a running task gets KeyboardInterrupt: its entry saves its best so far
+                    ray.cancel(
+                        ref
+                    )  # a running task gets KeyboardInterrupt: its entry saves its best so far
                 cancelled = True
             if not ready:
                 continue
@@ -334,9 +399,17 @@ def _completions(pending: list[SweepEntry], runner: Runner, executor: str, worke
             ray.shutdown()
 
 
-def run_sweep(sweep: Sweep, out_dir: str | Path, runner: Runner = run_entry, *, executor: str = "ray", workers: int = 2,
-              ray_address: str | None = None, max_retries: int = 3,
-              progress: Callable[[str], None] | None = None) -> list[SweepOutcome]:
+def run_sweep(
+    sweep: Sweep,
+    out_dir: str | Path,
+    runner: Runner = run_entry,
+    *,
+    executor: str = "ray",
+    workers: int = 2,
+    ray_address: str | None = None,
+    max_retries: int = 3,
+    progress: Callable[[str], None] | None = None,
+) -> list[SweepOutcome]:
     """Run every unfinished entry of `sweep` into `out_dir/<entry>/`, then write summary.json/.md.
 
     `runner(entry_dict, folder) -> result dict` runs one entry, writing its files into `folder`
@@ -346,7 +419,9 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, runner: Runner = run_entry, *, 
         raise InputError(f"executor={executor!r}, expected one of {', '.join(EXECUTORS)}")
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"{out_dir}: exists and is not a folder (a sweep writes one folder per entry)")
+        raise InputError(
+            f"{out_dir}: exists and is not a folder (a sweep writes one folder per entry)"
+        )
     outcomes = {}
     for entry in sweep.entries:
         doc = _finished(out_dir / entry.name, entry)
@@ -354,20 +429,27 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, runner: Runner = run_entry, *, 
             outcomes[entry.name] = SweepOutcome(entry, "kept", doc["result"])
     pending = [e for e in sweep.entries if e.name not in outcomes]
     say = progress or (lambda line: None)
-    say(f"sweep: {len(sweep.entries)} entries, {len(outcomes)} finished earlier, {len(pending)} to run ({executor})")
+    say(
+        f"sweep: {len(sweep.entries)} entries, {len(outcomes)} finished earlier, {len(pending)} to run ({executor})"
+    )
     # The first SIGINT/SIGTERM: no entry starts, running ones stop after their generation and are written
     # (best so far, checkpoint) without result.json; a second stops at once (gaik_sim.stopping).
     try:
         with graceful_stop() as request:
-            for entry, payload, error in _completions(pending, runner, executor, workers, ray_address, max_retries,
-                                                      request):
+            for entry, payload, error in _completions(
+                pending, runner, executor, workers, ray_address, max_retries, request
+            ):
                 if error is None:
                     interrupted = payload["result"].get("stop") == "interrupted"
-                    doc = _write_outcome(out_dir / entry.name, entry, payload, finished=not interrupted)
+                    doc = _write_outcome(
+                        out_dir / entry.name, entry, payload, finished=not interrupted
+                    )
                     status = "interrupted" if interrupted else "done"
                     outcomes[entry.name] = SweepOutcome(entry, status, doc["result"])
-                    say(f"  {status:<6} {entry.name} ({payload['result']['wall_s']:.1f} s)"
-                        + ("; best so far kept, a re-run runs it again" if interrupted else ""))
+                    say(
+                        f"  {status:<6} {entry.name} ({payload['result']['wall_s']:.1f} s)"
+                        + ("; best so far kept, a re-run runs it again" if interrupted else "")
+                    )
                 else:
                     outcomes[entry.name] = SweepOutcome(entry, "failed", error=error)
                     say(f"  FAILED {entry.name}: {error}")
@@ -380,8 +462,15 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, runner: Runner = run_entry, *, 
     return ordered
 
 
-SUMMARY_COLUMNS = (("fitness", "{:.4g}"), ("D_tr_m", "{:.4f}"), ("T_s", "{:.3f}"), ("A_rad", "{:.3f}"),
-                   ("E_Ws", "{:.0f}"), ("generations", "{}"), ("wall_s", "{:.1f}"))
+SUMMARY_COLUMNS = (
+    ("fitness", "{:.4g}"),
+    ("D_tr_m", "{:.4f}"),
+    ("T_s", "{:.3f}"),
+    ("A_rad", "{:.3f}"),
+    ("E_Ws", "{:.0f}"),
+    ("generations", "{}"),
+    ("wall_s", "{:.1f}"),
+)
 
 
 def format_summary(outcomes: list[SweepOutcome]) -> str:
@@ -399,9 +488,19 @@ def _write_summary(out_dir: Path, sweep: Sweep, outcomes: list[SweepOutcome]) ->
     doc = {
         "format": "gaik-sim/sweep-summary@1",
         "sweep": None if sweep.path is None else str(sweep.path),
-        "entries": [{"name": o.entry.name, "status": o.status, "error": o.error, "result": o.result,
-                     "objective": o.entry.objective, "formulation": o.entry.formulation,
-                     "weights": o.entry.weights_name, "seed": o.entry.seed} for o in outcomes],
+        "entries": [
+            {
+                "name": o.entry.name,
+                "status": o.status,
+                "error": o.error,
+                "result": o.result,
+                "objective": o.entry.objective,
+                "formulation": o.entry.formulation,
+                "weights": o.entry.weights_name,
+                "seed": o.entry.seed,
+            }
+            for o in outcomes
+        ],
     }
     write_json(out_dir / "summary.json", doc)
     atomic_write_text(out_dir / "summary.md", format_summary(outcomes))

@@ -21,7 +21,12 @@ __all__ = ["cycle_criteria", "robot_constants"]
 def robot_constants(robot: Robot) -> np.ndarray:
     """Packed constants for the kernel: R1..R4 [m], tool [m], velocity [deg/s] x6, energy [W*s/deg] x6."""
     return np.concatenate(
-        [[robot.R1_m, robot.R2_m, robot.R3_m, robot.R4_m], robot.tool_m, robot.velocity_deg_s, robot.energy_Ws_per_deg]
+        [
+            [robot.R1_m, robot.R2_m, robot.R3_m, robot.R4_m],
+            robot.tool_m,
+            robot.velocity_deg_s,
+            robot.energy_Ws_per_deg,
+        ]
     ).astype(np.float64)
 
 
@@ -32,7 +37,14 @@ def _kernel(q, points, c, D, T, A, E):
     deg = 180.0 / math.pi
     for p in range(P):
         for j in range(N):
-            q0, q1, q2, q3, q4, q5 = q[p, j, 0], q[p, j, 1], q[p, j, 2], q[p, j, 3], q[p, j, 4], q[p, j, 5]
+            q0, q1, q2, q3, q4, q5 = (
+                q[p, j, 0],
+                q[p, j, 1],
+                q[p, j, 2],
+                q[p, j, 3],
+                q[p, j, 4],
+                q[p, j, 5],
+            )
             c5, s5 = math.cos(q5), math.sin(q5)
             x, y, z = tx, c5 * ty - s5 * tz, s5 * ty + c5 * tz
             x += R4

@@ -16,12 +16,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from .forward import link_frames, tool_points
 from ..model.robot import Robot
+from .forward import link_frames, tool_points
 
 __all__ = [
-    "N_ARM_BRANCHES", "arm_from_reach", "arm_ik", "jacobian", "nearest_reachable", "reach_length_m", "reach_vector", "solve_ik",
-    "wrap_angle", "wrist_family", "wrist_for_direction",
+    "N_ARM_BRANCHES",
+    "arm_from_reach",
+    "arm_ik",
+    "jacobian",
+    "nearest_reachable",
+    "reach_length_m",
+    "reach_vector",
+    "solve_ik",
+    "wrap_angle",
+    "wrist_family",
+    "wrist_for_direction",
 ]
 
 N_ARM_BRANCHES = 4  # 2 omega (facing / reaching over backwards) x 2 psi (elbow up / down)
@@ -117,7 +126,9 @@ def nearest_reachable(
         starts = rng.uniform(robot.lower_rad, robot.upper_rad, size=(int(seeds), 6))
     else:
         starts = np.asarray(seeds, dtype=float).reshape(-1, 6)
-    q, dist = solve_ik(robot, points[:, None, :], starts[None, :, :], iterations=iterations, tol_m=1e-12)
+    q, dist = solve_ik(
+        robot, points[:, None, :], starts[None, :, :], iterations=iterations, tol_m=1e-12
+    )
     best = np.argmin(dist, axis=1)
     rows = np.arange(points.shape[0])
     q_best = q[rows, best]
@@ -135,7 +146,9 @@ def reach_vector(robot: Robot, wrist_rad: np.ndarray) -> np.ndarray:
     vz = np.sin(q5) * ty + np.cos(q5) * tz
     wx = robot.R3_m + np.cos(q4) * vx + np.sin(q4) * vz
     wz = -np.sin(q4) * vx + np.cos(q4) * vz
-    return np.stack([wx, np.cos(q3) * vy - np.sin(q3) * wz, np.sin(q3) * vy + np.cos(q3) * wz], axis=-1)
+    return np.stack(
+        [wx, np.cos(q3) * vy - np.sin(q3) * wz, np.sin(q3) * vy + np.cos(q3) * wz], axis=-1
+    )
 
 
 def reach_length_m(robot: Robot) -> float:
@@ -149,14 +162,20 @@ def wrist_for_direction(robot: Robot, v: np.ndarray) -> np.ndarray:
     v = np.asarray(v, dtype=float)
     tx, ty, tz = robot.tool_m
     n = np.array([robot.R4_m + tx, ty, tz]) / reach_length_m(robot)  # R4 x + Rx(0) t, normalised
-    rho = np.arctan2(n[2], n[0]) + np.arccos(np.clip(v[..., 0], -1.0, 1.0))  # x of Ry(rho) n equals v_x
+    rho = np.arctan2(n[2], n[0]) + np.arccos(
+        np.clip(v[..., 0], -1.0, 1.0)
+    )  # x of Ry(rho) n equals v_x
     my = n[1]
     mz = -np.sin(rho) * n[0] + np.cos(rho) * n[2]
-    phi = np.arctan2(v[..., 2], v[..., 1]) - np.arctan2(mz, my)  # Rx(phi) turns (my, mz) onto (v_y, v_z)
+    phi = np.arctan2(v[..., 2], v[..., 1]) - np.arctan2(
+        mz, my
+    )  # Rx(phi) turns (my, mz) onto (v_y, v_z)
     return np.stack([wrap_angle(phi), wrap_angle(rho), np.zeros_like(rho)], axis=-1)
 
 
-def arm_from_reach(robot: Robot, points_m: np.ndarray, reach_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def arm_from_reach(
+    robot: Robot, points_m: np.ndarray, reach_m: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Closed-form omega, theta, psi [rad] (..., 4, 3) placing the tool on `points_m` (..., 3) [m] for the
     upper arm's reach `reach_m` (..., 3) [m] in the psi frame (`reach_vector`), one row per arm branch
     (omega branch b // 2, psi branch b % 2), and excess (..., 4): |cos| of the elbow angle minus 1, > 0
@@ -186,13 +205,17 @@ def arm_from_reach(robot: Robot, points_m: np.ndarray, reach_m: np.ndarray) -> t
     return out, excess
 
 
-def arm_ik(robot: Robot, points_m: np.ndarray, wrist_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def arm_ik(
+    robot: Robot, points_m: np.ndarray, wrist_rad: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Closed-form omega, theta, psi placing the tool on `points_m` for wrist angles (phi, rho, epsilon).
     points_m (..., 3) [m], wrist_rad (..., 3) [rad]. Returns q_rad (..., 4, 6), one row per arm branch
     (omega branch b // 2, psi branch b % 2), and valid (..., 4): a solution exists and every joint is
     inside its range. Invalid rows hold NaN where no solution exists.
     """
-    p, w3 = np.broadcast_arrays(np.asarray(points_m, dtype=float), np.asarray(wrist_rad, dtype=float))
+    p, w3 = np.broadcast_arrays(
+        np.asarray(points_m, dtype=float), np.asarray(wrist_rad, dtype=float)
+    )
     arm, _ = arm_from_reach(robot, p, reach_vector(robot, w3))
     out = np.concatenate([arm, np.broadcast_to(w3[..., None, :], arm.shape)], axis=-1)
     lo, hi = robot.lower_rad, robot.upper_rad
@@ -200,7 +223,9 @@ def arm_ik(robot: Robot, points_m: np.ndarray, wrist_rad: np.ndarray) -> tuple[n
     return out, valid
 
 
-def wrist_family(robot: Robot, q_rad: np.ndarray, phi_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def wrist_family(
+    robot: Robot, q_rad: np.ndarray, phi_rad: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Configurations (M, 2, 6) with q_rad's arm joints (6,), phi = phi_rad (M,) and the same tool point.
 
     The upper-arm reach u = Rx(phi) (R3 x + Ry(rho) (R4 x + Rx(epsilon) t)) fixes the tool point for

@@ -23,7 +23,9 @@ from .robot import ParameterRange, Robot, read_robot_data, robot_from_data
 
 __all__ = ["DEFAULT_SET_CANDIDATES", "parameter_design", "parameter_sets", "perturbed_robot"]
 
-DEFAULT_SET_CANDIDATES = 32  # energy-report: ranking-study candidates simulated per parameter set (README: why)
+DEFAULT_SET_CANDIDATES = (
+    32  # energy-report: ranking-study candidates simulated per parameter set (README: why)
+)
 
 
 def parameter_design(ranges: tuple[ParameterRange, ...], n: int, seed: int) -> np.ndarray:
@@ -45,7 +47,9 @@ def perturbed_robot(robot: Robot, values: np.ndarray) -> Robot:
     the same loader (a value outside its range or one breaking a check raises ModelError)."""
     values = np.asarray(values, dtype=float)
     if values.shape != (len(robot.ranges),):
-        raise ValueError(f"values.shape={values.shape}, expected ({len(robot.ranges)},) for the robot's ranges")
+        raise ValueError(
+            f"values.shape={values.shape}, expected ({len(robot.ranges)},) for the robot's ranges"
+        )
     data = copy.deepcopy(read_robot_data(robot.source))
     for r, v in zip(robot.ranges, values):
         *where, last = r.path

@@ -23,7 +23,9 @@ POINT_MAX_M = 100.0
 def load_points(path: str | Path | None = None) -> np.ndarray:
     """Operating points [m], shape (N, 3), from a `gaik-sim/points@1` TOML or JSON file."""
     path = Path(path) if path is not None else DEFAULT_POINTS_PATH
-    data = read_toml(path, "points file") if path.suffix == ".toml" else read_json(path, "points file")
+    data = (
+        read_toml(path, "points file") if path.suffix == ".toml" else read_json(path, "points file")
+    )
     if not isinstance(data, dict) or data.get("format") != POINTS_FORMAT:
         found = data.get("format") if isinstance(data, dict) else type(data).__name__
         raise InputError(f"{path}: format must be '{POINTS_FORMAT}', found {shown(found)}")

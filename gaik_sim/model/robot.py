@@ -10,17 +10,34 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError, ModelError, shown
 from .. import validate
+from ..errors import InputError, ModelError, shown
 from ..fileio import read_toml
 
-__all__ = ["Joint", "Link", "Drive", "Cabinet", "ParameterRange", "Robot", "load_robot", "read_robot_data",
-           "robot_from_data", "parameter_ranges", "MODELS_DIR", "DEFAULT_ROBOT_PATH", "GRAVITY_M_S2"]
+__all__ = [
+    "Joint",
+    "Link",
+    "Drive",
+    "Cabinet",
+    "ParameterRange",
+    "Robot",
+    "load_robot",
+    "read_robot_data",
+    "robot_from_data",
+    "parameter_ranges",
+    "MODELS_DIR",
+    "DEFAULT_ROBOT_PATH",
+    "GRAVITY_M_S2",
+]
 
 # Installed from a wheel, the models ship inside the package (gaik_sim/models); in a source tree
 # (editable install, a clone on PYTHONPATH) they are the top-level models/ folder beside it.
 _PACKAGED_MODELS = Path(__file__).resolve().parents[1] / "models"
-MODELS_DIR = _PACKAGED_MODELS if _PACKAGED_MODELS.is_dir() else Path(__file__).resolve().parents[2] / "models"
+MODELS_DIR = (
+    _PACKAGED_MODELS
+    if _PACKAGED_MODELS.is_dir()
+    else Path(__file__).resolve().parents[2] / "models"
+)
 DEFAULT_ROBOT_PATH = MODELS_DIR / "irb6400fhd.toml"
 ROBOT_FORMAT = "gaik-sim/robot@1"
 GRAVITY_M_S2 = 9.81
@@ -127,7 +144,9 @@ class Robot:
     balancing_torque_at_zero_Nm: float = 0.0
     drives: tuple[Drive, ...] = ()  # one per joint, chain order
     cabinet: Cabinet | None = None
-    ranges: tuple[ParameterRange, ...] = ()  # stated ranges of the [assumed] numbers; the rest have none
+    ranges: tuple[
+        ParameterRange, ...
+    ] = ()  # stated ranges of the [assumed] numbers; the rest have none
 
     @property
     def balancing_springref_rad(self) -> float:
@@ -244,10 +263,19 @@ def _drives(data: dict, where: str, joint_names: list[str]) -> tuple[tuple[Drive
     for i, dr in enumerate(_tables(data, "drives", where, N_JOINTS)):
         w = f"{where}[drives][{i}]"
         _string(dr, "joint", w, (joint_names[i],))
-        drives.append(Drive(**{key: _number(dr, key, w, lo, hi, low_open) for key, (lo, hi, low_open) in _DRIVE_NUMBERS.items()}))
+        drives.append(
+            Drive(
+                **{
+                    key: _number(dr, key, w, lo, hi, low_open)
+                    for key, (lo, hi, low_open) in _DRIVE_NUMBERS.items()
+                }
+            )
+        )
     cab = _subtable(data, "cabinet", where)
-    cabinet = Cabinet(standby_W=_number(cab, "standby_W", f"{where}[cabinet]", 0.0, STANDBY_MAX_W),
-                      dc_bus=_string(cab, "dc_bus", f"{where}[cabinet]", ("shared", "per_axis")))
+    cabinet = Cabinet(
+        standby_W=_number(cab, "standby_W", f"{where}[cabinet]", 0.0, STANDBY_MAX_W),
+        dc_bus=_string(cab, "dc_bus", f"{where}[cabinet]", ("shared", "per_axis")),
+    )
     return tuple(drives), cabinet
 
 
@@ -260,12 +288,19 @@ def _range_bounds(base: str, where: str) -> tuple[float, float, bool]:
         return _JOINT_NUMBERS[base][:3]
     if base in _DRIVE_NUMBERS:
         return _DRIVE_NUMBERS[base]
-    other = {"mass_kg": (0.0, MASS_MAX_KG, True), "com_m": (-LENGTH_MAX_M, LENGTH_MAX_M, False),
-             "inertia_scale": INERTIA_SCALE_BOUNDS,
-             "standby_W": (0.0, STANDBY_MAX_W, False), "stiffness_Nm_per_rad": (0.0, SPRING_MAX, False),
-             "torque_at_zero_Nm": (-SPRING_MAX, SPRING_MAX, False), "R1_m": (0.0, LENGTH_MAX_M, True),
-             "R2_m": (0.0, LENGTH_MAX_M, True), "R3_m": (0.0, LENGTH_MAX_M, True), "R4_m": (0.0, LENGTH_MAX_M, True),
-             "tool_m": (-LENGTH_MAX_M, LENGTH_MAX_M, False)}
+    other = {
+        "mass_kg": (0.0, MASS_MAX_KG, True),
+        "com_m": (-LENGTH_MAX_M, LENGTH_MAX_M, False),
+        "inertia_scale": INERTIA_SCALE_BOUNDS,
+        "standby_W": (0.0, STANDBY_MAX_W, False),
+        "stiffness_Nm_per_rad": (0.0, SPRING_MAX, False),
+        "torque_at_zero_Nm": (-SPRING_MAX, SPRING_MAX, False),
+        "R1_m": (0.0, LENGTH_MAX_M, True),
+        "R2_m": (0.0, LENGTH_MAX_M, True),
+        "R3_m": (0.0, LENGTH_MAX_M, True),
+        "R4_m": (0.0, LENGTH_MAX_M, True),
+        "tool_m": (-LENGTH_MAX_M, LENGTH_MAX_M, False),
+    }
     if base not in other:
         raise ModelError(f"{where}: no range can be stated for '{base}'")
     return other[base]
@@ -274,10 +309,18 @@ def _range_bounds(base: str, where: str) -> tuple[float, float, bool]:
 def parameter_ranges(data: dict, where: str) -> tuple[ParameterRange, ...]:
     """Every `<key>_range` of the data file: [low, high] beside a number, one [low, high] per component beside a
     list of numbers; refuses (ModelError, one line) a malformed range or one that excludes its nominal value."""
-    tables = [((name,), name, data[name]) for name in ("kinematics", "payload", "balancing", "cabinet")
-              if isinstance(data.get(name), dict)]
-    tables += [((name, i), f"{name}[{t.get('name', t.get('joint', i))}]", t) for name in ("joints", "links", "drives")
-               if isinstance(data.get(name), list) for i, t in enumerate(data[name]) if isinstance(t, dict)]
+    tables = [
+        ((name,), name, data[name])
+        for name in ("kinematics", "payload", "balancing", "cabinet")
+        if isinstance(data.get(name), dict)
+    ]
+    tables += [
+        ((name, i), f"{name}[{t.get('name', t.get('joint', i))}]", t)
+        for name in ("joints", "links", "drives")
+        if isinstance(data.get(name), list)
+        for i, t in enumerate(data[name])
+        if isinstance(t, dict)
+    ]
     out = []
     for path, label, table in tables:
         for key, spec in table.items():
@@ -287,29 +330,58 @@ def parameter_ranges(data: dict, where: str) -> tuple[ParameterRange, ...]:
             if base not in table:
                 raise ModelError(f"{w}.{key}: no key '{base}' beside it")
             vector = isinstance(table[base], list)
-            values = [_number({base: v}, base, w) for v in table[base]] if vector else [_number(table, base, w)]
+            values = (
+                [_number({base: v}, base, w) for v in table[base]]
+                if vector
+                else [_number(table, base, w)]
+            )
             pairs = spec if vector else [spec]
             if not isinstance(pairs, list) or len(pairs) != len(values):
                 want = f"a list of {len(values)} [low, high] pairs" if vector else "[low, high]"
-                raise ModelError(f"{w}.{key}: expected {want} beside the number(s) of '{base}', found {shown(spec)}")
+                raise ModelError(
+                    f"{w}.{key}: expected {want} beside the number(s) of '{base}', found {shown(spec)}"
+                )
             for k, (v, pair) in enumerate(zip(values, pairs)):
                 if not isinstance(pair, list) or len(pair) != 2:
-                    raise ModelError(f"{w}.{key}: expected [low, high] with low <= high, found {shown(pair)}")
-                low, high = (_number({key: x}, key, w, *_range_bounds(base, f"{w}.{key}")) for x in pair)
+                    raise ModelError(
+                        f"{w}.{key}: expected [low, high] with low <= high, found {shown(pair)}"
+                    )
+                low, high = (
+                    _number({key: x}, key, w, *_range_bounds(base, f"{w}.{key}")) for x in pair
+                )
                 if low > high:
-                    raise ModelError(f"{w}.{key}: expected [low, high] with low <= high, found {shown(pair)}")
+                    raise ModelError(
+                        f"{w}.{key}: expected [low, high] with low <= high, found {shown(pair)}"
+                    )
                 if not low <= v <= high:
-                    raise ModelError(f"{w}.{key}: [{low}, {high}] excludes the nominal {base} = {v}")
+                    raise ModelError(
+                        f"{w}.{key}: [{low}, {high}] excludes the nominal {base} = {v}"
+                    )
                 suffix = f"[{k}]" if vector else ""
-                out.append(ParameterRange(name=f"{label}.{base}{suffix}", path=path + (base,) + ((k,) if vector else ()),
-                                          nominal=v, low=low, high=high))
+                out.append(
+                    ParameterRange(
+                        name=f"{label}.{base}{suffix}",
+                        path=path + (base,) + ((k,) if vector else ()),
+                        nominal=v,
+                        low=low,
+                        high=high,
+                    )
+                )
     return tuple(out)
 
 
 def _link(table: dict, where: str, name: str | None = None) -> Link:
     shape = _string(table, "shape", where, ("box", "cylinder"), default="box")
     axis = _string(table, "shape_axis", where, ("x", "y", "z"), default="x")
-    size = _vector(table, "size_m", where, length=3 if shape == "box" else 2, low=0.0, high=LENGTH_MAX_M, low_open=True)
+    size = _vector(
+        table,
+        "size_m",
+        where,
+        length=3 if shape == "box" else 2,
+        low=0.0,
+        high=LENGTH_MAX_M,
+        low_open=True,
+    )
     inertia = _vector(table, "inertia_kgm2", where, low=0.0, high=INERTIA_MAX_KGM2, low_open=True)
     a, b, c = sorted(inertia)
     if a + b < c * (1 - 1e-9):
@@ -330,19 +402,30 @@ def _link(table: dict, where: str, name: str | None = None) -> Link:
 
 
 def _joint(table: dict, where: str) -> Joint:
-    numbers = {key: _number(table, key, where, lo, hi, low_open, default)
-               for key, (lo, hi, low_open, default) in _JOINT_NUMBERS.items()}
+    numbers = {
+        key: _number(table, key, where, lo, hi, low_open, default)
+        for key, (lo, hi, low_open, default) in _JOINT_NUMBERS.items()
+    }
     if not numbers["min_deg"] < numbers["max_deg"]:
-        raise ModelError(f"{where}: min_deg {numbers['min_deg']} must be below max_deg {numbers['max_deg']}")
-    return Joint(name=_string(table, "name", where, pattern=NAME_PATTERN),
-                 axis=_string(table, "axis", where, ("x", "y", "z")), **numbers)
+        raise ModelError(
+            f"{where}: min_deg {numbers['min_deg']} must be below max_deg {numbers['max_deg']}"
+        )
+    return Joint(
+        name=_string(table, "name", where, pattern=NAME_PATTERN),
+        axis=_string(table, "axis", where, ("x", "y", "z")),
+        **numbers,
+    )
 
 
 def _unique_names(where: str, robot_name: str, names: list[str]) -> None:
     seen = {robot_name}
     for name in names:
         if name in seen or name in RESERVED_NAMES:
-            why = "is reserved" if name in RESERVED_NAMES else "is used twice (joint and link names must all differ)"
+            why = (
+                "is reserved"
+                if name in RESERVED_NAMES
+                else "is used twice (joint and link names must all differ)"
+            )
             raise ModelError(f"{where}: name {name!r} {why}")
         seen.add(name)
 
@@ -366,30 +449,48 @@ def robot_from_data(data: dict, path: Path) -> Robot:
     """Validate the parsed data file `data` (read from `path`) into a Robot: the one path every Robot takes."""
     where = path.name
     if data.get("format") != ROBOT_FORMAT:
-        raise ModelError(f"{where}: format must be '{ROBOT_FORMAT}', found {shown(data.get('format'))}")
+        raise ModelError(
+            f"{where}: format must be '{ROBOT_FORMAT}', found {shown(data.get('format'))}"
+        )
     name = _string(data, "name", where, pattern=ROBOT_NAME_PATTERN)
     if len(name) > 64:
         raise ModelError(f"{where}.name: at most 64 characters, found {len(name)}")
     kin = _subtable(data, "kinematics", where)
-    lengths = {k: _number(kin, k, f"{where}[kinematics]", 0.0, LENGTH_MAX_M, low_open=True)
-               for k in ("R1_m", "R2_m", "R3_m", "R4_m")}
+    lengths = {
+        k: _number(kin, k, f"{where}[kinematics]", 0.0, LENGTH_MAX_M, low_open=True)
+        for k in ("R1_m", "R2_m", "R3_m", "R4_m")
+    }
     tool = _vector(kin, "tool_m", f"{where}[kinematics]")
 
-    joints = [_joint(jt, f"{where}[joints][{i}]") for i, jt in enumerate(_tables(data, "joints", where, N_JOINTS))]
+    joints = [
+        _joint(jt, f"{where}[joints][{i}]")
+        for i, jt in enumerate(_tables(data, "joints", where, N_JOINTS))
+    ]
     if [j.axis for j in joints] != ["z", "y", "y", "x", "y", "x"]:
-        raise ModelError(f"{where}: joint axes must be z,y,y,x,y,x (Table 2), found {[j.axis for j in joints]}")
-    links = tuple(_link(lk, f"{where}[links][{i}]") for i, lk in enumerate(_tables(data, "links", where, N_JOINTS)))
+        raise ModelError(
+            f"{where}: joint axes must be z,y,y,x,y,x (Table 2), found {[j.axis for j in joints]}"
+        )
+    links = tuple(
+        _link(lk, f"{where}[links][{i}]")
+        for i, lk in enumerate(_tables(data, "links", where, N_JOINTS))
+    )
     _unique_names(where, name, [j.name for j in joints] + [lk.name for lk in links])
-    payload = _link(dict(_subtable(data, "payload", where), shape="box"), f"{where}[payload]", name="payload")
+    payload = _link(
+        dict(_subtable(data, "payload", where), shape="box"), f"{where}[payload]", name="payload"
+    )
 
     bal = _subtable(data, "balancing", where)
     bal_joint = _string(bal, "axis", f"{where}[balancing]")
     if bal_joint not in [j.name for j in joints]:
         raise ModelError(f"{where}[balancing].axis: {shown(bal_joint)} is not a joint name")
     stiffness = _number(bal, "stiffness_Nm_per_rad", f"{where}[balancing]", 0.0, SPRING_MAX)
-    preload = _number(bal, "torque_at_zero_Nm", f"{where}[balancing]", -SPRING_MAX, SPRING_MAX, default=0.0)
+    preload = _number(
+        bal, "torque_at_zero_Nm", f"{where}[balancing]", -SPRING_MAX, SPRING_MAX, default=0.0
+    )
     if stiffness == 0 and preload != 0:
-        raise ModelError(f"{where}[balancing].torque_at_zero_Nm: a spring of zero stiffness cannot exert {preload} N*m")
+        raise ModelError(
+            f"{where}[balancing].torque_at_zero_Nm: a spring of zero stiffness cannot exert {preload} N*m"
+        )
 
     drives, cabinet = _drives(data, where, [j.name for j in joints])
 

@@ -22,11 +22,22 @@ from ruckig import InputParameter, Result, Ruckig, RuckigError, Trajectory
 from ..errors import MotionError
 from ..model.robot import Robot
 
-__all__ = ["CycleMotion", "MotionBatch", "MotionError", "PathMotion", "Phase", "plan_cycle", "plan_cycles", "plan_segment",
-           "segment_label"]
+__all__ = [
+    "CycleMotion",
+    "MotionBatch",
+    "MotionError",
+    "PathMotion",
+    "Phase",
+    "plan_cycle",
+    "plan_cycles",
+    "plan_segment",
+    "segment_label",
+]
 
 N_PHASES = 7
-_END_TOL = 1e-8  # [rad], [rad/s]: a profile integrated from the start must end at rest on the target
+_END_TOL = (
+    1e-8  # [rad], [rad/s]: a profile integrated from the start must end at rest on the target
+)
 
 
 def segment_label(j: int, n: int) -> str:
@@ -55,7 +66,9 @@ class _Planner:
             result = self.ruckig.calculate(self.inp, self.trajectory)
         except RuckigError as exc:
             raise MotionError(f"ruckig refused the input ({' '.join(str(exc).split())})") from None
-        except ValueError as exc:  # an error code the Python enum does not list (e.g. -101 for huge positions)
+        except (
+            ValueError
+        ) as exc:  # an error code the Python enum does not list (e.g. -101 for huge positions)
             raise MotionError(f"ruckig failed ({exc})") from None
         if result not in (Result.Working, Result.Finished):
             raise MotionError(f"ruckig failed ({result.name})")
@@ -64,7 +77,9 @@ class _Planner:
 
 def plan_segment(robot: Robot, q_start_rad: np.ndarray, q_end_rad: np.ndarray) -> Trajectory:
     """Time-optimal, time-synchronised rest-to-rest ruckig trajectory between two configurations [rad]."""
-    return _Planner(robot).plan(np.asarray(q_start_rad, dtype=float).tolist(), np.asarray(q_end_rad, dtype=float).tolist())
+    return _Planner(robot).plan(
+        np.asarray(q_start_rad, dtype=float).tolist(), np.asarray(q_end_rad, dtype=float).tolist()
+    )
 
 
 class _SegmentTimeline:
@@ -115,8 +130,16 @@ class CycleMotion(_SegmentTimeline):
         """Reference at cycle times `t_s` [s], (T,): q [rad], qd [rad/s], qdd [rad/s^2], jerk [rad/s^3],
         each (T, 6). Before 0 and after the end the arm rests on P_1."""
         t = np.asarray(t_s, dtype=float)
-        return _sample(self.duration_seg_s[None], self.knot_t_s[None], self.knot_p_rad[None], self.knot_v_rad_s[None],
-                       self.knot_a_rad_s2[None], self.jerk_rad_s3[None], np.zeros(t.shape[0], dtype=np.intp), t)
+        return _sample(
+            self.duration_seg_s[None],
+            self.knot_t_s[None],
+            self.knot_p_rad[None],
+            self.knot_v_rad_s[None],
+            self.knot_a_rad_s2[None],
+            self.jerk_rad_s3[None],
+            np.zeros(t.shape[0], dtype=np.intp),
+            t,
+        )
 
 
 @numba.njit(cache=True, nogil=True)
@@ -142,7 +165,12 @@ def _sample_kernel(start, end, total, dur, kt, kp, kv, ka, jk, cand, t, q, qd, q
             while k < N_PHASES - 1 and kt[c, seg, i, k + 1] <= local:
                 k += 1
             phase[i] = k
-            dt, j, a, v = local - kt[c, seg, i, k], jk[c, seg, i, k], ka[c, seg, i, k], kv[c, seg, i, k]
+            dt, j, a, v = (
+                local - kt[c, seg, i, k],
+                jk[c, seg, i, k],
+                ka[c, seg, i, k],
+                kv[c, seg, i, k],
+            )
             q[s, i] = kp[c, seg, i, k] + dt * (v + dt * (a / 2 + dt * j / 6))
             qd[s, i] = v + dt * (a + dt * j / 2)
             qdd[s, i] = a + dt * j
@@ -182,16 +210,34 @@ class MotionBatch:
         return self.duration_seg_s.sum(axis=1)
 
     def motion(self, p: int) -> CycleMotion:
-        return CycleMotion(self.joints_rad[p].copy(), self.duration_seg_s[p].copy(), self.knot_t_s[p].copy(),
-                           self.knot_p_rad[p].copy(), self.knot_v_rad_s[p].copy(), self.knot_a_rad_s2[p].copy(),
-                           self.jerk_rad_s3[p].copy())
+        return CycleMotion(
+            self.joints_rad[p].copy(),
+            self.duration_seg_s[p].copy(),
+            self.knot_t_s[p].copy(),
+            self.knot_p_rad[p].copy(),
+            self.knot_v_rad_s[p].copy(),
+            self.knot_a_rad_s2[p].copy(),
+            self.jerk_rad_s3[p].copy(),
+        )
 
-    def sample(self, candidate: np.ndarray, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def sample(
+        self, candidate: np.ndarray, t_s: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """q, qd, qdd, jerk (S, 6) of motion `candidate[s]` at its cycle time `t_s[s]` [s]."""
-        return _sample(self.duration_seg_s, self.knot_t_s, self.knot_p_rad, self.knot_v_rad_s, self.knot_a_rad_s2,
-                       self.jerk_rad_s3, np.asarray(candidate, dtype=np.intp), np.asarray(t_s, dtype=float))
+        return _sample(
+            self.duration_seg_s,
+            self.knot_t_s,
+            self.knot_p_rad,
+            self.knot_v_rad_s,
+            self.knot_a_rad_s2,
+            self.jerk_rad_s3,
+            np.asarray(candidate, dtype=np.intp),
+            np.asarray(t_s, dtype=float),
+        )
 
-    def grid(self, interval_s: float, candidates: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def grid(
+        self, interval_s: float, candidates: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Uniform grids k * interval_s, k = 0..ceil(duration / interval_s), of the given motions, end to end:
         candidate (S,), t_s (S,) and the offset of each motion's first sample (len(candidates) + 1,)."""
         cand = np.asarray(candidates, dtype=np.intp)
@@ -253,10 +299,16 @@ def plan_cycles(robot: Robot, joints_rad: np.ndarray) -> MotionBatch:
         kv[..., k + 1] = v + dt * (a + dt * j / 2)
         ka[..., k + 1] = a + dt * j
     target = np.roll(q, -1, axis=1)
-    miss = (np.abs(kp[..., -1] - target) > _END_TOL) | (np.abs(kv[..., -1]) > _END_TOL) | (np.abs(ka[..., -1]) > _END_TOL)
+    miss = (
+        (np.abs(kp[..., -1] - target) > _END_TOL)
+        | (np.abs(kv[..., -1]) > _END_TOL)
+        | (np.abs(ka[..., -1]) > _END_TOL)
+    )
     for p, j in zip(*np.nonzero(miss.any(axis=2) & ~bad[:, None])):
         if error[p] is None:  # a brake or accel pre-profile would start the main profile elsewhere
-            error[p] = f"segment {segment_label(j, n)}: the ruckig profile does not end at rest on the target"
+            error[p] = (
+                f"segment {segment_label(j, n)}: the ruckig profile does not end at rest on the target"
+            )
             kt[p], kp[p], kv[p], ka[p], jerk[p], duration[p] = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     return MotionBatch(q.copy(), duration, kt, kp, kv, ka, jerk, tuple(error))
 
@@ -306,9 +358,15 @@ class PathMotion(_SegmentTimeline):
         n_pieces = self.sdd_1_s2.shape[1]
         # Knot times made global and non-decreasing, one search for every sample's piece.
         piece_start = (self.knot_t_s[:, :-1] + self.start_s[:, None]).ravel()
-        flat = np.clip(np.searchsorted(piece_start, t, side="right") - 1, seg * n_pieces, seg * n_pieces + n_pieces - 1)
+        flat = np.clip(
+            np.searchsorted(piece_start, t, side="right") - 1,
+            seg * n_pieces,
+            seg * n_pieces + n_pieces - 1,
+        )
         k = flat - seg * n_pieces
-        dt = np.minimum(local - self.knot_t_s[seg, k], self.knot_t_s[seg, k + 1] - self.knot_t_s[seg, k])
+        dt = np.minimum(
+            local - self.knot_t_s[seg, k], self.knot_t_s[seg, k + 1] - self.knot_t_s[seg, k]
+        )
         sd0, sdd = self.knot_sd_1_s[seg, k], self.sdd_1_s2.ravel()[flat]
         s = self.knot_s[seg, k] + dt * (sd0 + 0.5 * sdd * dt)
         sd = sd0 + sdd * dt

@@ -36,17 +36,28 @@ import numpy as np
 from scipy import sparse
 from scipy.optimize import Bounds, LinearConstraint, milp
 
-from .jerk_limited import PathMotion, Phase, segment_label
 from ..errors import MotionError
+from .jerk_limited import PathMotion, Phase, segment_label
 
-__all__ = ["GRID_INTERVALS", "TORQUE_TOLERANCE", "path_torque", "plan_topp", "plan_topp_cycle", "plan_topp_durations"]
+__all__ = [
+    "GRID_INTERVALS",
+    "TORQUE_TOLERANCE",
+    "path_torque",
+    "plan_topp",
+    "plan_topp_cycle",
+    "plan_topp_durations",
+]
 
-GRID_INTERVALS = 50  # pieces per segment (100 shortens the paper's cycles by 0.3 %, at twice the cost)
+GRID_INTERVALS = (
+    50  # pieces per segment (100 shortens the paper's cycles by 0.3 %, at twice the cost)
+)
 # Stated bound on |torque| / limit - 1 of the planned motion's inverse dynamics between the knots
 # (tests/test_topp.py, 10 x finer grid, the paper's and our cycles; measured: below 1e-12).
 TORQUE_TOLERANCE = 1e-3
 _STILL_RAD = 1e-9  # a segment whose joints all move less than this takes no time
-_MIN_SPEED = 1e-9  # of the velocity-limited speed: an interior knot slower than this cannot be passed
+_MIN_SPEED = (
+    1e-9  # of the velocity-limited speed: an interior knot slower than this cannot be passed
+)
 # A limit binds in a piece when within this fraction of it: the LP's rows are tightened by up to half the
 # damping torque at the velocity limit (under 1 % of a torque limit here).
 _BINDING_SLACK = 0.02
@@ -54,8 +65,13 @@ _BINDING_SLACK = 0.02
 InverseDynamics = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
-def _coefficients(inverse_dynamics: InverseDynamics, q0: np.ndarray, dq: np.ndarray, s: np.ndarray,
-                  damping: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _coefficients(
+    inverse_dynamics: InverseDynamics,
+    q0: np.ndarray,
+    dq: np.ndarray,
+    s: np.ndarray,
+    damping: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """a, b, c (M, K+1, n) and d (M, 1, n) of tau = a s'' + b s'^2 + d s' + c on the grid s, for M
     segments starting at q0 (M, n) moving by dq (M, n)."""
     m, n = dq.shape
@@ -63,8 +79,11 @@ def _coefficients(inverse_dynamics: InverseDynamics, q0: np.ndarray, dq: np.ndar
     rate = np.broadcast_to(dq[:, None, :], q.shape)
     zero = np.zeros_like(q)
     # One batched call: (q, 0, 0), (q, 0, dq), (q, dq, 0).
-    tau = inverse_dynamics(np.concatenate([q, q, q]).reshape(-1, n), np.concatenate([zero, zero, rate]).reshape(-1, n),
-                           np.concatenate([zero, rate, zero]).reshape(-1, n)).reshape(3, m, -1, n)
+    tau = inverse_dynamics(
+        np.concatenate([q, q, q]).reshape(-1, n),
+        np.concatenate([zero, zero, rate]).reshape(-1, n),
+        np.concatenate([zero, rate, zero]).reshape(-1, n),
+    ).reshape(3, m, -1, n)
     d = (damping * dq)[:, None, :]
     c = tau[0]
     return tau[1] - c, tau[2] - c - d, c, d
@@ -75,9 +94,16 @@ def path_torque(a, b, c, d, sdd, sd) -> np.ndarray:
     return a * sdd + b * sd**2 + d * sd + c
 
 
-def plan_topp_cycle(joints_rad: np.ndarray, *, inverse_dynamics: InverseDynamics, velocity_rad_s: np.ndarray,
-                    torque_limit_Nm: np.ndarray, damping_Nms_per_rad: np.ndarray, joint_names: Sequence[str],
-                    intervals: int = GRID_INTERVALS) -> PathMotion:
+def plan_topp_cycle(
+    joints_rad: np.ndarray,
+    *,
+    inverse_dynamics: InverseDynamics,
+    velocity_rad_s: np.ndarray,
+    torque_limit_Nm: np.ndarray,
+    damping_Nms_per_rad: np.ndarray,
+    joint_names: Sequence[str],
+    intervals: int = GRID_INTERVALS,
+) -> PathMotion:
     """Torque- and velocity-limited time-optimal rest-to-rest motions of the closed cycle through
     `joints_rad` [rad], (N, n), each segment on its straight joint-space line.
 
@@ -107,8 +133,17 @@ def plan_topp_cycle(joints_rad: np.ndarray, *, inverse_dynamics: InverseDynamics
     phases: list[Phase] = []
     if moving.size:
         dq = dq_all[moving]
-        a, b, c, d, x = _profiles(inverse_dynamics, q_cycle[moving], dq, s, damping, vmax, tmax,
-                                  [segment_label(int(j), n_seg) for j in moving], joint_names)
+        a, b, c, d, x = _profiles(
+            inverse_dynamics,
+            q_cycle[moving],
+            dq,
+            s,
+            damping,
+            vmax,
+            tmax,
+            [segment_label(int(j), n_seg) for j in moving],
+            joint_names,
+        )
         sd_m = np.sqrt(x)
         knot_sd[moving] = sd_m
         sdd[moving] = np.diff(x, axis=1) / (2 * ds)
@@ -116,14 +151,30 @@ def plan_topp_cycle(joints_rad: np.ndarray, *, inverse_dynamics: InverseDynamics
     duration = knot_t[:, -1].copy()
     start = np.concatenate([[0.0], np.cumsum(duration)[:-1]])
     if moving.size:
-        phases = _phases(a, b, c, d, x, dq, vmax, tmax, knot_t[moving] + start[moving, None], moving, joint_names)
-    return PathMotion(q_cycle.copy(), duration, knot_t, np.broadcast_to(s, (n_seg, K + 1)).copy(), knot_sd, sdd,
-                      tuple(phases))
+        phases = _phases(
+            a, b, c, d, x, dq, vmax, tmax, knot_t[moving] + start[moving, None], moving, joint_names
+        )
+    return PathMotion(
+        q_cycle.copy(),
+        duration,
+        knot_t,
+        np.broadcast_to(s, (n_seg, K + 1)).copy(),
+        knot_sd,
+        sdd,
+        tuple(phases),
+    )
 
 
-def plan_topp_durations(joints_rad: np.ndarray, *, inverse_dynamics: InverseDynamics, velocity_rad_s: np.ndarray,
-                        torque_limit_Nm: np.ndarray, damping_Nms_per_rad: np.ndarray,
-                        intervals: int = GRID_INTERVALS, per_lp: int = 10) -> np.ndarray:
+def plan_topp_durations(
+    joints_rad: np.ndarray,
+    *,
+    inverse_dynamics: InverseDynamics,
+    velocity_rad_s: np.ndarray,
+    torque_limit_Nm: np.ndarray,
+    damping_Nms_per_rad: np.ndarray,
+    intervals: int = GRID_INTERVALS,
+    per_lp: int = 10,
+) -> np.ndarray:
     """Torque-limited cycle times [s], (P,), of P closed cycles `joints_rad` [rad], (P, N, n): the
     `duration_s` of `plan_topp_cycle` for each, NaN where it would raise (no motion within the limits,
     a configuration not finite). Never raises for a bad cycle.
@@ -141,20 +192,26 @@ def plan_topp_durations(joints_rad: np.ndarray, *, inverse_dynamics: InverseDyna
     ok = np.flatnonzero(np.isfinite(q).all(axis=(1, 2)))
     per = max(1, int(per_lp))
     for lo in range(0, ok.size, per):
-        group = ok[lo: lo + per]
+        group = ok[lo : lo + per]
         try:
             out[group] = _cycle_durations(q[group], inverse_dynamics, s, *limits)
         except MotionError:  # a cycle without a motion fails its group's LP: the cycles alone
             for p in group if group.size > 1 else ():
                 try:
-                    out[p] = _cycle_durations(q[p: p + 1], inverse_dynamics, s, *limits)[0]
+                    out[p] = _cycle_durations(q[p : p + 1], inverse_dynamics, s, *limits)[0]
                 except MotionError:
                     pass
     return out
 
 
-def _cycle_durations(q: np.ndarray, inverse_dynamics: InverseDynamics, s: np.ndarray, vmax: np.ndarray,
-                     tmax: np.ndarray, damping: np.ndarray) -> np.ndarray:
+def _cycle_durations(
+    q: np.ndarray,
+    inverse_dynamics: InverseDynamics,
+    s: np.ndarray,
+    vmax: np.ndarray,
+    tmax: np.ndarray,
+    damping: np.ndarray,
+) -> np.ndarray:
     """Cycle times [s], (G,), of G cycles (G, N, n) from one LP over all their moving segments."""
     G, N, n = q.shape
     dq = (np.roll(q, -1, axis=1) - q).reshape(G * N, n)
@@ -162,19 +219,40 @@ def _cycle_durations(q: np.ndarray, inverse_dynamics: InverseDynamics, s: np.nda
     seg_t = np.zeros(G * N)
     if moving.size:
         names = [f"q{i}" for i in range(n)]
-        _, _, _, _, x = _profiles(inverse_dynamics, q.reshape(G * N, n)[moving], dq[moving], s, damping, vmax, tmax,
-                                  [f"{j}" for j in moving], names)
+        _, _, _, _, x = _profiles(
+            inverse_dynamics,
+            q.reshape(G * N, n)[moving],
+            dq[moving],
+            s,
+            damping,
+            vmax,
+            tmax,
+            [f"{j}" for j in moving],
+            names,
+        )
         seg_t[moving] = _knot_times(np.sqrt(x))[:, -1]
     return seg_t.reshape(G, N).sum(axis=1)
 
 
-def _limits(velocity_rad_s, torque_limit_Nm, damping_Nms_per_rad, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _limits(
+    velocity_rad_s, torque_limit_Nm, damping_Nms_per_rad, n: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The velocity and torque limits and the damping as (n,) arrays; ValueError naming a bad one."""
     vmax, tmax = np.asarray(velocity_rad_s, dtype=float), np.asarray(torque_limit_Nm, dtype=float)
     damping = np.asarray(damping_Nms_per_rad, dtype=float)
-    for name, v in (("velocity_rad_s", vmax), ("torque_limit_Nm", tmax), ("damping_Nms_per_rad", damping)):
-        if v.shape != (n,) or not np.all(np.isfinite(v)) or (v is not damping and not np.all(v > 0)):
-            raise ValueError(f"{name}={v.tolist()}, expected {n} finite{'' if v is damping else ' positive'} values")
+    for name, v in (
+        ("velocity_rad_s", vmax),
+        ("torque_limit_Nm", tmax),
+        ("damping_Nms_per_rad", damping),
+    ):
+        if (
+            v.shape != (n,)
+            or not np.all(np.isfinite(v))
+            or (v is not damping and not np.all(v > 0))
+        ):
+            raise ValueError(
+                f"{name}={v.tolist()}, expected {n} finite{'' if v is damping else ' positive'} values"
+            )
     return vmax, tmax, damping
 
 
@@ -183,13 +261,17 @@ def _profiles(inverse_dynamics, q0, dq, s, damping, vmax, tmax, labels, names):
     segments from q0 (M, n) by dq (M, n); MotionError naming the segment (`labels`) that has none."""
     a, b, c, d = _coefficients(inverse_dynamics, q0, dq, s, damping)
     _check_rest(c, tmax, labels, s, names)
-    r = np.min(vmax / np.maximum(np.abs(dq), 1e-300), axis=1)  # velocity-limited path speed [1/s], (M,)
+    r = np.min(
+        vmax / np.maximum(np.abs(dq), 1e-300), axis=1
+    )  # velocity-limited path speed [1/s], (M,)
     x = _solve(a, b, c, d, r, tmax, 1.0 / (s.size - 1))
     slow = np.sqrt(x[:, 1:-1]) < _MIN_SPEED * r[:, None]
     if slow.any():
         m_bad, k_bad = np.argwhere(slow)[0]
-        raise MotionError(f"segment {labels[m_bad]}: no motion within the torque limits passes s = {s[k_bad + 1]:.3f} "
-                          "of the path")
+        raise MotionError(
+            f"segment {labels[m_bad]}: no motion within the torque limits passes s = {s[k_bad + 1]:.3f} "
+            "of the path"
+        )
     return a, b, c, d, x
 
 
@@ -198,13 +280,17 @@ def _knot_times(sd: np.ndarray) -> np.ndarray:
     return np.cumsum(2 * (1.0 / (sd.shape[1] - 1)) / (sd[:, 1:] + sd[:, :-1]), axis=1)
 
 
-def _check_rest(c: np.ndarray, tmax: np.ndarray, labels: Sequence[str], s: np.ndarray, names: Sequence[str]) -> None:
+def _check_rest(
+    c: np.ndarray, tmax: np.ndarray, labels: Sequence[str], s: np.ndarray, names: Sequence[str]
+) -> None:
     """MotionError if holding some pose of the path at rest already needs more than a joint's limit."""
     over = np.abs(c) > tmax
     if over.any():
         m, k, j = np.argwhere(over)[0]
-        raise MotionError(f"segment {labels[m]}: {names[j]} needs {abs(c[m, k, j]):.0f} N*m "
-                          f"at rest at s = {s[k]:.3f} of the path, above its limit {tmax[j]:.0f} N*m")
+        raise MotionError(
+            f"segment {labels[m]}: {names[j]} needs {abs(c[m, k, j]):.0f} N*m "
+            f"at rest at s = {s[k]:.3f} of the path, above its limit {tmax[j]:.0f} N*m"
+        )
 
 
 def _solve(a, b, c, d, r, tmax, ds) -> np.ndarray:
@@ -230,17 +316,30 @@ def _solve(a, b, c, d, r, tmax, ds) -> np.ndarray:
         upper.append(up[:, k] / tmax)
         lower.append(lo[:, k] / tmax)
     left, right, upper, lower = (np.stack(v).ravel() for v in (left, right, upper, lower))
-    var = np.broadcast_to((np.arange(M)[:, None] * K1 + np.arange(K))[None, :, :, None], (2, M, K, n)).ravel()
+    var = np.broadcast_to(
+        (np.arange(M)[:, None] * K1 + np.arange(K))[None, :, :, None], (2, M, K, n)
+    ).ravel()
     # A row that holds everywhere in the box 0 <= y <= 1 cannot bind: leave it out.
-    keep = np.flatnonzero((np.maximum(left, 0.0) + np.maximum(right, 0.0) > upper)
-                          | (np.minimum(left, 0.0) + np.minimum(right, 0.0) < lower))
+    keep = np.flatnonzero(
+        (np.maximum(left, 0.0) + np.maximum(right, 0.0) > upper)
+        | (np.minimum(left, 0.0) + np.minimum(right, 0.0) < lower)
+    )
     ids = np.arange(keep.size)
-    A = sparse.csr_matrix((np.concatenate([left[keep], right[keep]]), (np.concatenate([ids, ids]),
-                           np.concatenate([var[keep], var[keep] + 1]))), shape=(keep.size, M * K1))
+    A = sparse.csr_matrix(
+        (
+            np.concatenate([left[keep], right[keep]]),
+            (np.concatenate([ids, ids]), np.concatenate([var[keep], var[keep] + 1])),
+        ),
+        shape=(keep.size, M * K1),
+    )
     ub = np.zeros((M, K1))
     ub[:, 1:-1] = 1.0
-    res = milp(-np.ones(M * K1), constraints=LinearConstraint(A, lower[keep], upper[keep]),
-               bounds=Bounds(0.0, ub.ravel()), options={"presolve": False})
+    res = milp(
+        -np.ones(M * K1),
+        constraints=LinearConstraint(A, lower[keep], upper[keep]),
+        bounds=Bounds(0.0, ub.ravel()),
+        options={"presolve": False},
+    )
     if res.status != 0:
         raise MotionError(f"cycle: the time-optimal planner's LP failed ({res.message})")
     return np.clip(res.x.reshape(M, K1), 0.0, 1.0) * R[:, None]
@@ -255,11 +354,16 @@ def _phases(a, b, c, d, x, dq, vmax, tmax, knot_t_cycle, moving, names) -> list[
     tau_l = path_torque(a[:, :-1], b[:, :-1], c[:, :-1], d, u[..., None], sd[:, :-1, None])
     tau_r = path_torque(a[:, 1:], b[:, 1:], c[:, 1:], d, u[..., None], sd[:, 1:, None])
     tau = np.where(np.abs(tau_l) >= np.abs(tau_r), tau_l, tau_r)  # (M, K, n)
-    vel_ratio = np.maximum(sd[:, :-1], sd[:, 1:])[..., None] * np.abs(dq)[:, None, :] / vmax  # (M, K, n)
+    vel_ratio = (
+        np.maximum(sd[:, :-1], sd[:, 1:])[..., None] * np.abs(dq)[:, None, :] / vmax
+    )  # (M, K, n)
     both = np.concatenate([np.abs(tau) / tmax, vel_ratio], axis=2)  # (M, K, 2n)
     which = np.argmax(both, axis=2)
-    sign = np.where(which < n, np.sign(np.take_along_axis(tau, np.minimum(which, n - 1)[..., None], 2)[..., 0]),
-                    np.sign(dq[np.arange(len(dq))[:, None], np.maximum(which - n, 0)]))
+    sign = np.where(
+        which < n,
+        np.sign(np.take_along_axis(tau, np.minimum(which, n - 1)[..., None], 2)[..., 0]),
+        np.sign(dq[np.arange(len(dq))[:, None], np.maximum(which - n, 0)]),
+    )
     # A piece where no limit binds (the one in which a phase ends: the switch falls inside it) joins the
     # phase before it (the first binding phase, at a segment's start).
     binding = both.max(axis=2) >= 1.0 - _BINDING_SLACK
@@ -272,9 +376,17 @@ def _phases(a, b, c, d, x, dq, vmax, tmax, knot_t_cycle, moving, names) -> list[
         cuts = np.flatnonzero(np.diff(key[m])) + 1
         for lo, hi in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [key.shape[1]]])):
             w = which[m, lo]
-            out.append(Phase(segment=int(moving[m]), start_s=float(knot_t_cycle[m, lo]), end_s=float(knot_t_cycle[m, hi]),
-                             limit="torque" if w < n else "velocity", joint=names[w % n], sign=int(sign[m, lo]),
-                             ratio=float(both[m, lo:hi, w].max())))
+            out.append(
+                Phase(
+                    segment=int(moving[m]),
+                    start_s=float(knot_t_cycle[m, lo]),
+                    end_s=float(knot_t_cycle[m, hi]),
+                    limit="torque" if w < n else "velocity",
+                    joint=names[w % n],
+                    sign=int(sign[m, lo]),
+                    ratio=float(both[m, lo:hi, w].max()),
+                )
+            )
     return out
 
 
@@ -285,9 +397,14 @@ def plan_topp(plant, joints_rad: np.ndarray, intervals: int = GRID_INTERVALS) ->
     flags = model.opt.disableflags
     model.opt.disableflags = flags | mujoco.mjtDisableBit.mjDSBL_SENSOR
     try:
-        return plan_topp_cycle(joints_rad, inverse_dynamics=plant.inverse_dynamics,
-                               velocity_rad_s=plant.robot.velocity_rad_s, torque_limit_Nm=plant.limit_Nm,
-                               damping_Nms_per_rad=model.dof_damping.copy(), joint_names=plant.robot.joint_names,
-                               intervals=intervals)
+        return plan_topp_cycle(
+            joints_rad,
+            inverse_dynamics=plant.inverse_dynamics,
+            velocity_rad_s=plant.robot.velocity_rad_s,
+            torque_limit_Nm=plant.limit_Nm,
+            damping_Nms_per_rad=model.dof_damping.copy(),
+            joint_names=plant.robot.joint_names,
+            intervals=intervals,
+        )
     finally:
         model.opt.disableflags = flags

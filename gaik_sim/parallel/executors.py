@@ -69,7 +69,9 @@ def chunk_slices(n: int, n_chunks: int) -> list[slice]:
     return [slice(int(a), int(b)) for a, b in pairwise(bounds) if b > a]
 
 
-def concat_results(parts: Sequence[np.ndarray | dict[str, np.ndarray]]) -> np.ndarray | dict[str, np.ndarray]:
+def concat_results(
+    parts: Sequence[np.ndarray | dict[str, np.ndarray]],
+) -> np.ndarray | dict[str, np.ndarray]:
     """Concatenate chunk results in order: arrays along axis 0, dicts key by key."""
     if isinstance(parts[0], dict):
         return {k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in parts[0]}
@@ -90,8 +92,15 @@ class SerialExecutor(_Executor):
     """One evaluator in this process; the whole population in one call (the reference backend)."""
 
     @classmethod
-    def build(cls, factory: EvaluatorFactory, *, workers: int, ray_address: str | None, chunks_per_worker: int,
-              max_restarts: int) -> SerialExecutor:
+    def build(
+        cls,
+        factory: EvaluatorFactory,
+        *,
+        workers: int,
+        ray_address: str | None,
+        chunks_per_worker: int,
+        max_restarts: int,
+    ) -> SerialExecutor:
         return cls(factory)
 
     def __init__(self, factory: EvaluatorFactory):
@@ -112,8 +121,15 @@ class ThreadExecutor(_Executor):
     """
 
     @classmethod
-    def build(cls, factory: EvaluatorFactory, *, workers: int, ray_address: str | None, chunks_per_worker: int,
-              max_restarts: int) -> ThreadExecutor:
+    def build(
+        cls,
+        factory: EvaluatorFactory,
+        *,
+        workers: int,
+        ray_address: str | None,
+        chunks_per_worker: int,
+        max_restarts: int,
+    ) -> ThreadExecutor:
         return cls(factory, workers, chunks_per_worker)
 
     def __init__(self, factory: EvaluatorFactory, workers: int = 2, chunks_per_worker: int = 1):
@@ -159,7 +175,9 @@ def import_ray():
     try:
         import ray
     except ImportError:
-        raise ExecutorError('the ray executor needs Ray: pip install "gaik-sim[ray]" (or "ray[client]>=2.9")') from None
+        raise ExecutorError(
+            'the ray executor needs Ray: pip install "gaik-sim[ray]" (or "ray[client]>=2.9")'
+        ) from None
     return ray
 
 
@@ -171,14 +189,20 @@ def check_ray_address(address: str, timeout_s: float = RAY_CONNECT_TIMEOUT_S) ->
     except ValueError:
         host, port = None, None
     if not host or port is None:
-        raise InputError(f"--ray-address {address!r}: expected 'auto', 'host:port' or 'ray://host:port'")
+        raise InputError(
+            f"--ray-address {address!r}: expected 'auto', 'host:port' or 'ray://host:port'"
+        )
     try:
         socket.create_connection((host, port), timeout=timeout_s).close()
     except OSError as exc:
-        raise ExecutorError(f"Ray address {address!r} is unreachable: {host}:{port} {exc.strerror or exc}") from None
+        raise ExecutorError(
+            f"Ray address {address!r} is unreachable: {host}:{port} {exc.strerror or exc}"
+        ) from None
 
 
-def connect_ray(address: str | None, num_cpus: int | None = None, timeout_s: float = RAY_CONNECT_TIMEOUT_S) -> bool:
+def connect_ray(
+    address: str | None, num_cpus: int | None = None, timeout_s: float = RAY_CONNECT_TIMEOUT_S
+) -> bool:
     """Join the Ray cluster at `address` ("auto", "host:port", "ray://host:port") or, with None, start
     a local one with `num_cpus` CPUs. Returns True when this call started/joined Ray (the caller then
     owns `ray.shutdown()`), False when Ray was already initialised in this process."""
@@ -189,8 +213,13 @@ def connect_ray(address: str | None, num_cpus: int | None = None, timeout_s: flo
         return False
     try:
         # "local" always starts a fresh instance, even where a stale /tmp/ray/ray_current_cluster names a dead one
-        ray.init(address="local" if address is None else address, num_cpus=num_cpus if address is None else None,
-                 include_dashboard=False, log_to_driver=False, logging_level=logging.ERROR)
+        ray.init(
+            address="local" if address is None else address,
+            num_cpus=num_cpus if address is None else None,
+            include_dashboard=False,
+            log_to_driver=False,
+            logging_level=logging.ERROR,
+        )
     except (ConnectionError, ValueError, RuntimeError, TimeoutError) as exc:
         where = "a local Ray instance" if address is None else f"Ray address {address!r}"
         raise ExecutorError(f"cannot connect to {where}: {error_line(exc)}") from None
@@ -205,18 +234,33 @@ class RayExecutor(_Executor):
     """
 
     @classmethod
-    def build(cls, factory: EvaluatorFactory, *, workers: int, ray_address: str | None, chunks_per_worker: int,
-              max_restarts: int) -> RayExecutor:
+    def build(
+        cls,
+        factory: EvaluatorFactory,
+        *,
+        workers: int,
+        ray_address: str | None,
+        chunks_per_worker: int,
+        max_restarts: int,
+    ) -> RayExecutor:
         return cls(factory, workers, ray_address, chunks_per_worker, max_restarts)
 
-    def __init__(self, factory: EvaluatorFactory, workers: int = 2, ray_address: str | None = None,
-                 chunks_per_worker: int = 1, max_restarts: int = DEFAULT_MAX_RESTARTS):
+    def __init__(
+        self,
+        factory: EvaluatorFactory,
+        workers: int = 2,
+        ray_address: str | None = None,
+        chunks_per_worker: int = 1,
+        max_restarts: int = DEFAULT_MAX_RESTARTS,
+    ):
         self._ray = import_ray()
         self.workers = int(workers)
         self.n_chunks = self.workers * int(chunks_per_worker)
         self.max_restarts = int(max_restarts)
         self._owns_ray = connect_ray(ray_address, num_cpus=self.workers)
-        host = self._ray.remote(num_cpus=1, max_restarts=max_restarts, max_task_retries=max_restarts)(_EvaluatorHost)
+        host = self._ray.remote(
+            num_cpus=1, max_restarts=max_restarts, max_task_retries=max_restarts
+        )(_EvaluatorHost)
         self._actors = [host.remote(factory) for _ in range(self.workers)]
         try:
             self._get([a.ready.remote() for a in self._actors], "starting")
@@ -232,20 +276,27 @@ class RayExecutor(_Executor):
             try:
                 out.append(ray.get(ref))
             except ray.exceptions.RayActorError as exc:
-                raise ExecutorError(f"Ray worker {i % self.workers} died {what}{held} and its "
-                                    f"{self.max_restarts} restarts ran out: {error_line(exc)}") from None
+                raise ExecutorError(
+                    f"Ray worker {i % self.workers} died {what}{held} and its "
+                    f"{self.max_restarts} restarts ran out: {error_line(exc)}"
+                ) from None
             except ray.exceptions.RayTaskError as exc:
                 cause = exc.cause if getattr(exc, "cause", None) is not None else exc
                 if isinstance(cause, GaikError):
                     raise cause from None
-                raise ExecutorError(f"Ray worker {i % self.workers} failed {what}{held}: "
-                                    f"{type(cause).__name__}: {error_line(cause)}") from None
+                raise ExecutorError(
+                    f"Ray worker {i % self.workers} failed {what}{held}: "
+                    f"{type(cause).__name__}: {error_line(cause)}"
+                ) from None
         return out
 
     def evaluate(self, population: np.ndarray) -> np.ndarray | dict[str, np.ndarray]:
         population = np.asarray(population)
         slices = chunk_slices(population.shape[0], self.n_chunks)
-        refs = [self._actors[i % self.workers].evaluate.remote(population[s]) for i, s in enumerate(slices)]
+        refs = [
+            self._actors[i % self.workers].evaluate.remote(population[s])
+            for i, s in enumerate(slices)
+        ]
         return concat_results(self._get(refs, "evaluating", slices))
 
     def close(self) -> None:
@@ -267,13 +318,25 @@ def error_line(exc: BaseException) -> str:
 EXECUTORS = {"serial": SerialExecutor, "threads": ThreadExecutor, "ray": RayExecutor}
 
 
-def make_executor(kind: str, factory: EvaluatorFactory, *, workers: int = 2, ray_address: str | None = None,
-                  chunks_per_worker: int = 1, max_restarts: int = DEFAULT_MAX_RESTARTS):
+def make_executor(
+    kind: str,
+    factory: EvaluatorFactory,
+    *,
+    workers: int = 2,
+    ray_address: str | None = None,
+    chunks_per_worker: int = 1,
+    max_restarts: int = DEFAULT_MAX_RESTARTS,
+):
     """The executor named `kind` (one of EXECUTORS) over evaluators built by `factory`."""
     if kind not in EXECUTORS:
         raise InputError(f"executor={kind!r}, expected one of {', '.join(EXECUTORS)}")
-    return EXECUTORS[kind].build(factory, workers=workers, ray_address=ray_address, chunks_per_worker=chunks_per_worker,
-                                 max_restarts=max_restarts)
+    return EXECUTORS[kind].build(
+        factory,
+        workers=workers,
+        ray_address=ray_address,
+        chunks_per_worker=chunks_per_worker,
+        max_restarts=max_restarts,
+    )
 
 
 class ExecutorProblem:

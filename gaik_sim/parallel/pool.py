@@ -11,7 +11,15 @@ import os
 import signal
 from concurrent.futures import Future, ProcessPoolExecutor
 
-__all__ = ["pool_size", "start_workers", "stop_workers", "submit", "usable_cpus", "worker_pids", "workers_ready"]
+__all__ = [
+    "pool_size",
+    "start_workers",
+    "stop_workers",
+    "submit",
+    "usable_cpus",
+    "worker_pids",
+    "workers_ready",
+]
 
 _POOL: ProcessPoolExecutor | None = None
 _STARTED: list[Future] = []  # one start-up future per worker: its pid
@@ -47,8 +55,9 @@ def start_workers(processes: int, wait: bool = True) -> None:
     """Start `processes` workers if none run yet; `wait` until they are ready."""
     global _POOL, _STARTED
     if _POOL is None:
-        _POOL = ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context("spawn"),
-                                    initializer=_start_worker)
+        _POOL = ProcessPoolExecutor(
+            processes, mp_context=multiprocessing.get_context("spawn"), initializer=_start_worker
+        )
         _STARTED = [_POOL.submit(os.getpid) for _ in range(processes)]
     if wait:
         for f in _STARTED:

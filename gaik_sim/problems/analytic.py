@@ -18,8 +18,8 @@ from ..criteria.paper import (
 )
 from ..errors import InputError
 from ..kinematics.compiled import cycle_criteria, robot_constants
-from ..kinematics.inverse import nearest_reachable
 from ..kinematics.forward import tool_points
+from ..kinematics.inverse import nearest_reachable
 from ..model.robot import Robot
 
 __all__ = ["CRITERION_KEYS", "ExactProblem", "PaperProblem"]
@@ -39,7 +39,9 @@ class PaperProblem:
 
     formulation = "paper"
 
-    def __init__(self, robot: Robot, points_m: np.ndarray, objective: str, weights: Weights = Weights()):
+    def __init__(
+        self, robot: Robot, points_m: np.ndarray, objective: str, weights: Weights = Weights()
+    ):
         if objective not in OBJECTIVES:
             raise ValueError(f"objective={objective!r}, expected one of {', '.join(OBJECTIVES)}")
         self.robot, self.objective, self.weights = robot, objective, weights
@@ -52,7 +54,9 @@ class PaperProblem:
     def evaluate(self, population: np.ndarray) -> np.ndarray:
         """FF values (P,) of a population (P, N*6)."""
         q = np.asarray(population, dtype=float).reshape(-1, self.n_points, 6)
-        return objective_value(cycle_criteria(self._constants, q, self.points_m), self.objective, self.weights)
+        return objective_value(
+            cycle_criteria(self._constants, q, self.points_m), self.objective, self.weights
+        )
 
     def joints(self, x: np.ndarray) -> np.ndarray:
         """Joint cycle (N, 6) [rad] of one individual."""
@@ -97,10 +101,16 @@ class ExactProblem:
         self.slack_m = slack_m
         if not np.all(np.isfinite(self.points_m)):
             raise InputError("points must be finite")
-        self.nearest_q_rad, reached, self.d_min_m = nearest_reachable(robot, self.points_m, seeds=nearest_seeds, rng=0)
-        if not np.all(np.isfinite(self.d_min_m)):  # e.g. a point at 1e300 m: no distance, and inf <= inf would pass
+        self.nearest_q_rad, reached, self.d_min_m = nearest_reachable(
+            robot, self.points_m, seeds=nearest_seeds, rng=0
+        )
+        if not np.all(
+            np.isfinite(self.d_min_m)
+        ):  # e.g. a point at 1e300 m: no distance, and inf <= inf would pass
             far = np.flatnonzero(~np.isfinite(self.d_min_m)) + 1
-            raise InputError(f"points {far.tolist()}: their distance to the workspace is not finite (coordinates too large)")
+            raise InputError(
+                f"points {far.tolist()}: their distance to the workspace is not finite (coordinates too large)"
+            )
         self.reachable = self.d_min_m < 1e-9
         self.targets_m = np.where(self.reachable[:, None], self.points_m, reached)
         n_out = int((~self.reachable).sum())
@@ -113,7 +123,11 @@ class ExactProblem:
             "time": (1.0, 0.0, 0.0),
             "angle": (0.0, 1.0, 0.0),
             "energy": (0.0, 0.0, 1.0),
-            "combined": (weights.combined_T, weights.combined_A, weights.combined_E * weights.E_scale),
+            "combined": (
+                weights.combined_T,
+                weights.combined_A,
+                weights.combined_E * weights.E_scale,
+            ),
         }[objective]
         self._constants = robot_constants(robot)
 

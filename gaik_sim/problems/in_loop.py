@@ -19,17 +19,28 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ..criteria.paper import objective_value
 from ..criteria.electrical import candidate_figures
+from ..criteria.paper import objective_value
+from ..errors import MotionError
 from ..kinematics.compiled import cycle_criteria
 from ..motion.jerk_limited import plan_cycles
-from ..errors import MotionError
 from .analytic import CRITERION_KEYS
 
-__all__ = ["ENERGY_MODELS", "MAX_UNCERTAINTY_SETS", "TIME_MODELS", "ElectricalEnergyProblem", "LoopProblem",
-           "RuckigTimeProblem", "SimulatedEnergyProblem", "ToppTimeProblem", "loop_problem"]
+__all__ = [
+    "ENERGY_MODELS",
+    "MAX_UNCERTAINTY_SETS",
+    "TIME_MODELS",
+    "ElectricalEnergyProblem",
+    "LoopProblem",
+    "RuckigTimeProblem",
+    "SimulatedEnergyProblem",
+    "ToppTimeProblem",
+    "loop_problem",
+]
 
-MAX_UNCERTAINTY_SETS = 64  # each set holds a compiled model and costs one batch evaluation per population
+MAX_UNCERTAINTY_SETS = (
+    64  # each set holds a compiled model and costs one batch evaluation per population
+)
 MEMO_SIZE = 4096  # cycles; the exact search re-evaluates its incumbent, the GA its elite
 
 
@@ -48,7 +59,9 @@ class LoopProblem:
 
     def __init__(self, base):
         if base.objective != self.objective:
-            raise ValueError(f"the {self.model} model needs objective {self.objective!r}, found {base.objective!r}")
+            raise ValueError(
+                f"the {self.model} model needs objective {self.objective!r}, found {base.objective!r}"
+            )
         self.base = base
         self._memo: dict[bytes, tuple[float, ...]] = {}
         self._keys: tuple[str, ...] | None = None
@@ -75,7 +88,9 @@ class LoopProblem:
                 self._memo[keys[i]] = tuple(float(out[k][n]) for k in self._keys)
         if self._keys is None:  # an empty population before any measurement
             return {}
-        vals = np.array([self._memo[k] for k in keys], dtype=float).reshape(len(keys), len(self._keys))
+        vals = np.array([self._memo[k] for k in keys], dtype=float).reshape(
+            len(keys), len(self._keys)
+        )
         return {k: vals[:, i] for i, k in enumerate(self._keys)}
 
     def evaluate(self, population: np.ndarray) -> np.ndarray:
@@ -84,7 +99,11 @@ class LoopProblem:
         x = np.asarray(population, dtype=float).reshape(-1, base.n_points * 6)
         crit = cycle_criteria(base._constants, x.reshape(-1, base.n_points, 6), base.points_m)
         fitness = np.full(x.shape[0], np.nan)
-        rows = np.flatnonzero(base.feasible(crit)) if base.formulation == "exact" else np.arange(x.shape[0])
+        rows = (
+            np.flatnonzero(base.feasible(crit))
+            if base.formulation == "exact"
+            else np.arange(x.shape[0])
+        )
         if rows.size:
             value = self.figures(x[rows])[self.figure]
             if base.formulation == "exact":
@@ -92,12 +111,16 @@ class LoopProblem:
             else:
                 totals = {k: v[rows] for k, v in crit.totals().items()}
                 totals[CRITERION_KEYS[self.objective]] = value
-                fitness[rows] = objective_value(SimpleNamespace(**totals), self.objective, base.weights)
+                fitness[rows] = objective_value(
+                    SimpleNamespace(**totals), self.objective, base.weights
+                )
         return fitness
 
     def record(self, x: np.ndarray) -> dict[str, float]:
         """The figures of one individual (N*6,) for the solution's optimizer record, keys `<model>_<figure>`."""
-        return {f"{self.model}_{k}": float(v[0]) for k, v in self.figures(np.asarray(x)[None]).items()}
+        return {
+            f"{self.model}_{k}": float(v[0]) for k, v in self.figures(np.asarray(x)[None]).items()
+        }
 
 
 class _SimulatorEnergy(LoopProblem):
@@ -121,7 +144,10 @@ class _SimulatorEnergy(LoopProblem):
 
     def measure(self, q_rad: np.ndarray) -> dict[str, np.ndarray]:
         runs = [self.per_set(sim, q_rad) for sim in self.simulators]
-        return {k: (np.max if k == "peak_torque_ratio" else np.mean)([r[k] for r in runs], axis=0) for k in runs[0]}
+        return {
+            k: (np.max if k == "peak_torque_ratio" else np.mean)([r[k] for r in runs], axis=0)
+            for k in runs[0]
+        }
 
 
 class SimulatedEnergyProblem(_SimulatorEnergy):
@@ -133,7 +159,10 @@ class SimulatedEnergyProblem(_SimulatorEnergy):
 
     def per_set(self, simulator, q_rad):
         out = simulator.evaluate(q_rad)
-        return {"energy_drawn_Ws": out["energy_drawn_Ws"], "peak_torque_ratio": out["peak_torque_ratio"]}
+        return {
+            "energy_drawn_Ws": out["energy_drawn_Ws"],
+            "peak_torque_ratio": out["peak_torque_ratio"],
+        }
 
 
 class ElectricalEnergyProblem(_SimulatorEnergy):
@@ -147,9 +176,9 @@ class ElectricalEnergyProblem(_SimulatorEnergy):
     def per_set(self, simulator, q_rad):
         out = {k: np.full(q_rad.shape[0], np.nan) for k in self.KEYS}
         for lo in range(0, q_rad.shape[0], simulator.INVERSE_CHUNK):
-            ref = simulator.reference_samples(q_rad[lo: lo + simulator.INVERSE_CHUNK])
+            ref = simulator.reference_samples(q_rad[lo : lo + simulator.INVERSE_CHUNK])
             for k, v in candidate_figures(simulator.robot, ref, self.KEYS).items():
-                out[k][lo: lo + v.shape[0]] = v
+                out[k][lo : lo + v.shape[0]] = v
         return out
 
 
@@ -196,28 +225,43 @@ class ToppTimeProblem(LoopProblem):
 
 
 # The registries: each model's problem class by name; "analytic" keeps the paper's criterion (no wrapper).
-ENERGY_MODELS = {"analytic": None, "simulated": SimulatedEnergyProblem, "electrical": ElectricalEnergyProblem}
+ENERGY_MODELS = {
+    "analytic": None,
+    "simulated": SimulatedEnergyProblem,
+    "electrical": ElectricalEnergyProblem,
+}
 TIME_MODELS = {"analytic": None, "ruckig": RuckigTimeProblem, "topp": ToppTimeProblem}
 
 
-def loop_problem(base, energy_model: str = "analytic", time_model: str = "analytic", uncertainty: int = 0,
-                 seed: int = 0):
+def loop_problem(
+    base,
+    energy_model: str = "analytic",
+    time_model: str = "analytic",
+    uncertainty: int = 0,
+    seed: int = 0,
+):
     """`base` itself (both models analytic) or wrapped in the LoopProblem of its model; `uncertainty` > 0
     (energy models simulated / electrical): the mean over that many parameter sets drawn with `seed`."""
     if energy_model not in ENERGY_MODELS or time_model not in TIME_MODELS:
-        raise ValueError(f"energy_model={energy_model!r}, time_model={time_model!r}: expected one of "
-                         f"{tuple(ENERGY_MODELS)} and {tuple(TIME_MODELS)}")
+        raise ValueError(
+            f"energy_model={energy_model!r}, time_model={time_model!r}: expected one of "
+            f"{tuple(ENERGY_MODELS)} and {tuple(TIME_MODELS)}"
+        )
     if energy_model != "analytic" and time_model != "analytic":
-        raise ValueError("an energy model and a time model cannot both replace a criterion (one objective)")
+        raise ValueError(
+            "an energy model and a time model cannot both replace a criterion (one objective)"
+        )
     if uncertainty and energy_model == "analytic":
         raise ValueError("uncertainty sets need the simulated or electrical energy model")
     if energy_model != "analytic":
         simulators = None
         if uncertainty:
-            from ..sim.batch import BatchSimulator
             from ..model.parameters import parameter_sets
+            from ..sim.batch import BatchSimulator
 
-            simulators = [BatchSimulator(r) for r in parameter_sets(base.robot, uncertainty, seed)[1]]
+            simulators = [
+                BatchSimulator(r) for r in parameter_sets(base.robot, uncertainty, seed)[1]
+            ]
         return ENERGY_MODELS[energy_model](base, simulators)
     if time_model != "analytic":
         return TIME_MODELS[time_model](base)

@@ -14,10 +14,11 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
 from ..errors import InputError
-from .schema import EPOCH_NS, TOPICS
 from .scene import compose_chain
+from .schema import EPOCH_NS, TOPICS
 
 __all__ = ["CycleRecording", "read_cycle"]
+
 
 class _JsonDecoderFactory(DecoderFactory):
     def decoder_for(self, message_encoding, schema):
@@ -79,16 +80,26 @@ def read_cycle(path: str | Path) -> CycleRecording:
     schemas, counts = {}, dict.fromkeys(TOPICS, 0)
     try:
         with path.open("rb") as fh:
-            reader = make_reader(fh, decoder_factories=[ProtobufDecoderFactory(), _JsonDecoderFactory()])
-            for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
+            reader = make_reader(
+                fh, decoder_factories=[ProtobufDecoderFactory(), _JsonDecoderFactory()]
+            )
+            for schema, channel, message, decoded in reader.iter_decoded_messages(
+                log_time_order=True
+            ):
                 schemas[channel.topic] = schema.name
                 counts[channel.topic] = counts.get(channel.topic, 0) + 1
-                topics.setdefault(channel.topic, []).append((message.log_time, message.publish_time, decoded))
+                topics.setdefault(channel.topic, []).append(
+                    (message.log_time, message.publish_time, decoded)
+                )
             metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
             attachments = {a.name: bytes(a.data) for a in reader.iter_attachments()}
     except (McapError, ValueError, EOFError, OSError) as exc:
         raise InputError(f"{path}: not an MCAP recording of a cycle ({exc})") from None
-    missing = [t for t in ("/tf", "/joint_states", "/joint_states_reference", "/joint_metrics") if not topics[t]]
+    missing = [
+        t
+        for t in ("/tf", "/joint_states", "/joint_states_reference", "/joint_metrics")
+        if not topics[t]
+    ]
     if missing:
         raise InputError(f"{path}: not a cycle recording, no messages on {', '.join(missing)}")
 
@@ -97,11 +108,17 @@ def read_cycle(path: str | Path) -> CycleRecording:
         for log_ns, pub_ns, msg in topics[topic]:
             inner = set(_stamps_ns(msg))
             if inner != {log_ns} or pub_ns != log_ns:
-                raise InputError(f"{path}: {topic} message logged at {log_ns} ns, published at {pub_ns} ns, stamped {sorted(inner)}")
+                raise InputError(
+                    f"{path}: {topic} message logged at {log_ns} ns, published at {pub_ns} ns, stamped {sorted(inner)}"
+                )
             out.append(msg)
         return out
 
-    states, refs, metrics = stamped("/joint_states"), stamped("/joint_states_reference"), stamped("/joint_metrics")
+    states, refs, metrics = (
+        stamped("/joint_states"),
+        stamped("/joint_states_reference"),
+        stamped("/joint_metrics"),
+    )
     joint_names = tuple(j.name for j in states[0].joints)
     time_s = (np.array([_ns(m.timestamp) for m in states], dtype=np.int64) - EPOCH_NS) * 1e-9
 
@@ -141,14 +158,25 @@ def read_cycle(path: str | Path) -> CycleRecording:
         torque_id_Nm=joint_array(refs, "effort"),
         power_W=np.array([[j["power_W"] for j in m["joints"]] for m in metrics]),
         total_power_W=np.array([m["total_power_W"] for m in metrics]),
-        tracking_error_rad=np.array([[j["tracking_error_rad"] for j in m["joints"]] for m in metrics]),
+        tracking_error_rad=np.array(
+            [[j["tracking_error_rad"] for j in m["joints"]] for m in metrics]
+        ),
         total_energy_drawn_Ws=np.array([m["total_energy_drawn_Ws"] for m in metrics]),
         tf_complete=complete,
         frame_pos_m=np.concatenate([root[0], pos], axis=1),
         frame_quat_wxyz=np.concatenate([root[1], quat], axis=1),
-        scene_time_s=(np.array([_ns(e.timestamp) for m in stamped("/scene") for e in m.entities[:1]], dtype=np.int64)
-                      - EPOCH_NS) * 1e-9,
-        events=tuple(((_ns(m.timestamp) - EPOCH_NS) * 1e-9, levels[m.level], m.message) for m in stamped("/events")),
+        scene_time_s=(
+            np.array(
+                [_ns(e.timestamp) for m in stamped("/scene") for e in m.entities[:1]],
+                dtype=np.int64,
+            )
+            - EPOCH_NS
+        )
+        * 1e-9,
+        events=tuple(
+            ((_ns(m.timestamp) - EPOCH_NS) * 1e-9, levels[m.level], m.message)
+            for m in stamped("/events")
+        ),
         metadata=metadata,
         attachments=attachments,
         schemas=schemas,

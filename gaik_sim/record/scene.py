@@ -23,7 +23,22 @@ from google.protobuf.timestamp_pb2 import Timestamp
 from ..errors import ModelError
 from .schema import REACHED_TOL_M, WORLD
 
-__all__ = ["GeomPrimitive", "LABEL_OFFSET_M", "MISSED_RGBA", "PATH_RGBA", "PATH_THICKNESS_M", "PENDING_RGBA", "POINT_DIAMETER_M", "REACHED_RGBA", "compose_chain", "link_entity", "model_primitives", "path_entity", "points_entity", "relative_chain"]
+__all__ = [
+    "GeomPrimitive",
+    "LABEL_OFFSET_M",
+    "MISSED_RGBA",
+    "PATH_RGBA",
+    "PATH_THICKNESS_M",
+    "PENDING_RGBA",
+    "POINT_DIAMETER_M",
+    "REACHED_RGBA",
+    "compose_chain",
+    "link_entity",
+    "model_primitives",
+    "path_entity",
+    "points_entity",
+    "relative_chain",
+]
 
 # Point marker colours (RGBA): not yet visited, reached within REACHED_TOL_M, missed.
 PENDING_RGBA = (0.6, 0.6, 0.6, 0.8)
@@ -51,12 +66,15 @@ def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product of wxyz quaternions, broadcast over leading axes."""
     aw, ax, ay, az = np.moveaxis(a, -1, 0)
     bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack([
-        aw * bw - ax * bx - ay * by - az * bz,
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-    ], axis=-1)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=-1,
+    )
 
 
 def _qconj(q: np.ndarray) -> np.ndarray:
@@ -123,7 +141,11 @@ def model_primitives(model: mujoco.MjModel, frames: Sequence[str]) -> tuple[Geom
     cylinder and two spheres, an ellipsoid a scaled sphere. Frames that are not bodies (the tool
     site) carry no geoms.
     """
-    frame_ids = {i: name for name in frames if (i := mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)) >= 0}
+    frame_ids = {
+        i: name
+        for name in frames
+        if (i := mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)) >= 0
+    }
     visual_only = bool(np.any(model.geom_group == 2))
     out = []
     for g in range(model.ngeom):
@@ -137,7 +159,9 @@ def model_primitives(model: mujoco.MjModel, frames: Sequence[str]) -> tuple[Geom
         pos = body_pos + _qrotate(body_quat, model.geom_pos[g])
         quat = _qmul(body_quat, model.geom_quat[g])
         matid = model.geom_matid[g]
-        rgba = tuple(float(c) for c in (model.mat_rgba[matid] if matid >= 0 else model.geom_rgba[g]))
+        rgba = tuple(
+            float(c) for c in (model.mat_rgba[matid] if matid >= 0 else model.geom_rgba[g])
+        )
         r, h = size[0], size[1]
         if gtype == mujoco.mjtGeom.mjGEOM_BOX:
             parts = [("cube", pos, 2 * size)]
@@ -149,13 +173,25 @@ def model_primitives(model: mujoco.MjModel, frames: Sequence[str]) -> tuple[Geom
             parts = [("sphere", pos, 2 * size)]
         elif gtype == mujoco.mjtGeom.mjGEOM_CAPSULE:
             cap = _qrotate(quat, np.array([0.0, 0.0, h]))
-            parts = [("cylinder", pos, (2 * r, 2 * r, 2 * h)), ("sphere", pos + cap, (2 * r,) * 3),
-                     ("sphere", pos - cap, (2 * r,) * 3)]
+            parts = [
+                ("cylinder", pos, (2 * r, 2 * r, 2 * h)),
+                ("sphere", pos + cap, (2 * r,) * 3),
+                ("sphere", pos - cap, (2 * r,) * 3),
+            ]
         else:
             gname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"#{g}"
-            raise ModelError(f"geom {gname}: type {mujoco.mjtGeom(gtype).name} has no Foxglove primitive")
+            raise ModelError(
+                f"geom {gname}: type {mujoco.mjtGeom(gtype).name} has no Foxglove primitive"
+            )
         out.extend(
-            GeomPrimitive(frame, kind, tuple(map(float, p)), tuple(map(float, quat)), tuple(map(float, sz)), rgba)
+            GeomPrimitive(
+                frame,
+                kind,
+                tuple(map(float, p)),
+                tuple(map(float, quat)),
+                tuple(map(float, sz)),
+                rgba,
+            )
             for kind, p, sz in parts
         )
     return tuple(out)
@@ -167,37 +203,65 @@ def _color(rgba) -> Color:
 
 def _pose(pos=(0.0, 0.0, 0.0), quat_wxyz=(1.0, 0.0, 0.0, 0.0)) -> Pose:
     w, x, y, z = quat_wxyz
-    return Pose(position=Vector3(x=pos[0], y=pos[1], z=pos[2]), orientation=Quaternion(x=x, y=y, z=z, w=w))
+    return Pose(
+        position=Vector3(x=pos[0], y=pos[1], z=pos[2]), orientation=Quaternion(x=x, y=y, z=z, w=w)
+    )
 
 
 def link_entity(stamp: Timestamp, body: str, prims: Sequence[GeomPrimitive]) -> SceneEntity:
     entity = SceneEntity(timestamp=stamp, frame_id=body, id=f"geoms/{body}", frame_locked=True)
     for p in prims:
-        pose, size, color = _pose(p.pos_m, p.quat_wxyz), Vector3(x=p.size_m[0], y=p.size_m[1], z=p.size_m[2]), _color(p.rgba)
+        pose, size, color = (
+            _pose(p.pos_m, p.quat_wxyz),
+            Vector3(x=p.size_m[0], y=p.size_m[1], z=p.size_m[2]),
+            _color(p.rgba),
+        )
         if p.kind == "cube":
             entity.cubes.append(CubePrimitive(pose=pose, size=size, color=color))
         elif p.kind == "cylinder":
-            entity.cylinders.append(CylinderPrimitive(pose=pose, size=size, bottom_scale=1.0, top_scale=1.0, color=color))
+            entity.cylinders.append(
+                CylinderPrimitive(
+                    pose=pose, size=size, bottom_scale=1.0, top_scale=1.0, color=color
+                )
+            )
         else:
             entity.spheres.append(SpherePrimitive(pose=pose, size=size, color=color))
     return entity
 
 
-def points_entity(stamp: Timestamp, points_m: np.ndarray, error_m: np.ndarray, visited: np.ndarray) -> SceneEntity:
+def points_entity(
+    stamp: Timestamp, points_m: np.ndarray, error_m: np.ndarray, visited: np.ndarray
+) -> SceneEntity:
     entity = SceneEntity(timestamp=stamp, frame_id=WORLD, id="points", frame_locked=False)
     d = POINT_DIAMETER_M
     for j, (p, err, seen) in enumerate(zip(points_m.tolist(), error_m.tolist(), visited.tolist())):
         rgba = PENDING_RGBA if not seen else REACHED_RGBA if err <= REACHED_TOL_M else MISSED_RGBA
-        entity.spheres.append(SpherePrimitive(pose=_pose(p), size=Vector3(x=d, y=d, z=d), color=_color(rgba)))
+        entity.spheres.append(
+            SpherePrimitive(pose=_pose(p), size=Vector3(x=d, y=d, z=d), color=_color(rgba))
+        )
         label = f"P{j + 1} {err * 1e3:.1f} mm" if seen else f"P{j + 1}"
-        entity.texts.append(TextPrimitive(
-            pose=_pose((p[0], p[1], p[2] + LABEL_OFFSET_M)), billboard=True, font_size=14.0,
-            scale_invariant=True, color=_color((1.0, 1.0, 1.0, 1.0)), text=label,
-        ))
+        entity.texts.append(
+            TextPrimitive(
+                pose=_pose((p[0], p[1], p[2] + LABEL_OFFSET_M)),
+                billboard=True,
+                font_size=14.0,
+                scale_invariant=True,
+                color=_color((1.0, 1.0, 1.0, 1.0)),
+                text=label,
+            )
+        )
     return entity
 
 
 def path_entity(stamp: Timestamp, path: list[Point3]) -> SceneEntity:
-    line = LinePrimitive(type=LinePrimitive.LINE_STRIP, pose=_pose(), thickness=PATH_THICKNESS_M,
-                         scale_invariant=False, points=path, color=_color(PATH_RGBA))
-    return SceneEntity(timestamp=stamp, frame_id=WORLD, id="tool_path", frame_locked=False, lines=[line])
+    line = LinePrimitive(
+        type=LinePrimitive.LINE_STRIP,
+        pose=_pose(),
+        thickness=PATH_THICKNESS_M,
+        scale_invariant=False,
+        points=path,
+        color=_color(PATH_RGBA),
+    )
+    return SceneEntity(
+        timestamp=stamp, frame_id=WORLD, id="tool_path", frame_locked=False, lines=[line]
+    )

@@ -2,13 +2,26 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 from google.protobuf.timestamp_pb2 import Timestamp
 
-
-
-__all__ = ["BASE", "CHUNK_SIZE_BYTES", "CHUNK_WINDOW_S", "EPOCH_NS", "FLOAT32_MANTISSA_BITS", "LOG_NAME", "METRICS_DIGITS", "METRICS_SCHEMA", "REACHED_TOL_M", "TF_DECIMALS", "TOPICS", "VERSIONED_PACKAGES", "WORLD", "stamp_ns", "timestamp"]
+__all__ = [
+    "BASE",
+    "CHUNK_SIZE_BYTES",
+    "CHUNK_WINDOW_S",
+    "EPOCH_NS",
+    "FLOAT32_MANTISSA_BITS",
+    "LOG_NAME",
+    "METRICS_DIGITS",
+    "METRICS_SCHEMA",
+    "REACHED_TOL_M",
+    "TF_DECIMALS",
+    "TOPICS",
+    "VERSIONED_PACKAGES",
+    "WORLD",
+    "stamp_ns",
+    "timestamp",
+]
 
 EPOCH_NS = 946_684_800 * 1_000_000_000  # 2000-01-01T00:00:00Z: simulated t = 0
 
@@ -16,19 +29,25 @@ EPOCH_NS = 946_684_800 * 1_000_000_000  # 2000-01-01T00:00:00Z: simulated t = 0
 REACHED_TOL_M = 0.005  # a point counts as reached when the simulated tool passes within 5 mm of it
 
 
-CHUNK_WINDOW_S = 4.0  # one chunk per 4 s of simulated time (seekable); inside a chunk the messages are grouped
+CHUNK_WINDOW_S = (
+    4.0  # one chunk per 4 s of simulated time (seekable); inside a chunk the messages are grouped
+)
 
 
-                      # by channel (the message indexes give the time order), which zstd compresses better
-                      # than samples interleaved across channels (801 against 832 KB for a paper cycle)
+# by channel (the message indexes give the time order), which zstd compresses better
+# than samples interleaved across channels (801 against 832 KB for a paper cycle)
 CHUNK_SIZE_BYTES = 16 * 1024 * 1024  # only a cap: chunks are cut at the window boundaries
 
 
-TF_DECIMALS = 12  # relative transforms rounded to 1e-12 m / 1e-12: constant offsets and zero quaternion
+TF_DECIMALS = (
+    12  # relative transforms rounded to 1e-12 m / 1e-12: constant offsets and zero quaternion
+)
 
 
-                  # components become exactly constant (they compress) instead of carrying rounding noise
-FLOAT32_MANTISSA_BITS = 23  # default precision of the recorded doubles: float32's, what Foxglove renders with
+# components become exactly constant (they compress) instead of carrying rounding noise
+FLOAT32_MANTISSA_BITS = (
+    23  # default precision of the recorded doubles: float32's, what Foxglove renders with
+)
 
 
 METRICS_DIGITS = 4  # significant digits of the JSON /joint_metrics plot series (power to 0.1 %)
@@ -58,7 +77,10 @@ METRICS_SCHEMA = {
     "properties": {
         "timestamp": {
             "type": "object",
-            "properties": {"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0}},
+            "properties": {
+                "sec": {"type": "integer", "minimum": 0},
+                "nsec": {"type": "integer", "minimum": 0},
+            },
             "required": ["sec", "nsec"],
         },
         "joints": {
@@ -81,8 +103,16 @@ METRICS_SCHEMA = {
 
 
 VERSIONED_PACKAGES = (
-    "gaik-sim", "mujoco", "ruckig", "numpy", "mcap", "mcap-protobuf-support", "foxglove-schemas-protobuf",
-    "protobuf", "zstandard", "scipy",
+    "gaik-sim",
+    "mujoco",
+    "ruckig",
+    "numpy",
+    "mcap",
+    "mcap-protobuf-support",
+    "foxglove-schemas-protobuf",
+    "protobuf",
+    "zstandard",
+    "scipy",
 )
 
 

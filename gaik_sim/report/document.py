@@ -7,17 +7,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..fileio import atomic_write_text, write_json
 from ..errors import MotionError
-from ..model.robot import MODELS_DIR, Robot
-from ..sim.cycle import simulate_cycle
-from ..sim.batch import BatchSimulator
-from ..solution import load_solution
-from ..motion.torque_limited import plan_topp
+from ..fileio import atomic_write_text, write_json
 from ..model.parameters import DEFAULT_SET_CANDIDATES
-from .studies.balance import electrical_breakdown, energy_breakdown, widest_gap
-from .studies.uncertainty import SHORT_LABELS, set_cycles, shown_parameters, uncertainty_study
-from .studies.bounds import energy_bound
+from ..model.robot import MODELS_DIR, Robot
+from ..motion.torque_limited import plan_topp
+from ..sim.batch import BatchSimulator
+from ..sim.cycle import simulate_cycle
+from ..solution import load_solution
 from .render.figures import (
     plot_candidates,
     plot_durations,
@@ -31,18 +28,21 @@ from .render.figures import (
 from .render.fmt import ratio_or_none
 from .render.page import page_blocks, render_html, render_markdown
 from .render.uncertainty import robustness_verdict, uncertainty_blocks
+from .render.verdict import explain_segment, verdict
+from .studies.balance import electrical_breakdown, energy_breakdown, widest_gap
+from .studies.bounds import energy_bound
 from .studies.ranking import (
     NEAR_GROUP,
-    energy_model_winners,
     candidate_groups,
     candidate_study,
     energy_model_of,
+    energy_model_winners,
     robust_pair,
     solution_files,
     uncertainty_of,
 )
 from .studies.timing import cycle_times, time_study, time_verdict
-from .render.verdict import explain_segment, verdict
+from .studies.uncertainty import SHORT_LABELS, set_cycles, shown_parameters, uncertainty_study
 
 REPORT_FORMAT = "gaik-sim/energy-report@1"
 FIGURE_FILES = {
@@ -62,14 +62,24 @@ def energy_rows(eb: dict) -> dict:
     """Per-segment and per-joint totals [W*s] with the drawn / eq. (4) ratio."""
     A, D, N = (np.asarray(eb[k]) for k in ("analytic_Ws", "drawn_Ws", "net_Ws"))
     rows = lambda labels, a, d, n: [  # noqa: E731
-        {"label": lab, "analytic_Ws": float(x), "drawn_Ws": float(y), "net_Ws": float(z), "ratio_drawn": ratio_or_none(y, x)}
+        {
+            "label": lab,
+            "analytic_Ws": float(x),
+            "drawn_Ws": float(y),
+            "net_Ws": float(z),
+            "ratio_drawn": ratio_or_none(y, x),
+        }
         for lab, x, y, z in zip(labels, a, d, n)
     ]
     return {
         "segments": rows(eb["segment_labels"], A.sum(1), D.sum(1), N.sum(1)),
         "joints": rows(eb["joint_names"], A.sum(0), D.sum(0), N.sum(0)),
-        "total": {"analytic_Ws": float(A.sum()), "drawn_Ws": float(D.sum()), "net_Ws": float(N.sum()),
-                  "ratio_drawn": ratio_or_none(D.sum(), A.sum())},
+        "total": {
+            "analytic_Ws": float(A.sum()),
+            "drawn_Ws": float(D.sum()),
+            "net_Ws": float(N.sum()),
+            "ratio_drawn": ratio_or_none(D.sum(), A.sum()),
+        },
     }
 
 
@@ -78,10 +88,17 @@ def cycle_figures(summary: dict) -> dict:
     tot = summary["totals"]
     a, s = tot["analytic"], tot["simulated"]
     return {
-        "T_analytic_s": a["T_s"], "T_ruckig_s": tot["ruckig"]["duration_s"], "A_rad": a["A_rad"],
-        "E_analytic_Ws": a["E_Ws"], "E_drawn_Ws": s["energy_drawn_Ws"], "E_net_Ws": s["energy_net_Ws"],
-        "D_analytic_m": a["D_tr_m"], "D_simulated_m": s["D_tr_m"], "peak_torque_ratio": s["peak_torque_ratio"],
-        "saturated_fraction": s.get("saturated_fraction"), "tracking_error_max_rad": s.get("tracking_error_max_rad"),
+        "T_analytic_s": a["T_s"],
+        "T_ruckig_s": tot["ruckig"]["duration_s"],
+        "A_rad": a["A_rad"],
+        "E_analytic_Ws": a["E_Ws"],
+        "E_drawn_Ws": s["energy_drawn_Ws"],
+        "E_net_Ws": s["energy_net_Ws"],
+        "D_analytic_m": a["D_tr_m"],
+        "D_simulated_m": s["D_tr_m"],
+        "peak_torque_ratio": s["peak_torque_ratio"],
+        "saturated_fraction": s.get("saturated_fraction"),
+        "tracking_error_max_rad": s.get("tracking_error_max_rad"),
         "E_drawn_inverse_Ws": tot.get("inverse_dynamics", {}).get("energy_drawn_Ws"),
         "E_electrical_Ws": tot.get("electrical", {}).get("energy_Ws"),
     }
@@ -117,7 +134,6 @@ def build_report(
     Returns the report document. Same inputs and seed give byte-identical files.
     """
 
-
     out_dir = Path(out_dir)
     summary, trace = result.summary, result.trace
     q = np.asarray(joints_rad, dtype=float)
@@ -127,12 +143,31 @@ def build_report(
 
     eb = energy_breakdown(robot, summary, trace, q)
     j_wide = widest_gap(eb)
-    j_big = int(np.argmax(np.abs(np.sum(eb["analytic_Ws"], axis=1) - np.sum(eb["drawn_Ws"], axis=1))))
-    explanations = [{"segment": eb["segment_labels"][j_wide], "why": "widest ratio", "sentences": explain_segment(eb, j_wide)}]
+    j_big = int(
+        np.argmax(np.abs(np.sum(eb["analytic_Ws"], axis=1) - np.sum(eb["drawn_Ws"], axis=1)))
+    )
+    explanations = [
+        {
+            "segment": eb["segment_labels"][j_wide],
+            "why": "widest ratio",
+            "sentences": explain_segment(eb, j_wide),
+        }
+    ]
     if j_big != j_wide:
-        explanations.append({"segment": eb["segment_labels"][j_big], "why": "largest difference",
-                             "sentences": explain_segment(eb, j_big)})
-    energy = {**eb, **energy_rows(eb), "widest_segment": j_wide, "largest_gap_segment": j_big, "explanations": explanations}
+        explanations.append(
+            {
+                "segment": eb["segment_labels"][j_big],
+                "why": "largest difference",
+                "sentences": explain_segment(eb, j_big),
+            }
+        )
+    energy = {
+        **eb,
+        **energy_rows(eb),
+        "widest_segment": j_wide,
+        "largest_gap_segment": j_big,
+        "explanations": explanations,
+    }
     batch = batch or BatchSimulator(robot, balancing=balancing)
     motion = settings.get("motion", "ruckig")
     topp_motion = topp_error = None
@@ -147,11 +182,25 @@ def build_report(
     for path in solution_files(solutions_dir or MODELS_DIR / "solutions"):
         sol = load_solution(path, robot)
         qs = sol.joints_clipped(robot)
-        res = simulate_cycle(robot, qs, sol.points_m, timestep_s=settings["timestep_s"],
-                             sample_rate_hz=settings["sample_rate_hz"], balancing=balancing)
-        solutions.append({"label": path.stem, "file": path.name, "objective": sol.objective, "formulation": sol.formulation,
-                          "energy_model": energy_model_of(sol.document), "uncertainty": uncertainty_of(sol.document),
-                          **cycle_figures(res.summary)})
+        res = simulate_cycle(
+            robot,
+            qs,
+            sol.points_m,
+            timestep_s=settings["timestep_s"],
+            sample_rate_hz=settings["sample_rate_hz"],
+            balancing=balancing,
+        )
+        solutions.append(
+            {
+                "label": path.stem,
+                "file": path.name,
+                "objective": sol.objective,
+                "formulation": sol.formulation,
+                "energy_model": energy_model_of(sol.document),
+                "uncertainty": uncertainty_of(sol.document),
+                **cycle_figures(res.summary),
+            }
+        )
         if np.allclose(sol.points_m, points):
             named[path.stem] = qs
     named.setdefault(label, q)
@@ -160,24 +209,50 @@ def build_report(
     if candidates > 0:
         rng = np.random.default_rng(seed)
         groups = candidate_groups(robot, points, q, candidates, rng, population_rad)
-        study = candidate_study(robot, points, q, candidates, rng, batch, named=named, groups=groups)
+        study = candidate_study(
+            robot, points, q, candidates, rng, batch, named=named, groups=groups
+        )
         timing["study"] = time_study(robot, points, groups, batch, rng, named=named)
     timing["verdict"] = time_verdict(timing)
     energy_models = energy_model_winners(solutions, settings["timestep_s"])
     bands = None
     if uncertainty > 0:
-        winners = tuple(energy_models[k]["label"] for k in ("analytic", "simulated")) if energy_models["analytic"] and \
-            energy_models["simulated"] else None
-        cycles = set_cycles(points, groups, named, label, winners, uncertainty_candidates, robust=robust_pair(solutions))
-        bands = uncertainty_study(robot, cycles, uncertainty, uncertainty_seed, balancing=balancing,
-                                  nominal_batch=batch if batch.mode == "inverse" else None, progress=progress)
+        winners = (
+            tuple(energy_models[k]["label"] for k in ("analytic", "simulated"))
+            if energy_models["analytic"] and energy_models["simulated"]
+            else None
+        )
+        cycles = set_cycles(
+            points,
+            groups,
+            named,
+            label,
+            winners,
+            uncertainty_candidates,
+            robust=robust_pair(solutions),
+        )
+        bands = uncertainty_study(
+            robot,
+            cycles,
+            uncertainty,
+            uncertainty_seed,
+            balancing=balancing,
+            nominal_batch=batch if batch.mode == "inverse" else None,
+            progress=progress,
+        )
 
     doc = {
         "format": REPORT_FORMAT,
         "label": label,
-        "settings": {"timestep_s": settings["timestep_s"], "sample_rate_hz": settings["sample_rate_hz"],
-                     "balancing": balancing, "motion": motion, "candidates": int(candidates), "seed": int(seed),
-                     "population": population_source if population_rad is not None else None},
+        "settings": {
+            "timestep_s": settings["timestep_s"],
+            "sample_rate_hz": settings["sample_rate_hz"],
+            "balancing": balancing,
+            "motion": motion,
+            "candidates": int(candidates),
+            "seed": int(seed),
+            "population": population_source if population_rad is not None else None,
+        },
         "cycle": cycle_figures(summary),
         "energy": energy,
         "electrical": electrical_breakdown(summary),
@@ -188,44 +263,84 @@ def build_report(
         "uncertainty": bands,
         "energy_bound": energy_bound(solutions),
     }
-    absent = {"candidates": not study, "time_candidates": not study, "solutions": not solutions,
-              "electrical": not doc["electrical"], "sensitivity": not bands}
+    absent = {
+        "candidates": not study,
+        "time_candidates": not study,
+        "solutions": not solutions,
+        "electrical": not doc["electrical"],
+        "sensitivity": not bands,
+    }
     doc["figures"] = {k: v for k, v in FIGURE_FILES.items() if not absent.get(k)}
     doc["verdict"] = verdict(doc) + robustness_verdict(doc)
 
-    plot_energy(out_dir / FIGURE_FILES["energy"], eb["segment_labels"], eb["joint_names"], eb["analytic_Ws"],
-                eb["drawn_Ws"], eb["net_Ws"])
-    plot_energy_cells(out_dir / FIGURE_FILES["energy_cells"], eb["segment_labels"], eb["joint_names"], eb["analytic_Ws"],
-                      eb["drawn_Ws"])
+    plot_energy(
+        out_dir / FIGURE_FILES["energy"],
+        eb["segment_labels"],
+        eb["joint_names"],
+        eb["analytic_Ws"],
+        eb["drawn_Ws"],
+        eb["net_Ws"],
+    )
+    plot_energy_cells(
+        out_dir / FIGURE_FILES["energy_cells"],
+        eb["segment_labels"],
+        eb["joint_names"],
+        eb["analytic_Ws"],
+        eb["drawn_Ws"],
+    )
     if doc["electrical"]:
-        plot_electrical(out_dir / FIGURE_FILES["electrical"], eb["segment_labels"], doc["electrical"]["segments"],
-                        doc["electrical"]["total"])
+        plot_electrical(
+            out_dir / FIGURE_FILES["electrical"],
+            eb["segment_labels"],
+            doc["electrical"]["segments"],
+            doc["electrical"]["total"],
+        )
     plot_time_series(out_dir / FIGURE_FILES["time_series"], trace, eb["joint_names"])
     rows = timing["cycle"]["segments"]
-    plot_durations(out_dir / FIGURE_FILES["durations"], eb["segment_labels"], [r["T_p2p_s"] for r in rows],
-                   [r["ruckig_s"] for r in rows], [r["topp_s"] for r in rows])
+    plot_durations(
+        out_dir / FIGURE_FILES["durations"],
+        eb["segment_labels"],
+        [r["T_p2p_s"] for r in rows],
+        [r["ruckig_s"] for r in rows],
+        [r["topp_s"] for r in rows],
+    )
     if study:
         groups = {k: (g["analytic_Ws"], g["drawn_Ws"]) for k, g in study["groups"].items()}
         marks = {k: (m["analytic_Ws"], m["drawn_Ws"]) for k, m in study["marks"].items()}
         plot_candidates(out_dir / FIGURE_FILES["candidates"], groups, marks)
         ts = timing["study"]
-        plot_candidates(out_dir / FIGURE_FILES["time_candidates"],
-                        {k: (g["eq5_s"], g["topp_s"]) for k, g in ts["groups"].items()},
-                        {k: (m["eq5_s"], m["topp_s"]) for k, m in ts["marks"].items()},
-                        xlabel="cycle time by eq. (5) [s]", ylabel="torque-limited cycle time [s]", scale=1.0,
-                        zoom=NEAR_GROUP if NEAR_GROUP in ts["groups"] else None)
+        plot_candidates(
+            out_dir / FIGURE_FILES["time_candidates"],
+            {k: (g["eq5_s"], g["topp_s"]) for k, g in ts["groups"].items()},
+            {k: (m["eq5_s"], m["topp_s"]) for k, m in ts["marks"].items()},
+            xlabel="cycle time by eq. (5) [s]",
+            ylabel="torque-limited cycle time [s]",
+            scale=1.0,
+            zoom=NEAR_GROUP if NEAR_GROUP in ts["groups"] else None,
+        )
     if solutions:
-        cols = {k: [s[k] for s in solutions] for k in ("E_analytic_Ws", "E_drawn_Ws", "E_net_Ws", "T_analytic_s", "T_ruckig_s")}
+        cols = {
+            k: [s[k] for s in solutions]
+            for k in ("E_analytic_Ws", "E_drawn_Ws", "E_net_Ws", "T_analytic_s", "T_ruckig_s")
+        }
         meter = [s["E_electrical_Ws"] for s in solutions]
-        plot_solutions(out_dir / FIGURE_FILES["solutions"], [s["label"] for s in solutions], *cols.values(),
-                       meter_Ws=meter if all(m is not None for m in meter) else None)
+        plot_solutions(
+            out_dir / FIGURE_FILES["solutions"],
+            [s["label"] for s in solutions],
+            *cols.values(),
+            meter_Ws=meter if all(m is not None for m in meter) else None,
+        )
 
     if bands:
         shown = shown_parameters(bands)
         keys = list(bands["figures"])
-        plot_sensitivity(out_dir / FIGURE_FILES["sensitivity"], [SHORT_LABELS[k] for k in keys], shown,
-                         [[bands["sensitivity"][k][p] for k in keys] for p in shown],
-                         [[p in bands["influential"][k] for k in keys] for p in shown])
+        plot_sensitivity(
+            out_dir / FIGURE_FILES["sensitivity"],
+            [SHORT_LABELS[k] for k in keys],
+            shown,
+            [[bands["sensitivity"][k][p] for k in keys] for p in shown],
+            [[p in bands["influential"][k] for k in keys] for p in shown],
+        )
 
     blocks = page_blocks(doc) + uncertainty_blocks(doc)
     write_json(out_dir / "report.json", doc)

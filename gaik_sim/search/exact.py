@@ -25,9 +25,9 @@ from dataclasses import asdict, dataclass
 import numba
 import numpy as np
 
-from .checkpoint import count, restore_rng, vector
 from ..kinematics.inverse import N_ARM_BRANCHES, arm_ik, wrap_angle, wrist_family
 from ..problems.analytic import ExactProblem
+from .checkpoint import count, restore_rng, vector
 from .refine import refine_cycle
 from .relaxation import RELAXED_OBJECTIVES, relaxed_search
 
@@ -35,9 +35,13 @@ __all__ = ["CycleSearch", "SearchSettings"]
 
 TWO_PI = 2.0 * np.pi
 RELAXED_OUT_OF_REACH_SAMPLES = 128  # configurations per point out of reach in the relaxation
-RELAXATION_BUDGET_BYTES = 2 * 2**30  # e.g. when every point is reachable and the relaxation's tables grow as directions^2
+RELAXATION_BUDGET_BYTES = (
+    2 * 2**30
+)  # e.g. when every point is reachable and the relaxation's tables grow as directions^2
 # Twins: (2 pi shifts of phi, of epsilon, wrist flip) for every combination.
-_TWIN_SHIFT = np.array([(ka, kc, f) for f in (0, 1) for ka in (-1, 0, 1) for kc in (-1, 0, 1)], dtype=float)
+_TWIN_SHIFT = np.array(
+    [(ka, kc, f) for f in (0, 1) for ka in (-1, 0, 1) for kc in (-1, 0, 1)], dtype=float
+)
 # Non-empty subsets of the three wrist angles (phi, rho, epsilon) a neighbour-copy sample takes over.
 _SUBSETS = np.array([[(m >> i) & 1 for i in range(3)] for m in range(1, 8)], dtype=bool)
 
@@ -72,7 +76,9 @@ class SearchSettings:
 
     def __post_init__(self):
         if self.bank_size < 8 or self.local_samples < 1 or self.global_samples < 0:
-            raise ValueError(f"{self}: expected bank_size >= 8, local_samples >= 1, global_samples >= 0")
+            raise ValueError(
+                f"{self}: expected bank_size >= 8, local_samples >= 1, global_samples >= 0"
+            )
         if not 0 < self.sigma_min_rad < self.sigma_max_rad:
             raise ValueError(f"sigma range [{self.sigma_min_rad}, {self.sigma_max_rad}] is empty")
         if self.kick_points < 0 or self.kick_points == 1:
@@ -80,7 +86,9 @@ class SearchSettings:
         if self.relaxed_directions < 0 or self.relaxed_phi_samples < 1:
             raise ValueError(f"{self}: expected relaxed_directions >= 0, relaxed_phi_samples >= 1")
         if self.stall_iterations < 1 or self.polish_lps < 0 or self.max_restart_iterations < 1:
-            raise ValueError(f"{self}: expected stall_iterations >= 1, polish_lps >= 0, max_restart_iterations >= 1")
+            raise ValueError(
+                f"{self}: expected stall_iterations >= 1, polish_lps >= 0, max_restart_iterations >= 1"
+            )
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -147,7 +155,9 @@ class CycleSearch:
     `generation` counts iterations (one DP each), `evaluations` configurations put in banks plus LPs.
     """
 
-    def __init__(self, problem: ExactProblem, settings: SearchSettings = SearchSettings(), seed: int = 0):
+    def __init__(
+        self, problem: ExactProblem, settings: SearchSettings = SearchSettings(), seed: int = 0
+    ):
         self.problem, self.settings = problem, settings
         self.rng = np.random.default_rng(seed)
         self.generation = 0
@@ -160,7 +170,9 @@ class CycleSearch:
         self._cur_f = np.inf
         self._stall = 0
         self._age = 0
-        self._free: np.ndarray | None = None  # points kicked to global samples in the next iteration
+        self._free: np.ndarray | None = (
+            None  # points kicked to global samples in the next iteration
+        )
         robot = problem.robot
         self._lo, self._hi = robot.lower_rad, robot.upper_rad
         self._w = np.array(problem.segment_weights, dtype=float)
@@ -205,13 +217,23 @@ class CycleSearch:
         wrists = np.broadcast_to(shared, (N,) + shared.shape)
         parts: list[list[np.ndarray]] = [[] for _ in range(N)]
         if cycle is not None:
-            sigma = np.exp(rng.uniform(np.log(s.sigma_min_rad), np.log(s.sigma_max_rad), size=(N, s.local_samples, 1)))
+            sigma = np.exp(
+                rng.uniform(
+                    np.log(s.sigma_min_rad), np.log(s.sigma_max_rad), size=(N, s.local_samples, 1)
+                )
+            )
             noise = sigma * rng.standard_normal((N, s.local_samples, 6))
             inc3 = cycle[:, None, 3:]
             # Neighbour copies: some or all wrist angles of the previous / next point (no wrist motion there).
-            nb = np.stack([np.roll(cycle, 1, axis=0)[:, 3:], np.roll(cycle, -1, axis=0)[:, 3:]], axis=1)  # (N, 2, 3)
-            copies = np.where(_SUBSETS[None, None], nb[:, :, None, :], inc3[:, None]).reshape(N, -1, 3)
-            wrists = np.concatenate([copies, np.clip(inc3 + noise[..., 3:], lo3, hi3), wrists], axis=1)
+            nb = np.stack(
+                [np.roll(cycle, 1, axis=0)[:, 3:], np.roll(cycle, -1, axis=0)[:, 3:]], axis=1
+            )  # (N, 2, 3)
+            copies = np.where(_SUBSETS[None, None], nb[:, :, None, :], inc3[:, None]).reshape(
+                N, -1, 3
+            )
+            wrists = np.concatenate(
+                [copies, np.clip(inc3 + noise[..., 3:], lo3, hi3), wrists], axis=1
+            )
             twins, twin_ok = self._twins(cycle)
             for j in range(N):
                 if free is not None and free[j]:
@@ -244,7 +266,9 @@ class CycleSearch:
         fits either, the point's nearest configuration and its twins (never empty)."""
         prob = self.problem
         self.bank_fallbacks += 1
-        wrists = self.rng.uniform(self._lo[3:], self._hi[3:], size=(self.settings.restart_bank_size, 3))
+        wrists = self.rng.uniform(
+            self._lo[3:], self._hi[3:], size=(self.settings.restart_bank_size, 3)
+        )
         if prob.reachable[j]:
             sol, valid = arm_ik(prob.robot, prob.targets_m[j], wrists)
             found = sol[valid]
@@ -268,7 +292,9 @@ class CycleSearch:
         start_states = RELAXED_OUT_OF_REACH_SAMPLES if not np.all(prob.reachable) else states
         if (prob.n_points + 1) * states * start_states * 8 > RELAXATION_BUDGET_BYTES:
             return None
-        value, seed = relaxed_search(prob, s.relaxed_directions, out_of_reach_samples=RELAXED_OUT_OF_REACH_SAMPLES)
+        value, seed = relaxed_search(
+            prob, s.relaxed_directions, out_of_reach_samples=RELAXED_OUT_OF_REACH_SAMPLES
+        )
         self.evaluations += s.relaxed_directions * self.problem.n_points
         if not np.isfinite(value):
             return None
@@ -277,13 +303,17 @@ class CycleSearch:
         self.evaluations += sum(b.shape[0] for b in banks)
         return banks if all(b.shape[0] for b in banks) else None
 
-    def _dp(self, incumbent: np.ndarray | None, free: np.ndarray | None = None, banks=None) -> np.ndarray:
+    def _dp(
+        self, incumbent: np.ndarray | None, free: np.ndarray | None = None, banks=None
+    ) -> np.ndarray:
         """The cheapest cycle (N*6,) through `banks`, or fresh ones around `incumbent` (N, 6) or global ones."""
         prob = self.problem
         N = prob.n_points
         banks = self._banks(incumbent, free) if banks is None else banks
         count = np.array([b.shape[0] for b in banks], dtype=np.int64)
-        if np.any(count == 0):  # only banks passed in (the relaxation's); `_banks` never leaves one empty
+        if np.any(
+            count == 0
+        ):  # only banks passed in (the relaxation's); `_banks` never leaves one empty
             raise RuntimeError(f"no IK solution found for points {np.flatnonzero(count == 0) + 1}")
         K = int(count.max())
         bank = np.zeros((N, K, 6))
@@ -293,7 +323,16 @@ class CycleSearch:
             node_cost[j, : b.shape[0]] = prob.node_cost(j, b)
         cost = np.full(count[0], np.inf)
         path = np.zeros((count[0], N), dtype=np.int64)
-        _cycle_dp(bank, count, node_cost, self._w, prob.robot.velocity_deg_s, prob.robot.energy_Ws_per_deg, cost, path)
+        _cycle_dp(
+            bank,
+            count,
+            node_cost,
+            self._w,
+            prob.robot.velocity_deg_s,
+            prob.robot.energy_Ws_per_deg,
+            cost,
+            path,
+        )
         a = int(np.argmin(cost))
         return bank[np.arange(N), path[a]].reshape(-1)
 
@@ -302,7 +341,11 @@ class CycleSearch:
         """One iteration: a DP around the incumbent; SLP refinement on a stall; a restart when that is exhausted."""
         prob, s = self.problem, self.settings
         inc = None if self._cur_x is None else self._cur_x.reshape(prob.n_points, 6)
-        relaxed = self.generation == 0 and s.relaxed_directions > 0 and prob.objective in RELAXED_OBJECTIVES
+        relaxed = (
+            self.generation == 0
+            and s.relaxed_directions > 0
+            and prob.objective in RELAXED_OBJECTIVES
+        )
         x = self._dp(inc, self._free, self._relaxed_banks() if relaxed else None)
         self._free = None
         f = float(prob.evaluate(x[None])[0])
@@ -315,7 +358,9 @@ class CycleSearch:
         if self._stall >= s.stall_iterations or self._age >= s.max_restart_iterations:
             before = self._cur_f
             if s.polish_lps:
-                self._cur_x, self._cur_f, lps = refine_cycle(prob, self._cur_x, iterations=s.polish_lps)
+                self._cur_x, self._cur_f, lps = refine_cycle(
+                    prob, self._cur_x, iterations=s.polish_lps
+                )
                 self.evaluations += lps
             self._stall = 0
             self._keep_best()
@@ -380,17 +425,31 @@ class CycleSearch:
         cur_f = self._checked_fitness(cur_x, state["current_fitness"], "current", required=False)
         generation, evaluations = count(state, "generation"), count(state, "evaluations")
         if evaluations < generation:
-            raise ValueError(f"generation {generation}, evaluations {evaluations}: not a state the search reaches")
+            raise ValueError(
+                f"generation {generation}, evaluations {evaluations}: not a state the search reaches"
+            )
         restarts, fallbacks = count(state, "restarts"), count(state, "bank_fallbacks")
         # at most the thresholds themselves: an iteration that failed in its refinement leaves them there
-        stall, age = count(state, "stall", s.stall_iterations + 1), count(state, "age", s.max_restart_iterations + 1)
+        stall, age = (
+            count(state, "stall", s.stall_iterations + 1),
+            count(state, "age", s.max_restart_iterations + 1),
+        )
         free = state["free"]
-        if free is not None and (not isinstance(free, list) or len(free) != prob.n_points
-                                 or not all(isinstance(v, bool) for v in free)):
+        if free is not None and (
+            not isinstance(free, list)
+            or len(free) != prob.n_points
+            or not all(isinstance(v, bool) for v in free)
+        ):
             raise ValueError(f"free is not a list of {prob.n_points} booleans")
         rng = restore_rng(state["rng"])
         self.best_x, self._cur_x, self.best_fitness, self._cur_f = best_x, cur_x, best_f, cur_f
-        self.generation, self.evaluations, self.restarts, self._stall, self._age = generation, evaluations, restarts, stall, age
+        self.generation, self.evaluations, self.restarts, self._stall, self._age = (
+            generation,
+            evaluations,
+            restarts,
+            stall,
+            age,
+        )
         self.bank_fallbacks = fallbacks
         self._free = None if free is None else np.array(free, dtype=bool)
         self.rng = rng

@@ -58,14 +58,38 @@ class GASettings:
 
     def __post_init__(self):
         checks = (
-            (self.crossover in CROSSOVERS, f"crossover={self.crossover!r}, expected one of {', '.join(CROSSOVERS)}"),
-            (self.mutation in MUTATIONS, f"mutation={self.mutation!r}, expected one of {', '.join(MUTATIONS)}"),
-            (self.reinsertion in REINSERTIONS, f"reinsertion={self.reinsertion!r}, expected one of {', '.join(REINSERTIONS)}"),
-            (0 < self.selection_fraction <= 1, f"selection_fraction={self.selection_fraction}, expected in (0, 1]"),
-            (0 <= self.crossover_rate <= 1, f"crossover_rate={self.crossover_rate}, expected in [0, 1]"),
-            (0 <= self.mutation_rate <= 1, f"mutation_rate={self.mutation_rate}, expected in [0, 1]"),
-            (1 <= self.selection_pressure <= 2, f"selection_pressure={self.selection_pressure}, expected in [1, 2]"),
-            (self.population_size is None or self.population_size >= 4, f"population_size={self.population_size}, expected >= 4"),
+            (
+                self.crossover in CROSSOVERS,
+                f"crossover={self.crossover!r}, expected one of {', '.join(CROSSOVERS)}",
+            ),
+            (
+                self.mutation in MUTATIONS,
+                f"mutation={self.mutation!r}, expected one of {', '.join(MUTATIONS)}",
+            ),
+            (
+                self.reinsertion in REINSERTIONS,
+                f"reinsertion={self.reinsertion!r}, expected one of {', '.join(REINSERTIONS)}",
+            ),
+            (
+                0 < self.selection_fraction <= 1,
+                f"selection_fraction={self.selection_fraction}, expected in (0, 1]",
+            ),
+            (
+                0 <= self.crossover_rate <= 1,
+                f"crossover_rate={self.crossover_rate}, expected in [0, 1]",
+            ),
+            (
+                0 <= self.mutation_rate <= 1,
+                f"mutation_rate={self.mutation_rate}, expected in [0, 1]",
+            ),
+            (
+                1 <= self.selection_pressure <= 2,
+                f"selection_pressure={self.selection_pressure}, expected in [1, 2]",
+            ),
+            (
+                self.population_size is None or self.population_size >= 4,
+                f"population_size={self.population_size}, expected >= 4",
+            ),
         )
         for ok, message in checks:
             if not ok:
@@ -78,11 +102,23 @@ class GASettings:
 class GeneticAlgorithm:
     """Minimising real-coded GA over the box [lower, upper]; state is plain arrays (see `state_dict`)."""
 
-    def __init__(self, lower: np.ndarray, upper: np.ndarray, settings: GASettings = GASettings(), seed: int = 0):
+    def __init__(
+        self,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        settings: GASettings = GASettings(),
+        seed: int = 0,
+    ):
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)
-        if self.lower.ndim != 1 or self.lower.shape != self.upper.shape or not np.all(self.lower < self.upper):
-            raise ValueError(f"lower.shape={self.lower.shape}, upper.shape={self.upper.shape}: expected equal 1-D shapes, lower < upper")
+        if (
+            self.lower.ndim != 1
+            or self.lower.shape != self.upper.shape
+            or not np.all(self.lower < self.upper)
+        ):
+            raise ValueError(
+                f"lower.shape={self.lower.shape}, upper.shape={self.upper.shape}: expected equal 1-D shapes, lower < upper"
+            )
         self.settings = settings
         self.n_genes = self.lower.size
         self.population_size = settings.population_size or 4 * self.n_genes
@@ -154,7 +190,9 @@ class GeneticAlgorithm:
         cum = np.cumsum(self._rank_fitness)
         n = self.n_children
         pointers = (self.rng.random() + np.arange(n)) * (cum[-1] / n)
-        picked = order[np.minimum(np.searchsorted(cum, pointers, side="right"), self.population_size - 1)]
+        picked = order[
+            np.minimum(np.searchsorted(cum, pointers, side="right"), self.population_size - 1)
+        ]
         return picked[self.rng.permutation(n)]
 
     def _children(self) -> np.ndarray:
@@ -197,7 +235,9 @@ class GeneticAlgorithm:
             "generation": self.generation,
             "evaluations": self.evaluations,
             "population": None if self.population is None else self.population.tolist(),
-            "fitness": None if self.fitness is None else [float(v) if np.isfinite(v) else None for v in self.fitness],
+            "fitness": None
+            if self.fitness is None
+            else [float(v) if np.isfinite(v) else None for v in self.fitness],
             "best_x": None if self.best_x is None else self.best_x.tolist(),
             "best_fitness": float(self.best_fitness) if np.isfinite(self.best_fitness) else None,
             "rng": self.rng.bit_generator.state,
@@ -213,7 +253,9 @@ class GeneticAlgorithm:
             raise ValueError("fitness does not match population")
         if fit is not None:
             if not isinstance(fit, list) or len(fit) != n:
-                raise ValueError(f"fitness has {len(fit) if isinstance(fit, list) else 'no'} entries, expected {n}")
+                raise ValueError(
+                    f"fitness has {len(fit) if isinstance(fit, list) else 'no'} entries, expected {n}"
+                )
             # None stands for inf (a failed evaluation); every other entry must be finite
             told_inf = np.array([v is None for v in fit])
             fit = vector([0.0 if v is None else v for v in fit], (n,), "fitness")
@@ -228,7 +270,9 @@ class GeneticAlgorithm:
         generation, evaluations = count(state, "generation"), count(state, "evaluations")
         told = 0 if pop is None else n + generation * self.n_children
         if evaluations != told or (pop is None and generation):
-            raise ValueError(f"generation {generation} and evaluations {evaluations} do not add up (expected {told})")
+            raise ValueError(
+                f"generation {generation} and evaluations {evaluations} do not add up (expected {told})"
+            )
         rng = restore_rng(state["rng"])
         self.population, self.fitness, self.best_x, self.best_fitness = pop, fit, best_x, best
         self.generation, self.evaluations = generation, evaluations
@@ -273,7 +317,9 @@ class GASearch:
         if ga.best_x is not None:
             true = float(self.problem.evaluate(ga.best_x[None])[0])
             if not abs(ga.best_fitness - true) <= 1e-9 * abs(true):
-                raise ValueError(f"best_fitness = {ga.best_fitness}, but best_x's fitness is {true:.9g}")
+                raise ValueError(
+                    f"best_fitness = {ga.best_fitness}, but best_x's fitness is {true:.9g}"
+                )
         if ga.population is not None and not getattr(self.problem, "slow", False):
             true = self.problem.evaluate(ga.population)
             true = np.where(np.isfinite(true), true, np.inf)

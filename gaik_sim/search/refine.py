@@ -75,17 +75,29 @@ def _lp_step(problem: ExactProblem, q: np.ndarray, radius: float) -> np.ndarray 
             if problem.objective == "combined":
                 c[6 * j : 6 * j + 6] += grad * problem.weights.D_scale
             r += 1
-    A_ub = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(r, nz)).tocsr()
+    A_ub = coo_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(r, nz)
+    ).tocsr()
     A_eq = None
     if e:
-        A_eq = coo_matrix((np.concatenate(eq_vals), (np.concatenate(eq_rows), np.concatenate(eq_cols))), shape=(e, nz)).tocsr()
+        A_eq = coo_matrix(
+            (np.concatenate(eq_vals), (np.concatenate(eq_rows), np.concatenate(eq_cols))),
+            shape=(e, nz),
+        ).tocsr()
     qf = q.reshape(-1)
     lo = np.maximum(np.tile(robot.lower_rad, N) - qf, -radius)
     hi = np.minimum(np.tile(robot.upper_rad, N) - qf, radius)
     lo, hi = np.minimum(lo, 0.0), np.maximum(hi, 0.0)
     bounds = np.concatenate([np.stack([lo, hi], 1), np.tile([0.0, np.inf], (n + N, 1))])
-    res = linprog(c, A_ub=A_ub, b_ub=np.concatenate(b_ub), A_eq=A_eq, b_eq=None if A_eq is None else np.concatenate(b_eq),
-                  bounds=bounds, method="highs")
+    res = linprog(
+        c,
+        A_ub=A_ub,
+        b_ub=np.concatenate(b_ub),
+        A_eq=A_eq,
+        b_eq=None if A_eq is None else np.concatenate(b_eq),
+        bounds=bounds,
+        method="highs",
+    )
     if res.status != 0:
         return None
     return res.x[:n].reshape(N, 6)
@@ -99,7 +111,12 @@ def _retract(problem: ExactProblem, q: np.ndarray) -> np.ndarray:
 
 
 def refine_cycle(
-    problem: ExactProblem, x: np.ndarray, *, iterations: int = 40, radius: float = 0.05, min_radius: float = 1e-7
+    problem: ExactProblem,
+    x: np.ndarray,
+    *,
+    iterations: int = 40,
+    radius: float = 0.05,
+    min_radius: float = 1e-7,
 ) -> tuple[np.ndarray, float, int]:
     """SLP refinement of one feasible cycle x (N*6,) [rad]. Returns (x, value, LPs solved); never worse than x."""
     q = np.asarray(x, dtype=float).reshape(problem.n_points, 6).copy()
@@ -113,7 +130,9 @@ def refine_cycle(
         if step is None:
             radius *= 0.3
             continue
-        cand = _retract(problem, np.clip(q + step, problem.robot.lower_rad, problem.robot.upper_rad))
+        cand = _retract(
+            problem, np.clip(q + step, problem.robot.lower_rad, problem.robot.upper_rad)
+        )
         fc = float(problem.evaluate(cand.reshape(1, -1))[0])
         if np.isfinite(fc) and fc < f - 1e-12:
             q, f = cand, fc

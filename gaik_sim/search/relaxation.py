@@ -24,22 +24,36 @@ import numpy as np
 from ..kinematics.inverse import arm_from_reach, reach_length_m, reach_vector, wrist_for_direction
 from ..problems.analytic import ExactProblem
 
-__all__ = ["RELAXED_OBJECTIVES", "cap_rad", "feasible_samples", "fibonacci_directions", "relaxed_cost",
-           "relaxed_search", "relaxed_weights", "wrist_direction", "wrist_turn_factor"]
+__all__ = [
+    "RELAXED_OBJECTIVES",
+    "cap_rad",
+    "feasible_samples",
+    "fibonacci_directions",
+    "relaxed_cost",
+    "relaxed_search",
+    "relaxed_weights",
+    "wrist_direction",
+    "wrist_turn_factor",
+]
 
 RELAXED_OBJECTIVES = ("angle", "energy")  # objectives that weigh each joint's |dq|
 
 
 def wrist_direction(robot, q_rad: np.ndarray) -> np.ndarray:
     """Unit direction v (..., 3) from the wrist centre to the tool point, in the psi frame."""
-    v = reach_vector(robot, np.asarray(q_rad, dtype=float)[..., 3:6]) - np.array([robot.R3_m, 0.0, 0.0])
+    v = reach_vector(robot, np.asarray(q_rad, dtype=float)[..., 3:6]) - np.array(
+        [robot.R3_m, 0.0, 0.0]
+    )
     return v / reach_length_m(robot)
 
 
 def cap_rad(robot) -> float:
     """Largest angle [rad] between v and the upper arm's x axis that rho's range allows."""
     rho_max = max(abs(robot.lower_rad[4]), abs(robot.upper_rad[4]))
-    return float(rho_max + np.arctan2(np.hypot(robot.tool_m[1], robot.tool_m[2]), robot.R4_m + robot.tool_m[0]))
+    return float(
+        rho_max
+        + np.arctan2(np.hypot(robot.tool_m[1], robot.tool_m[2]), robot.R4_m + robot.tool_m[0])
+    )
 
 
 def wrist_turn_factor(robot) -> float:
@@ -52,8 +66,14 @@ def relaxed_weights(problem: ExactProblem) -> tuple[np.ndarray, float]:
     """(arm weights (3,), wrist weight) per rad of the problem's objective: 1 for A [rad], the energy per rad
     for E [W*s]; the wrist's is the least cost of turning v by one rad, min(w_phi, w_rho, w_eps / s)."""
     if problem.objective not in RELAXED_OBJECTIVES:
-        raise ValueError(f"objective={problem.objective!r}: the relaxation holds for {', '.join(RELAXED_OBJECTIVES)}")
-    w = np.ones(6) if problem.objective == "angle" else problem.robot.energy_Ws_per_deg * (180.0 / np.pi)
+        raise ValueError(
+            f"objective={problem.objective!r}: the relaxation holds for {', '.join(RELAXED_OBJECTIVES)}"
+        )
+    w = (
+        np.ones(6)
+        if problem.objective == "angle"
+        else problem.robot.energy_Ws_per_deg * (180.0 / np.pi)
+    )
     s = wrist_turn_factor(problem.robot)
     return np.ascontiguousarray(w[:3], dtype=float), float(min(w[3], w[4], w[5] / s))
 
@@ -69,7 +89,10 @@ def relaxed_cost(problem: ExactProblem, q_rad: np.ndarray) -> float:
     w_arm, w_wrist = relaxed_weights(problem)
     v = wrist_direction(problem.robot, q)
     nxt = np.roll(q, -1, axis=0)
-    return float((np.abs(nxt[:, :3] - q[:, :3]) @ w_arm).sum() + w_wrist * _angle(v, np.roll(v, -1, axis=0)).sum())
+    return float(
+        (np.abs(nxt[:, :3] - q[:, :3]) @ w_arm).sum()
+        + w_wrist * _angle(v, np.roll(v, -1, axis=0)).sum()
+    )
 
 
 def fibonacci_directions(n: int, cap: float, around: np.ndarray | None = None) -> np.ndarray:
@@ -91,7 +114,9 @@ def fibonacci_directions(n: int, cap: float, around: np.ndarray | None = None) -
     return v @ np.stack([a, e2, np.cross(a, e2)])
 
 
-def feasible_samples(problem: ExactProblem, j: int, n: int, sigma_rad: float = 0.02, rng: int = 0) -> np.ndarray:
+def feasible_samples(
+    problem: ExactProblem, j: int, n: int, sigma_rad: float = 0.02, rng: int = 0
+) -> np.ndarray:
     """n configurations (M, 6) [rad] within point j's limit (fewer if they are too hard to find): its nearest
     configuration and random perturbations of it (normal, sigma_rad per joint) that stay within the limit."""
     robot = problem.robot
@@ -101,7 +126,9 @@ def feasible_samples(problem: ExactProblem, j: int, n: int, sigma_rad: float = 0
     for _ in range(50):  # about 1 % of the draws land within the limit
         if sum(len(f) for f in found) >= n:
             break
-        cand = np.clip(q0 + sigma_rad * gen.standard_normal((100 * n, 6)), robot.lower_rad, robot.upper_rad)
+        cand = np.clip(
+            q0 + sigma_rad * gen.standard_normal((100 * n, 6)), robot.lower_rad, robot.upper_rad
+        )
         found.append(cand[problem.distances(j, cand) <= problem.limit_m[j]])
     return np.concatenate(found)[:n]
 
@@ -141,7 +168,10 @@ def _forward(F, limit, arm_a, v_a, arm_b, v_b, w_arm, w_wrist, first):
 
 
 def relaxed_search(
-    problem: ExactProblem, directions: int | np.ndarray = 20000, *, out_of_reach_samples: int = 128,
+    problem: ExactProblem,
+    directions: int | np.ndarray = 20000,
+    *,
+    out_of_reach_samples: int = 128,
     limit: float = np.inf,
 ) -> tuple[float, np.ndarray]:
     """The cheapest closed cycle of the relaxation with each reachable point's v on a grid (every arm branch
@@ -152,13 +182,19 @@ def relaxed_search(
     above it are not followed. (inf, empty) if no cycle is below it, or some point has no grid state."""
     robot = problem.robot
     w_arm, w_wrist = relaxed_weights(problem)
-    V = fibonacci_directions(directions, cap_rad(robot)) if np.ndim(directions) == 0 else np.asarray(directions, float)
+    V = (
+        fibonacci_directions(directions, cap_rad(robot))
+        if np.ndim(directions) == 0
+        else np.asarray(directions, float)
+    )
     reach_m = np.array([robot.R3_m, 0.0, 0.0]) + reach_length_m(robot) * V
     arms, dirs, confs = [], [], []
     for j in range(problem.n_points):
         if problem.reachable[j]:
             arm, excess = arm_from_reach(robot, problem.points_m[j], reach_m)  # (M, 4, 3), (M, 4)
-            ok = (excess <= 0.0) & np.all((arm >= robot.lower_rad[:3]) & (arm <= robot.upper_rad[:3]), axis=-1)
+            ok = (excess <= 0.0) & np.all(
+                (arm >= robot.lower_rad[:3]) & (arm <= robot.upper_rad[:3]), axis=-1
+            )
             arms.append(np.ascontiguousarray(arm[ok]))
             dirs.append(V[np.nonzero(ok)[0]])
             confs.append(None)
@@ -185,7 +221,9 @@ def relaxed_search(
     nxt = start
     for k in range(N - 1, 0, -1):  # back along the ring: the predecessor that attains F
         j = order[k]
-        cost = (np.abs(arms[j] - arms[nxt][pick[nxt]]) @ w_arm) + w_wrist * _angle(dirs[j], dirs[nxt][pick[nxt]])
+        cost = (np.abs(arms[j] - arms[nxt][pick[nxt]]) @ w_arm) + w_wrist * _angle(
+            dirs[j], dirs[nxt][pick[nxt]]
+        )
         pick[j] = int(np.argmin(F[k][:, s0] + cost))
         nxt = j
     cycle = np.empty((N, 6))
@@ -196,4 +234,3 @@ def relaxed_search(
             cycle[j, :3] = arms[j][pick[j]]
             cycle[j, 3:] = wrist_for_direction(robot, dirs[j][pick[j]])
     return float(total[s0]), cycle
-

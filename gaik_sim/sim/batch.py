@@ -18,14 +18,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import InverseDynamics
+from ..criteria.energy import sample_energy
 from ..errors import InputError
+from ..model.robot import Robot
+from ..motion.jerk_limited import MotionBatch, plan_cycles
 from ..parallel import pool
 from ..parallel.executors import chunk_slices, concat_results
 from ..parallel.pool import usable_cpus
-from ..motion.jerk_limited import MotionBatch, plan_cycles
-from ..model.robot import Robot
-from ..criteria.energy import sample_energy
+from .dynamics import InverseDynamics
 from .plant import FEEDFORWARD_INTERVAL_S, Plant, bad_steps, split_state
 
 __all__ = ["BatchSimulator", "ReferenceSamples"]
@@ -86,14 +86,27 @@ class BatchSimulator:
     PARALLEL_MIN = 16  # candidates: fewer are evaluated in this process (a worker's share would cost more to ship)
     PIECE = 32  # candidates per worker call: small enough to balance the workers on a busy machine
 
-    def __init__(self, robot: Robot, *, timestep_s: float = 0.002, threads: int = 2, balancing: bool = True,
-                 mode: str = "inverse", chunk: int = 32, processes: int | None = None):
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        timestep_s: float = 0.002,
+        threads: int = 2,
+        balancing: bool = True,
+        mode: str = "inverse",
+        chunk: int = 32,
+        processes: int | None = None,
+    ):
         if mode not in self.MODES:
             raise InputError(f"mode={mode!r}, expected one of {', '.join(self.MODES)}")
         self.robot = robot
         self.mode = mode
         self.plant = Plant(robot, timestep_s, balancing, threads=threads)
-        self.dynamics = InverseDynamics(self.plant.model, self.plant.xml, threads) if mode == "inverse" else None
+        self.dynamics = (
+            InverseDynamics(self.plant.model, self.plant.xml, threads)
+            if mode == "inverse"
+            else None
+        )
         self.chunk = max(1, int(chunk))
         self.processes = usable_cpus() if processes is None else max(1, int(processes))
         self._large_calls = 0
@@ -144,12 +157,14 @@ class BatchSimulator:
         motions = plan_cycles(self.robot, q)
         keys = np.flatnonzero(motions.ok & self._in_range(q)).tolist()
         for lo in range(0, len(keys), self.chunk):
-            self._forward(out, q, motions, keys[lo: lo + self.chunk])
+            self._forward(out, q, motions, keys[lo : lo + self.chunk])
         return out
 
     def _inverse(self, q: np.ndarray) -> dict[str, np.ndarray]:
-        parts = [self._reduce(self.reference_samples(q[lo: lo + self.INVERSE_CHUNK]))
-                 for lo in range(0, q.shape[0], self.INVERSE_CHUNK)]
+        parts = [
+            self._reduce(self.reference_samples(q[lo : lo + self.INVERSE_CHUNK]))
+            for lo in range(0, q.shape[0], self.INVERSE_CHUNK)
+        ]
         return concat_results(parts) if parts else self._empty(0)
 
     def _inverse_in_workers(self, q: np.ndarray) -> dict[str, np.ndarray] | None:
@@ -158,7 +173,10 @@ class BatchSimulator:
         workers restart in the background at the next large evaluation)."""
         pieces = chunk_slices(q.shape[0], max(pool.pool_size(), math.ceil(q.shape[0] / self.PIECE)))
         try:
-            futures = [pool.submit(_evaluate_in_worker, self._worker_key, self._worker_args, q[s]) for s in pieces]
+            futures = [
+                pool.submit(_evaluate_in_worker, self._worker_key, self._worker_args, q[s])
+                for s in pieces
+            ]
             return concat_results([f.result() for f in futures])
         except BrokenProcessPool as exc:
             _log.warning("a batch worker process died (%s); evaluating in this process", exc)
@@ -188,14 +206,28 @@ class BatchSimulator:
         ok = np.zeros(q.shape[0], dtype=bool)
         # qd is a polynomial in finite knots of a motion within the joint ranges: only tau can be non-finite
         ok[planned] = sample_energy(tau, qd, dt, offs, self.plant.limit_Nm)[3]
-        return ReferenceSamples(ok=ok, motion_time_s=np.where(ok, motions.duration_s, np.nan), offsets=offsets,
-                                t_s=t, dt_s=dt, q_rad=qs, qd_rad_s=qd, qdd_rad_s2=qdd, torque_Nm=tau)
+        return ReferenceSamples(
+            ok=ok,
+            motion_time_s=np.where(ok, motions.duration_s, np.nan),
+            offsets=offsets,
+            t_s=t,
+            dt_s=dt,
+            q_rad=qs,
+            qd_rad_s=qd,
+            qdd_rad_s2=qdd,
+            torque_Nm=tau,
+        )
 
     def _reduce(self, ref: ReferenceSamples) -> dict[str, np.ndarray]:
-        drawn, net, peak, _ = sample_energy(ref.torque_Nm, ref.qd_rad_s, ref.dt_s, ref.offsets,
-                                                 self.plant.limit_Nm)
-        out = {"energy_drawn_Ws": drawn, "energy_net_Ws": net, "motion_time_s": ref.motion_time_s.copy(),
-               "peak_torque_ratio": peak}
+        drawn, net, peak, _ = sample_energy(
+            ref.torque_Nm, ref.qd_rad_s, ref.dt_s, ref.offsets, self.plant.limit_Nm
+        )
+        out = {
+            "energy_drawn_Ws": drawn,
+            "energy_net_Ws": net,
+            "motion_time_s": ref.motion_time_s.copy(),
+            "peak_torque_ratio": peak,
+        }
         for v in out.values():
             v[~ref.ok] = np.nan
         out["ok"] = ref.ok.copy()
@@ -207,7 +239,10 @@ class BatchSimulator:
 
     @staticmethod
     def _empty(P: int) -> dict[str, np.ndarray]:
-        out = {k: np.full(P, np.nan) for k in ("energy_drawn_Ws", "energy_net_Ws", "motion_time_s", "peak_torque_ratio")}
+        out = {
+            k: np.full(P, np.nan)
+            for k in ("energy_drawn_Ws", "energy_net_Ws", "motion_time_s", "peak_torque_ratio")
+        }
         out["ok"] = np.zeros(P, dtype=bool)
         return out
 
@@ -229,22 +264,30 @@ class BatchSimulator:
             tau = sensors[b, :n, :6]
             if not (np.isfinite(tau).all() and np.isfinite(qvel).all()):
                 continue
-            drawn, net, peak, _ = sample_energy(tau, qvel, np.full(n, plant.dt), np.array([0, n]), plant.limit_Nm)
+            drawn, net, peak, _ = sample_energy(
+                tau, qvel, np.full(n, plant.dt), np.array([0, n]), plant.limit_Nm
+            )
             out["energy_drawn_Ws"][p], out["energy_net_Ws"][p] = drawn[0], net[0]
             out["motion_time_s"][p] = motions.duration_s[p]
             out["peak_torque_ratio"][p] = peak[0]
             out["ok"][p] = True
 
 
-_WORKER_SIMULATORS: OrderedDict = OrderedDict()  # in a worker: simulator per (robot, timestep, balancing)
-_WORKER_SIMULATORS_MAX = 64  # parameter sets of an uncertainty study fit; older ones are rebuilt on demand
+_WORKER_SIMULATORS: OrderedDict = (
+    OrderedDict()
+)  # in a worker: simulator per (robot, timestep, balancing)
+_WORKER_SIMULATORS_MAX = (
+    64  # parameter sets of an uncertainty study fit; older ones are rebuilt on demand
+)
 
 
 def _evaluate_in_worker(key: str, args: tuple, q: np.ndarray) -> dict[str, np.ndarray]:
     sim = _WORKER_SIMULATORS.pop(key, None)
     if sim is None:
         robot, timestep_s, balancing = args
-        sim = BatchSimulator(robot, timestep_s=timestep_s, threads=1, balancing=balancing, processes=1)
+        sim = BatchSimulator(
+            robot, timestep_s=timestep_s, threads=1, balancing=balancing, processes=1
+        )
         if len(_WORKER_SIMULATORS) >= _WORKER_SIMULATORS_MAX:
             _WORKER_SIMULATORS.popitem(last=False)
     _WORKER_SIMULATORS[key] = sim  # most recently used last

@@ -66,16 +66,16 @@ import numpy as np
 import ruckig
 import scipy
 
-from ..version import __version__
-from ..criteria.paper import WS_PER_WH, evaluate_cycle
 from ..criteria.electrical import summary_figures as electrical_figures
 from ..criteria.energy import energy_totals, grid_weights, segment_energy
+from ..criteria.paper import WS_PER_WH, evaluate_cycle
 from ..errors import InputError
 from ..kinematics.forward import LINK_FRAME_NAMES, tool_points
 from ..model.mjcf import SERVO_BANDWIDTH_HZ, SERVO_DAMPING_RATIO
-from ..motion.jerk_limited import CycleMotion, PathMotion, plan_cycle, segment_label
 from ..model.robot import Robot
+from ..motion.jerk_limited import CycleMotion, PathMotion, plan_cycle, segment_label
 from ..motion.torque_limited import plan_topp
+from ..version import __version__
 from .plant import FEEDFORWARD_INTERVAL_S, Plant, check_finite, split_state
 from .trace import CycleTrace
 
@@ -88,6 +88,8 @@ __all__ = [
 
 SUMMARY_FORMAT = "gaik-sim/simulation@1"
 MOTIONS = ("ruckig", "topp")
+
+
 @dataclass(frozen=True)
 class SimulationResult:
     """One simulated cycle: the sampled trace and the JSON-ready summary (structure in the module docstring)."""
@@ -96,8 +98,16 @@ class SimulationResult:
     summary: dict
 
 
-def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *, timestep_s: float = 0.001,
-                   sample_rate_hz: float = 100.0, balancing: bool = True, motion: str = "ruckig") -> SimulationResult:
+def simulate_cycle(
+    robot: Robot,
+    joints_rad: np.ndarray,
+    points_m: np.ndarray,
+    *,
+    timestep_s: float = 0.001,
+    sample_rate_hz: float = 100.0,
+    balancing: bool = True,
+    motion: str = "ruckig",
+) -> SimulationResult:
     """Simulate one closed cycle through `joints_rad` [rad], (N, 6), aimed at `points_m` [m], (N, 3).
 
     timestep_s: physics step [s]; sample_rate_hz: trace sample rate [Hz] (its interval must be a
@@ -115,7 +125,9 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
     stride_f = 1.0 / (sample_rate_hz * timestep_s)
     stride = int(round(stride_f))
     if stride < 1 or abs(stride_f - stride) > 1e-6 * stride_f:
-        raise InputError(f"sample interval 1/{sample_rate_hz:g} Hz is not a multiple of the timestep {timestep_s:g} s")
+        raise InputError(
+            f"sample interval 1/{sample_rate_hz:g} Hz is not a multiple of the timestep {timestep_s:g} s"
+        )
     plant = Plant(robot, timestep_s, balancing)
     ruckig_motion = plan_cycle(robot, q_cycle)
     motion = ruckig_motion if motion_type == "ruckig" else plan_topp(plant, q_cycle)
@@ -123,7 +135,9 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
     # Whole sample intervals, so that the trace's last sample is at rest after the motion's end.
     nstep = (int(np.ceil(motion.duration_s / (stride * dt) - 1e-9))) * stride + 1
     ff_interval = FEEDFORWARD_INTERVAL_S if motion_type == "ruckig" else dt
-    ctrl, (q_ref, qd_ref, qdd_ref), (t_ff, q_ff, qd_ff, tau_ff) = plant.controls(motion, nstep, ff_interval)
+    ctrl, (q_ref, qd_ref, qdd_ref), (t_ff, q_ff, qd_ff, tau_ff) = plant.controls(
+        motion, nstep, ff_interval
+    )
     initial = plant.initial_state(q_cycle[0])
     states, sensors, warnings = plant.run(initial[None], ctrl[None])
     states, sensors = states[0], sensors[0]
@@ -140,9 +154,20 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
     bounds = np.searchsorted(seg_step, np.arange(n + 1))
     for j, s in enumerate(sim_seg):
         lo, hi = bounds[j], bounds[j + 1]
-        s["tracking_error_max_joint_rad"] = tracking[lo:hi].max(axis=0).tolist() if hi > lo else [0.0] * 6
-        s["saturated_fraction_joint"] = saturated[lo:hi].mean(axis=0).tolist() if hi > lo else [0.0] * 6
-    id_seg = segment_energy(tau_ff, qd_ff, grid_weights(t_ff, motion.duration_s, ff_interval), motion.segment_of(t_ff), n, limit)
+        s["tracking_error_max_joint_rad"] = (
+            tracking[lo:hi].max(axis=0).tolist() if hi > lo else [0.0] * 6
+        )
+        s["saturated_fraction_joint"] = (
+            saturated[lo:hi].mean(axis=0).tolist() if hi > lo else [0.0] * 6
+        )
+    id_seg = segment_energy(
+        tau_ff,
+        qd_ff,
+        grid_weights(t_ff, motion.duration_s, ff_interval),
+        motion.segment_of(t_ff),
+        n,
+        limit,
+    )
     elec_seg, elec_tot = electrical_figures(robot, torque, qvel, dt, bounds)
 
     # Trace at the sample rate.
@@ -194,36 +219,51 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
     segments = []
     for j in range(n):
         T_p2p = float(crit.T_seg_s[j])
-        segments.append({
-            "label": segment_label(j, n),
-            "start_s": float(motion.start_s[j]),
-            "end_s": float(motion.end_s[j]),
-            "analytic": {"T_p2p_s": T_p2p, "A_rad": float(crit.A_seg_rad[j]), "E_Ws": float(crit.E_seg_Ws[j])},
-            "ruckig": {"duration_s": float(ruckig_motion.duration_seg_s[j]),
-                       "ratio_to_T_p2p": float(ruckig_motion.duration_seg_s[j] / T_p2p) if T_p2p > 0 else None},
-            "simulated": sim_seg[j],
-            "inverse_dynamics": id_seg[j],
-            "electrical": elec_seg[j],
-        })
-    pts = [{
-        "label": f"P{j + 1}",
-        "target_m": points[j].tolist(),
-        "analytic_tool_m": tool_fk[j].tolist(),
-        "simulated_tool_m": tool_sim[j].tolist(),
-        "arrival_s": float(arrival[j]),
-        "D_analytic_m": float(crit.D_m[j]),
-        "D_simulated_m": float(D_sim[j]),
-        "simulated_minus_analytic_m": float(sim_err[j]),
-    } for j in range(n)]
+        segments.append(
+            {
+                "label": segment_label(j, n),
+                "start_s": float(motion.start_s[j]),
+                "end_s": float(motion.end_s[j]),
+                "analytic": {
+                    "T_p2p_s": T_p2p,
+                    "A_rad": float(crit.A_seg_rad[j]),
+                    "E_Ws": float(crit.E_seg_Ws[j]),
+                },
+                "ruckig": {
+                    "duration_s": float(ruckig_motion.duration_seg_s[j]),
+                    "ratio_to_T_p2p": float(ruckig_motion.duration_seg_s[j] / T_p2p)
+                    if T_p2p > 0
+                    else None,
+                },
+                "simulated": sim_seg[j],
+                "inverse_dynamics": id_seg[j],
+                "electrical": elec_seg[j],
+            }
+        )
+    pts = [
+        {
+            "label": f"P{j + 1}",
+            "target_m": points[j].tolist(),
+            "analytic_tool_m": tool_fk[j].tolist(),
+            "simulated_tool_m": tool_sim[j].tolist(),
+            "arrival_s": float(arrival[j]),
+            "D_analytic_m": float(crit.D_m[j]),
+            "D_simulated_m": float(D_sim[j]),
+            "simulated_minus_analytic_m": float(sim_err[j]),
+        }
+        for j in range(n)
+    ]
     sim_tot = energy_totals(sim_seg, limit)
-    sim_tot.update({
-        "D_tr_m": float(D_sim.sum()),
-        "tracking_error_max_rad": float(tracking.max()),
-        "tracking_error_max_joint_rad": tracking.max(axis=0).tolist(),
-        "saturated_fraction": float(saturated.any(axis=1).mean()),
-        "saturated_fraction_joint": saturated.mean(axis=0).tolist(),
-        "tool_error_max_m": float(sim_err.max()),
-    })
+    sim_tot.update(
+        {
+            "D_tr_m": float(D_sim.sum()),
+            "tracking_error_max_rad": float(tracking.max()),
+            "tracking_error_max_joint_rad": tracking.max(axis=0).tolist(),
+            "saturated_fraction": float(saturated.any(axis=1).mean()),
+            "saturated_fraction_joint": saturated.mean(axis=0).tolist(),
+            "tool_error_max_m": float(sim_err.max()),
+        }
+    )
     T_total = float(crit.T_s)
     summary = {
         "format": SUMMARY_FORMAT,
@@ -244,10 +284,17 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
         "segments": segments,
         "points": pts,
         "totals": {
-            "analytic": {"T_s": T_total, "A_rad": float(crit.A_rad), "E_Ws": float(crit.E_Ws),
-                         "E_Wh": float(crit.E_Ws / WS_PER_WH), "D_tr_m": float(crit.D_tr_m)},
-            "ruckig": {"duration_s": ruckig_motion.duration_s,
-                       "ratio_to_T": ruckig_motion.duration_s / T_total if T_total > 0 else None},
+            "analytic": {
+                "T_s": T_total,
+                "A_rad": float(crit.A_rad),
+                "E_Ws": float(crit.E_Ws),
+                "E_Wh": float(crit.E_Ws / WS_PER_WH),
+                "D_tr_m": float(crit.D_tr_m),
+            },
+            "ruckig": {
+                "duration_s": ruckig_motion.duration_s,
+                "ratio_to_T": ruckig_motion.duration_s / T_total if T_total > 0 else None,
+            },
             "simulated": sim_tot,
             "inverse_dynamics": energy_totals(id_seg, limit),
             "electrical": elec_tot,
@@ -261,20 +308,43 @@ def simulate_cycle(robot: Robot, joints_rad: np.ndarray, points_m: np.ndarray, *
 def _add_topp(summary: dict, motion: PathMotion, ruckig_motion: CycleMotion, crit) -> None:
     """summary's `topp` blocks: per segment the torque-limited duration beside ruckig's and eq. (5)'s,
     and its phases (which limit of which joint sets the speed, cycle times [s])."""
+
     def ratio(x: float, y: float) -> float | None:
         return float(x / y) if y > 0 else None
 
     for j, seg in enumerate(summary["segments"]):
         d = float(motion.duration_seg_s[j])
-        seg["topp"] = {"duration_s": d, "ratio_to_T_p2p": ratio(d, float(crit.T_seg_s[j])),
-                       "ratio_to_ruckig": ratio(d, float(ruckig_motion.duration_seg_s[j])),
-                       "phases": [{"start_s": p.start_s, "end_s": p.end_s, "limit": p.limit, "joint": p.joint,
-                                   "sign": p.sign, "ratio": p.ratio} for p in motion.phases if p.segment == j]}
-    summary["totals"]["topp"] = {"duration_s": motion.duration_s, "ratio_to_T": ratio(motion.duration_s, float(crit.T_s)),
-                                 "ratio_to_ruckig": ratio(motion.duration_s, ruckig_motion.duration_s),
-                                 "grid_intervals": int(motion.sdd_1_s2.shape[1])}
+        seg["topp"] = {
+            "duration_s": d,
+            "ratio_to_T_p2p": ratio(d, float(crit.T_seg_s[j])),
+            "ratio_to_ruckig": ratio(d, float(ruckig_motion.duration_seg_s[j])),
+            "phases": [
+                {
+                    "start_s": p.start_s,
+                    "end_s": p.end_s,
+                    "limit": p.limit,
+                    "joint": p.joint,
+                    "sign": p.sign,
+                    "ratio": p.ratio,
+                }
+                for p in motion.phases
+                if p.segment == j
+            ],
+        }
+    summary["totals"]["topp"] = {
+        "duration_s": motion.duration_s,
+        "ratio_to_T": ratio(motion.duration_s, float(crit.T_s)),
+        "ratio_to_ruckig": ratio(motion.duration_s, ruckig_motion.duration_s),
+        "grid_intervals": int(motion.sdd_1_s2.shape[1]),
+    }
 
 
 def _versions() -> dict:
-    return {"gaik_sim": __version__, "mujoco": mujoco.__version__, "ruckig": getattr(ruckig, "__version__", "unknown"),
-            "numpy": np.__version__, "scipy": scipy.__version__, "python": platform.python_version()}
+    return {
+        "gaik_sim": __version__,
+        "mujoco": mujoco.__version__,
+        "ruckig": getattr(ruckig, "__version__", "unknown"),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "python": platform.python_version(),
+    }

@@ -44,7 +44,9 @@ class InverseDynamics:
             self.model = pinocchio.buildModelFromMJCF(path)
         names = [model.joint(i).name for i in range(model.njnt)]
         if list(self.model.names)[1:] != names or self.model.nv != model.nv:
-            raise DynamicsError(f"pinocchio parsed joints {list(self.model.names)[1:]}, MuJoCo has {names}")
+            raise DynamicsError(
+                f"pinocchio parsed joints {list(self.model.names)[1:]}, MuJoCo has {names}"
+            )
         self.model.gravity.linear = model.opt.gravity.copy()
         self.damping = model.dof_damping.copy()
         self.stiffness = model.jnt_stiffness.copy()
@@ -57,12 +59,16 @@ class InverseDynamics:
         """Motor torques [N*m] realising (q, qd, qdd) exactly, each (..., 6); NaN in, NaN out."""
         q, qd, qdd = (np.ascontiguousarray(x, dtype=float) for x in (q_rad, qd_rad_s, qdd_rad_s2))
         if not (q.shape == qd.shape == qdd.shape and q.shape[-1:] == (self.model.nv,)):
-            raise ValueError(f"q.shape={q.shape}, qd.shape={qd.shape}, qdd.shape={qdd.shape}, expected equal (..., 6)")
+            raise ValueError(
+                f"q.shape={q.shape}, qd.shape={qd.shape}, qdd.shape={qdd.shape}, expected equal (..., 6)"
+            )
         flat = [x.reshape(-1, self.model.nv) for x in (q, qd, qdd)]
         tau = np.empty_like(flat[0])
         if tau.shape[0]:
             # Transposed views: columns are states, as rneaInParallel takes them (no copy).
-            pinocchio.rneaInParallel(self.threads, self.pool, flat[0].T, flat[1].T, flat[2].T, tau.T)
+            pinocchio.rneaInParallel(
+                self.threads, self.pool, flat[0].T, flat[1].T, flat[2].T, tau.T
+            )
         tau += self.damping * flat[1]
         for i in np.flatnonzero(self.stiffness):  # the balancing spring: one joint
             tau[:, i] += self.stiffness[i] * (flat[0][:, i] - self.springref[i])
@@ -81,5 +87,7 @@ class InverseDynamics:
             ref[k] = data.qfrc_inverse
         err = float(np.abs(self.torque(q, qd, qdd) - ref).max() / np.abs(ref).max())
         if not err <= AGREEMENT_REL:
-            raise DynamicsError(f"pinocchio's inverse dynamics differ from mj_inverse by {err:.1e} (relative), "
-                                f"more than {AGREEMENT_REL:g}")
+            raise DynamicsError(
+                f"pinocchio's inverse dynamics differ from mj_inverse by {err:.1e} (relative), "
+                f"more than {AGREEMENT_REL:g}"
+            )

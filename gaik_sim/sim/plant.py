@@ -12,7 +12,15 @@ from ..model.mjcf import SERVO_BANDWIDTH_HZ, compile_robot, data_fingerprint, ro
 from ..model.robot import Robot
 from ..motion.jerk_limited import CycleMotion, segment_label
 
-__all__ = ["FEEDFORWARD_INTERVAL_S", "MAX_TIMESTEP_S", "STATE_SPEC", "Plant", "bad_steps", "check_finite", "split_state"]
+__all__ = [
+    "FEEDFORWARD_INTERVAL_S",
+    "MAX_TIMESTEP_S",
+    "STATE_SPEC",
+    "Plant",
+    "bad_steps",
+    "check_finite",
+    "split_state",
+]
 
 FEEDFORWARD_INTERVAL_S = 0.01
 # Explicit (Euler) servo damping is stable for timestep * max eigenvalue(M^-1 Kv) < 2. Along the paper
@@ -31,8 +39,10 @@ class Plant:
 
     def __init__(self, robot: Robot, timestep_s: float, balancing: bool, threads: int = 1):
         if not (np.isfinite(timestep_s) and 0 < timestep_s <= MAX_TIMESTEP_S):
-            raise InputError(f"timestep {timestep_s:g} s is outside (0, {MAX_TIMESTEP_S:g}] s: the "
-                             f"{SERVO_BANDWIDTH_HZ:g} Hz servo rings at coarser steps")
+            raise InputError(
+                f"timestep {timestep_s:g} s is outside (0, {MAX_TIMESTEP_S:g}] s: the "
+                f"{SERVO_BANDWIDTH_HZ:g} Hz servo rings at coarser steps"
+            )
         self.robot = robot
         self.xml = robot_mjcf(robot)
         self.model = compile_robot(robot, self.xml)
@@ -74,13 +84,19 @@ class Plant:
         ctrl = np.empty((nstep, 12))
         # Linear interpolation on the uniform feed-forward grid (t_ff[-1] >= t_step[-1]).
         x = t_step / interval_s
-        k = np.minimum(x.astype(int), len(t_ff) - 2) if len(t_ff) > 1 else np.zeros(nstep, dtype=int)
+        k = (
+            np.minimum(x.astype(int), len(t_ff) - 2)
+            if len(t_ff) > 1
+            else np.zeros(nstep, dtype=int)
+        )
         w = (x - k)[:, None] if len(t_ff) > 1 else np.zeros((nstep, 1))
         ctrl[:, :6] = tau_ff[k] * (1 - w) + tau_ff[np.minimum(k + 1, len(t_ff) - 1)] * w
         ctrl[:, 6:] = q + self.kv_over_kp * qd
         return ctrl, (q, qd, qdd), (t_ff, qf, qdf, tau_ff)
 
-    def reference_dynamics(self, motion: CycleMotion, until_s: float, interval_s: float = FEEDFORWARD_INTERVAL_S):
+    def reference_dynamics(
+        self, motion: CycleMotion, until_s: float, interval_s: float = FEEDFORWARD_INTERVAL_S
+    ):
         """Inverse dynamics along the reference on a grid of `interval_s` [s] covering [0, until_s]:
         times [s], q [rad], qd [rad/s], motor torque [N*m]."""
         t_ff = np.arange(int(np.ceil(until_s / interval_s - 1e-9)) + 1) * interval_s
@@ -101,9 +117,14 @@ class Plant:
         for d in self.datas:
             mujoco.mj_resetData(self.model, d)
         # Zero warm-start for every rollout: results do not depend on which thread ran what before.
-        state, sensordata = rollout.rollout(self.model, self.datas, initial, ctrl,
-                                            control_spec=mujoco.mjtState.mjSTATE_CTRL,
-                                            initial_warmstart=np.zeros((1, self.model.nv)))
+        state, sensordata = rollout.rollout(
+            self.model,
+            self.datas,
+            initial,
+            ctrl,
+            control_spec=mujoco.mjtState.mjSTATE_CTRL,
+            initial_warmstart=np.zeros((1, self.model.nv)),
+        )
         return state, sensordata, int(sum(d.warning.number.sum() for d in self.datas))
 
     def fingerprint(self) -> dict:
@@ -113,27 +134,43 @@ class Plant:
             "mjcf_sha256": hashlib.sha256(self.xml.encode()).hexdigest(),
             "balancing": self.balancing,
             "balancing_joint": self.robot.balancing_joint,
-            "balancing_stiffness_Nm_per_rad": self.robot.balancing_stiffness_Nm_per_rad if self.balancing else 0.0,
+            "balancing_stiffness_Nm_per_rad": self.robot.balancing_stiffness_Nm_per_rad
+            if self.balancing
+            else 0.0,
             "torque_limit_Nm": self.limit_Nm.tolist(),
             "rated_torque_Nm": self.robot.rated_torque_Nm.tolist(),
         }
 
-def split_state(initial: np.ndarray, states: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+
+def split_state(
+    initial: np.ndarray, states: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """qpos and qvel at the start of every step and qvel after the last one, from a rollout's states."""
     qpos = np.concatenate([initial[None, 1:7], states[:-1, 1:7]])
     qvel_all = np.concatenate([initial[None, 7:13], states[:, 7:13]])
     return qpos, qvel_all[:-1], qvel_all
 
+
 def bad_steps(states: np.ndarray, sensors: np.ndarray, ctrl: np.ndarray) -> np.ndarray:
     """(nstep,) bool: a non-finite control, state or sensor, a diverging state or a one-step jump."""
-    bad = ~(np.isfinite(states).all(axis=-1) & np.isfinite(sensors).all(axis=-1) & np.isfinite(ctrl).all(axis=-1))
+    bad = ~(
+        np.isfinite(states).all(axis=-1)
+        & np.isfinite(sensors).all(axis=-1)
+        & np.isfinite(ctrl).all(axis=-1)
+    )
     bad |= np.abs(states[:, 1:7]).max(axis=-1) > _DIVERGED_RAD
     bad[1:] |= np.abs(np.diff(states[:, 1:7], axis=0)).max(axis=-1) > _JUMP_RAD
     return bad
 
 
-def check_finite(plant: Plant, motion: CycleMotion, states: np.ndarray, sensors: np.ndarray, ctrl: np.ndarray,
-                  warnings: int) -> None:
+def check_finite(
+    plant: Plant,
+    motion: CycleMotion,
+    states: np.ndarray,
+    sensors: np.ndarray,
+    ctrl: np.ndarray,
+    warnings: int,
+) -> None:
     """Raise SimulationError naming the segment of the first bad step: a non-finite control, state or
     sensor, a diverging state, or a jump (MuJoCo resets the state when it warns of an unstable
     acceleration). MuJoCo does not record when a warning happened: one without a bad step names the cycle."""
@@ -145,5 +182,7 @@ def check_finite(plant: Plant, motion: CycleMotion, states: np.ndarray, sensors:
         raise SimulationError(f"cycle: simulation unstable ({what}); try a smaller --timestep")
     t = int(np.argmax(bad)) * plant.dt
     j = int(motion.segment_of(np.array([t]))[0])
-    raise SimulationError(f"segment {segment_label(j, motion.n_segments)}: simulation unstable ({what}) "
-                          f"at t = {t:.3f} s; try a smaller --timestep")
+    raise SimulationError(
+        f"segment {segment_label(j, motion.n_segments)}: simulation unstable ({what}) "
+        f"at t = {t:.3f} s; try a smaller --timestep"
+    )

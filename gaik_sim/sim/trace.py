@@ -53,14 +53,29 @@ class CycleTrace:
 
     def validate(self) -> None:
         """Raise ValueError if the arrays do not agree in shape."""
-        T, J, B, N = self.time_s.shape[0], len(self.joint_names), len(self.body_names), self.points_m.shape[0]
+        T, J, B, N = (
+            self.time_s.shape[0],
+            len(self.joint_names),
+            len(self.body_names),
+            self.points_m.shape[0],
+        )
         want = {
-            "segment": (T,), "segment_start_s": (N,), "segment_end_s": (N,), "arrival_s": (N,),
-            "torque_limit_Nm": (J,), "body_pos_m": (T, B, 3), "body_quat_wxyz": (T, B, 4),
-            "tool_pos_m": (T, 3), "points_m": (N, 3),
+            "segment": (T,),
+            "segment_start_s": (N,),
+            "segment_end_s": (N,),
+            "arrival_s": (N,),
+            "torque_limit_Nm": (J,),
+            "body_pos_m": (T, B, 3),
+            "body_quat_wxyz": (T, B, 4),
+            "tool_pos_m": (T, 3),
+            "points_m": (N, 3),
         }
         for f in fields(self):
-            if f.name.startswith(("q", "torque_")) and f.name != "torque_limit_Nm" or f.name == "saturated":
+            if (
+                f.name.startswith(("q", "torque_"))
+                and f.name != "torque_limit_Nm"
+                or f.name == "saturated"
+            ):
                 want[f.name] = (T, J)
         for name, shape in want.items():
             got = np.shape(getattr(self, name))

@@ -25,12 +25,12 @@ from gaik_sim.bound.search import (
     split_cells,
 )
 from gaik_sim.cli.bound import main as bound_main
-from gaik_sim.search.exact import CycleSearch, SearchSettings
 from gaik_sim.kinematics.inverse import arm_from_reach, arm_ik, reach_length_m
-from gaik_sim.problems.analytic import ExactProblem
-from gaik_sim.search.relaxation import wrist_direction, wrist_turn_factor
-from gaik_sim.report import random_feasible_cycles
 from gaik_sim.model.robot import MODELS_DIR
+from gaik_sim.problems.analytic import ExactProblem
+from gaik_sim.report import random_feasible_cycles
+from gaik_sim.search.exact import CycleSearch, SearchSettings
+from gaik_sim.search.relaxation import wrist_direction, wrist_turn_factor
 from gaik_sim.solution import load_solution
 
 OBJECTIVES = ("time", "angle", "energy")
@@ -71,7 +71,9 @@ def test_enclosures_contain_every_configuration_of_the_cell(robot, points, rng):
         v = _directions(rng.uniform(*lat), rng.uniform(*lon))
         p = P + rng.uniform(-1, 1, (M, 3)) * half
         arm, excess = arm_from_reach(robot, p, np.array([robot.R3_m, 0, 0]) + L * v)
-        valid = (excess <= 0) & np.all((arm >= robot.lower_rad[:3]) & (arm <= robot.upper_rad[:3]), axis=-1)
+        valid = (excess <= 0) & np.all(
+            (arm >= robot.lower_rad[:3]) & (arm <= robot.upper_rad[:3]), axis=-1
+        )
         for b in range(4):
             sel = valid[:, b]
             checked += sel.sum()
@@ -84,9 +86,13 @@ def test_enclosures_contain_every_configuration_of_the_cell(robot, points, rng):
     from gaik_sim.kinematics.forward import tool_points
 
     p = tool_points(robot, q)
-    e_lo, e_hi, e_ok = arm_enclosure(robot, (la - 1e-7, la + 1e-7), (lo_ - 1e-7, lo_ + 1e-7), p - 1e-9, p + 1e-9)
+    e_lo, e_hi, e_ok = arm_enclosure(
+        robot, (la - 1e-7, la + 1e-7), (lo_ - 1e-7, lo_ + 1e-7), p - 1e-9, p + 1e-9
+    )
     sol, valid = arm_ik(robot, p, q[:, 3:])
-    hit = np.argmin(np.nan_to_num(np.abs(sol[..., :3] - q[:, None, :3]).sum(-1), nan=np.inf), axis=1)
+    hit = np.argmin(
+        np.nan_to_num(np.abs(sol[..., :3] - q[:, None, :3]).sum(-1), nan=np.inf), axis=1
+    )
     rows = np.arange(200)
     assert np.all(_inside(robot, e_lo[rows, hit], e_hi[rows, hit], e_ok[rows, hit], q[:, :3]))
     width = (e_hi - e_lo)[rows, hit]
@@ -95,8 +101,14 @@ def test_enclosures_contain_every_configuration_of_the_cell(robot, points, rng):
 
 def test_outward_rounding_moves_by_at_least_k_ulp(rng):
     """_dn/_up move every double, subnormals, zero and powers of two included, by at least k units in the last place."""
-    x = np.concatenate([rng.standard_normal(20000) * 10.0 ** rng.integers(-300, 300, 20000), [0.0, 5e-324, -5e-324],
-                        2.0 ** np.arange(-1074, 1000.0), -(2.0 ** np.arange(-1074, 1000.0))])
+    x = np.concatenate(
+        [
+            rng.standard_normal(20000) * 10.0 ** rng.integers(-300, 300, 20000),
+            [0.0, 5e-324, -5e-324],
+            2.0 ** np.arange(-1074, 1000.0),
+            -(2.0 ** np.arange(-1074, 1000.0)),
+        ]
+    )
     for k in (1, 4):
         lo, hi = x.copy(), x.copy()
         for _ in range(k):
@@ -114,7 +126,11 @@ def test_cell_radius_holds_every_direction_of_the_cell(rng):
 
 def test_split_cells_cover_their_parent(rng):
     cells = initial_cells(BoundSettings(lat_cells=3, lon_cells=5))
-    assert cells[:, 0].min() == -np.pi / 2 and cells[:, 1].max() == np.pi / 2 and cells[:, 3].max() == np.pi
+    assert (
+        cells[:, 0].min() == -np.pi / 2
+        and cells[:, 1].max() == np.pi / 2
+        and cells[:, 3].max() == np.pi
+    )
     kids = split_cells(cells)
     area = lambda c: np.sum((np.sin(c[:, 1]) - np.sin(c[:, 0])) * (c[:, 3] - c[:, 2]))
     assert area(kids) == pytest.approx(area(cells)) == pytest.approx(4 * np.pi)
@@ -146,7 +162,9 @@ def _states(robot, prob, j, cells):
 
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
-def test_pair_cost_never_exceeds_a_segment_of_two_configurations_it_holds(robot, points, rng, objective):
+def test_pair_cost_never_exceeds_a_segment_of_two_configurations_it_holds(
+    robot, points, rng, objective
+):
     prob = ExactProblem(robot, points, objective)
     w, ww, mode = bound_weights(prob)
     cells = split_cells(split_cells(initial_cells(BoundSettings(lat_cells=24, lon_cells=48))))
@@ -163,9 +181,15 @@ def test_pair_cost_never_exceeds_a_segment_of_two_configurations_it_holds(robot,
                 lo_ = rng.uniform(cells[cell[k], 2], cells[cell[k], 3])
                 v = _directions(la, lo_)
                 arm, excess = arm_from_reach(robot, points[j], np.array([robot.R3_m, 0, 0]) + L * v)
-                fits = [b for b in range(4) if excess[b] <= 0 and _inside(robot, lo[k:k + 1], hi[k:k + 1],
-                                                                            np.array([True]), arm[b:b + 1])[0]
-                        and np.all((arm[b] >= robot.lower_rad[:3]) & (arm[b] <= robot.upper_rad[:3]))]
+                fits = [
+                    b
+                    for b in range(4)
+                    if excess[b] <= 0
+                    and _inside(
+                        robot, lo[k : k + 1], hi[k : k + 1], np.array([True]), arm[b : b + 1]
+                    )[0]
+                    and np.all((arm[b] >= robot.lower_rad[:3]) & (arm[b] <= robot.upper_rad[:3]))
+                ]
                 if fits:
                     break
             if not fits:
@@ -174,8 +198,19 @@ def test_pair_cost_never_exceeds_a_segment_of_two_configurations_it_holds(robot,
         if len(pick) < 2:
             continue
         (ka, arm_a, va), (kb, arm_b, vb) = pick
-        lb = pair_cost(st[0][0][ka], st[0][1][ka], st[0][2][ka], st[0][3][ka],
-                       st[1][0][kb], st[1][1][kb], st[1][2][kb], st[1][3][kb], w, ww, mode)
+        lb = pair_cost(
+            st[0][0][ka],
+            st[0][1][ka],
+            st[0][2][ka],
+            st[0][3][ka],
+            st[1][0][kb],
+            st[1][1][kb],
+            st[1][2][kb],
+            st[1][3][kb],
+            w,
+            ww,
+            mode,
+        )
         ang = np.arccos(np.clip(va @ vb, -1, 1))
         d = np.abs(arm_a - arm_b)
         relaxed = max((d * w).max(), ang * ww) if mode == 1 else d @ w + ww * ang
@@ -186,8 +221,16 @@ def _brute_ring(states, w, ww, mode):
     N = len(states)
     best, through = np.inf, [np.full(len(s[0]), np.inf) for s in states]
     for combo in itertools.product(*[range(len(s[0])) for s in states]):
-        cost = sum(pair_cost(*(x[combo[j]] for x in states[j]), *(x[combo[(j + 1) % N]] for x in states[(j + 1) % N]),
-                             w, ww, mode) for j in range(N))
+        cost = sum(
+            pair_cost(
+                *(x[combo[j]] for x in states[j]),
+                *(x[combo[(j + 1) % N]] for x in states[(j + 1) % N]),
+                w,
+                ww,
+                mode,
+            )
+            for j in range(N)
+        )
         best = min(best, cost)
         for j in range(N):
             through[j][combo[j]] = min(through[j][combo[j]], cost)
@@ -199,7 +242,12 @@ def test_ring_bounds_are_exact_against_brute_force(rng, mode):
     def random_states(k):
         lo = rng.uniform(-1, 1, (k, 3))
         c = rng.normal(size=(k, 3))
-        return lo, lo + rng.uniform(0, 0.3, (k, 3)), c / np.linalg.norm(c, axis=1, keepdims=True), rng.uniform(0, 0.2, k)
+        return (
+            lo,
+            lo + rng.uniform(0, 0.3, (k, 3)),
+            c / np.linalg.norm(c, axis=1, keepdims=True),
+            rng.uniform(0, 0.2, k),
+        )
 
     w, ww = np.array([1.0, 2.0, 0.5]), 0.7
     for sizes in ((3, 4, 2), (4, 3, 5, 2)):
@@ -209,13 +257,19 @@ def test_ring_bounds_are_exact_against_brute_force(rng, mode):
         assert ring == pytest.approx(best, abs=1e-12)
         for j in range(len(sizes)):
             np.testing.assert_allclose(got[j], through[j], atol=1e-12)
-        limited, got_lim = ring_bounds(states, w, ww, mode, limit=best + 0.05)  # pruning keeps what is below
+        limited, got_lim = ring_bounds(
+            states, w, ww, mode, limit=best + 0.05
+        )  # pruning keeps what is below
         assert limited == pytest.approx(best, abs=1e-12)
         for j in range(len(sizes)):
             below = through[j] <= best + 0.05
             np.testing.assert_allclose(got_lim[j][below], through[j][below], atol=1e-12)
-        grouped, got_grp = ring_bounds(states, w, ww, mode, max_starts=1)  # closure relaxed: never above
-        assert grouped <= best + 1e-12 and all(np.all(g <= t + 1e-12) for g, t in zip(got_grp, through))
+        grouped, got_grp = ring_bounds(
+            states, w, ww, mode, max_starts=1
+        )  # closure relaxed: never above
+        assert grouped <= best + 1e-12 and all(
+            np.all(g <= t + 1e-12) for g, t in zip(got_grp, through)
+        )
 
 
 def _exhaustive_grid_optimum(robot, prob, wrists):
@@ -227,7 +281,11 @@ def _exhaustive_grid_optimum(robot, prob, wrists):
 
     def seg(a, b):
         d = np.abs(a[:, None] - b[None])
-        return [(np.degrees(d) / robot.velocity_deg_s).max(-1), d.sum(-1), (np.degrees(d) * robot.energy_Ws_per_deg).sum(-1)][crit]
+        return [
+            (np.degrees(d) / robot.velocity_deg_s).max(-1),
+            d.sum(-1),
+            (np.degrees(d) * robot.energy_Ws_per_deg).sum(-1),
+        ][crit]
 
     N = len(banks)
     acc = seg(banks[0], banks[1])  # (a0, a1) -> best over the path from a0
@@ -263,8 +321,13 @@ def bounds(robot, points):
     out = {}
     for objective in OBJECTIVES:
         prob = ExactProblem(robot, points, objective)
-        best = float(prob.evaluate(load_solution(MODELS_DIR / "solutions" / f"gaik-{objective}.json", robot)
-                                   .joints_rad.reshape(1, -1))[0])
+        best = float(
+            prob.evaluate(
+                load_solution(
+                    MODELS_DIR / "solutions" / f"gaik-{objective}.json", robot
+                ).joints_rad.reshape(1, -1)
+            )[0]
+        )
         search = BoundSearch(prob, best, BoundSettings())
         for _ in range(2):
             search.step()
@@ -275,10 +338,19 @@ def bounds(robot, points):
 def test_bound_never_exceeds_a_feasible_cycle(robot, points, bounds, rng):
     prob = bounds["angle"][0]
     cycles = random_feasible_cycles(robot, points, 200, rng, fallback_rad=prob.nearest_q_rad)
-    near = random_feasible_cycles(robot, points, 200, rng, around_rad=load_solution(
-        MODELS_DIR / "solutions" / "gaik-angle.json", robot).joints_rad, spread_rad=0.05, fallback_rad=prob.nearest_q_rad)
-    committed = [load_solution(MODELS_DIR / "solutions" / f"gaik-{o}.json", robot).joints_rad
-                 for o in ("time", "angle", "energy", "combined")]
+    near = random_feasible_cycles(
+        robot,
+        points,
+        200,
+        rng,
+        around_rad=load_solution(MODELS_DIR / "solutions" / "gaik-angle.json", robot).joints_rad,
+        spread_rad=0.05,
+        fallback_rad=prob.nearest_q_rad,
+    )
+    committed = [
+        load_solution(MODELS_DIR / "solutions" / f"gaik-{o}.json", robot).joints_rad
+        for o in ("time", "angle", "energy", "combined")
+    ]
     allq = np.concatenate([cycles, near, np.array(committed)])
     for p, search in bounds.values():
         values = p.evaluate(allq.reshape(len(allq), -1))
@@ -301,7 +373,14 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
         ["--objective", "combined", "--out", str(out)],
         ["--objective", "angle", "--time-limit", "-1", "--out", str(out)],
         ["--objective", "angle", "--solution", str(tmp_path / "missing.json"), "--out", str(out)],
-        ["--objective", "angle", "--solution", str(MODELS_DIR / "solutions" / "paper-angle.json"), "--out", str(out)],
+        [
+            "--objective",
+            "angle",
+            "--solution",
+            str(MODELS_DIR / "solutions" / "paper-angle.json"),
+            "--out",
+            str(out),
+        ],
         ["--objective", "angle", "--resume", "--out", str(out)],
     ]
     for argv in cases:
@@ -313,10 +392,22 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
 
 def test_cli_resume_equals_a_straight_run_and_refuses_other_settings(tmp_path, capsys):
     straight, split = tmp_path / "straight.json", tmp_path / "split.json"
-    assert bound_main(["--objective", "angle", "--iterations", "3", "--out", str(straight), "--quiet"]) == 0
-    assert bound_main(["--objective", "angle", "--iterations", "1", "--out", str(split), "--quiet"]) == 0
-    assert bound_main(["--objective", "angle", "--iterations", "1", "--out", str(split), "--quiet"]) == 2  # exists
-    assert bound_main(["--objective", "angle", "--iterations", "2", "--out", str(split), "--resume"]) == 0
+    assert (
+        bound_main(["--objective", "angle", "--iterations", "3", "--out", str(straight), "--quiet"])
+        == 0
+    )
+    assert (
+        bound_main(["--objective", "angle", "--iterations", "1", "--out", str(split), "--quiet"])
+        == 0
+    )
+    assert (
+        bound_main(["--objective", "angle", "--iterations", "1", "--out", str(split), "--quiet"])
+        == 2
+    )  # exists
+    assert (
+        bound_main(["--objective", "angle", "--iterations", "2", "--out", str(split), "--resume"])
+        == 0
+    )
     captured = capsys.readouterr()
     assert "iteration 3: bound" in captured.err and "gap" in captured.out
     a, b = json.loads(straight.read_text()), json.loads(split.read_text())
@@ -324,5 +415,8 @@ def test_cli_resume_equals_a_straight_run_and_refuses_other_settings(tmp_path, c
     for key in ("bound", "cells", "open_cells", "closed_cells", "gap", "best_known", "settings"):
         assert a[key] == b[key], key
     assert 0 < a["gap"] < 1 and a["bound"] < a["best_known"]["value"]
-    assert bound_main(["--objective", "energy", "--iterations", "1", "--out", str(split), "--resume"]) == 2
+    assert (
+        bound_main(["--objective", "energy", "--iterations", "1", "--out", str(split), "--resume"])
+        == 2
+    )
     assert "another objective" in capsys.readouterr().err

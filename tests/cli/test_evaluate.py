@@ -52,6 +52,12 @@ def test_bad_input_is_one_line_exit_2(capsys, argv, needle):
 def test_console_script_runs(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text("[1, 2")
-    proc = subprocess.run([sys.executable, "-m", "gaik_sim.cli.evaluate", "--solution", str(bad)], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "gaik_sim.cli.evaluate", "--solution", str(bad)],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2 and proc.stdout == ""
-    assert proc.stderr.strip().startswith("evaluate-cycle: error:") and "Traceback" not in proc.stderr
+    assert (
+        proc.stderr.strip().startswith("evaluate-cycle: error:") and "Traceback" not in proc.stderr
+    )

@@ -32,17 +32,27 @@ ENV = dict(os.environ, PYTHONUNBUFFERED="1", PYTHONDONTWRITEBYTECODE="1")
 
 def _limit_file_size(max_bytes: int):
     def preexec():
-        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write beyond the limit then fails with EFBIG
+        signal.signal(
+            signal.SIGXFSZ, signal.SIG_IGN
+        )  # a write beyond the limit then fails with EFBIG
         resource.setrlimit(resource.RLIMIT_FSIZE, (max_bytes, max_bytes))
 
     return preexec
 
 
-def gaik(command: str, *args, max_file_bytes: int | None = None, timeout: float = 120) -> subprocess.CompletedProcess:
+def gaik(
+    command: str, *args, max_file_bytes: int | None = None, timeout: float = 120
+) -> subprocess.CompletedProcess:
     """`python -m gaik_sim.cli.<command> args`, optionally with every file it writes limited to max_file_bytes."""
-    return subprocess.run([sys.executable, "-m", f"gaik_sim.cli.{command}", *map(str, args)], capture_output=True,
-                          text=True, env=ENV, timeout=timeout, check=False,
-                          preexec_fn=None if max_file_bytes is None else _limit_file_size(max_file_bytes))
+    return subprocess.run(
+        [sys.executable, "-m", f"gaik_sim.cli.{command}", *map(str, args)],
+        capture_output=True,
+        text=True,
+        env=ENV,
+        timeout=timeout,
+        check=False,
+        preexec_fn=None if max_file_bytes is None else _limit_file_size(max_file_bytes),
+    )
 
 
 def one_line_error(proc, *needles: str) -> str:
@@ -56,8 +66,11 @@ def one_line_error(proc, *needles: str) -> str:
 
 def leftovers(folder: Path) -> list[str]:
     """Temporary files, staging folders and locks under `folder`: a clean failure leaves none."""
-    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*")
-                  if p.name.endswith((".tmp", ".probe", ".lock")) or ".partial-" in p.name)
+    return sorted(
+        str(p.relative_to(folder))
+        for p in folder.rglob("*")
+        if p.name.endswith((".tmp", ".probe", ".lock")) or ".partial-" in p.name
+    )
 
 
 def snapshot(folder: Path) -> dict[str, bytes]:
@@ -74,8 +87,12 @@ def small_disk(tmp_path):
         where.mkdir()
         if os.geteuid() != 0 or shutil.which("mount") is None:
             pytest.skip("mounting a tmpfs needs root")
-        proc = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={kb}k", "tmpfs", str(where)],
-                              capture_output=True, text=True, check=False)
+        proc = subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", f"size={kb}k", "tmpfs", str(where)],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
         if proc.returncode != 0:
             pytest.skip(f"cannot mount a tmpfs here: {proc.stderr.strip()}")
         mounted.append(where)
@@ -103,7 +120,9 @@ def test_optimize_paper_on_a_full_disk_keeps_the_best_so_far(small_disk):
     disk = small_disk(300)
     out = disk / "opt" / "best.json"
     proc = gaik("optimize", "--objective", "time", "--generations", "60", "--quiet", "--out", out)
-    one_line_error(proc, "best.checkpoint.json: cannot write (No space left on device)", "best.json written")
+    one_line_error(
+        proc, "best.checkpoint.json: cannot write (No space left on device)", "best.json written"
+    )
     doc = json.loads(out.read_text())  # the search itself ran to its end: a complete solution
     assert doc["optimizer"]["stop"] == "generations" and doc["optimizer"]["complete"] is True
     assert doc["optimizer"]["generations"] == 60
@@ -114,24 +133,57 @@ def test_optimize_paper_on_a_full_disk_keeps_the_best_so_far(small_disk):
 def test_optimize_paper_file_too_large_keeps_the_previous_outputs(tmp_path):
     """EFBIG on a resumed run: neither the checkpoint nor best.json can be replaced; both keep their bytes."""
     out = tmp_path / "best.json"
-    assert gaik("optimize", "--objective", "energy", "--generations", "20", "--quiet", "--out", out).returncode == 0
+    assert (
+        gaik(
+            "optimize", "--objective", "energy", "--generations", "20", "--quiet", "--out", out
+        ).returncode
+        == 0
+    )
     before = snapshot(tmp_path)
-    proc = gaik("optimize", "--objective", "energy", "--generations", "40", "--resume", "--quiet", "--out", out,
-                max_file_bytes=1000)
-    one_line_error(proc, "best.checkpoint.json: cannot write (File too large); its previous version is kept",
-                   "best.json not written (File too large; its previous version is kept)")
+    proc = gaik(
+        "optimize",
+        "--objective",
+        "energy",
+        "--generations",
+        "40",
+        "--resume",
+        "--quiet",
+        "--out",
+        out,
+        max_file_bytes=1000,
+    )
+    one_line_error(
+        proc,
+        "best.checkpoint.json: cannot write (File too large); its previous version is kept",
+        "best.json not written (File too large; its previous version is kept)",
+    )
     after = snapshot(tmp_path)
     for name in ("best.json", "best.checkpoint.json"):
         assert after[name] == before[name], name
-    assert json.loads(after["best.run.json"])["written"] is False  # the small run record could be written
+    assert (
+        json.loads(after["best.run.json"])["written"] is False
+    )  # the small run record could be written
     assert leftovers(tmp_path) == []
 
 
 def test_optimize_exact_with_a_time_limit_file_too_large(tmp_path):
     out = tmp_path / "best.json"
-    proc = gaik("optimize", "--objective", "time", "--formulation", "exact", "--time-limit", "1", "--quiet",
-                "--out", out, max_file_bytes=2000)
-    one_line_error(proc, "best.checkpoint.json: cannot write (File too large)", "best.json not written")
+    proc = gaik(
+        "optimize",
+        "--objective",
+        "time",
+        "--formulation",
+        "exact",
+        "--time-limit",
+        "1",
+        "--quiet",
+        "--out",
+        out,
+        max_file_bytes=2000,
+    )
+    one_line_error(
+        proc, "best.checkpoint.json: cannot write (File too large)", "best.json not written"
+    )
     assert not out.exists() and leftovers(tmp_path) == []
 
 
@@ -141,13 +193,36 @@ def test_optimize_exact_on_a_full_disk(small_disk):
     disk = small_disk(16)
     out = disk / "best.json"
     (disk / "filler").write_bytes(b"\0" * 4096)
-    proc = gaik("optimize", "--objective", "time", "--formulation", "exact", "--time-limit", "1", "--quiet",
-                "--out", out)
-    if proc.returncode == 0:  # the first run fitted: fill the disk, then a resumed run cannot rewrite
+    proc = gaik(
+        "optimize",
+        "--objective",
+        "time",
+        "--formulation",
+        "exact",
+        "--time-limit",
+        "1",
+        "--quiet",
+        "--out",
+        out,
+    )
+    if (
+        proc.returncode == 0
+    ):  # the first run fitted: fill the disk, then a resumed run cannot rewrite
         before = snapshot(disk)
         (disk / "filler2").write_bytes(b"\0" * max(0, shutil.disk_usage(disk).free - 1024))
-        proc = gaik("optimize", "--objective", "time", "--formulation", "exact", "--time-limit", "2", "--resume",
-                    "--quiet", "--out", out)
+        proc = gaik(
+            "optimize",
+            "--objective",
+            "time",
+            "--formulation",
+            "exact",
+            "--time-limit",
+            "2",
+            "--resume",
+            "--quiet",
+            "--out",
+            out,
+        )
         one_line_error(proc, "No space left on device")
         after = snapshot(disk)
         assert after["best.json"] == before["best.json"]
@@ -161,14 +236,20 @@ def test_simulate_on_a_full_disk_writes_no_run_folder(small_disk):
     disk = small_disk(300)
     out = disk / "run"
     proc = gaik("simulate", "--solution", SOLUTION, "--out", out)
-    one_line_error(proc, f"{out}/cycle.mcap: cannot write (No space left on device)", f"no {out} written")
+    one_line_error(
+        proc, f"{out}/cycle.mcap: cannot write (No space left on device)", f"no {out} written"
+    )
     assert os.listdir(disk) == []
 
 
 def test_simulate_refresh_file_too_large_keeps_the_run_folder(run_folder):
     before = snapshot(run_folder)
     proc = gaik("simulate", "--solution", SOLUTION, "--out", run_folder, max_file_bytes=64_000)
-    one_line_error(proc, f"{run_folder}/cycle.mcap: cannot write (File too large)", f"{run_folder} keeps its previous files")
+    one_line_error(
+        proc,
+        f"{run_folder}/cycle.mcap: cannot write (File too large)",
+        f"{run_folder} keeps its previous files",
+    )
     assert snapshot(run_folder) == before and leftovers(run_folder.parent) == []
 
 
@@ -181,7 +262,9 @@ def test_energy_report_on_a_full_disk_keeps_the_run_folder(run_folder, small_dis
     empty = tmp_path / "no-solutions"
     empty.mkdir()
     proc = gaik("report", "--run", run, "--candidates", "0", "--solutions-dir", empty)
-    one_line_error(proc, "cannot write (No space left on device)", f"{run} keeps its previous files")
+    one_line_error(
+        proc, "cannot write (No space left on device)", f"{run} keeps its previous files"
+    )
     assert snapshot(run) == before and leftovers(disk) == []
 
 
@@ -189,8 +272,13 @@ def test_energy_report_on_a_full_disk_keeps_the_run_folder(run_folder, small_dis
 
 
 def start(command: str, *args) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", f"gaik_sim.cli.{command}", *map(str, args)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=ENV)
+    return subprocess.Popen(
+        [sys.executable, "-m", f"gaik_sim.cli.{command}", *map(str, args)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+    )
 
 
 def wait_for(proc: subprocess.Popen, prefix: str) -> None:
@@ -201,7 +289,17 @@ def wait_for(proc: subprocess.Popen, prefix: str) -> None:
 @pytest.mark.parametrize("formulation", ["paper", "exact"])
 def test_optimize_sigterm_saves_the_best_so_far(tmp_path, formulation):
     out = tmp_path / "best.json"
-    proc = start("optimize", "--objective", "time", "--formulation", formulation, "--time-limit", "60", "--out", out)
+    proc = start(
+        "optimize",
+        "--objective",
+        "time",
+        "--formulation",
+        formulation,
+        "--time-limit",
+        "60",
+        "--out",
+        out,
+    )
     wait_for(proc, "gen")  # the loop runs
     sent = time.perf_counter()
     os.kill(proc.pid, signal.SIGTERM)
@@ -209,7 +307,10 @@ def test_optimize_sigterm_saves_the_best_so_far(tmp_path, formulation):
     took = time.perf_counter() - sent
     assert proc.returncode == 143, err
     last = err.strip().splitlines()[-1]
-    assert last.startswith("optimize-cycle: interrupted by SIGTERM: best ") and f"{out}: written" in last, last
+    assert (
+        last.startswith("optimize-cycle: interrupted by SIGTERM: best ")
+        and f"{out}: written" in last
+    ), last
     assert "Traceback" not in err
     doc = json.loads(out.read_text())
     assert doc["optimizer"]["stop"] == "interrupted" and doc["optimizer"]["complete"] is False
@@ -218,9 +319,21 @@ def test_optimize_sigterm_saves_the_best_so_far(tmp_path, formulation):
     assert json.loads(out.with_name("best.run.json").read_text())["stop"] == "interrupted"
     load_solution(out, load_robot())
     assert leftovers(tmp_path) == [] and took < 30
-    if formulation == "paper":  # the checkpoint is consistent: the run resumes from it and completes
+    if (
+        formulation == "paper"
+    ):  # the checkpoint is consistent: the run resumes from it and completes
         more = doc["optimizer"]["generations"] + 10
-        proc = gaik("optimize", "--objective", "time", "--generations", more, "--resume", "--quiet", "--out", out)
+        proc = gaik(
+            "optimize",
+            "--objective",
+            "time",
+            "--generations",
+            more,
+            "--resume",
+            "--quiet",
+            "--out",
+            out,
+        )
         assert proc.returncode == 0, proc.stderr
         assert json.loads(out.read_text())["optimizer"]["generations"] == more
 
@@ -260,15 +373,19 @@ def test_bound_sigterm_says_what_it_kept(tmp_path):
     doc = json.loads(out.read_text())
     assert doc["stop"] == "interrupted" and doc["iterations"] >= 1
     last = err.strip().splitlines()[-1]
-    assert last.startswith(f"bound-cycle: interrupted by SIGTERM: {out} keeps iteration {doc['iterations']} "
-                           f"(bound {doc['bound']:.6g} s"), last
+    assert last.startswith(
+        f"bound-cycle: interrupted by SIGTERM: {out} keeps iteration {doc['iterations']} "
+        f"(bound {doc['bound']:.6g} s"
+    ), last
     assert "continue with --resume" in last and "stop: interrupted" in stdout
     assert leftovers(tmp_path) == []
 
 
 def test_sweep_sigterm_keeps_the_running_entry_and_starts_no_other(tmp_path):
     sweep = tmp_path / "sweep.toml"
-    sweep.write_text('format = "gaik-sim/sweep@1"\nobjectives = ["time"]\nseeds = [0, 1]\ngenerations = 1000000\n')
+    sweep.write_text(
+        'format = "gaik-sim/sweep@1"\nobjectives = ["time"]\nseeds = [0, 1]\ngenerations = 1000000\n'
+    )
     out = tmp_path / "sweep"
     proc = start("optimize", "--sweep", sweep, "--out", out, "--executor", "serial")
     wait_for(proc, "sweep: 2 entries")
@@ -276,7 +393,10 @@ def test_sweep_sigterm_keeps_the_running_entry_and_starts_no_other(tmp_path):
     os.kill(proc.pid, signal.SIGTERM)
     stdout, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err
-    assert "sweep interrupted by SIGTERM: 0 entries finished, 1 interrupted" in err and "1 not started" in err, err
+    assert (
+        "sweep interrupted by SIGTERM: 0 entries finished, 1 interrupted" in err
+        and "1 not started" in err
+    ), err
     first = out / "time-paper-paper-seed0"
     doc = json.loads((first / "best.json").read_text())
     assert doc["optimizer"]["stop"] == "interrupted"

@@ -7,8 +7,8 @@ import pytest
 
 from gaik_sim.cli import simulate as cli
 from gaik_sim.jobs.simulate import fresh_run_dir
-from gaik_sim.record import read_cycle
 from gaik_sim.model.robot import MODELS_DIR
+from gaik_sim.record import read_cycle
 
 PAPER_ENERGY = MODELS_DIR / "solutions" / "paper-energy.json"
 
@@ -23,7 +23,9 @@ def test_writes_summary_and_prints_table(tmp_path, capsys):
     assert len(summary["segments"]) == len(summary["points"]) == 10
     assert {"mujoco", "ruckig", "numpy", "gaik_sim"} <= set(summary["versions"])
     text = capsys.readouterr().out
-    assert text.splitlines()[0].startswith("segment") and "P10->P1" in text and "summary.json" in text
+    assert (
+        text.splitlines()[0].startswith("segment") and "P10->P1" in text and "summary.json" in text
+    )
     # Deterministic: a second run writes the same bytes.
     again = tmp_path / "again"
     assert cli.main(["--solution", str(PAPER_ENERGY), "--out", str(again), "--no-mcap"]) == 0
@@ -31,7 +33,12 @@ def test_writes_summary_and_prints_table(tmp_path, capsys):
 
 
 def test_no_balancing_switch(tmp_path):
-    assert cli.main(["--solution", str(PAPER_ENERGY), "--out", str(tmp_path), "--no-mcap", "--no-balancing"]) == 0
+    assert (
+        cli.main(
+            ["--solution", str(PAPER_ENERGY), "--out", str(tmp_path), "--no-mcap", "--no-balancing"]
+        )
+        == 0
+    )
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["model"]["balancing"] is False
     assert summary["model"]["balancing_stiffness_Nm_per_rad"] == 0.0
@@ -49,10 +56,19 @@ def test_fresh_run_dir_counts_up(tmp_path):
     [
         (["--solution", "absent.json"], "not found"),
         (["--solution", str(PAPER_ENERGY), "--timestep", "0.01"], "timestep 0.01 s is outside"),
-        (["--solution", str(PAPER_ENERGY), "--sample-rate", "300"], "not a multiple of the timestep"),
-        (["--solution", str(PAPER_ENERGY), "--timestep", "-1"], "expected a positive finite number"),
+        (
+            ["--solution", str(PAPER_ENERGY), "--sample-rate", "300"],
+            "not a multiple of the timestep",
+        ),
+        (
+            ["--solution", str(PAPER_ENERGY), "--timestep", "-1"],
+            "expected a positive finite number",
+        ),
         (["--solution", str(PAPER_ENERGY), "--motion", "warp"], "invalid choice: 'warp'"),
-        (["--solution", str(PAPER_ENERGY), "--motion", "topp", "--no-balancing"], "needs 5911 N*m at rest"),
+        (
+            ["--solution", str(PAPER_ENERGY), "--motion", "topp", "--no-balancing"],
+            "needs 5911 N*m at rest",
+        ),
     ],
 )
 def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, capsys, args, message):
@@ -82,7 +98,6 @@ def test_stale_model_is_refused(tmp_path, capsys, monkeypatch):
     assert not out.exists()
 
 
-
 def test_topp_run_records_each_phase_and_its_limit(tmp_path, capsys):
     out = tmp_path / "run"
     assert cli.main(["--solution", str(PAPER_ENERGY), "--out", str(out), "--motion", "topp"]) == 0
@@ -93,17 +108,26 @@ def test_topp_run_records_each_phase_and_its_limit(tmp_path, capsys):
     assert tot["analytic"]["T_s"] < tot["topp"]["duration_s"] < tot["ruckig"]["duration_s"]
     assert tot["inverse_dynamics"]["peak_torque_ratio"] <= 1.0 + 1e-3
     assert tot["simulated"]["peak_torque_ratio"] <= 1.02
-    assert tot["simulated"]["tracking_error_max_rad"] < 2e-3  # followed: ruckig's reference 0.1 mrad, this 0.5
+    assert (
+        tot["simulated"]["tracking_error_max_rad"] < 2e-3
+    )  # followed: ruckig's reference 0.1 mrad, this 0.5
     names = summary["joint_names"]
     phases = []
     for seg in summary["segments"]:
         ph = seg["topp"]["phases"]
-        assert ph[0]["start_s"] == pytest.approx(seg["start_s"]) and ph[-1]["end_s"] == pytest.approx(seg["end_s"])
+        assert ph[0]["start_s"] == pytest.approx(seg["start_s"]) and ph[-1][
+            "end_s"
+        ] == pytest.approx(seg["end_s"])
         assert all(a["end_s"] == b["start_s"] for a, b in zip(ph, ph[1:]))
-        assert all(p["limit"] in ("torque", "velocity") and p["joint"] in names and p["ratio"] > 0.98 for p in ph)
+        assert all(
+            p["limit"] in ("torque", "velocity") and p["joint"] in names and p["ratio"] > 0.98
+            for p in ph
+        )
         assert seg["topp"]["duration_s"] == pytest.approx(seg["end_s"] - seg["start_s"])
         phases += ph
-    assert sum(s["topp"]["duration_s"] for s in summary["segments"]) == pytest.approx(tot["topp"]["duration_s"])
+    assert sum(s["topp"]["duration_s"] for s in summary["segments"]) == pytest.approx(
+        tot["topp"]["duration_s"]
+    )
     text = capsys.readouterr().out
     assert "topp [s]" in text and "tracking error max" in text and "+torque" in text
     # The recording: the same channels, and one /events line per phase naming its joint and limit.

@@ -7,7 +7,12 @@ import numpy as np
 import pytest
 from conftest import ROOT, load_script
 
-from gaik_sim.criteria.electrical import axis_power_W, cycle_electrical, drive_parameters, energy_figures
+from gaik_sim.criteria.electrical import (
+    axis_power_W,
+    cycle_electrical,
+    drive_parameters,
+    energy_figures,
+)
 from gaik_sim.sim.cycle import simulate_cycle
 
 DT_S = 0.01
@@ -15,8 +20,10 @@ DT_S = 0.01
 
 def _random_motion(robot, rng, shape):
     """Torques up to the limits and velocities up to the rated speeds, both signs, (..., T, 6)."""
-    return (rng.uniform(-1, 1, size=shape + (6,)) * robot.peak_torque_Nm,
-            rng.uniform(-1, 1, size=shape + (6,)) * robot.velocity_rad_s)
+    return (
+        rng.uniform(-1, 1, size=shape + (6,)) * robot.peak_torque_Nm,
+        rng.uniform(-1, 1, size=shape + (6,)) * robot.velocity_rad_s,
+    )
 
 
 def test_copper_loss_of_a_static_hold(robot, rng):
@@ -24,26 +31,36 @@ def test_copper_loss_of_a_static_hold(robot, rng):
     T = 200
     fig = cycle_electrical(robot, np.broadcast_to(tau, (T, 6)), np.zeros((T, 6)), DT_S)
     d = drive_parameters(robot)
-    expected = d.resistance_ohm * (tau / (d.kt_Nm_per_A * d.gear_ratio))**2 * T * DT_S  # R (tau / (k_t n))^2 T
+    expected = (
+        d.resistance_ohm * (tau / (d.kt_Nm_per_A * d.gear_ratio)) ** 2 * T * DT_S
+    )  # R (tau / (k_t n))^2 T
     np.testing.assert_allclose(fig["copper_loss_joint_Ws"], expected, rtol=1e-12)
     assert fig["gear_loss_Ws"] == 0 and fig["mechanical_net_Ws"] == 0 and fig["dumped_Ws"] == 0
     # At rest the bus supplies the copper loss through the inverter, plus standby.
-    assert fig["energy_Ws"] == pytest.approx(np.sum(fig["copper_loss_joint_Ws"] / d.eta_drive) + d.standby_W * T * DT_S)
+    assert fig["energy_Ws"] == pytest.approx(
+        np.sum(fig["copper_loss_joint_Ws"] / d.eta_drive) + d.standby_W * T * DT_S
+    )
 
 
 def test_standby_is_power_times_time(robot):
     T = 1234
     fig = cycle_electrical(robot, np.zeros((T, 6)), np.zeros((T, 6)), DT_S)
     assert fig["standby_Ws"] == pytest.approx(robot.cabinet.standby_W * T * DT_S)
-    assert fig["energy_Ws"] == fig["standby_Ws"] and fig["mean_power_W"] == pytest.approx(robot.cabinet.standby_W)
+    assert fig["energy_Ws"] == fig["standby_Ws"] and fig["mean_power_W"] == pytest.approx(
+        robot.cabinet.standby_W
+    )
 
 
 def test_gear_loses_in_the_direction_the_power_flows(robot):
     d = drive_parameters(robot)
     tau = np.array([[100.0, 0, 0, 0, 0, 0], [-100.0, 0, 0, 0, 0, 0]])
     p = axis_power_W(d, tau, np.full((2, 6), 1.0))
-    assert p["gear_loss"][0, 0] == pytest.approx(100 * (1 / d.eta_motoring[0] - 1))  # motor drives the joint
-    assert p["gear_loss"][1, 0] == pytest.approx(100 * (1 - d.eta_braking[0]))  # the joint drives the motor
+    assert p["gear_loss"][0, 0] == pytest.approx(
+        100 * (1 / d.eta_motoring[0] - 1)
+    )  # motor drives the joint
+    assert p["gear_loss"][1, 0] == pytest.approx(
+        100 * (1 - d.eta_braking[0])
+    )  # the joint drives the motor
     # Braking, the motor sees the load torque reduced by the gear: less current than when driving it.
     assert p["copper_loss"][1, 0] < p["copper_loss"][0, 0]
     assert p["bus"][1, 0] < 0 < p["bus"][0, 0]
@@ -55,7 +72,9 @@ def test_separate_buses_never_draw_less_than_a_shared_one(robot, rng):
     separate = cycle_electrical(robot, tau, qd, DT_S, shared_bus=False)
     assert np.all(separate["energy_Ws"] >= shared["energy_Ws"] - 1e-9)
     assert np.all(separate["dumped_Ws"] >= shared["dumped_Ws"] - 1e-9)
-    assert np.any(separate["energy_Ws"] > shared["energy_Ws"] + 1.0)  # the random motions do exchange energy
+    assert np.any(
+        separate["energy_Ws"] > shared["energy_Ws"] + 1.0
+    )  # the random motions do exchange energy
     for key in ("copper_loss_Ws", "gear_loss_Ws", "drive_loss_Ws", "standby_Ws"):
         np.testing.assert_array_equal(separate[key], shared[key])
 
@@ -65,8 +84,17 @@ def test_energy_balance_is_exact_and_batches_broadcast(robot, rng, shared_bus):
     tau, qd = _random_motion(robot, rng, (3, 4, 40))
     fig = cycle_electrical(robot, tau, qd, DT_S, shared_bus=shared_bus)
     assert fig["energy_Ws"].shape == (3, 4) and fig["copper_loss_joint_Ws"].shape == (3, 4, 6)
-    parts = sum(fig[k] for k in ("mechanical_net_Ws", "gear_loss_Ws", "copper_loss_Ws", "drive_loss_Ws", "dumped_Ws",
-                                 "standby_Ws"))
+    parts = sum(
+        fig[k]
+        for k in (
+            "mechanical_net_Ws",
+            "gear_loss_Ws",
+            "copper_loss_Ws",
+            "drive_loss_Ws",
+            "dumped_Ws",
+            "standby_Ws",
+        )
+    )
     np.testing.assert_allclose(fig["energy_Ws"], parts, rtol=1e-12)
     one = cycle_electrical(robot, tau[2, 1], qd[2, 1], DT_S, shared_bus=shared_bus)
     for key, value in one.items():
@@ -78,9 +106,20 @@ def test_energy_balance_is_exact_and_batches_broadcast(robot, rng, shared_bus):
 
 
 def test_lossless_drives_on_a_shared_bus_draw_the_positive_net_power(robot, rng):
-    ideal = dataclasses.replace(robot, drives=tuple(dataclasses.replace(
-        dr, winding_resistance_ohm=0.0, gear_efficiency_motoring=1.0, gear_efficiency_braking=1.0, drive_efficiency=1.0)
-        for dr in robot.drives), cabinet=dataclasses.replace(robot.cabinet, standby_W=0.0))
+    ideal = dataclasses.replace(
+        robot,
+        drives=tuple(
+            dataclasses.replace(
+                dr,
+                winding_resistance_ohm=0.0,
+                gear_efficiency_motoring=1.0,
+                gear_efficiency_braking=1.0,
+                drive_efficiency=1.0,
+            )
+            for dr in robot.drives
+        ),
+        cabinet=dataclasses.replace(robot.cabinet, standby_W=0.0),
+    )
     tau, qd = _random_motion(robot, rng, (30,))
     fig = cycle_electrical(ideal, tau, qd, DT_S)
     assert fig["energy_Ws"] == pytest.approx(np.maximum((tau * qd).sum(axis=-1), 0).sum() * DT_S)
@@ -96,15 +135,29 @@ def test_simulate_cycle_records_the_electrical_energy(robot, paper_joints, point
     summary = simulate_cycle(robot, q, points).summary
     tot = summary["totals"]["electrical"]
     segs = [s["electrical"] for s in summary["segments"]]
-    for key in ("energy_Ws", "copper_loss_Ws", "gear_loss_Ws", "drive_loss_Ws", "dumped_Ws", "standby_Ws"):
+    for key in (
+        "energy_Ws",
+        "copper_loss_Ws",
+        "gear_loss_Ws",
+        "drive_loss_Ws",
+        "dumped_Ws",
+        "standby_Ws",
+    ):
         assert tot[key] == pytest.approx(sum(s[key] for s in segs), rel=1e-12)
-    np.testing.assert_allclose(tot["copper_loss_joint_Ws"], np.sum([s["copper_loss_joint_Ws"] for s in segs], axis=0))
+    np.testing.assert_allclose(
+        tot["copper_loss_joint_Ws"], np.sum([s["copper_loss_joint_Ws"] for s in segs], axis=0)
+    )
     # The mechanical part is the simulation's own net energy; standby runs over the whole simulated cycle.
-    assert tot["mechanical_net_Ws"] == pytest.approx(summary["totals"]["simulated"]["energy_net_Ws"], rel=1e-9)
+    assert tot["mechanical_net_Ws"] == pytest.approx(
+        summary["totals"]["simulated"]["energy_net_Ws"], rel=1e-9
+    )
     assert tot["standby_Ws"] == pytest.approx(robot.cabinet.standby_W * tot["duration_s"])
     assert tot["duration_s"] == pytest.approx(summary["totals"]["ruckig"]["duration_s"], abs=0.011)
     assert tot["energy_Ws"] > summary["totals"]["simulated"]["energy_drawn_Ws"]
-    assert tot["mean_power_W"] == pytest.approx(tot["energy_Ws"] / tot["duration_s"]) and tot["dc_bus"] == "shared"
+    assert (
+        tot["mean_power_W"] == pytest.approx(tot["energy_Ws"] / tot["duration_s"])
+        and tot["dc_bus"] == "shared"
+    )
 
 
 def test_script_prints_the_meter_beside_eq4(robot, capsys):

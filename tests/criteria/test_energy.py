@@ -22,24 +22,34 @@ def test_summary_batch_and_running_forms_agree_to_1e12(rng):
     power = tau * qd
     run_drawn = running_energy_Ws(np.maximum(power, 0.0), 0.001)
     run_net = running_energy_Ws(power, 0.001)
-    last = (np.maximum(power[-1], 0.0) * 0.001).sum()  # the running series ends before the last sample's interval
+    last = (
+        np.maximum(power[-1], 0.0) * 0.001
+    ).sum()  # the running series ends before the last sample's interval
     for value in (drawn[0], run_drawn[-1].sum() + last):
         assert value == pytest.approx(totals["energy_drawn_Ws"], rel=1e-12)
     assert net[0] == pytest.approx(totals["energy_net_Ws"], rel=1e-12)
-    assert run_net[-1].sum() + (power[-1] * 0.001).sum() == pytest.approx(totals["energy_net_Ws"], rel=1e-12)
+    assert run_net[-1].sum() + (power[-1] * 0.001).sum() == pytest.approx(
+        totals["energy_net_Ws"], rel=1e-12
+    )
     assert peak[0] == pytest.approx(totals["peak_torque_ratio"], rel=1e-12) and finite[0]
     assert run_drawn[0].tolist() == [0.0] * 6 and np.all(np.diff(run_drawn, axis=0) >= 0)
 
 
 def test_the_recording_closes_with_the_summarys_energy(tmp_path, robot):
     from gaik_sim.jobs.simulate import simulate_run
+    from gaik_sim.model.robot import MODELS_DIR
     from gaik_sim.record import read_cycle
     from gaik_sim.solution import load_solution
-    from gaik_sim.model.robot import MODELS_DIR
 
     path = MODELS_DIR / "solutions" / "paper-energy.json"
     result, _ = simulate_run(robot, load_solution(path, robot), path, tmp_path)
-    final = next(msg for _, _, msg in read_cycle(tmp_path / "cycle.mcap").events if msg.startswith("cycle time"))
-    drawn, net = (float(x) for x in re.search(r"energy drawn (\S+) W\*s \(net (\S+) W\*s\)", final).groups())
+    final = next(
+        msg
+        for _, _, msg in read_cycle(tmp_path / "cycle.mcap").events
+        if msg.startswith("cycle time")
+    )
+    drawn, net = (
+        float(x) for x in re.search(r"energy drawn (\S+) W\*s \(net (\S+) W\*s\)", final).groups()
+    )
     sim = result.summary["totals"]["simulated"]
     assert (drawn, net) == (round(sim["energy_drawn_Ws"]), round(sim["energy_net_Ws"]))

@@ -34,7 +34,9 @@ def test_tables_8_and_10_rows_are_shifted_by_one(robot, paper, paper_joints, poi
 
 
 @pytest.mark.parametrize("name,T_s,A_rad", [("time", 9.385, 59.7), ("angle", 9.215, 26.7)])
-def test_tables_3_to_6_do_not_give_their_printed_totals(robot, paper, paper_joints, points, name, T_s, A_rad):
+def test_tables_3_to_6_do_not_give_their_printed_totals(
+    robot, paper, paper_joints, points, name, T_s, A_rad
+):
     crit = evaluate_cycle(robot, paper_joints[name], points)
     assert crit.T_s == pytest.approx(T_s, abs=0.001)
     assert crit.A_rad == pytest.approx(A_rad, abs=0.05)
@@ -52,7 +54,9 @@ def test_eq4_energy_is_kilowatt_seconds_not_the_printed_figures(robot, paper, pa
 
 def _printed_energy_fit(paper, paper_joints, name):
     """Least-squares per-joint coefficients of the printed (shifted) energy rows on |delta| [deg]."""
-    X = np.roll(np.degrees(np.abs(segment_deltas(paper_joints[name]))), 1, axis=0)[:, :5]  # epsilon never moves here
+    X = np.roll(np.degrees(np.abs(segment_deltas(paper_joints[name]))), 1, axis=0)[
+        :, :5
+    ]  # epsilon never moves here
     y = np.array(paper["segments_as_printed"][name]["E_Ws"])
     c = np.linalg.lstsq(X, y, rcond=None)[0]
     return c, np.abs(X @ c - y).max()
@@ -63,7 +67,10 @@ def test_printed_energy_rows_follow_one_linear_law_not_table1(robot, paper, pape
     shift undone, one does.
     With the shift, the printed energy rows of Tables 6, 8 and 10 are a per-joint linear function of
     |delta| to print precision, with one coefficient vector (up to a per-table scale) that is not Table 1's."""
-    fits = {name: _printed_energy_fit(paper, paper_joints, name) for name in ("angle", "energy", "combined")}
+    fits = {
+        name: _printed_energy_fit(paper, paper_joints, name)
+        for name in ("angle", "energy", "combined")
+    }
     for name, (c, worst) in fits.items():
         assert worst < 0.001, name  # the rows are printed to 3 decimals
     direction = {name: c / np.linalg.norm(c) for name, (c, _) in fits.items()}
@@ -92,14 +99,18 @@ def test_in_metres_and_watt_seconds_not_moving_wins(robot, paper_joints, points)
     paper_units = Weights()  # D in mm, E in W*h
     assert paper_units.D_unit == "mm" and paper_units.E_unit == "Wh"
     for objective, sol in (("time", table3), ("energy", table7)):
-        assert objective_value(sol, objective, paper_units) < objective_value(still, objective, paper_units)
+        assert objective_value(sol, objective, paper_units) < objective_value(
+            still, objective, paper_units
+        )
 
 
 def test_objective_weights_are_overridable(robot, paper_joints, points):
     crit = evaluate_cycle(robot, paper_joints["combined"], points)
     w = Weights(combined_E=0, combined_T=1, combined_A=0)
     assert objective_value(crit, "combined", w) == pytest.approx(crit.D_tr_m * 1000 + crit.T_s)
-    assert objective_value(crit, "angle", Weights(gamma=0, D_unit="m")) == pytest.approx(crit.D_tr_m)
+    assert objective_value(crit, "angle", Weights(gamma=0, D_unit="m")) == pytest.approx(
+        crit.D_tr_m
+    )
     with pytest.raises(ValueError, match="expected one of"):
         objective_value(crit, "speed")
     with pytest.raises(ValueError, match="D_unit"):

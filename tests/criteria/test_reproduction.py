@@ -1,7 +1,6 @@
 """scripts/01_reproduce_paper.py: the reproduction page shows every table and what matches."""
 
 import pytest
-
 from conftest import ROOT, load_script
 
 
@@ -17,7 +16,9 @@ def test_page_has_every_table(reproduction):
     _, text = reproduction
     for a, b in ((3, 4), (5, 6), (7, 8), (9, 10)):
         assert f"Tables {a} and {b}" in text
-    assert sum(line.startswith("| P10->P1 |") for line in text.splitlines()) == 4  # every printed segment table
+    assert (
+        sum(line.startswith("| P10->P1 |") for line in text.splitlines()) == 4
+    )  # every printed segment table
     assert "The smallest positioning error any cycle can have is D_tr = 0.051" in text
 
 
@@ -49,4 +50,6 @@ def test_the_paper_solution_files_are_what_the_import_script_writes(tmp_path):
     load_script("00_import_paper_solutions.py").main(["--out", str(tmp_path)])
     for objective in ("time", "angle", "energy", "combined"):
         name = f"paper-{objective}.json"
-        assert (tmp_path / name).read_bytes() == (ROOT / "models" / "solutions" / name).read_bytes(), name
+        assert (tmp_path / name).read_bytes() == (
+            ROOT / "models" / "solutions" / name
+        ).read_bytes(), name

@@ -10,10 +10,10 @@ import time
 import pytest
 
 from gaik_sim.cli.optimize import main
-from gaik_sim.search.exact import SearchSettings
 from gaik_sim.jobs.optimize import optimize
 from gaik_sim.jobs.settings import RunSettings, build_problem
 from gaik_sim.model.robot import load_robot
+from gaik_sim.search.exact import SearchSettings
 from gaik_sim.solution import load_solution
 
 
@@ -26,14 +26,25 @@ def run_cli(*args):
 
 
 def test_same_seed_same_bytes_other_seed_differs(tmp_path):
-    a, b, c = tmp_path / "a" / "best.json", tmp_path / "b" / "best.json", tmp_path / "c" / "best.json"
+    a, b, c = (
+        tmp_path / "a" / "best.json",
+        tmp_path / "b" / "best.json",
+        tmp_path / "c" / "best.json",
+    )
     assert run_cli("--objective", "time", "--generations", "150", "--out", str(a)) == 0
     assert run_cli("--objective", "time", "--generations", "150", "--out", str(b)) == 0
-    assert run_cli("--objective", "time", "--generations", "150", "--seed", "1", "--out", str(c)) == 0
+    assert (
+        run_cli("--objective", "time", "--generations", "150", "--seed", "1", "--out", str(c)) == 0
+    )
     assert a.read_bytes() == b.read_bytes() != c.read_bytes()
     doc = json.loads(a.read_text())
     opt = doc["optimizer"]
-    assert opt["generations"] == 150 and opt["seed"] == 0 and opt["complete"] and opt["evaluations"] == 240 + 150 * 168
+    assert (
+        opt["generations"] == 150
+        and opt["seed"] == 0
+        and opt["complete"]
+        and opt["evaluations"] == 240 + 150 * 168
+    )
     assert opt["settings"]["ga"]["selection_fraction"] == 0.7 and doc["weights"]["D_unit"] == "mm"
     assert "wall_time_s" not in a.read_text()
     record = json.loads((a.parent / "best.run.json").read_text())
@@ -45,15 +56,55 @@ def test_resume_continues_bit_identically(tmp_path):
     full, part = tmp_path / "full" / "best.json", tmp_path / "part" / "best.json"
     assert run_cli("--objective", "energy", "--generations", "200", "--out", str(full)) == 0
     assert run_cli("--objective", "energy", "--generations", "80", "--out", str(part)) == 0
-    assert run_cli("--objective", "energy", "--generations", "200", "--resume", "--out", str(part)) == 0
+    assert (
+        run_cli("--objective", "energy", "--generations", "200", "--resume", "--out", str(part))
+        == 0
+    )
     assert full.read_bytes() == part.read_bytes()
 
 
 def test_exact_formulation_resume_identical(tmp_path):
     full, part = tmp_path / "full" / "best.json", tmp_path / "part" / "best.json"
-    assert run_cli("--objective", "time", "--formulation", "exact", "--generations", "12", "--out", str(full)) == 0
-    assert run_cli("--objective", "time", "--formulation", "exact", "--generations", "5", "--out", str(part)) == 0
-    assert run_cli("--objective", "time", "--formulation", "exact", "--generations", "12", "--resume", "--out", str(part)) == 0
+    assert (
+        run_cli(
+            "--objective",
+            "time",
+            "--formulation",
+            "exact",
+            "--generations",
+            "12",
+            "--out",
+            str(full),
+        )
+        == 0
+    )
+    assert (
+        run_cli(
+            "--objective",
+            "time",
+            "--formulation",
+            "exact",
+            "--generations",
+            "5",
+            "--out",
+            str(part),
+        )
+        == 0
+    )
+    assert (
+        run_cli(
+            "--objective",
+            "time",
+            "--formulation",
+            "exact",
+            "--generations",
+            "12",
+            "--resume",
+            "--out",
+            str(part),
+        )
+        == 0
+    )
     assert full.read_bytes() == part.read_bytes()
     doc = json.loads(full.read_text())
     assert doc["criteria"]["D_tr_m"] <= 0.0523 and doc["formulation"] == "exact"
@@ -95,13 +146,29 @@ def test_bad_input_one_line_exit_2(tmp_path, capsys, args, needle):
 def test_unwritable_output_and_bad_checkpoints(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    assert run_cli("--objective", "time", "--generations", "5", "--out", str(blocker / "best.json")) == 2
+    assert (
+        run_cli("--objective", "time", "--generations", "5", "--out", str(blocker / "best.json"))
+        == 2
+    )
     assert "cannot write" in capsys.readouterr().err
     out = tmp_path / "r" / "best.json"
     assert run_cli("--objective", "time", "--generations", "5", "--out", str(out)) == 0
     before = out.read_bytes()
     # A checkpoint from another seed is refused.
-    assert run_cli("--objective", "time", "--generations", "9", "--seed", "3", "--resume", "--out", str(out)) == 2
+    assert (
+        run_cli(
+            "--objective",
+            "time",
+            "--generations",
+            "9",
+            "--seed",
+            "3",
+            "--resume",
+            "--out",
+            str(out),
+        )
+        == 2
+    )
     assert "different run (seed differ)" in capsys.readouterr().err
     # A corrupt one too.
     ckpt = out.with_name("best.checkpoint.json")
@@ -120,8 +187,20 @@ def test_ctrl_c_saves_best_so_far(tmp_path):
     out = tmp_path / "best.json"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(
-        [sys.executable, "-m", "gaik_sim.cli.optimize", "--objective", "time", "--time-limit", "60", "--out", str(out)],
-        stderr=subprocess.PIPE, text=True, env=env,
+        [
+            sys.executable,
+            "-m",
+            "gaik_sim.cli.optimize",
+            "--objective",
+            "time",
+            "--time-limit",
+            "60",
+            "--out",
+            str(out),
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
     )
     line = proc.stderr.readline()  # first progress line: the loop is running
     assert line.startswith("gen")
@@ -140,14 +219,47 @@ def test_ctrl_c_saves_best_so_far(tmp_path):
     assert json.loads(out.read_text())["optimizer"]["complete"] is True
 
 
-@pytest.mark.parametrize("settings, key", [
-    ({"objective": "energy", "energy_model": "simulated", "formulation": "exact", "generations": 2}, "simulated_energy_drawn_Ws"),
-    ({"objective": "energy", "energy_model": "electrical", "formulation": "exact", "generations": 2}, "electrical_energy_Ws"),
-    ({"objective": "energy", "energy_model": "electrical", "uncertainty": 2, "formulation": "exact", "generations": 2},
-     "electrical_energy_Ws"),
-    ({"objective": "time", "time_model": "topp", "formulation": "exact", "generations": 3}, "topp_duration_s"),
-    ({"objective": "time", "time_model": "ruckig", "formulation": "paper", "generations": 4}, "ruckig_duration_s"),
-])
+@pytest.mark.parametrize(
+    "settings, key",
+    [
+        (
+            {
+                "objective": "energy",
+                "energy_model": "simulated",
+                "formulation": "exact",
+                "generations": 2,
+            },
+            "simulated_energy_drawn_Ws",
+        ),
+        (
+            {
+                "objective": "energy",
+                "energy_model": "electrical",
+                "formulation": "exact",
+                "generations": 2,
+            },
+            "electrical_energy_Ws",
+        ),
+        (
+            {
+                "objective": "energy",
+                "energy_model": "electrical",
+                "uncertainty": 2,
+                "formulation": "exact",
+                "generations": 2,
+            },
+            "electrical_energy_Ws",
+        ),
+        (
+            {"objective": "time", "time_model": "topp", "formulation": "exact", "generations": 3},
+            "topp_duration_s",
+        ),
+        (
+            {"objective": "time", "time_model": "ruckig", "formulation": "paper", "generations": 4},
+            "ruckig_duration_s",
+        ),
+    ],
+)
 def test_loop_models_write_a_valid_solution(tmp_path, robot, points, settings, key):
     """A short run per in-the-loop model (the exact search without its relaxation seed: seconds, not a minute)."""
     run = RunSettings(**settings, search=SearchSettings(relaxed_directions=0))
@@ -163,7 +275,9 @@ def test_loop_models_write_a_valid_solution(tmp_path, robot, points, settings, k
     if sol.formulation == "exact":
         assert opt["fitness"] == opt[key] and opt["criterion"] == f"{key} ({model})"
     else:  # FF_time = D [mm] + beta T with T the measured cycle time
-        assert opt["fitness"] == pytest.approx(doc["criteria"]["D_tr_m"] * 1000 + doc["weights"]["beta"] * opt[key], rel=1e-12)
+        assert opt["fitness"] == pytest.approx(
+            doc["criteria"]["D_tr_m"] * 1000 + doc["weights"]["beta"] * opt[key], rel=1e-12
+        )
     # The recorded figure is the written cycle's, re-measured by a fresh problem.
     assert build_problem(robot, points, run).record(sol.joints_rad.reshape(-1))[key] == opt[key]
     criterion = doc["criteria"]["E_Ws"] if sol.objective == "energy" else doc["criteria"]["T_s"]
@@ -188,18 +302,45 @@ def test_loop_model_same_seed_same_bytes_and_resume_refuses_another_model(tmp_pa
     assert json.loads(a.read_text())["optimizer"]["generations"] == 8
 
 
-@pytest.mark.parametrize("args, needle", [
-    (("--objective", "energy", "--time-model", "topp"), "--time-model topp needs --objective time"),
-    (("--objective", "time", "--energy-model", "simulated"), "--energy-model simulated needs --objective energy"),
-    (("--objective", "time", "--energy-model", "electrical"), "--energy-model electrical needs --objective energy"),
-    (("--objective", "time", "--time-model", "fast"), "invalid choice"),
-    (("--objective", "energy", "--uncertainty", "3"), "--uncertainty needs --energy-model simulated or electrical"),
-    (("--objective", "time", "--time-model", "ruckig", "--uncertainty", "3"), "--uncertainty needs"),
-    (("--objective", "energy", "--energy-model", "simulated", "--uncertainty", "-1"), "integer in [0, 64]"),
-    (("--objective", "energy", "--energy-model", "simulated", "--uncertainty", "65"), "integer in [0, 64]"),
-    (("--objective", "energy", "--energy-model", "simulated", "--uncertainty", "two"), "invalid int"),
-    (("--sweep", "none.toml", "--time-model", "ruckig"), "drop --time-model"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (
+            ("--objective", "energy", "--time-model", "topp"),
+            "--time-model topp needs --objective time",
+        ),
+        (
+            ("--objective", "time", "--energy-model", "simulated"),
+            "--energy-model simulated needs --objective energy",
+        ),
+        (
+            ("--objective", "time", "--energy-model", "electrical"),
+            "--energy-model electrical needs --objective energy",
+        ),
+        (("--objective", "time", "--time-model", "fast"), "invalid choice"),
+        (
+            ("--objective", "energy", "--uncertainty", "3"),
+            "--uncertainty needs --energy-model simulated or electrical",
+        ),
+        (
+            ("--objective", "time", "--time-model", "ruckig", "--uncertainty", "3"),
+            "--uncertainty needs",
+        ),
+        (
+            ("--objective", "energy", "--energy-model", "simulated", "--uncertainty", "-1"),
+            "integer in [0, 64]",
+        ),
+        (
+            ("--objective", "energy", "--energy-model", "simulated", "--uncertainty", "65"),
+            "integer in [0, 64]",
+        ),
+        (
+            ("--objective", "energy", "--energy-model", "simulated", "--uncertainty", "two"),
+            "invalid int",
+        ),
+        (("--sweep", "none.toml", "--time-model", "ruckig"), "drop --time-model"),
+    ],
+)
 def test_loop_model_refusals(tmp_path, capsys, args, needle):
     assert run_cli(*args, "--out", str(tmp_path / "best.json")) == 2
     err = capsys.readouterr().err.strip()
@@ -211,8 +352,22 @@ def test_benchmark_script_with_tiny_budgets(capsys):
     from conftest import load_script
 
     bench = load_script("10_bench_optimizer.py")
-    res = bench.main(["--speed-s", "0.2", "--paper-budget-s", "0.2", "--exact-budget-s", "0.5", "--seeds", "0",
-                      "--objectives", "time", "--operators-budget-s", "0.05"])
+    res = bench.main(
+        [
+            "--speed-s",
+            "0.2",
+            "--paper-budget-s",
+            "0.2",
+            "--exact-budget-s",
+            "0.5",
+            "--seeds",
+            "0",
+            "--objectives",
+            "time",
+            "--operators-budget-s",
+            "0.05",
+        ]
+    )
     text = capsys.readouterr().out
     assert "generations/s" in text and "the paper's own solution: FF_time" in text
     assert res["speed"]["generations_per_s"] > 0
@@ -226,7 +381,19 @@ def _files(folder):
 
 
 def test_negative_seed_refused_in_one_line(tmp_path, capsys):
-    assert run_cli("--objective", "time", "--seed", "-1", "--generations", "3", "--out", str(tmp_path / "best.json")) == 2
+    assert (
+        run_cli(
+            "--objective",
+            "time",
+            "--seed",
+            "-1",
+            "--generations",
+            "3",
+            "--out",
+            str(tmp_path / "best.json"),
+        )
+        == 2
+    )
     err = capsys.readouterr().err.strip()
     assert "seed must be an integer" in err and len(err.splitlines()) == 1
     assert _files(tmp_path) == []
@@ -234,7 +401,19 @@ def test_negative_seed_refused_in_one_line(tmp_path, capsys):
 
 def test_no_feasible_cycle_leaves_nothing(tmp_path, capsys):
     out = tmp_path / "r" / "best.json"
-    assert run_cli("--objective", "time", "--formulation", "exact", "--time-limit", "1e-9", "--out", str(out)) == 2
+    assert (
+        run_cli(
+            "--objective",
+            "time",
+            "--formulation",
+            "exact",
+            "--time-limit",
+            "1e-9",
+            "--out",
+            str(out),
+        )
+        == 2
+    )
     err = capsys.readouterr().err.strip()
     assert "no feasible cycle" in err and len(err.splitlines()) == 1
     assert _files(out.parent) == []
@@ -256,12 +435,32 @@ def test_second_run_on_one_output_refused(tmp_path, capsys):
 
 def test_second_process_on_one_output_refused(tmp_path):
     out = tmp_path / "best.json"
-    cmd = [sys.executable, "-m", "gaik_sim.cli.optimize", "--objective", "time", "--time-limit", "60", "--out", str(out)]
-    first = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    cmd = [
+        sys.executable,
+        "-m",
+        "gaik_sim.cli.optimize",
+        "--objective",
+        "time",
+        "--time-limit",
+        "60",
+        "--out",
+        str(out),
+    ]
+    first = subprocess.Popen(
+        cmd, stderr=subprocess.PIPE, text=True, env=dict(os.environ, PYTHONUNBUFFERED="1")
+    )
     try:
         assert first.stderr.readline().startswith("gen")  # running, and holding the lock
-        second = subprocess.run([*cmd, "--seed", "1", "--quiet"], capture_output=True, text=True, timeout=120, check=False)
-        assert second.returncode == 2 and len(second.stderr.strip().splitlines()) == 1, second.stderr
+        second = subprocess.run(
+            [*cmd, "--seed", "1", "--quiet"],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=False,
+        )
+        assert second.returncode == 2 and len(second.stderr.strip().splitlines()) == 1, (
+            second.stderr
+        )
         assert "another optimize-cycle run" in second.stderr
     finally:
         first.send_signal(signal.SIGINT)
@@ -294,7 +493,9 @@ def test_forged_checkpoints_refused(tmp_path, capsys, formulation):
         "NaN gene": forged(nan_gene),
         "huge integer gene": forged(huge_gene),
         "best_fitness -1": forged(lambda st: st.update(best_fitness=-1)),
-        "generation 10**12": forged(lambda st: st.update(generation=10**12, evaluations=240 + 168 * 10**12)),
+        "generation 10**12": forged(
+            lambda st: st.update(generation=10**12, evaluations=240 + 168 * 10**12)
+        ),
         "generation float": forged(lambda st: st.update(generation=4.5)),
         "huge rng state": forged(lambda st: st["rng"]["state"].update(state=10**400)),
         "rng not a dict": forged(lambda st: st.update(rng=5)),
@@ -306,7 +507,10 @@ def test_forged_checkpoints_refused(tmp_path, capsys, formulation):
         assert run_cli(*args, "--generations", "8", "--resume") == 2, name
         err = capsys.readouterr().err.strip()
         # huge integers are refused by the JSON reader itself, the rest by the checkpoint's checks
-        assert ("corrupt checkpoint" in err or "digits" in err) and "best.checkpoint.json" in err, (name, err)
+        assert ("corrupt checkpoint" in err or "digits" in err) and "best.checkpoint.json" in err, (
+            name,
+            err,
+        )
         assert len(err.splitlines()) == 1, (name, err)
     ckpt.write_text(json.dumps(good))
     assert run_cli(*args, "--generations", "8", "--resume") == 0
@@ -319,10 +523,29 @@ def test_too_many_points_refused_before_allocating(tmp_path, capsys, formulation
     points.write_text(f'format = "gaik-sim/points@1"\npoints_m = [\n{rows}\n]\n')
     out = tmp_path / "r" / "best.json"
     t0 = time.process_time()
-    assert run_cli("--objective", "time", "--formulation", formulation, "--points", str(points), "--out", str(out)) == 2
-    assert time.process_time() - t0 < 10  # refused up front, not after the exact problem's IK of 3,000 points
+    assert (
+        run_cli(
+            "--objective",
+            "time",
+            "--formulation",
+            formulation,
+            "--points",
+            str(points),
+            "--out",
+            str(out),
+        )
+        == 2
+    )
+    assert (
+        time.process_time() - t0 < 10
+    )  # refused up front, not after the exact problem's IK of 3,000 points
     err = capsys.readouterr().err.strip()
-    assert "3000 points" in err and "GiB" in err and "holds at most" in err and len(err.splitlines()) == 1
+    assert (
+        "3000 points" in err
+        and "GiB" in err
+        and "holds at most" in err
+        and len(err.splitlines()) == 1
+    )
     assert not out.parent.exists() or _files(out.parent) == []
 
 
@@ -341,7 +564,11 @@ def test_failure_mid_run_saves_best_and_resumable_checkpoint(tmp_path, capsys, m
     monkeypatch.setattr(CycleSearch, "step", failing_step)
     assert run_cli(*args, "--generations", "20") == 1
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "RuntimeError at generation 6: injected failure" in err and "--resume" in err
+    assert (
+        len(err.splitlines()) == 1
+        and "RuntimeError at generation 6: injected failure" in err
+        and "--resume" in err
+    )
     doc = json.loads(out.read_text())
     opt = doc["optimizer"]
     assert opt["stop"] == "failed" and opt["complete"] is False and opt["generations"] == 6
@@ -352,7 +579,11 @@ def test_failure_mid_run_saves_best_and_resumable_checkpoint(tmp_path, capsys, m
     monkeypatch.setattr(CycleSearch, "step", real_step)
     assert run_cli(*args, "--generations", "20", "--resume") == 0
     opt = json.loads(out.read_text())["optimizer"]
-    assert opt["complete"] is True and opt["generations"] == 20 and opt["fitness"] <= doc["optimizer"]["fitness"]
+    assert (
+        opt["complete"] is True
+        and opt["generations"] == 20
+        and opt["fitness"] <= doc["optimizer"]["fitness"]
+    )
 
 
 def test_failure_in_the_evaluator_of_the_ga(tmp_path, capsys, monkeypatch):
@@ -374,16 +605,22 @@ def test_failure_in_the_evaluator_of_the_ga(tmp_path, capsys, monkeypatch):
     assert len(err.splitlines()) == 1 and "FloatingPointError" in err
     assert json.loads(out.read_text())["optimizer"]["stop"] == "failed"
     monkeypatch.setattr(PaperProblem, "evaluate", real)
-    assert run_cli("--objective", "angle", "--generations", "100", "--resume", "--out", str(out)) == 0
+    assert (
+        run_cli("--objective", "angle", "--generations", "100", "--resume", "--out", str(out)) == 0
+    )
 
 
 def test_seed_sweep_script_with_a_tiny_budget(capsys):
     from conftest import load_script
 
-    rows = load_script("12_exact_seed_sweep.py").main(["--seeds", "0", "1", "--objectives", "time", "--generations", "3",
-                                                       "--budget-s", "60"])
+    rows = load_script("12_exact_seed_sweep.py").main(
+        ["--seeds", "0", "1", "--objectives", "time", "--generations", "3", "--budget-s", "60"]
+    )
     out = capsys.readouterr().out
-    assert [r["stop"] for r in rows] == ["generations", "generations"] and "0 of 2 runs failed" in out
+    assert [r["stop"] for r in rows] == [
+        "generations",
+        "generations",
+    ] and "0 of 2 runs failed" in out
     assert all(r["generations"] == 3 and r["fallbacks"] == 0 for r in rows)
 
 
@@ -399,5 +636,11 @@ def test_point_at_1e300_refused_leaving_nothing(tmp_path, formulation):
     points = load_points()
     points[3] = [1e300, 0.0, 0.0]
     with pytest.raises(InputError, match="no feasible cycle|not finite"), np.errstate(all="ignore"):
-        optimize(load_robot(), points, RunSettings("time", formulation, generations=3), tmp_path / "best.json", progress=None)
+        optimize(
+            load_robot(),
+            points,
+            RunSettings("time", formulation, generations=3),
+            tmp_path / "best.json",
+            progress=None,
+        )
     assert _files(tmp_path) == []

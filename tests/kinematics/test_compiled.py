@@ -4,9 +4,9 @@ import numpy as np
 
 from gaik_sim.criteria.paper import evaluate_cycle
 from gaik_sim.kinematics.compiled import cycle_criteria, robot_constants
+from gaik_sim.model.points import load_points
 from gaik_sim.model.robot import MODELS_DIR, load_robot
 from gaik_sim.solution import load_solution
-from gaik_sim.model.points import load_points
 
 
 def test_kernel_equals_reference_random_population():
@@ -14,7 +14,12 @@ def test_kernel_equals_reference_random_population():
     q = np.random.default_rng(0).uniform(robot.lower_rad, robot.upper_rad, size=(64, 10, 6))
     fast, ref = cycle_criteria(robot_constants(robot), q, points), evaluate_cycle(robot, q, points)
     for name in ("D_m", "T_seg_s", "A_seg_rad", "E_seg_Ws"):
-        np.testing.assert_allclose(getattr(fast, name), getattr(ref, name), rtol=0, atol=1e-12 * max(1.0, np.abs(getattr(ref, name)).max()))
+        np.testing.assert_allclose(
+            getattr(fast, name),
+            getattr(ref, name),
+            rtol=0,
+            atol=1e-12 * max(1.0, np.abs(getattr(ref, name)).max()),
+        )
 
 
 def test_kernel_equals_reference_on_paper_solutions():

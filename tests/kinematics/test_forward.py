@@ -18,7 +18,13 @@ def test_table3_reaches_nine_points_within_1cm(robot, paper_joints, points):
     assert D.sum() == pytest.approx(0.099, abs=0.001)
 
 
-TOOL_READINGS = {"z-0.1": (0.3, 0.0, -0.1), "z+0.1": (0.3, 0.0, 0.1), "y+0.1": (0.3, 0.1, 0.0), "y-0.1": (0.3, -0.1, 0.0), "none": (0.3, 0.0, 0.0)}
+TOOL_READINGS = {
+    "z-0.1": (0.3, 0.0, -0.1),
+    "z+0.1": (0.3, 0.0, 0.1),
+    "y+0.1": (0.3, 0.1, 0.0),
+    "y-0.1": (0.3, -0.1, 0.0),
+    "none": (0.3, 0.0, 0.0),
+}
 
 
 @pytest.mark.parametrize("with_J", [True, False])
@@ -49,7 +55,9 @@ def test_other_tables_trade_accuracy_at_p6_and_p10(robot, paper_joints, points):
 
 def test_zero_configuration_is_the_stretched_arm(robot):
     x = robot.R1_m + robot.R3_m + robot.R4_m + robot.tool_m[0]
-    np.testing.assert_allclose(tool_points(robot, np.zeros(6)), [x, 0.0, robot.R2_m + robot.tool_m[2]], atol=1e-15)
+    np.testing.assert_allclose(
+        tool_points(robot, np.zeros(6)), [x, 0.0, robot.R2_m + robot.tool_m[2]], atol=1e-15
+    )
 
 
 def test_link_frames_agree_with_tool_points_and_are_rigid(robot, rng):
@@ -58,7 +66,9 @@ def test_link_frames_agree_with_tool_points_and_are_rigid(robot, rng):
     assert frames.shape == (50, 4, len(LINK_FRAME_NAMES), 4, 4)
     np.testing.assert_allclose(frames[..., -1, :3, 3], tool_points(robot, q), atol=1e-12)
     R = frames[..., :3, :3]
-    np.testing.assert_allclose(R @ np.swapaxes(R, -1, -2), np.broadcast_to(np.eye(3), R.shape), atol=1e-12)
+    np.testing.assert_allclose(
+        R @ np.swapaxes(R, -1, -2), np.broadcast_to(np.eye(3), R.shape), atol=1e-12
+    )
     np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-12)
     np.testing.assert_allclose(frames[..., 0, :3, 3], 0.0, atol=1e-15)  # axis 1 at the origin
 
@@ -71,7 +81,9 @@ def test_each_joint_turns_about_its_table2_axis(robot, rng):
         bumped[i] += 0.3
         f2 = link_frames(robot, bumped)
         axis_world = frames[i, :3, "xyz".index(joint.axis)]
-        np.testing.assert_allclose(f2[i, :3, 3], frames[i, :3, 3], atol=1e-12)  # joint origin does not move
+        np.testing.assert_allclose(
+            f2[i, :3, 3], frames[i, :3, 3], atol=1e-12
+        )  # joint origin does not move
         np.testing.assert_allclose(f2[i, :3, "xyz".index(joint.axis)], axis_world, atol=1e-12)
 
 

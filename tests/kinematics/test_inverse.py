@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from gaik_sim.kinematics.forward import tool_points
 from gaik_sim.kinematics.inverse import (
     arm_ik,
     jacobian,
@@ -11,7 +12,6 @@ from gaik_sim.kinematics.inverse import (
     wrap_angle,
     wrist_family,
 )
-from gaik_sim.kinematics.forward import tool_points
 from gaik_sim.model.points import load_points
 
 
@@ -68,7 +68,9 @@ def test_solve_ik_batched_repairs_perturbed_configurations(robot):
     assert q.shape == (4, 10, 6) and d.shape == (4, 10)
     assert np.all(q >= robot.lower_rad) and np.all(q <= robot.upper_rad)
     assert d0.min() > 1e-3 and d.max() < 1e-8
-    np.testing.assert_allclose(np.linalg.norm(tool_points(robot, q) - targets, axis=-1), d, atol=1e-12)
+    np.testing.assert_allclose(
+        np.linalg.norm(tool_points(robot, q) - targets, axis=-1), d, atol=1e-12
+    )
 
 
 def test_arm_ik_recovers_random_configurations(robot):
@@ -85,7 +87,9 @@ def test_arm_ik_recovers_random_configurations(robot):
 
 
 def test_arm_ik_flags_unreachable(robot):
-    wrist = np.random.default_rng(6).uniform(robot.lower_rad[3:], robot.upper_rad[3:], size=(500, 3))
+    wrist = np.random.default_rng(6).uniform(
+        robot.lower_rad[3:], robot.upper_rad[3:], size=(500, 3)
+    )
     _, valid_p9 = arm_ik(robot, load_points()[8], wrist)
     _, valid_p1 = arm_ik(robot, load_points()[0], wrist)
     assert not valid_p9.any() and valid_p1.any()
@@ -96,7 +100,9 @@ def test_wrist_family_keeps_the_tool_point(robot, nearest):
     phi = np.linspace(robot.lower_rad[3], robot.upper_rad[3], 400)
     fam, valid = wrist_family(robot, q[8], phi)
     assert valid.sum() > 50  # P9's nearest point is reached by a one-parameter family
-    np.testing.assert_allclose(tool_points(robot, fam[valid]), np.broadcast_to(reached[8], (valid.sum(), 3)), atol=1e-12)
+    np.testing.assert_allclose(
+        tool_points(robot, fam[valid]), np.broadcast_to(reached[8], (valid.sum(), 3)), atol=1e-12
+    )
     assert np.all(fam[valid][:, :3] == q[8, :3])
     q_rand = np.random.default_rng(8).uniform(robot.lower_rad, robot.upper_rad, size=6)
     fam, valid = wrist_family(robot, q_rand, np.array([q_rand[3]]))

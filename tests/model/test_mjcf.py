@@ -71,9 +71,13 @@ def test_joint_ranges_names_and_limits_follow_table1(robot, model, paper):
     lo = np.radians([j["min_deg"] for j in paper["joints"]])
     hi = np.radians([j["max_deg"] for j in paper["joints"]])
     np.testing.assert_array_equal(model.jnt_range, np.stack([lo, hi], axis=1))
-    assert [model.joint(i).name for i in range(6)] == [f"{j['name']}_joint" for j in paper["joints"]]
+    assert [model.joint(i).name for i in range(6)] == [
+        f"{j['name']}_joint" for j in paper["joints"]
+    ]
     assert [model.actuator(i).name for i in range(6)] == [j["name"] for j in paper["joints"]]
-    rated = np.array([j["rated_output_W"] / np.radians(j["velocity_deg_s"]) for j in paper["joints"]])
+    rated = np.array(
+        [j["rated_output_W"] / np.radians(j["velocity_deg_s"]) for j in paper["joints"]]
+    )
     factor = np.array([j.peak_torque_factor for j in robot.joints])
     np.testing.assert_allclose(model.jnt_actfrcrange[:, 1], factor * rated, rtol=1e-12)
     np.testing.assert_allclose(model.actuator_ctrlrange[:6, 1], factor * rated, rtol=1e-12)
@@ -85,10 +89,16 @@ def test_masses_inertias_geoms_and_balancing_from_data_file(robot, model):
         assert body.mass[0] == link.mass_kg
         np.testing.assert_allclose(np.sort(body.inertia), np.sort(link.inertia_kgm2), rtol=1e-12)
     np.testing.assert_allclose(model.body("payload").pos, robot.payload.com_m)
-    visual = [g for g in range(model.ngeom) if model.geom_group[g] == 2 and model.geom_bodyid[g] <= 6]
+    visual = [
+        g for g in range(model.ngeom) if model.geom_group[g] == 2 and model.geom_bodyid[g] <= 6
+    ]
     assert len(visual) == 6
     for g, link in zip(visual, robot.links):
-        expected = np.asarray(link.size_m) / 2 if link.shape == "box" else [link.size_m[0], link.size_m[1] / 2]
+        expected = (
+            np.asarray(link.size_m) / 2
+            if link.shape == "box"
+            else [link.size_m[0], link.size_m[1] / 2]
+        )
         np.testing.assert_allclose(model.geom_size[g][: len(expected)], expected)
         assert model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0
     theta = model.joint(f"{robot.balancing_joint}_joint")
@@ -106,7 +116,9 @@ def test_home_keyframe_holds_the_arm(robot, model):
     hold = data.ctrl[:6].copy()
     data.qacc[:] = 0
     mujoco.mj_inverse(model, data)
-    np.testing.assert_allclose(hold, data.qfrc_inverse, rtol=0, atol=0.05 + 1e-9)  # rounded to 0.1 N*m
+    np.testing.assert_allclose(
+        hold, data.qfrc_inverse, rtol=0, atol=0.05 + 1e-9
+    )  # rounded to 0.1 N*m
     assert np.abs(hold).max() > 100  # not trivially zero: gravity needs holding
 
 
@@ -129,10 +141,14 @@ def test_the_scene_follows_the_robot_not_the_points(robot, tmp_path, capsys, cel
     """Floor and base plate sit at the base's foot for points above, below and around the base."""
     points = tmp_path / f"points-{cell}.toml"
     points.write_text(f'format = "gaik-sim/points@1"\npoints_m = {CELLS[cell]}\n')
-    assert generate_main(["--points", str(points), "--out", str(tmp_path)]) == 0, capsys.readouterr().err
+    assert generate_main(["--points", str(points), "--out", str(tmp_path)]) == 0, (
+        capsys.readouterr().err
+    )
     scene = mujoco.MjModel.from_xml_path(str(tmp_path / SCENE_XML_PATH.name))
     foot = base_foot_z(robot)
-    assert scene.geom("floor").pos[2] == foot == robot.links[0].com_m[2] - robot.links[0].size_m[2] / 2
+    assert (
+        scene.geom("floor").pos[2] == foot == robot.links[0].com_m[2] - robot.links[0].size_m[2] / 2
+    )
     plate = scene.geom("pedestal")
     assert plate.size[1] > 0 and plate.pos[2] - plate.size[1] == pytest.approx(foot)
     np.testing.assert_array_equal([scene.site(f"P{j + 1}").pos for j in range(3)], CELLS[cell])
@@ -145,8 +161,11 @@ def test_names_cannot_inject_markup(tmp_path):
     with pytest.raises(ModelError, match="not a plain identifier"):
         load_robot(bad)
     robot = load_robot()
-    sneaky = dataclasses.replace(robot, links=(dataclasses.replace(robot.links[0], name='x"/><include file="/etc/passwd'),)
-                                 + robot.links[1:])
+    sneaky = dataclasses.replace(
+        robot,
+        links=(dataclasses.replace(robot.links[0], name='x"/><include file="/etc/passwd'),)
+        + robot.links[1:],
+    )
     from gaik_sim.model.mjcf import _robot_xml
 
     xml = _robot_xml(sneaky, np.ones(6), np.ones(6), np.zeros(6))
@@ -187,5 +206,7 @@ def test_a_file_name_cannot_close_the_header_comment(robot, points):
     name = 'x--><include file="/etc/passwd"/><!--.json'
     xml = scene_mjcf(robot, points, name)
     assert xml.count("-->") == 1 and 'include file="/etc/passwd"' not in xml.split("-->", 1)[1]
-    scene = mujoco.MjModel.from_xml_string(xml, assets={ROBOT_XML_PATH.name: robot_mjcf(robot).encode()})
+    scene = mujoco.MjModel.from_xml_string(
+        xml, assets={ROBOT_XML_PATH.name: robot_mjcf(robot).encode()}
+    )
     assert scene.nsite == len(points) + 1  # the operating points and the tool

@@ -7,8 +7,8 @@ import pytest
 from scipy.stats import spearmanr
 
 from gaik_sim.model.mjcf import compile_robot
-from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, ModelError, load_robot
 from gaik_sim.model.parameters import parameter_design, parameter_sets, perturbed_robot
+from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, ModelError, load_robot
 
 
 def test_sets_lie_within_the_ranges_and_cover_them(robot):
@@ -31,14 +31,18 @@ def test_sets_repeat_per_seed(robot):
 
 
 def test_a_zero_width_range_never_moves_and_leaves_the_design_alone(robot, tmp_path):
-    text = DEFAULT_ROBOT_PATH.read_text().replace("R2_m = 1.175 ", "R2_m = 1.175\nR2_m_range = [1.175, 1.175] ", 1)
+    text = DEFAULT_ROBOT_PATH.read_text().replace(
+        "R2_m = 1.175 ", "R2_m = 1.175\nR2_m_range = [1.175, 1.175] ", 1
+    )
     path = tmp_path / "robot.toml"
     path.write_text(text)
     pinned = load_robot(path)
     k = [r.name for r in pinned.ranges].index("kinematics.R2_m")
     values, robots = parameter_sets(pinned, 8, seed=11)
     assert np.all(values[:, k] == 1.175) and all(r.R2_m == 1.175 for r in robots)
-    np.testing.assert_array_equal(np.delete(values, k, axis=1), parameter_design(robot.ranges, 8, seed=11))
+    np.testing.assert_array_equal(
+        np.delete(values, k, axis=1), parameter_design(robot.ranges, 8, seed=11)
+    )
 
 
 def test_each_set_is_a_full_robot_with_its_numbers_in_the_mjcf(robot):
@@ -46,16 +50,28 @@ def test_each_set_is_a_full_robot_with_its_numbers_in_the_mjcf(robot):
     names = [r.name for r in robot.ranges]
     for v, r in zip(values, robots):
         assert r.links[0].mass_kg == v[names.index("links[link1].mass_kg")]
-        assert r.drives[1].winding_resistance_ohm == v[names.index("drives[theta].winding_resistance_ohm")]
-        assert r.links[2].com_m[0] == v[names.index("links[link3].com_m[0]")] and r.links[2].com_m[1] == 0.0
+        assert (
+            r.drives[1].winding_resistance_ohm
+            == v[names.index("drives[theta].winding_resistance_ohm")]
+        )
+        assert (
+            r.links[2].com_m[0] == v[names.index("links[link3].com_m[0]")]
+            and r.links[2].com_m[1] == 0.0
+        )
         model = compile_robot(r)
-        assert model.body_mass[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "link1")] == pytest.approx(
-            r.links[0].mass_kg)
+        assert model.body_mass[
+            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "link1")
+        ] == pytest.approx(r.links[0].mass_kg)
         # the inertia's one factor scales the whole diagonal, which MuJoCo receives as it is
         scale = v[names.index("links[link4].inertia_scale")]
-        np.testing.assert_allclose(r.links[3].inertia_kgm2, scale * np.array(robot.links[3].inertia_kgm2), rtol=1e-15)
-        np.testing.assert_allclose(model.body_inertia[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "link4")],
-                                   r.links[3].inertia_kgm2, rtol=1e-6)
+        np.testing.assert_allclose(
+            r.links[3].inertia_kgm2, scale * np.array(robot.links[3].inertia_kgm2), rtol=1e-15
+        )
+        np.testing.assert_allclose(
+            model.body_inertia[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "link4")],
+            r.links[3].inertia_kgm2,
+            rtol=1e-6,
+        )
     nominal = perturbed_robot(robot, np.array([x.nominal for x in robot.ranges]))
     assert nominal == robot
 
@@ -63,7 +79,10 @@ def test_each_set_is_a_full_robot_with_its_numbers_in_the_mjcf(robot):
 def test_values_outside_a_range_are_refused(robot):
     values = np.array([r.nominal for r in robot.ranges])
     values[[r.name for r in robot.ranges].index("payload.mass_kg")] = 500.0
-    with pytest.raises(ModelError, match=r"\[payload\].mass_kg_range: \[80.0, 120.0\] excludes the nominal mass_kg = 500.0"):
+    with pytest.raises(
+        ModelError,
+        match=r"\[payload\].mass_kg_range: \[80.0, 120.0\] excludes the nominal mass_kg = 500.0",
+    ):
         perturbed_robot(robot, values)
     with pytest.raises(ValueError, match="expected"):
         perturbed_robot(robot, values[:3])

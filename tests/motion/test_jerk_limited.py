@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from gaik_sim.criteria.paper import evaluate_cycle
-from gaik_sim.motion.jerk_limited import plan_cycle, plan_cycles, plan_segment, segment_label
 from gaik_sim.errors import MotionError
+from gaik_sim.motion.jerk_limited import plan_cycle, plan_cycles, plan_segment, segment_label
 
 DT = 0.001
 TOL = 1e-9
@@ -73,7 +73,9 @@ def test_time_synchronised_and_standing_segment(robot, paper_joints):
     motion = plan_cycle(robot, q)
     assert motion.duration_seg_s[1] == 0.0
     # All joints of a segment finish together: each joint's last phase ends at the segment's duration.
-    np.testing.assert_allclose(motion.knot_t_s[:, :, -1], motion.duration_seg_s[:, None].repeat(6, 1), atol=1e-12)
+    np.testing.assert_allclose(
+        motion.knot_t_s[:, :, -1], motion.duration_seg_s[:, None].repeat(6, 1), atol=1e-12
+    )
 
 
 def test_bad_configuration_names_the_segment(robot, paper_joints):
@@ -87,7 +89,9 @@ def test_bad_configuration_names_the_segment(robot, paper_joints):
 def test_batch_planning_equals_ruckig_and_single_cycles(robot, paper_joints):
     """plan_cycles: knots integrated in numpy equal ruckig's own profile values; a bad cycle is marked,
     not raised, and leaves the others as plan_cycle plans them; grid sampling equals CycleMotion.sample."""
-    good = np.stack([np.clip(paper_joints[k], robot.lower_rad, robot.upper_rad) for k in ("time", "energy")])
+    good = np.stack(
+        [np.clip(paper_joints[k], robot.lower_rad, robot.upper_rad) for k in ("time", "energy")]
+    )
     bad = good[:1].copy()
     bad[0, 4, 2] = np.nan
     batch = plan_cycles(robot, np.concatenate([good[:1], bad, good[1:]]))
@@ -96,7 +100,14 @@ def test_batch_planning_equals_ruckig_and_single_cycles(robot, paper_joints):
     n = good.shape[1]
     for p, q in ((0, good[0]), (2, good[1])):
         single = plan_cycle(robot, q)
-        for field in ("duration_seg_s", "knot_t_s", "knot_p_rad", "knot_v_rad_s", "knot_a_rad_s2", "jerk_rad_s3"):
+        for field in (
+            "duration_seg_s",
+            "knot_t_s",
+            "knot_p_rad",
+            "knot_v_rad_s",
+            "knot_a_rad_s2",
+            "jerk_rad_s3",
+        ):
             np.testing.assert_array_equal(getattr(batch.motion(p), field), getattr(single, field))
         for j in (0, n - 1):
             for i, prof in enumerate(plan_segment(robot, q[j], q[(j + 1) % n]).profiles[0]):

@@ -12,12 +12,19 @@ import numpy as np
 import pytest
 import ray.cloudpickle
 
-from gaik_sim.errors import InputError
-from gaik_sim.parallel.executors import EXECUTORS, ExecutorProblem, RayExecutor, check_ray_address, chunk_slices, concat_results, make_executor
-from gaik_sim.errors import ExecutorError
-from gaik_sim.search.ga import GASettings, GeneticAlgorithm
-from gaik_sim.problems.in_loop import SimulatedEnergyProblem
+from gaik_sim.errors import ExecutorError, InputError
+from gaik_sim.parallel.executors import (
+    EXECUTORS,
+    ExecutorProblem,
+    RayExecutor,
+    check_ray_address,
+    chunk_slices,
+    concat_results,
+    make_executor,
+)
 from gaik_sim.problems.analytic import PaperProblem
+from gaik_sim.problems.in_loop import SimulatedEnergyProblem
+from gaik_sim.search.ga import GASettings, GeneticAlgorithm
 
 # Ray workers cannot import this test module: ship its test evaluators by value.
 ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
@@ -47,7 +54,10 @@ def test_chunk_slices_cover_in_order_with_balanced_sizes(n, k):
 
 
 def test_concat_results_arrays_and_dicts():
-    parts = [{"a": np.array([1.0]), "ok": np.array([True])}, {"a": np.array([2.0, 3.0]), "ok": np.array([False, True])}]
+    parts = [
+        {"a": np.array([1.0]), "ok": np.array([True])},
+        {"a": np.array([2.0, 3.0]), "ok": np.array([False, True])},
+    ]
     out = concat_results(parts)
     assert out["a"].tolist() == [1.0, 2.0, 3.0] and out["ok"].tolist() == [True, False, True]
     assert concat_results([np.array([1, 2]), np.array([3])]).tolist() == [1, 2, 3]
@@ -85,7 +95,9 @@ def test_ga_run_is_identical_across_executors(ray_local, factory):
         local = factory()
         with make_executor(kind, factory, workers=2) as ex:
             problem = ExecutorProblem(local, ex)
-            ga = GeneticAlgorithm(problem.lower, problem.upper, GASettings(population_size=40), seed=11)
+            ga = GeneticAlgorithm(
+                problem.lower, problem.upper, GASettings(population_size=40), seed=11
+            )
             while ga.generation < 8:
                 x = ga.ask()
                 ga.tell(problem.evaluate(x))
@@ -120,7 +132,9 @@ def _dies_on_flag(inner_factory, flag, consume, marker):
     return ev
 
 
-def test_a_dead_ray_worker_is_restarted_and_its_chunk_retried(ray_local, factory, population, tmp_path):
+def test_a_dead_ray_worker_is_restarted_and_its_chunk_retried(
+    ray_local, factory, population, tmp_path
+):
     flag = tmp_path / "die-once"
     flag.touch()
     dying = functools.partial(_dies_on_flag, factory, str(flag), True, population[0])
@@ -134,8 +148,12 @@ def test_a_worker_that_keeps_dying_is_named(ray_local, factory, population, tmp_
     flag = tmp_path / "die-always"
     flag.touch()
     dying = functools.partial(_dies_on_flag, factory, str(flag), False, population[0])
-    with RayExecutor(dying, workers=2, max_restarts=0) as ex, \
-            pytest.raises(ExecutorError, match=r"Ray worker 0 died evaluating \(candidates 0\.\.31\).*0 restarts"):
+    with (
+        RayExecutor(dying, workers=2, max_restarts=0) as ex,
+        pytest.raises(
+            ExecutorError, match=r"Ray worker 0 died evaluating \(candidates 0\.\.31\).*0 restarts"
+        ),
+    ):
         ex.evaluate(population)
 
 
@@ -148,11 +166,17 @@ class Raises:
 
 
 def test_an_evaluator_exception_is_reported_with_its_worker(ray_local, population):
-    with RayExecutor(functools.partial(Raises, ValueError("bad chunk")), workers=2) as ex, \
-            pytest.raises(ExecutorError, match="Ray worker 0 failed evaluating .*ValueError: bad chunk"):
+    with (
+        RayExecutor(functools.partial(Raises, ValueError("bad chunk")), workers=2) as ex,
+        pytest.raises(
+            ExecutorError, match="Ray worker 0 failed evaluating .*ValueError: bad chunk"
+        ),
+    ):
         ex.evaluate(population)
-    with RayExecutor(functools.partial(Raises, InputError("named input")), workers=1) as ex, \
-            pytest.raises(InputError, match="named input"):
+    with (
+        RayExecutor(functools.partial(Raises, InputError("named input")), workers=1) as ex,
+        pytest.raises(InputError, match="named input"),
+    ):
         ex.evaluate(population)
 
 
@@ -162,8 +186,11 @@ def test_simulated_figures_are_identical_across_executors(ray_local, robot, pape
 
     rng = np.random.default_rng(3)
     printed = np.clip(np.stack(list(paper_joints.values())), robot.lower_rad, robot.upper_rad)
-    cycles = np.clip(printed[rng.integers(0, 4, 6)] + rng.normal(0, 0.05, (6,) + printed.shape[1:]),
-                     robot.lower_rad, robot.upper_rad)
+    cycles = np.clip(
+        printed[rng.integers(0, 4, 6)] + rng.normal(0, 0.05, (6,) + printed.shape[1:]),
+        robot.lower_rad,
+        robot.upper_rad,
+    )
     sim = functools.partial(BatchSimulator, robot, threads=1)
     expected = sim().evaluate(cycles)
     assert expected["ok"].all() and np.unique(expected["energy_drawn_Ws"]).size == len(cycles)
@@ -181,8 +208,12 @@ def test_the_executor_benchmark_measures_every_backend(ray_local):
     bench = load_script("50_bench_executors.py")
     fig = bench.measure(workers=1, candidates=2, repeats=1)
     for case in ("simulated", "analytic"):
-        assert set(fig[case]) == {"serial", "threads", "ray"} and all(v > 0 for v in fig[case].values())
-    assert 0 < fig["ray"]["overhead_per_generation_s"] < 1.0 and "init_s" not in fig["ray"]  # Ray was already up
+        assert set(fig[case]) == {"serial", "threads", "ray"} and all(
+            v > 0 for v in fig[case].values()
+        )
+    assert (
+        0 < fig["ray"]["overhead_per_generation_s"] < 1.0 and "init_s" not in fig["ray"]
+    )  # Ray was already up
     assert "Ray overhead per generation" in bench.format_report(fig)
 
 
@@ -198,8 +229,12 @@ def test_a_simulated_fitness_ga_is_identical_on_ray(ray_local, robot, points, pa
     def run(kind: str):
         with make_executor(kind, factory, workers=2) as ex:
             problem = ExecutorProblem(factory(), ex)
-            ga = GeneticAlgorithm(np.maximum(problem.lower, start - 0.05), np.minimum(problem.upper, start + 0.05),
-                                  GASettings(population_size=8), seed=5)
+            ga = GeneticAlgorithm(
+                np.maximum(problem.lower, start - 0.05),
+                np.minimum(problem.upper, start + 0.05),
+                GASettings(population_size=8),
+                seed=5,
+            )
             while ga.generation < 3:
                 ga.tell(problem.evaluate(ga.ask()))
             return ga.best_x, ga.fitness
@@ -216,17 +251,38 @@ def test_optimize_cycle_single_run_is_identical_on_every_executor(ray_local, tmp
     outputs = {}
     for kind in ("serial", "threads", "ray"):
         out = tmp_path / kind / "best.json"
-        argv = ["--objective", "energy", "--formulation", "paper", "--generations", "40", "--seed", "7",
-                "--executor", kind, "--workers", "2", "--quiet", "--out", str(out)]
+        argv = [
+            "--objective",
+            "energy",
+            "--formulation",
+            "paper",
+            "--generations",
+            "40",
+            "--seed",
+            "7",
+            "--executor",
+            kind,
+            "--workers",
+            "2",
+            "--quiet",
+            "--out",
+            str(out),
+        ]
         assert optimize_main(argv) == 0
         outputs[kind] = out.read_bytes()
     assert outputs["threads"] == outputs["serial"] and outputs["ray"] == outputs["serial"]
 
 
-@pytest.mark.parametrize("argv,needle", [
-    (["--formulation", "exact", "--executor", "ray"], "exact search evaluates one cycle at a time"),
-    (["--formulation", "paper", "--ray-address", "auto"], "--ray-address needs --executor ray"),
-])
+@pytest.mark.parametrize(
+    "argv,needle",
+    [
+        (
+            ["--formulation", "exact", "--executor", "ray"],
+            "exact search evaluates one cycle at a time",
+        ),
+        (["--formulation", "paper", "--ray-address", "auto"], "--ray-address needs --executor ray"),
+    ],
+)
 def test_optimize_cycle_refuses_executor_options_that_cannot_apply(tmp_path, capsys, argv, needle):
     from gaik_sim.cli.optimize import main as optimize_main
 

@@ -4,10 +4,9 @@ import numpy as np
 import pytest
 
 from gaik_sim.criteria.paper import Weights, evaluate_cycle, objective_value
-from gaik_sim.search.exact import CycleSearch, SearchSettings
-from gaik_sim.search.ga import GASettings
-from gaik_sim.search.ga import GASearch
 from gaik_sim.problems.analytic import ExactProblem, PaperProblem
+from gaik_sim.search.exact import CycleSearch, SearchSettings
+from gaik_sim.search.ga import GASearch, GASettings
 from gaik_sim.search.refine import refine_cycle
 
 OBJECTIVES = ("time", "angle", "energy", "combined")
@@ -17,13 +16,17 @@ OBJECTIVES = ("time", "angle", "energy", "combined")
 def test_paper_problem_equals_reference_ff(robot, points, rng, objective):
     prob = PaperProblem(robot, points, objective)
     pop = rng.uniform(prob.lower, prob.upper, size=(50, 60))
-    ref = objective_value(evaluate_cycle(robot, pop.reshape(50, 10, 6), points), objective, Weights())
+    ref = objective_value(
+        evaluate_cycle(robot, pop.reshape(50, 10, 6), points), objective, Weights()
+    )
     np.testing.assert_allclose(prob.evaluate(pop), ref, rtol=1e-12)
 
 
 def test_paper_ff_with_mm_approaches_the_points_and_with_m_does_not(robot, points):
     """D in mm: a 300-generation GA gets D_tr far below a random population's; D in m: it hardly moves D."""
-    pop = np.random.default_rng(0).uniform(np.tile(robot.lower_rad, 10), np.tile(robot.upper_rad, 10), size=(240, 60))
+    pop = np.random.default_rng(0).uniform(
+        np.tile(robot.lower_rad, 10), np.tile(robot.upper_rad, 10), size=(240, 60)
+    )
     d_random = np.median(evaluate_cycle(robot, pop.reshape(240, 10, 6), points).D_tr_m)
     found = {}
     for unit in ("mm", "m"):
@@ -81,7 +84,9 @@ def test_cycle_search_checkpoint_resume_identical(exact_time):
 
 def test_refine_improves_and_stays_feasible(robot, points):
     prob = ExactProblem(robot, points, "energy")
-    search = CycleSearch(prob, SearchSettings(polish_lps=0, stall_iterations=1000, relaxed_directions=0), seed=0)
+    search = CycleSearch(
+        prob, SearchSettings(polish_lps=0, stall_iterations=1000, relaxed_directions=0), seed=0
+    )
     search.step()  # one DP through global banks only
     x, f, lps = refine_cycle(prob, search.best_x, iterations=30)
     assert lps > 0 and np.isfinite(f)

@@ -11,14 +11,14 @@ import jsonschema
 import mujoco
 import numpy as np
 import pytest
+from conftest import load_script
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
-from conftest import load_script
 from gaik_sim import record as mcaplog
-from gaik_sim.criteria.energy import running_energy_Ws
 from gaik_sim.cli import simulate as simulate_cli
+from gaik_sim.criteria.energy import running_energy_Ws
 from gaik_sim.errors import InputError
 from gaik_sim.fileio import read_json
 from gaik_sim.model.mjcf import ROBOT_XML_PATH, SCENE_XML_PATH
@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[2]
 PAPER_ENERGY = ROOT / "models" / "solutions" / "paper-energy.json"
 LAYOUT = ROOT / "foxglove" / "layout.json"
 RATE_HZ = 100.0  # simulate-cycle's default recording rate; one cycle simulates and records in well under 1 s
-REL = 2.0 ** -mcaplog.FLOAT32_MANTISSA_BITS  # relative step of the recorded values
+REL = 2.0**-mcaplog.FLOAT32_MANTISSA_BITS  # relative step of the recorded values
 # The tool frame is composed from 8 transforms, each rounded to REL: ~1e-6 m at the arm's reach.
 TOOL_TOL_M = 1e-5
 
@@ -41,8 +41,14 @@ def solution(robot):
 
 @pytest.fixture(scope="module")
 def simulated(robot, solution):
-    return simulate_cycle(robot, solution.joints_clipped(robot), solution.points_m, timestep_s=0.001,
-                          sample_rate_hz=RATE_HZ, balancing=True)
+    return simulate_cycle(
+        robot,
+        solution.joints_clipped(robot),
+        solution.points_m,
+        timestep_s=0.001,
+        sample_rate_hz=RATE_HZ,
+        balancing=True,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -56,14 +62,28 @@ def mjcf_files():
 
 
 def write(path, trace, robot, solution, mjcf_files, summary=None, **kw):
-    return mcaplog.write_cycle_mcap(path, trace, robot=robot, solution=solution, mjcf_files=mjcf_files,
-                                    settings={"timestep_s": 0.001}, summary=summary, **kw)
+    return mcaplog.write_cycle_mcap(
+        path,
+        trace,
+        robot=robot,
+        solution=solution,
+        mjcf_files=mjcf_files,
+        settings={"timestep_s": 0.001},
+        summary=summary,
+        **kw,
+    )
 
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory, simulated, robot, solution, mjcf_files):
-    path = write(tmp_path_factory.mktemp("rec") / "cycle.mcap", simulated.trace, robot, solution, mjcf_files,
-                 summary=simulated.summary)
+    path = write(
+        tmp_path_factory.mktemp("rec") / "cycle.mcap",
+        simulated.trace,
+        robot,
+        solution,
+        mjcf_files,
+        summary=simulated.summary,
+    )
     return path, mcaplog.read_cycle(path)
 
 
@@ -77,14 +97,20 @@ def test_every_channel_decodes_with_its_foxglove_schema(recorded, trace):
     T = trace.n_samples
     for topic in ("/tf", "/joint_states", "/joint_states_reference", "/joint_metrics"):
         assert rec.message_counts[topic] == T, topic
-    assert rec.message_counts["/scene"] == len(trace.segment_start_s) + 1  # t = 0 is segment 1's start; + the end
+    assert (
+        rec.message_counts["/scene"] == len(trace.segment_start_s) + 1
+    )  # t = 0 is segment 1's start; + the end
     with path.open("rb") as fh:
         reader = make_reader(fh)
         summary = reader.get_summary()
         encodings = {s.name: s.encoding for s in summary.schemas.values()}
-        metrics = [json.loads(m.data) for _, _, m in reader.iter_messages(topics=["/joint_metrics"])]
+        metrics = [
+            json.loads(m.data) for _, _, m in reader.iter_messages(topics=["/joint_metrics"])
+        ]
     foxglove = set(mcaplog.TOPICS.values()) - {"gaik_sim.JointMetrics"}
-    assert {k: v for k, v in encodings.items() if k in foxglove} == dict.fromkeys(foxglove, "protobuf")
+    assert {k: v for k, v in encodings.items() if k in foxglove} == dict.fromkeys(
+        foxglove, "protobuf"
+    )
     assert encodings["gaik_sim.JointMetrics"] == "jsonschema"
     for doc in metrics[:: max(1, T // 20)]:
         jsonschema.validate(doc, mcaplog.METRICS_SCHEMA)
@@ -110,7 +136,9 @@ def test_transform_chain_reaches_tool_every_sample(recorded, trace):
     assert rec.frame_names == ("world", "base") + tuple(trace.body_names)
     assert rec.frame_names[-1] == "tool" and rec.tf_complete.all()
     np.testing.assert_allclose(rec.frame_pos_m[:, 2:], trace.body_pos_m, atol=TOOL_TOL_M)
-    dots = np.abs(np.sum(rec.frame_quat_wxyz[:, 2:] * trace.body_quat_wxyz, axis=-1))  # q and -q: same rotation
+    dots = np.abs(
+        np.sum(rec.frame_quat_wxyz[:, 2:] * trace.body_quat_wxyz, axis=-1)
+    )  # q and -q: same rotation
     np.testing.assert_allclose(dots, 1.0, atol=1e-6)
 
 
@@ -124,37 +152,65 @@ def test_tool_frame_at_each_arrival_is_the_simulated_tool_point(recorded, simula
     idx_summary[0] = trace.n_samples - 1
     want = np.array([p["simulated_tool_m"] for p in summary["points"]])
     step = np.linalg.norm(np.diff(trace.tool_pos_m, axis=0), axis=1)
-    moved = np.maximum(step[np.maximum(idx_summary - 1, 0)], step[np.minimum(idx_summary, len(step) - 1)])
+    moved = np.maximum(
+        step[np.maximum(idx_summary - 1, 0)], step[np.minimum(idx_summary, len(step) - 1)]
+    )
     gap = np.linalg.norm(rec.tool_pos_m[idx_summary] - want, axis=1)
-    assert np.all(gap <= TOOL_TOL_M + moved), (gap, moved)  # within one sample's travel of the physics step
-    errors_mm = [float(m) for _, _, msg in rec.events for m in re.findall(r"arrived at P\d+\D*: error ([\d.]+) mm", msg)]
-    np.testing.assert_allclose(errors_mm[: len(idx)], np.linalg.norm(trace.tool_pos_m[idx] - trace.points_m, axis=1) * 1e3,
-                               atol=0.05)
+    assert np.all(gap <= TOOL_TOL_M + moved), (
+        gap,
+        moved,
+    )  # within one sample's travel of the physics step
+    errors_mm = [
+        float(m)
+        for _, _, msg in rec.events
+        for m in re.findall(r"arrived at P\d+\D*: error ([\d.]+) mm", msg)
+    ]
+    np.testing.assert_allclose(
+        errors_mm[: len(idx)],
+        np.linalg.norm(trace.tool_pos_m[idx] - trace.points_m, axis=1) * 1e3,
+        atol=0.05,
+    )
 
 
 def test_energy_from_logged_torques_matches_the_summary(recorded, simulated):
     _, rec = recorded
     power = rec.torque_Nm * rec.qd_rad_s
-    drawn = running_energy_Ws(np.maximum(power, 0.0), np.diff(rec.time_s, append=rec.time_s[-1]))[-1]
+    drawn = running_energy_Ws(np.maximum(power, 0.0), np.diff(rec.time_s, append=rec.time_s[-1]))[
+        -1
+    ]
     sim = simulated.summary["totals"]["simulated"]
     assert drawn.sum() == pytest.approx(sim["energy_drawn_Ws"], rel=0.01)
-    np.testing.assert_allclose(drawn, sim["energy_drawn_joint_Ws"], atol=0.01 * sim["energy_drawn_Ws"])
-    np.testing.assert_allclose(rec.power_W, power, rtol=1e-3, atol=1e-2)  # JSON series: 4 significant digits
+    np.testing.assert_allclose(
+        drawn, sim["energy_drawn_joint_Ws"], atol=0.01 * sim["energy_drawn_Ws"]
+    )
+    np.testing.assert_allclose(
+        rec.power_W, power, rtol=1e-3, atol=1e-2
+    )  # JSON series: 4 significant digits
     assert rec.total_energy_drawn_Ws[-1] == pytest.approx(drawn.sum(), rel=1e-3)
 
 
 def test_logged_joint_states_are_the_trace_at_float32_precision(recorded, trace):
     _, rec = recorded
     assert rec.joint_names == trace.joint_names
-    for got, want in ((rec.q_rad, trace.q_rad), (rec.qd_rad_s, trace.qd_rad_s), (rec.qdd_rad_s2, trace.qdd_rad_s2),
-                      (rec.torque_Nm, trace.torque_Nm), (rec.q_ref_rad, trace.q_ref_rad),
-                      (rec.qd_ref_rad_s, trace.qd_ref_rad_s), (rec.torque_id_Nm, trace.torque_id_Nm)):
+    for got, want in (
+        (rec.q_rad, trace.q_rad),
+        (rec.qd_rad_s, trace.qd_rad_s),
+        (rec.qdd_rad_s2, trace.qdd_rad_s2),
+        (rec.torque_Nm, trace.torque_Nm),
+        (rec.q_ref_rad, trace.q_ref_rad),
+        (rec.qd_ref_rad_s, trace.qd_ref_rad_s),
+        (rec.torque_id_Nm, trace.torque_id_Nm),
+    ):
         np.testing.assert_allclose(got, want, rtol=REL, atol=0)
-    np.testing.assert_allclose(rec.tracking_error_rad, trace.q_rad - trace.q_ref_rad, rtol=1e-3, atol=1e-12)
+    np.testing.assert_allclose(
+        rec.tracking_error_rad, trace.q_rad - trace.q_ref_rad, rtol=1e-3, atol=1e-12
+    )
 
 
 def test_exact_doubles_when_asked(tmp_path, trace, robot, solution, mjcf_files):
-    rec = mcaplog.read_cycle(write(tmp_path / "exact.mcap", trace, robot, solution, mjcf_files, mantissa_bits=52))
+    rec = mcaplog.read_cycle(
+        write(tmp_path / "exact.mcap", trace, robot, solution, mjcf_files, mantissa_bits=52)
+    )
     np.testing.assert_array_equal(rec.q_rad, trace.q_rad)
     np.testing.assert_array_equal(rec.torque_Nm, trace.torque_Nm)
 
@@ -176,12 +232,21 @@ def test_scene_matches_the_mjcf_geoms_and_marks_the_points(recorded, trace, mjcf
         assert len(prims) == len(geoms) == 1
         g, p = geoms[0], prims[0]
         box = model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX
-        np.testing.assert_allclose([p.size.x, p.size.y, p.size.z], 2 * (model.geom_size[g] if box else model.geom_size[g][[0, 0, 1]]))
-        np.testing.assert_allclose([p.pose.position.x, p.pose.position.y, p.pose.position.z], model.geom_pos[g])
+        np.testing.assert_allclose(
+            [p.size.x, p.size.y, p.size.z],
+            2 * (model.geom_size[g] if box else model.geom_size[g][[0, 0, 1]]),
+        )
+        np.testing.assert_allclose(
+            [p.pose.position.x, p.pose.position.y, p.pose.position.z], model.geom_pos[g]
+        )
         q = p.pose.orientation
         np.testing.assert_allclose([q.w, q.x, q.y, q.z], model.geom_quat[g])
-    payload = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "payload")  # welded below link6: drawn in link6
-    np.testing.assert_allclose(entities["geoms/link6"].cubes[0].pose.position.x, model.body_pos[payload][0])
+    payload = mujoco.mj_name2id(
+        model, mujoco.mjtObj.mjOBJ_BODY, "payload"
+    )  # welded below link6: drawn in link6
+    np.testing.assert_allclose(
+        entities["geoms/link6"].cubes[0].pose.position.x, model.body_pos[payload][0]
+    )
     assert "geoms/world" in entities  # the scene's pedestal
     n = len(trace.points_m)
     points = entities["points"]
@@ -190,11 +255,18 @@ def test_scene_matches_the_mjcf_geoms_and_marks_the_points(recorded, trace, mjcf
     idx[0] = trace.n_samples - 1  # at the end P1 shows the return to it
     err = np.linalg.norm(trace.tool_pos_m[idx] - trace.points_m, axis=1)
     colours = [(s.color.r, s.color.g, s.color.b) for s in points.spheres]
-    want = [mcaplog.REACHED_RGBA[:3] if e <= mcaplog.REACHED_TOL_M else mcaplog.MISSED_RGBA[:3] for e in err]
+    want = [
+        mcaplog.REACHED_RGBA[:3] if e <= mcaplog.REACHED_TOL_M else mcaplog.MISSED_RGBA[:3]
+        for e in err
+    ]
     np.testing.assert_allclose(colours, want)
-    assert [t.text for t in points.texts] == [f"P{j + 1} {e * 1e3:.1f} mm" for j, e in enumerate(err)]
+    assert [t.text for t in points.texts] == [
+        f"P{j + 1} {e * 1e3:.1f} mm" for j, e in enumerate(err)
+    ]
     first_points = {e.id: e for e in first.entities}["points"]
-    assert [t.text for t in first_points.texts][1:] == [f"P{j + 1}" for j in range(1, n)]  # not yet visited
+    assert [t.text for t in first_points.texts][1:] == [
+        f"P{j + 1}" for j in range(1, n)
+    ]  # not yet visited
     np.testing.assert_allclose([first_points.spheres[1].color.r], [mcaplog.PENDING_RGBA[0]])
     assert len(entities["tool_path"].lines[0].points) == trace.n_samples
 
@@ -202,11 +274,19 @@ def test_scene_matches_the_mjcf_geoms_and_marks_the_points(recorded, trace, mjcf
 def test_events_segments_saturation_and_final_figures(tmp_path, trace, robot, solution, mjcf_files):
     saturated = np.zeros_like(trace.saturated)
     saturated[10:15, 1] = saturated[30, 1] = saturated[50:52, 4] = True
-    rec = mcaplog.read_cycle(write(tmp_path / "sat.mcap", replace(trace, saturated=saturated), robot, solution, mjcf_files))
+    rec = mcaplog.read_cycle(
+        write(
+            tmp_path / "sat.mcap", replace(trace, saturated=saturated), robot, solution, mjcf_files
+        )
+    )
     starts = [e for e in rec.events if " starts " in e[2]]
     np.testing.assert_allclose([e[0] for e in starts], trace.segment_start_s, atol=1e-9)
     assert len([e for e in rec.events if " ends" in e[2]]) == len(trace.segment_end_s)
-    sat = [(round(t / trace.sample_dt_s), msg.split()[0]) for t, level, msg in rec.events if "at its torque limit" in msg]
+    sat = [
+        (round(t / trace.sample_dt_s), msg.split()[0])
+        for t, level, msg in rec.events
+        if "at its torque limit" in msg
+    ]
     assert sat == [(10, "theta"), (30, "theta"), (50, "rho")]
     assert all(level == "WARNING" for _, level, msg in rec.events if "at its torque limit" in msg)
     assert sum("back within" in e[2] for e in rec.events) == 3
@@ -222,18 +302,31 @@ def test_events_segments_saturation_and_final_figures(tmp_path, trace, robot, so
 def test_metadata_and_attachments(recorded, simulated, solution, robot, mjcf_files):
     _, rec = recorded
     assert set(rec.metadata) == {"solution", "robot", "settings", "versions", "totals"}
-    np.testing.assert_array_equal(json.loads(rec.metadata["solution"]["joints_rad"]), solution.joints_rad)
+    np.testing.assert_array_equal(
+        json.loads(rec.metadata["solution"]["joints_rad"]), solution.joints_rad
+    )
     assert json.loads(rec.metadata["robot"]["R2_m"]) == robot.R2_m
     assert json.loads(rec.metadata["settings"]["recording_rate_hz"]) == pytest.approx(RATE_HZ)
     assert rec.metadata["versions"]["mujoco"] == mujoco.__version__
-    assert json.loads(rec.metadata["totals"]["simulated"]) == simulated.summary["totals"]["simulated"]
+    assert (
+        json.loads(rec.metadata["totals"]["simulated"]) == simulated.summary["totals"]["simulated"]
+    )
     assert rec.attachments["paper-energy.json"] == PAPER_ENERGY.read_bytes()
     assert rec.attachments[robot.source.name] == robot.source.read_bytes()
     assert {k: v.decode() for k, v in rec.attachments.items() if k.endswith(".xml")} == mjcf_files
 
 
-def test_same_inputs_give_identical_bytes(tmp_path, recorded, simulated, robot, solution, mjcf_files):
-    again = write(tmp_path / "cycle.mcap", simulated.trace, robot, solution, mjcf_files, summary=simulated.summary)
+def test_same_inputs_give_identical_bytes(
+    tmp_path, recorded, simulated, robot, solution, mjcf_files
+):
+    again = write(
+        tmp_path / "cycle.mcap",
+        simulated.trace,
+        robot,
+        solution,
+        mjcf_files,
+        summary=simulated.summary,
+    )
     assert again.read_bytes() == recorded[0].read_bytes()
 
 
@@ -263,7 +356,9 @@ def test_decimate_keeps_every_kth_sample_and_any_saturation(trace):
     np.testing.assert_array_equal(half.time_s, trace.time_s[::2])
     np.testing.assert_array_equal(half.q_rad, trace.q_rad[::2])
     assert half.sample_dt_s == pytest.approx(2 * trace.sample_dt_s)
-    assert half.saturated[1, 2] and half.saturated.sum() == 1  # sample 3 lies in the window of kept sample 2
+    assert (
+        half.saturated[1, 2] and half.saturated.sum() == 1
+    )  # sample 3 lies in the window of kept sample 2
     assert mcaplog.decimate(trace, RATE_HZ) is trace
     for bad in (30.0, 2 * RATE_HZ):
         with pytest.raises(InputError, match="must divide"):
@@ -287,21 +382,40 @@ def test_read_rejects_what_is_not_a_recording(tmp_path, recorded):
 def test_simulate_cycle_writes_cycle_mcap_beside_summary(tmp_path, capsys):
     """The issue's check through the command: energy from cycle.mcap's torques vs summary.json's, within 1 %."""
     run_dir = tmp_path / "run"
-    assert simulate_cli.main(["--solution", str(PAPER_ENERGY), "--out", str(run_dir), "--mcap-rate", "50"]) == 0
+    assert (
+        simulate_cli.main(
+            ["--solution", str(PAPER_ENERGY), "--out", str(run_dir), "--mcap-rate", "50"]
+        )
+        == 0
+    )
     assert "cycle.mcap" in capsys.readouterr().out
     summary = read_json(run_dir / "summary.json")
     rec = mcaplog.read_cycle(run_dir / "cycle.mcap")
     assert np.diff(rec.time_s).mean() == pytest.approx(1 / 50)
-    drawn = running_energy_Ws(np.maximum(rec.torque_Nm * rec.qd_rad_s, 0.0), np.diff(rec.time_s, append=rec.time_s[-1]))[-1].sum()
+    drawn = running_energy_Ws(
+        np.maximum(rec.torque_Nm * rec.qd_rad_s, 0.0), np.diff(rec.time_s, append=rec.time_s[-1])
+    )[-1].sum()
     assert drawn == pytest.approx(summary["totals"]["simulated"]["energy_drawn_Ws"], rel=0.01)
-    assert rec.attachments["irb6400fhd.xml"] == ROBOT_XML_PATH.read_bytes()  # the committed model was simulated
+    assert (
+        rec.attachments["irb6400fhd.xml"] == ROBOT_XML_PATH.read_bytes()
+    )  # the committed model was simulated
 
 
 def test_simulate_cycle_mcap_options(tmp_path, capsys):
-    assert simulate_cli.main(["--solution", str(PAPER_ENERGY), "--out", str(tmp_path / "a"), "--no-mcap"]) == 0
+    assert (
+        simulate_cli.main(
+            ["--solution", str(PAPER_ENERGY), "--out", str(tmp_path / "a"), "--no-mcap"]
+        )
+        == 0
+    )
     assert sorted(p.name for p in (tmp_path / "a").iterdir()) == ["summary.json"]
     capsys.readouterr()
-    assert simulate_cli.main(["--solution", str(PAPER_ENERGY), "--out", str(tmp_path / "b"), "--mcap-rate", "30"]) == 2
+    assert (
+        simulate_cli.main(
+            ["--solution", str(PAPER_ENERGY), "--out", str(tmp_path / "b"), "--mcap-rate", "30"]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "must divide" in err
     assert not (tmp_path / "b").exists()  # neither a recording nor a summary
@@ -313,9 +427,11 @@ def test_layout_plots_recorded_series(recorded):
     configs = json.loads(LAYOUT.read_text())["configById"]
     three_d = next(v for k, v in configs.items() if k.startswith("3D!"))
     assert three_d["followTf"] in rec.frame_names and "/scene" in three_d["topics"]
-    fields = {"/joint_states": {"position", "velocity", "acceleration", "effort"},
-              "/joint_states_reference": {"position", "velocity", "acceleration", "effort"},
-              "/joint_metrics": {"power_W", "tracking_error_rad"}}
+    fields = {
+        "/joint_states": {"position", "velocity", "acceleration", "effort"},
+        "/joint_states_reference": {"position", "velocity", "acceleration", "effort"},
+        "/joint_metrics": {"power_W", "tracking_error_rad"},
+    }
     plotted = set()
     for cfg in configs.values():
         for p in cfg.get("paths", []):
@@ -325,9 +441,16 @@ def test_layout_plots_recorded_series(recorded):
                 assert joint in rec.joint_names and field in fields[topic], p["value"]
                 plotted.add((topic, field))
             else:
-                assert p["value"] in ("/joint_metrics.total_power_W", "/joint_metrics.total_energy_drawn_Ws"), p["value"]
-    assert {("/joint_states", "position"), ("/joint_states_reference", "position"), ("/joint_states", "effort"),
-            ("/joint_metrics", "power_W")} <= plotted
+                assert p["value"] in (
+                    "/joint_metrics.total_power_W",
+                    "/joint_metrics.total_energy_drawn_Ws",
+                ), p["value"]
+    assert {
+        ("/joint_states", "position"),
+        ("/joint_states_reference", "position"),
+        ("/joint_states", "effort"),
+        ("/joint_metrics", "power_W"),
+    } <= plotted
     assert any(v.get("topicToRender") == "/events" for v in configs.values())
 
 

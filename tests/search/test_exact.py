@@ -6,10 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaik_sim.search.exact import CycleSearch, SearchSettings
-from gaik_sim.problems.analytic import ExactProblem
-from gaik_sim.model.robot import load_robot
 from gaik_sim.model.points import load_points
+from gaik_sim.model.robot import load_robot
+from gaik_sim.problems.analytic import ExactProblem
+from gaik_sim.search.exact import CycleSearch, SearchSettings
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 
@@ -53,7 +53,9 @@ def test_empty_banks_fall_back_to_wider_then_nearest(problem):
         banks = search._banks(cycle, free)
         assert search.bank_fallbacks == 3
         for j in np.flatnonzero(free):
-            assert banks[j].shape[0] and np.all(problem.distances(j, banks[j]) <= problem.limit_m[j])
+            assert banks[j].shape[0] and np.all(
+                problem.distances(j, banks[j]) <= problem.limit_m[j]
+            )
         nearest = problem.nearest_q_rad[9]
         paths.add("nearest" if np.array_equal(banks[9][0], nearest) else "wider")
         x = search._dp(cycle, banks=banks)
@@ -66,9 +68,13 @@ def test_forged_state_refused(problem):
     for _ in range(2):
         search.step()
     good = json.loads(json.dumps(search.state_dict()))
-    for key, value, needle in [("best_fitness", -1.0, "its cycle's fitness"), ("stall", 41, "stall"),
-                               ("restarts", True, "integer"), ("free", [1] * 10, "booleans"),
-                               ("current_x", [0.0] * 59, "shape")]:
+    for key, value, needle in [
+        ("best_fitness", -1.0, "its cycle's fitness"),
+        ("stall", 41, "stall"),
+        ("restarts", True, "integer"),
+        ("free", [1] * 10, "booleans"),
+        ("current_x", [0.0] * 59, "shape"),
+    ]:
         other = CycleSearch(problem, SearchSettings(relaxed_directions=0), seed=0)
         with pytest.raises((ValueError, TypeError), match=needle):
             other.load_state_dict({**good, key: value})
@@ -85,4 +91,7 @@ def test_relaxation_skipped_where_its_tables_would_not_fit():
     assert search._relaxed_banks() is None and search.evaluations == 0
     search.step()
     assert np.isfinite(search.best_fitness)
-    assert CycleSearch(problem, SearchSettings(relaxed_directions=200), seed=0)._relaxed_banks() is not None
+    assert (
+        CycleSearch(problem, SearchSettings(relaxed_directions=200), seed=0)._relaxed_banks()
+        is not None
+    )

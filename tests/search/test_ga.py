@@ -62,7 +62,9 @@ def test_elitist_best_never_lost_and_random_reinsertion_runs():
         ga.tell(sphere(x))
         best.append(ga.fitness.min())
     assert all(b2 <= b1 for b1, b2 in itertools.pairwise(best))
-    ga2 = run(GeneticAlgorithm(np.zeros(5), np.ones(5), GASettings(reinsertion="random"), seed=2), 30)
+    ga2 = run(
+        GeneticAlgorithm(np.zeros(5), np.ones(5), GASettings(reinsertion="random"), seed=2), 30
+    )
     assert ga2.generation == 30
     assert REINSERTIONS == ("elitist", "random")
 
@@ -71,7 +73,9 @@ def test_sus_prefers_fitter_individuals():
     ga = GeneticAlgorithm(np.zeros(3), np.ones(3), seed=3)
     x = ga.ask()
     ga.tell(np.arange(x.shape[0], dtype=float))  # individual 0 best
-    counts = np.bincount(np.concatenate([ga._select() for _ in range(200)]), minlength=ga.population_size)
+    counts = np.bincount(
+        np.concatenate([ga._select() for _ in range(200)]), minlength=ga.population_size
+    )
     assert counts[:6].sum() > 3 * counts[-6:].sum()
 
 

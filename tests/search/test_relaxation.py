@@ -7,10 +7,16 @@ import itertools
 import numpy as np
 import pytest
 
-from gaik_sim.search.exact import CycleSearch, SearchSettings
-from gaik_sim.kinematics.inverse import arm_from_reach, arm_ik, reach_length_m, reach_vector, wrist_for_direction
 from gaik_sim.kinematics.forward import tool_points
+from gaik_sim.kinematics.inverse import (
+    arm_from_reach,
+    arm_ik,
+    reach_length_m,
+    reach_vector,
+    wrist_for_direction,
+)
 from gaik_sim.problems.analytic import ExactProblem
+from gaik_sim.search.exact import CycleSearch, SearchSettings
 from gaik_sim.search.relaxation import (
     cap_rad,
     feasible_samples,
@@ -21,7 +27,9 @@ from gaik_sim.search.relaxation import (
     wrist_direction,
 )
 
-OLD_BEST_A_RAD = 21.0718  # the IK-branch search's best before the relaxation seeded it (every seed, 300 s)
+OLD_BEST_A_RAD = (
+    21.0718  # the IK-branch search's best before the relaxation seeded it (every seed, 300 s)
+)
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +74,11 @@ def test_arm_from_reach_is_arm_ik_and_flags_what_is_out_of_reach(robot, points, 
     # reach but no solution keeps psi above its -28 deg limit.
     reach = reach_vector(robot, _random_wrists(robot, rng, 500))
     far, excess_far = arm_from_reach(robot, np.array([5.0, 0.0, 0.0]), reach)
-    assert np.all(excess_far > 0) and np.all(np.isnan(far[..., 1:])) and np.all(np.isfinite(far[..., 0]))
+    assert (
+        np.all(excess_far > 0)
+        and np.all(np.isnan(far[..., 1:]))
+        and np.all(np.isfinite(far[..., 0]))
+    )
     arm9, excess9 = arm_from_reach(robot, points[8], reach)
     inside = np.all((arm9 >= robot.lower_rad[:3]) & (arm9 <= robot.upper_rad[:3]), axis=-1)
     assert np.any(excess9 <= 0) and not np.any(inside & (excess9 <= 0))
@@ -126,7 +138,9 @@ def test_relaxed_cost_never_exceeds_the_criterion(robot, points, rng, angle_prob
         s, ok = arm_ik(robot, points[reachable], w)
         if ok.any(axis=1).all():
             q = s[np.arange(len(reachable)), np.argmax(ok, axis=1)]
-            assert relaxed_cost(still, q) == pytest.approx(still.criteria(q.reshape(-1)).totals()["A_rad"], abs=1e-9)
+            assert relaxed_cost(still, q) == pytest.approx(
+                still.criteria(q.reshape(-1)).totals()["A_rad"], abs=1e-9
+            )
     with pytest.raises(ValueError, match="the relaxation holds for angle, energy"):
         relaxed_weights(ExactProblem(robot, points, "time"))
 
@@ -135,7 +149,9 @@ def test_feasible_samples_stay_within_the_limit(robot, angle_problem):
     q = feasible_samples(angle_problem, 8, 64)
     assert len(q) == 64
     d = angle_problem.distances(8, q)
-    assert np.all(d <= angle_problem.limit_m[8]) and d[0] == pytest.approx(angle_problem.d_min_m[8], abs=1e-12)
+    assert np.all(d <= angle_problem.limit_m[8]) and d[0] == pytest.approx(
+        angle_problem.d_min_m[8], abs=1e-12
+    )
     assert np.all((q >= robot.lower_rad) & (q <= robot.upper_rad))
 
 
@@ -148,7 +164,9 @@ def test_relaxed_search_is_exact_on_its_grid(robot, points):
     states = []
     for j in range(3):
         arm, excess = arm_from_reach(robot, points[j], reach)
-        ok = (excess <= 0) & np.all((arm >= robot.lower_rad[:3]) & (arm <= robot.upper_rad[:3]), axis=-1)
+        ok = (excess <= 0) & np.all(
+            (arm >= robot.lower_rad[:3]) & (arm <= robot.upper_rad[:3]), axis=-1
+        )
         states.append([(a, V[m]) for (m, _), a in zip(np.argwhere(ok), arm[ok])])
     best = np.inf
     for combo in itertools.product(*states):
@@ -158,7 +176,9 @@ def test_relaxed_search_is_exact_on_its_grid(robot, points):
             cost += np.abs(a - b).sum() + np.arccos(np.clip(va @ vb, -1, 1))
         best = min(best, cost)
     assert value == pytest.approx(best, abs=1e-9)
-    assert relaxed_cost(prob, cycle) == pytest.approx(value, abs=1e-9)  # the cycle returned is the one found
+    assert relaxed_cost(prob, cycle) == pytest.approx(
+        value, abs=1e-9
+    )  # the cycle returned is the one found
     assert np.all(prob.distances_all(cycle) < 1e-9)
 
 
@@ -196,10 +216,15 @@ def test_search_starts_from_the_relaxation(robot, angle_problem):
 def test_relaxation_script_with_tiny_budgets(capsys):
     from conftest import load_script
 
-    res = load_script("11_rotation_relaxation.py").main(["--directions", "300", "--budget-s", "0.1", "--seeds", "0",
-                                                          "--local", "3", "300", "16"])
+    res = load_script("11_rotation_relaxation.py").main(
+        ["--directions", "300", "--budget-s", "0.1", "--seeds", "0", "--local", "3", "300", "16"]
+    )
     text = capsys.readouterr().out
-    assert "relaxed optimum" in text and "target <= 21.0 rad" in text and "within 3 deg of gaik-angle's" in text
+    assert (
+        "relaxed optimum" in text
+        and "target <= 21.0 rad" in text
+        and "within 3 deg of gaik-angle's" in text
+    )
     assert res["local"]["directions"] >= 250 and res["local"]["relaxed_A_rad"] > 20.5
     assert res["grid"][0]["directions"] == 300 and np.isfinite(res["grid"][0]["relaxed_A_rad"])
     assert set(res["search"]) == {("relaxed seed", 0), ("IK branches only", 0)}

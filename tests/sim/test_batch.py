@@ -8,29 +8,40 @@ import numpy as np
 import pytest
 from conftest import load_script
 
+from gaik_sim.criteria.energy import energy_totals, grid_weights, sample_energy, segment_energy
+from gaik_sim.motion.jerk_limited import plan_cycle
 from gaik_sim.parallel import pool
 from gaik_sim.sim.batch import BatchSimulator
-from gaik_sim.motion.jerk_limited import plan_cycle
-from gaik_sim.criteria.energy import energy_totals, grid_weights, sample_energy, segment_energy
 from gaik_sim.sim.plant import FEEDFORWARD_INTERVAL_S, Plant
 
 
 def test_batch_matches_single_cycles_and_scores_failures_nan(robot, paper_joints, energy_cycle):
-    q = np.stack([np.clip(paper_joints[k], robot.lower_rad, robot.upper_rad) for k in ("energy", "combined")])
+    q = np.stack(
+        [np.clip(paper_joints[k], robot.lower_rad, robot.upper_rad) for k in ("energy", "combined")]
+    )
     bad = q[:1].copy()
     bad[0, 4, 1] = np.nan
     batch = np.concatenate([q, bad])
     out = BatchSimulator(robot).evaluate(batch)
     assert out["ok"].tolist() == [True, True, False]
-    assert all(np.isnan(out[k][2]) for k in ("energy_drawn_Ws", "energy_net_Ws", "motion_time_s", "peak_torque_ratio"))
+    assert all(
+        np.isnan(out[k][2])
+        for k in ("energy_drawn_Ws", "energy_net_Ws", "motion_time_s", "peak_torque_ratio")
+    )
     single = energy_cycle[1].summary["totals"]
-    assert out["energy_drawn_Ws"][0] == pytest.approx(single["inverse_dynamics"]["energy_drawn_Ws"], rel=1e-12)
+    assert out["energy_drawn_Ws"][0] == pytest.approx(
+        single["inverse_dynamics"]["energy_drawn_Ws"], rel=1e-12
+    )
     assert out["motion_time_s"][0] == pytest.approx(single["ruckig"]["duration_s"], rel=1e-12)
-    assert out["peak_torque_ratio"][0] == pytest.approx(single["inverse_dynamics"]["peak_torque_ratio"], rel=1e-12)
+    assert out["peak_torque_ratio"][0] == pytest.approx(
+        single["inverse_dynamics"]["peak_torque_ratio"], rel=1e-12
+    )
     simulator = BatchSimulator(robot, mode="forward", timestep_s=0.002)
     forward = simulator.evaluate(batch)
     assert forward["ok"].tolist() == [True, True, False]
-    np.testing.assert_allclose(forward["energy_drawn_Ws"][:2], out["energy_drawn_Ws"][:2], rtol=0.01)
+    np.testing.assert_allclose(
+        forward["energy_drawn_Ws"][:2], out["energy_drawn_Ws"][:2], rtol=0.01
+    )
     # Deterministic whatever the order (and so the thread) each candidate runs in.
     reverse = simulator.evaluate(batch[::-1])
     np.testing.assert_array_equal(reverse["energy_drawn_Ws"][::-1], forward["energy_drawn_Ws"])
@@ -40,7 +51,12 @@ def test_batch_matches_single_cycles_and_scores_failures_nan(robot, paper_joints
 def test_batch_energies_equal_the_mj_inverse_bookkeeping(robot, paper_joints, balancing):
     """The four paper cycles: Pinocchio batch path against simulate_cycle's inverse-dynamics figures
     (mj_inverse on the same grid, summed per segment by the same functions)."""
-    q = np.stack([np.clip(paper_joints[k], robot.lower_rad, robot.upper_rad) for k in ("time", "angle", "energy", "combined")])
+    q = np.stack(
+        [
+            np.clip(paper_joints[k], robot.lower_rad, robot.upper_rad)
+            for k in ("time", "angle", "energy", "combined")
+        ]
+    )
     batch = BatchSimulator(robot, balancing=balancing)
     out = batch.evaluate(q)
     ref = batch.reference_samples(q)
@@ -50,7 +66,10 @@ def test_batch_energies_equal_the_mj_inverse_bookkeeping(robot, paper_joints, ba
         motion = plan_cycle(robot, cycle)
         t, _, qd, tau = plant.reference_dynamics(motion, motion.duration_s)
         dt = grid_weights(t, motion.duration_s, FEEDFORWARD_INTERVAL_S)
-        totals = energy_totals(segment_energy(tau, qd, dt, motion.segment_of(t), motion.n_segments, plant.limit_Nm), plant.limit_Nm)
+        totals = energy_totals(
+            segment_energy(tau, qd, dt, motion.segment_of(t), motion.n_segments, plant.limit_Nm),
+            plant.limit_Nm,
+        )
         rows = slice(ref.offsets[p], ref.offsets[p + 1])
         np.testing.assert_array_equal(ref.t_s[rows], t)
         np.testing.assert_array_equal(ref.dt_s[rows], dt)
@@ -60,7 +79,9 @@ def test_batch_energies_equal_the_mj_inverse_bookkeeping(robot, paper_joints, ba
         assert out["energy_net_Ws"][p] == pytest.approx(totals["energy_net_Ws"], rel=1e-9)
         assert out["peak_torque_ratio"][p] == pytest.approx(totals["peak_torque_ratio"], rel=1e-12)
         assert out["motion_time_s"][p] == motion.duration_s
-    drawn = ref.per_candidate(np.maximum(ref.torque_Nm * ref.qd_rad_s * ref.dt_s[:, None], 0.0)).sum(axis=1)
+    drawn = ref.per_candidate(
+        np.maximum(ref.torque_Nm * ref.qd_rad_s * ref.dt_s[:, None], 0.0)
+    ).sum(axis=1)
     np.testing.assert_allclose(drawn, out["energy_drawn_Ws"], rtol=1e-12)
     if not balancing:  # axis 2 cannot hold the arm: the ratio flags it
         assert np.all(out["peak_torque_ratio"] > 1.0)
@@ -88,13 +109,19 @@ def test_bad_candidates_score_nan_and_leave_the_others_alone(robot, paper_joints
     assert all(v.shape == (0,) for v in empty.values())
 
 
-def test_worker_processes_give_the_same_numbers_and_survive_a_dead_worker(robot, paper_joints, caplog):
+def test_worker_processes_give_the_same_numbers_and_survive_a_dead_worker(
+    robot, paper_joints, caplog
+):
     """Two worker processes against this process, bit for bit, bad candidates included; a one-off
     evaluation never waits for them to start; a killed worker costs speed, not results."""
     rng = np.random.default_rng(4)
     printed = np.clip(np.stack(list(paper_joints.values())), robot.lower_rad, robot.upper_rad)
     n = BatchSimulator.PARALLEL_MIN
-    cycles = np.clip(printed[rng.integers(0, 4, n)] + rng.normal(0, 0.05, (n, 10, 6)), robot.lower_rad, robot.upper_rad)
+    cycles = np.clip(
+        printed[rng.integers(0, 4, n)] + rng.normal(0, 0.05, (n, 10, 6)),
+        robot.lower_rad,
+        robot.upper_rad,
+    )
     cycles[3, 2, 1] = np.nan
     cycles[9, 5, 0] = robot.upper_rad[0] + 1e-3
     expected = BatchSimulator(robot, processes=1).evaluate(cycles)
@@ -104,7 +131,9 @@ def test_worker_processes_give_the_same_numbers_and_survive_a_dead_worker(robot,
     with BatchSimulator(robot, processes=2) as batch:
         results = [batch.evaluate(cycles)]
         assert pool.pool_size() == 0  # the first large population: evaluated here
-        results.append(batch.evaluate(cycles))  # the second one starts the workers in the background
+        results.append(
+            batch.evaluate(cycles)
+        )  # the second one starts the workers in the background
         assert pool.pool_size() == 2
         batch.start_workers()
         results.append(batch.evaluate(cycles))
@@ -142,10 +171,23 @@ def test_benchmark_script_runs_with_tiny_budgets(robot):
     q, points = bench.paper_cycles(robot)
     rows = bench.realtime_factors(robot, q[2:3], points, repeats=1)
     assert rows[0]["motion_s"] > 10 and rows[0]["rollout_x"] > 1 and rows[0]["simulate_cycle_x"] > 1
-    speed = bench.inverse_speed(robot, bench.perturbed(robot, q[2:3], 2), repeats=1, loop_candidates=1)
-    assert speed["samples"] > 2 * 1600 and speed["batch_per_s"] > 0 and speed["loop_per_s"] > 0 and speed["ratio"] > 0
+    speed = bench.inverse_speed(
+        robot, bench.perturbed(robot, q[2:3], 2), repeats=1, loop_candidates=1
+    )
+    assert (
+        speed["samples"] > 2 * 1600
+        and speed["batch_per_s"] > 0
+        and speed["loop_per_s"] > 0
+        and speed["ratio"] > 0
+    )
     assert speed["one_process_per_s"] > 0 and speed["batch_cpu_ms"] > 0
-    assert set(speed["parts_cpu_ms"]) == {"plan (ruckig)", "sample", "dynamics, 1 thread", "dynamics, 2 threads", "reductions"}
+    assert set(speed["parts_cpu_ms"]) == {
+        "plan (ruckig)",
+        "sample",
+        "dynamics, 1 thread",
+        "dynamics, 2 threads",
+        "reductions",
+    }
     batch = bench.batch_figures(robot, q[2:3], points, n_candidates=2, repeats=1)
     assert [b["mode"] for b in batch] == ["inverse", "forward", "forward"]
     assert all(b["candidates_per_s"] > 0 and b["max_rel_diff_vs_1ms"] < 0.01 for b in batch)

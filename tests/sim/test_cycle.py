@@ -7,19 +7,26 @@ import numpy as np
 import pytest
 from conftest import load_script
 
-from gaik_sim.errors import InputError
+from gaik_sim.errors import InputError, SimulationError
 from gaik_sim.kinematics.forward import link_frames
-from gaik_sim.motion.jerk_limited import plan_cycle
 from gaik_sim.model.robot import GRAVITY_M_S2
+from gaik_sim.motion.jerk_limited import plan_cycle
 from gaik_sim.sim.cycle import simulate_cycle
 from gaik_sim.sim.plant import MAX_TIMESTEP_S, Plant, check_finite
-from gaik_sim.errors import SimulationError
 
 
 def _slow_frictionless(robot, velocity_deg_s=4.0):
     """The arm with slow motions and no viscous friction: the motor's work is then all potential energy."""
-    joints = tuple(dataclasses.replace(j, velocity_deg_s=velocity_deg_s, accel_deg_s2=velocity_deg_s,
-                                       jerk_deg_s3=5 * velocity_deg_s, damping_Nms_per_rad=0.0) for j in robot.joints)
+    joints = tuple(
+        dataclasses.replace(
+            j,
+            velocity_deg_s=velocity_deg_s,
+            accel_deg_s2=velocity_deg_s,
+            jerk_deg_s3=5 * velocity_deg_s,
+            damping_Nms_per_rad=0.0,
+        )
+        for j in robot.joints
+    )
     return dataclasses.replace(robot, joints=joints)
 
 
@@ -28,8 +35,14 @@ def _potential_J(robot, q):
     frames = link_frames(robot, q)
     z = 0.0
     for i, link in enumerate(robot.links):
-        z = z + link.mass_kg * (frames[..., i, :3, :3] @ np.asarray(link.com_m) + frames[..., i, :3, 3])[..., 2]
-    payload = (frames[..., 5, :3, :3] @ np.asarray(robot.payload.com_m) + frames[..., 5, :3, 3])[..., 2]
+        z = (
+            z
+            + link.mass_kg
+            * (frames[..., i, :3, :3] @ np.asarray(link.com_m) + frames[..., i, :3, 3])[..., 2]
+        )
+    payload = (frames[..., 5, :3, :3] @ np.asarray(robot.payload.com_m) + frames[..., 5, :3, 3])[
+        ..., 2
+    ]
     return GRAVITY_M_S2 * (z + robot.payload.mass_kg * payload)
 
 
@@ -58,7 +71,9 @@ def test_a_cycle_that_does_not_move_draws_no_energy(robot, paper_joints, points)
     for view in ("simulated", "inverse_dynamics"):
         assert tot[view]["energy_drawn_Ws"] == 0.0
         assert tot[view]["energy_net_Ws"] == 0.0
-    assert max(tot["inverse_dynamics"]["peak_torque_joint_Nm"]) > 100  # holding the arm is torque, not work
+    assert (
+        max(tot["inverse_dynamics"]["peak_torque_joint_Nm"]) > 100
+    )  # holding the arm is torque, not work
 
 
 def test_holding_still_for_a_second_draws_no_energy(robot, paper_joints):
@@ -81,9 +96,14 @@ def test_forward_tracks_the_reference_and_agrees_with_inverse_dynamics(energy_cy
     assert tot["simulated"]["tracking_error_max_rad"] < 1e-3
     assert tot["simulated"]["saturated_fraction"] == 0.0
     assert tot["simulated"]["peak_torque_ratio"] < 1.0
-    assert tot["simulated"]["energy_drawn_Ws"] == pytest.approx(tot["inverse_dynamics"]["energy_drawn_Ws"], rel=0.01)
+    assert tot["simulated"]["energy_drawn_Ws"] == pytest.approx(
+        tot["inverse_dynamics"]["energy_drawn_Ws"], rel=0.01
+    )
     trace = result.trace
-    assert np.sqrt(np.mean((trace.torque_Nm - trace.torque_id_Nm) ** 2)) < 0.01 * trace.torque_limit_Nm.max()
+    assert (
+        np.sqrt(np.mean((trace.torque_Nm - trace.torque_id_Nm) ** 2))
+        < 0.01 * trace.torque_limit_Nm.max()
+    )
     # The simulated tool reaches the analytic tool point of every configuration.
     for pt in result.summary["points"]:
         assert pt["simulated_minus_analytic_m"] < 1e-3
@@ -95,14 +115,18 @@ def test_segment_figures_add_up_to_the_totals(energy_cycle):
     s = result.summary
     for view in ("simulated", "inverse_dynamics"):
         for key in ("energy_drawn_Ws", "energy_net_Ws"):
-            assert sum(seg[view][key] for seg in s["segments"]) == pytest.approx(s["totals"][view][key], rel=1e-12)
+            assert sum(seg[view][key] for seg in s["segments"]) == pytest.approx(
+                s["totals"][view][key], rel=1e-12
+            )
         drawn = np.array([seg[view]["energy_drawn_joint_Ws"] for seg in s["segments"]])
         assert np.all(drawn >= 0)
         net = np.array([seg[view]["energy_net_joint_Ws"] for seg in s["segments"]])
         assert np.all(drawn >= net - 1e-9)
     ratio = [seg["ruckig"]["ratio_to_T_p2p"] for seg in s["segments"]]
     assert all(r > 1 for r in ratio)
-    assert s["totals"]["analytic"]["E_Ws"] == pytest.approx(33141.5, abs=0.1)  # eq. (3) of the clipped Table 7
+    assert s["totals"]["analytic"]["E_Ws"] == pytest.approx(
+        33141.5, abs=0.1
+    )  # eq. (3) of the clipped Table 7
 
 
 def test_trace_is_complete_and_poses_are_mujocos(robot, energy_cycle):
@@ -119,7 +143,9 @@ def test_trace_is_complete_and_poses_are_mujocos(robot, energy_cycle):
     mats = np.empty(trace.body_quat_wxyz.shape[:-1] + (9,))
     for idx in np.ndindex(mats.shape[:-1]):
         mujoco.mju_quat2Mat(mats[idx], trace.body_quat_wxyz[idx])
-    np.testing.assert_allclose(mats.reshape(frames[..., :3, :3].shape), frames[..., :3, :3], atol=1e-9)
+    np.testing.assert_allclose(
+        mats.reshape(frames[..., :3, :3].shape), frames[..., :3, :3], atol=1e-9
+    )
     assert np.all(np.isin(trace.segment, np.arange(len(q))))
     assert trace.saturated.dtype == bool and not trace.saturated.any()
 
@@ -157,7 +183,9 @@ def test_instability_names_the_segment(robot, paper_joints, tmp_path, monkeypatc
     ctrl[k, 3] = np.nan
     states, sensors, warnings = plant.run(initial, ctrl[None])
     assert warnings == 1
-    with pytest.raises(SimulationError, match=r"segment P5->P6: simulation unstable \(1 MuJoCo warning"):
+    with pytest.raises(
+        SimulationError, match=r"segment P5->P6: simulation unstable \(1 MuJoCo warning"
+    ):
         check_finite(plant, motion, states[0], sensors[0], ctrl, warnings)
 
 
@@ -183,4 +211,6 @@ def test_paper_cycles_fit_the_torque_limits_only_with_balancing(robot):
 def test_largest_timestep_keeps_the_servo_stable(robot):
     """Euler integrates the servo damping explicitly: stable for timestep * max eig(M^-1 Kv) < 2."""
     rate = load_script("21_torque_budget.py").servo_stiffest_rate(robot, step_s=0.2)
-    assert 0.4 < MAX_TIMESTEP_S * rate < 1.0  # at least a factor 2 from the edge, but not needlessly small
+    assert (
+        0.4 < MAX_TIMESTEP_S * rate < 1.0
+    )  # at least a factor 2 from the edge, but not needlessly small

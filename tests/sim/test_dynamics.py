@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from gaik_sim.sim.dynamics import AGREEMENT_REL, InverseDynamics
 from gaik_sim.errors import DynamicsError
 from gaik_sim.motion.jerk_limited import plan_cycle
+from gaik_sim.sim.dynamics import AGREEMENT_REL, InverseDynamics
 from gaik_sim.sim.plant import FEEDFORWARD_INTERVAL_S, Plant
 
 
@@ -46,12 +46,18 @@ def test_spring_is_mujocos_passive_force(robot, engines):
     b = robot.joint_names.index(robot.balancing_joint)
     assert dyn.stiffness[b] == (robot.balancing_stiffness_Nm_per_rad if plant.balancing else 0.0)
     q = np.zeros((1, 6))
-    np.testing.assert_allclose(dyn.torque(q, q, q), plant.inverse_dynamics(q, q, q), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        dyn.torque(q, q, q), plant.inverse_dynamics(q, q, q), rtol=0, atol=1e-9
+    )
 
 
 def test_shapes_empty_and_non_finite(engines):
     _, dyn = engines
-    assert dyn.torque(np.zeros((2, 3, 6)), np.zeros((2, 3, 6)), np.zeros((2, 3, 6))).shape == (2, 3, 6)
+    assert dyn.torque(np.zeros((2, 3, 6)), np.zeros((2, 3, 6)), np.zeros((2, 3, 6))).shape == (
+        2,
+        3,
+        6,
+    )
     assert dyn.torque(np.zeros((0, 6)), np.zeros((0, 6)), np.zeros((0, 6))).shape == (0, 6)
     bad = np.zeros((3, 6))
     bad[1, 2] = np.nan

@@ -19,7 +19,10 @@ def _mass_points(robot: Robot, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarra
     rot, origin = frames[..., :6, :3, :3], frames[..., :6, :3, 3]
     local = np.array([lk.com_m for lk in robot.links])
     com = np.einsum("...bij,bj->...bi", rot, local) + origin
-    payload = np.einsum("...ij,j->...i", rot[..., 5, :, :], np.asarray(robot.payload.com_m)) + origin[..., 5, :]
+    payload = (
+        np.einsum("...ij,j->...i", rot[..., 5, :, :], np.asarray(robot.payload.com_m))
+        + origin[..., 5, :]
+    )
     mass = np.array([lk.mass_kg for lk in robot.links] + [robot.payload.mass_kg])
     return np.concatenate([com, payload[..., None, :]], axis=-2), mass, frames
 
@@ -52,7 +55,9 @@ def static_torque_Nm(robot: Robot, q_rad: np.ndarray, balancing: bool = True) ->
     weighted = np.cumsum((com * mass[:, None])[..., ::-1, :], axis=-2)[..., ::-1, :][..., :6, :]
     outboard_mass = np.cumsum(mass[::-1])[::-1][:6]
     arm = weighted - outboard_mass[:, None] * origin  # sum_b m_b (c_b - o_i)
-    axes = np.stack([rot[..., i, :, _AXIS_INDEX[j.axis]] for i, j in enumerate(robot.joints)], axis=-2)
+    axes = np.stack(
+        [rot[..., i, :, _AXIS_INDEX[j.axis]] for i, j in enumerate(robot.joints)], axis=-2
+    )
     # Gravity exerts a_i . sum_b (c_b - o_i) x m_b g about joint i; the motor supplies its negative.
     hold = -np.einsum("...i,...i->...", axes, np.cross(arm, np.array([0.0, 0.0, -GRAVITY_M_S2])))
     i, k, deflection = _spring(robot, q_rad, balancing)
@@ -60,7 +65,9 @@ def static_torque_Nm(robot: Robot, q_rad: np.ndarray, balancing: bool = True) ->
     return hold
 
 
-def segment_integral(values: np.ndarray, segment: np.ndarray, n_segments: int, dt_s: float) -> np.ndarray:
+def segment_integral(
+    values: np.ndarray, segment: np.ndarray, n_segments: int, dt_s: float
+) -> np.ndarray:
     """Rectangle-rule integral [unit*s] of sampled `values` (T, J) over each segment: (n_segments, J)."""
     values = np.asarray(values, dtype=float)
     out = np.zeros((n_segments, values.shape[1]))
@@ -68,7 +75,9 @@ def segment_integral(values: np.ndarray, segment: np.ndarray, n_segments: int, d
     return out * dt_s
 
 
-REST_SHARE = 0.01  # a joint "at rest" in a segment: eq. (4) charges it under 1 % of the segment's energy
+REST_SHARE = (
+    0.01  # a joint "at rest" in a segment: eq. (4) charges it under 1 % of the segment's energy
+)
 
 
 def energy_breakdown(robot: Robot, summary: dict, trace, joints_rad: np.ndarray) -> dict:
@@ -113,9 +122,18 @@ def widest_gap(eb: dict) -> int:
     return int(np.argmax(spread))
 
 
-ELECTRICAL_PARTS = ("mechanical_net_Ws", "gear_loss_Ws", "copper_loss_Ws", "drive_loss_Ws", "dumped_Ws", "standby_Ws")
+ELECTRICAL_PARTS = (
+    "mechanical_net_Ws",
+    "gear_loss_Ws",
+    "copper_loss_Ws",
+    "drive_loss_Ws",
+    "dumped_Ws",
+    "standby_Ws",
+)
 HOURS_PER_YEAR = 8760.0
-PUBLISHED_ANNUAL_KWH = 22000.0  # an average industrial robot per year (Energies 18(14):3858, 2025): ~2.5 kW mean
+PUBLISHED_ANNUAL_KWH = (
+    22000.0  # an average industrial robot per year (Energies 18(14):3858, 2025): ~2.5 kW mean
+)
 
 
 def electrical_breakdown(summary: dict) -> dict | None:
@@ -127,14 +145,40 @@ def electrical_breakdown(summary: dict) -> dict | None:
         return None
 
     def row(label: str, analytic_Ws: float, sim: dict, el: dict) -> dict:
-        return {"label": label, "analytic_Ws": float(analytic_Ws), "drawn_Ws": sim["energy_drawn_Ws"],
-                "net_Ws": sim["energy_net_Ws"], "electrical_Ws": el["energy_Ws"], **{k: el[k] for k in ELECTRICAL_PARTS}}
+        return {
+            "label": label,
+            "analytic_Ws": float(analytic_Ws),
+            "drawn_Ws": sim["energy_drawn_Ws"],
+            "net_Ws": sim["energy_net_Ws"],
+            "electrical_Ws": el["energy_Ws"],
+            **{k: el[k] for k in ELECTRICAL_PARTS},
+        }
 
-    segments = [row(s["label"], s["analytic"]["E_Ws"], s["simulated"], s["electrical"]) for s in summary["segments"]]
-    keys = ("energy_joint_Ws", "returned_joint_Ws", "copper_loss_joint_Ws", "gear_loss_joint_Ws", "drive_loss_joint_Ws")
-    joints = [{"label": name, **{k.replace("_joint", ""): tot[k][i] for k in keys}}
-              for i, name in enumerate(summary["joint_names"])]
-    total = {**row("cycle", summary["totals"]["analytic"]["E_Ws"], summary["totals"]["simulated"], tot),
-             "mean_power_W": tot["mean_power_W"], "duration_s": tot["duration_s"], "dc_bus": tot["dc_bus"]}
-    return {"segments": segments, "joints": joints, "total": total,
-            "annual_kWh": tot["mean_power_W"] * HOURS_PER_YEAR / 1e3, "published_annual_kWh": PUBLISHED_ANNUAL_KWH}
+    segments = [
+        row(s["label"], s["analytic"]["E_Ws"], s["simulated"], s["electrical"])
+        for s in summary["segments"]
+    ]
+    keys = (
+        "energy_joint_Ws",
+        "returned_joint_Ws",
+        "copper_loss_joint_Ws",
+        "gear_loss_joint_Ws",
+        "drive_loss_joint_Ws",
+    )
+    joints = [
+        {"label": name, **{k.replace("_joint", ""): tot[k][i] for k in keys}}
+        for i, name in enumerate(summary["joint_names"])
+    ]
+    total = {
+        **row("cycle", summary["totals"]["analytic"]["E_Ws"], summary["totals"]["simulated"], tot),
+        "mean_power_W": tot["mean_power_W"],
+        "duration_s": tot["duration_s"],
+        "dc_bus": tot["dc_bus"],
+    }
+    return {
+        "segments": segments,
+        "joints": joints,
+        "total": total,
+        "annual_kWh": tot["mean_power_W"] * HOURS_PER_YEAR / 1e3,
+        "published_annual_kWh": PUBLISHED_ANNUAL_KWH,
+    }

@@ -14,6 +14,12 @@ def energy_bound(solutions: list[dict], path=None) -> dict | None:
         return None
     doc = load_bound(path, "energy")
     bound = float(doc["bound"])
-    return {"bound_Ws": bound, "best_known_Ws": float(doc["best_known"]["value"]), "gap": float(doc["gap"]),
-            "file": f"models/bounds/{path.name}",
-            "distance": {s["label"]: (s["E_analytic_Ws"] - bound) / s["E_analytic_Ws"] for s in solutions}}
+    return {
+        "bound_Ws": bound,
+        "best_known_Ws": float(doc["best_known"]["value"]),
+        "gap": float(doc["gap"]),
+        "file": f"models/bounds/{path.name}",
+        "distance": {
+            s["label"]: (s["E_analytic_Ws"] - bound) / s["E_analytic_Ws"] for s in solutions
+        },
+    }

@@ -64,8 +64,14 @@ def random_feasible_cycles(
     return cycles
 
 
-def candidate_groups(robot: Robot, points_m: np.ndarray, joints_rad: np.ndarray, n: int, rng: np.random.Generator,
-                     population_rad: np.ndarray | None = None) -> dict[str, np.ndarray]:
+def candidate_groups(
+    robot: Robot,
+    points_m: np.ndarray,
+    joints_rad: np.ndarray,
+    n: int,
+    rng: np.random.Generator,
+    population_rad: np.ndarray | None = None,
+) -> dict[str, np.ndarray]:
     """The ranking studies' n candidate cycles (., N, 6) [rad] by group: `population_rad` (P, N, 6) if given (up
     to n // 3 of it), then random feasible cycles (wrist uniform) and cycles near `joints_rad` (wrist
     +-NEAR_SPREAD_RAD), half of the rest each."""
@@ -74,15 +80,27 @@ def candidate_groups(robot: Robot, points_m: np.ndarray, joints_rad: np.ndarray,
         groups[POPULATION_GROUP] = np.asarray(population_rad, dtype=float)[: max(1, n // 3)]
     rest = max(0, n - sum(len(g) for g in groups.values()))
     nearest_q, _, _ = nearest_reachable(robot, points_m, seeds=48, rng=0)
-    groups[RANDOM_GROUP] = random_feasible_cycles(robot, points_m, rest // 2, rng, fallback_rad=nearest_q)
+    groups[RANDOM_GROUP] = random_feasible_cycles(
+        robot, points_m, rest // 2, rng, fallback_rad=nearest_q
+    )
     groups[NEAR_GROUP] = random_feasible_cycles(
-        robot, points_m, rest - rest // 2, rng, around_rad=joints_rad, spread_rad=NEAR_SPREAD_RAD)
+        robot, points_m, rest - rest // 2, rng, around_rad=joints_rad, spread_rad=NEAR_SPREAD_RAD
+    )
     return groups
 
 
-def candidate_study(robot: Robot, points_m: np.ndarray, joints_rad: np.ndarray, n: int, rng: np.random.Generator,
-                    batch, *, population_rad: np.ndarray | None = None, named: dict[str, np.ndarray] | None = None,
-                    groups: dict[str, np.ndarray] | None = None) -> dict:
+def candidate_study(
+    robot: Robot,
+    points_m: np.ndarray,
+    joints_rad: np.ndarray,
+    n: int,
+    rng: np.random.Generator,
+    batch,
+    *,
+    population_rad: np.ndarray | None = None,
+    named: dict[str, np.ndarray] | None = None,
+    groups: dict[str, np.ndarray] | None = None,
+) -> dict:
     """Eq. (4) against simulated energy drawn over candidate cycles, all simulated by `batch` (a BatchSimulator).
 
     The candidates are `groups` or, by default, `candidate_groups(robot, points_m, joints_rad, n, rng,
@@ -96,12 +114,19 @@ def candidate_study(robot: Robot, points_m: np.ndarray, joints_rad: np.ndarray, 
     stack = np.concatenate([*groups.values(), *(np.asarray(q)[None] for q in named.values())])
     sim = batch.evaluate(stack)
     analytic = evaluate_cycle(robot, stack, points_m).E_Ws
-    return {"evaluator": _evaluator_text(batch),
-            **study_statistics({k: len(g) for k, g in groups.items()}, list(named), analytic, sim, rng)}
+    return {
+        "evaluator": _evaluator_text(batch),
+        **study_statistics({k: len(g) for k, g in groups.items()}, list(named), analytic, sim, rng),
+    }
 
 
-def study_statistics(sizes: dict[str, int], named: list[str], analytic_Ws: np.ndarray, sim: dict,
-                     rng: np.random.Generator | None) -> dict:
+def study_statistics(
+    sizes: dict[str, int],
+    named: list[str],
+    analytic_Ws: np.ndarray,
+    sim: dict,
+    rng: np.random.Generator | None,
+) -> dict:
     """The study's figures from evaluated cycles: the candidates of each group (`sizes`, in order) then the
     `named` cycles, their eq. (4) energies `analytic_Ws` and BatchSimulator.evaluate results `sim`; without
     `rng` no bootstrap intervals (spearman_interval_95 NaN)."""
@@ -111,8 +136,12 @@ def study_statistics(sizes: dict[str, int], named: list[str], analytic_Ws: np.nd
         sl = slice(start, start + size)
         start += size
         keep = ok[sl]
-        out_groups[label] = {"n": int(size), "failed": int((~keep).sum()),
-                             "analytic_Ws": analytic[sl][keep].tolist(), "drawn_Ws": drawn[sl][keep].tolist()}
+        out_groups[label] = {
+            "n": int(size),
+            "failed": int((~keep).sum()),
+            "analytic_Ws": analytic[sl][keep].tolist(),
+            "drawn_Ws": drawn[sl][keep].tolist(),
+        }
     n_cand = start
     keep = ok[:n_cand]
     everything = rank_agreement(analytic[:n_cand][keep], drawn[:n_cand][keep])
@@ -120,15 +149,27 @@ def study_statistics(sizes: dict[str, int], named: list[str], analytic_Ws: np.nd
     for k, label in enumerate(named):
         i = n_cand + k
         if ok[i]:
-            marks[label] = {"analytic_Ws": float(analytic[i]), "drawn_Ws": float(drawn[i]),
-                            "candidates_drawing_less": int(np.count_nonzero(drawn[:n_cand][keep] < drawn[i]))}
-    interval = (lambda a, d: spearman_interval(a, d, rng)) if rng is not None else (lambda a, d: (np.nan, np.nan))
+            marks[label] = {
+                "analytic_Ws": float(analytic[i]),
+                "drawn_Ws": float(drawn[i]),
+                "candidates_drawing_less": int(np.count_nonzero(drawn[:n_cand][keep] < drawn[i])),
+            }
+    interval = (
+        (lambda a, d: spearman_interval(a, d, rng))
+        if rng is not None
+        else (lambda a, d: (np.nan, np.nan))
+    )
     return {
         "groups": out_groups,
         "all": everything,
-        "per_group": {label: {**rank_agreement(g["analytic_Ws"], g["drawn_Ws"]),
-                              "spearman_interval_95": interval(g["analytic_Ws"], g["drawn_Ws"])}
-                      for label, g in out_groups.items() if len(g["drawn_Ws"]) >= 2},
+        "per_group": {
+            label: {
+                **rank_agreement(g["analytic_Ws"], g["drawn_Ws"]),
+                "spearman_interval_95": interval(g["analytic_Ws"], g["drawn_Ws"]),
+            }
+            for label, g in out_groups.items()
+            if len(g["drawn_Ws"]) >= 2
+        },
         "best_analytic_Ws": float(analytic[:n_cand][keep][everything["analytic_best_index"]]),
         "best_drawn_Ws": float(drawn[:n_cand][keep][everything["simulated_best_index"]]),
         "drawn_of_analytic_best_Ws": float(drawn[:n_cand][keep][everything["analytic_best_index"]]),
@@ -146,10 +187,12 @@ def _evaluator_text(batch) -> str:
 def solution_files(solutions_dir) -> list:
     """The paper's four solutions then ours (gaik-*.json), in objective order, from `solutions_dir`."""
 
-
     d = Path(solutions_dir)
     order = {name: i for i, name in enumerate(OBJECTIVES)}
-    key = lambda p: (order.get(p.stem.split("-")[1], len(order)) if "-" in p.stem else len(order), p.stem)  # noqa: E731
+    key = lambda p: (
+        order.get(p.stem.split("-")[1], len(order)) if "-" in p.stem else len(order),
+        p.stem,
+    )  # noqa: E731
     return sorted(d.glob("paper-*.json"), key=key) + sorted(d.glob("gaik-*.json"), key=key)
 
 
@@ -170,8 +213,17 @@ def robust_pair(solutions: list[dict]) -> tuple[str, str] | None:
     and formulation on the nominal data), from the side-by-side solutions; None without both."""
     for s in solutions:
         if s["objective"] == "energy" and s.get("uncertainty"):
-            twin = next((t for t in solutions if not t.get("uncertainty") and t["objective"] == "energy" and
-                         t["energy_model"] == s["energy_model"] and t["formulation"] == s["formulation"]), None)
+            twin = next(
+                (
+                    t
+                    for t in solutions
+                    if not t.get("uncertainty")
+                    and t["objective"] == "energy"
+                    and t["energy_model"] == s["energy_model"]
+                    and t["formulation"] == s["formulation"]
+                ),
+                None,
+            )
             if twin:
                 return s["label"], twin["label"]
     return None
@@ -180,33 +232,56 @@ def robust_pair(solutions: list[dict]) -> tuple[str, str] | None:
 def energy_model_winners(solutions: list[dict], timestep_s: float) -> dict:
     """The eq. (4)-energy and the simulated-energy winners of our exact formulation (on the nominal data), if
     both files exist."""
-    ours = [s for s in solutions if s["objective"] == "energy" and s["formulation"] == "exact" and not s.get("uncertainty")]
+    ours = [
+        s
+        for s in solutions
+        if s["objective"] == "energy" and s["formulation"] == "exact" and not s.get("uncertainty")
+    ]
     analytic = next((s for s in ours if s["energy_model"] == "analytic"), None)
     simulated = next((s for s in ours if s["energy_model"] == "simulated"), None)
     if analytic and simulated:
         drawn = change_text(analytic["E_drawn_Ws"], simulated["E_drawn_Ws"])
         rated = change_text(simulated["E_analytic_Ws"], analytic["E_analytic_Ws"])
-        note = (f"Both cycles simulated like the reported one (forward, {timestep_s * 1e3:g} ms timestep). The "
-                f"eq. (4) winner draws {drawn} energy than the simulated-energy winner "
-                f"({kws(analytic['E_drawn_Ws'])} against {kws(simulated['E_drawn_Ws'])}); eq. (4) rates the "
-                f"simulated-energy winner {rated} ({kws(simulated['E_analytic_Ws'])} against "
-                f"{kws(analytic['E_analytic_Ws'])}).")
-        if simulated["E_drawn_Ws"] < analytic["E_drawn_Ws"] and analytic["E_analytic_Ws"] < simulated["E_analytic_Ws"]:
+        note = (
+            f"Both cycles simulated like the reported one (forward, {timestep_s * 1e3:g} ms timestep). The "
+            f"eq. (4) winner draws {drawn} energy than the simulated-energy winner "
+            f"({kws(analytic['E_drawn_Ws'])} against {kws(simulated['E_drawn_Ws'])}); eq. (4) rates the "
+            f"simulated-energy winner {rated} ({kws(simulated['E_analytic_Ws'])} against "
+            f"{kws(analytic['E_analytic_Ws'])})."
+        )
+        if (
+            simulated["E_drawn_Ws"] < analytic["E_drawn_Ws"]
+            and analytic["E_analytic_Ws"] < simulated["E_analytic_Ws"]
+        ):
             note += " Each model prefers its own optimum."
         elif simulated["E_drawn_Ws"] >= analytic["E_drawn_Ws"]:
-            note += (" The simulated-energy search did not beat the eq. (4) optimum here: its own evaluator "
-                     "(the batch simulator) and this report's forward simulation differ, or it ran too briefly.")
+            note += (
+                " The simulated-energy search did not beat the eq. (4) optimum here: its own evaluator "
+                "(the batch simulator) and this report's forward simulation differ, or it ran too briefly."
+            )
         if analytic.get("E_electrical_Ws") and simulated.get("E_electrical_Ws"):
-            note += (f" At the meter (assumed drive data) the eq. (4) winner takes "
-                     f"{change_text(analytic['E_electrical_Ws'], simulated['E_electrical_Ws'])} "
-                     f"({kws(analytic['E_electrical_Ws'])} against {kws(simulated['E_electrical_Ws'])}): copper "
-                     "losses and standby do not follow the mechanical work.")
-        saturated = [s["label"] for s in (analytic, simulated) if s["peak_torque_ratio"] >= 1.0 - 1e-9]
+            note += (
+                f" At the meter (assumed drive data) the eq. (4) winner takes "
+                f"{change_text(analytic['E_electrical_Ws'], simulated['E_electrical_Ws'])} "
+                f"({kws(analytic['E_electrical_Ws'])} against {kws(simulated['E_electrical_Ws'])}): copper "
+                "losses and standby do not follow the mechanical work."
+            )
+        saturated = [
+            s["label"] for s in (analytic, simulated) if s["peak_torque_ratio"] >= 1.0 - 1e-9
+        ]
         if saturated:
-            note += (f" {' and '.join(saturated)} reach{'es' if len(saturated) == 1 else ''} the torque limit somewhere "
-                     "(peak torque / limit = 1.00): the drive saturates and the arm briefly leaves the reference.")
+            note += (
+                f" {' and '.join(saturated)} reach{'es' if len(saturated) == 1 else ''} the torque limit somewhere "
+                "(peak torque / limit = 1.00): the drive saturates and the arm briefly leaves the reference."
+            )
     else:
-        missing = " and no ".join(k for k, v in (("eq. (4)-energy", analytic), ("simulated-energy", simulated)) if v is None)
-        note = (f"Absent: the solution files hold no {missing} optimum of the exact formulation (optimizer.energy_model "
-                "'analytic' / 'simulated', e.g. from optimize-cycle --objective energy --energy-model simulated).")
+        missing = " and no ".join(
+            k
+            for k, v in (("eq. (4)-energy", analytic), ("simulated-energy", simulated))
+            if v is None
+        )
+        note = (
+            f"Absent: the solution files hold no {missing} optimum of the exact formulation (optimizer.energy_model "
+            "'analytic' / 'simulated', e.g. from optimize-cycle --objective energy --energy-model simulated)."
+        )
     return {"analytic": analytic, "simulated": simulated, "note": note}

@@ -13,7 +13,10 @@ def spearman_rho(x: np.ndarray, y: np.ndarray) -> float:
         raise ValueError(f"x.shape={x.shape} and y.shape={y.shape}, expected two equal (n,) arrays")
     if x.size < 2:
         return float("nan")
-    rx, ry = rankdata(x) - (x.size + 1) / 2.0, rankdata(y) - (y.size + 1) / 2.0  # ties share their average rank
+    rx, ry = (
+        rankdata(x) - (x.size + 1) / 2.0,
+        rankdata(y) - (y.size + 1) / 2.0,
+    )  # ties share their average rank
     den = np.sqrt((rx * rx).sum() * (ry * ry).sum())
     return float((rx * ry).sum() / den) if den > 0 else float("nan")
 
@@ -34,8 +37,13 @@ def discordant_pair_fraction(x: np.ndarray, y: np.ndarray) -> float:
     return float(np.count_nonzero(prod < 0) / counted) if counted else float("nan")
 
 
-def spearman_interval(x: np.ndarray, y: np.ndarray, rng: np.random.Generator, resamples: int = 1000,
-                      level: float = 0.95) -> tuple[float, float]:
+def spearman_interval(
+    x: np.ndarray,
+    y: np.ndarray,
+    rng: np.random.Generator,
+    resamples: int = 1000,
+    level: float = 0.95,
+) -> tuple[float, float]:
     """Percentile bootstrap interval of Spearman's rho (pairs resampled with replacement); NaN if n < 3."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     if x.size < 3:

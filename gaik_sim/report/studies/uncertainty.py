@@ -19,14 +19,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import norm, rankdata
 
-from ...criteria.paper import evaluate_cycle
 from ...criteria.electrical import candidate_figures
-from ...model.robot import Robot
-from ...sim.plant import FEEDFORWARD_INTERVAL_S
-from ...sim.batch import BatchSimulator
+from ...criteria.paper import evaluate_cycle
 from ...model.parameters import parameter_sets
-from .stats import spearman_rho
+from ...model.robot import Robot
+from ...sim.batch import BatchSimulator
+from ...sim.plant import FEEDFORWARD_INTERVAL_S
 from .ranking import NEAR_GROUP, RANDOM_GROUP, study_statistics
+from .stats import spearman_rho
 
 BAND_PERCENTILES = (5.0, 50.0, 95.0)
 ROBUST_SHARE = 0.9  # a conclusion holding in at least this share of the sets is robust
@@ -52,29 +52,72 @@ FIGURES = {
 }
 
 SHORT_LABELS = {  # the sensitivity figure's columns
-    "energy_drawn_Ws": "drawn", "energy_electrical_Ws": "meter", "drawn_over_eq4": "drawn / eq. (4)",
-    "electrical_over_eq4": "meter / eq. (4)", "rho_wide": "rho, wide", "rho_near": "rho, near",
-    "eq4_pick_rank_wide": "eq. (4) pick's rank, wide", "eq4_pick_rank_near": "eq. (4) pick's rank, near",
-    "ruckig_over_eq5": "ruckig / eq. (5)", "simulated_winner_saving": "sim. optimum's saving",
-    "simulated_winner_saving_electrical": "its saving at the meter", "robust_winner_saving": "robust optimum's saving",
-    "robust_winner_saving_electrical": "robust, at the meter", "peak_torque_ratio": "peak torque / limit",
+    "energy_drawn_Ws": "drawn",
+    "energy_electrical_Ws": "meter",
+    "drawn_over_eq4": "drawn / eq. (4)",
+    "electrical_over_eq4": "meter / eq. (4)",
+    "rho_wide": "rho, wide",
+    "rho_near": "rho, near",
+    "eq4_pick_rank_wide": "eq. (4) pick's rank, wide",
+    "eq4_pick_rank_near": "eq. (4) pick's rank, near",
+    "ruckig_over_eq5": "ruckig / eq. (5)",
+    "simulated_winner_saving": "sim. optimum's saving",
+    "simulated_winner_saving_electrical": "its saving at the meter",
+    "robust_winner_saving": "robust optimum's saving",
+    "robust_winner_saving_electrical": "robust, at the meter",
+    "peak_torque_ratio": "peak torque / limit",
 }
 
 # name: (figure, holds when the figure is "<", "<=" or ">" the threshold, the statement)
 CONCLUSIONS = {
-    "eq4_overcharges": ("drawn_over_eq4", "<", 1.0, "eq. (4) charges this cycle more than the simulated motors draw"),
-    "meter_below_eq4": ("electrical_over_eq4", "<", 1.0, "a meter would read less than eq. (4) charges"),
-    "eq4_no_usable_proxy": ("rho_wide", "<=", USABLE_PROXY_RHO,
-                            f"eq. (4) is no usable proxy across the feasible space (rho <= {USABLE_PROXY_RHO:g})"),
-    "eq4_pick_not_cheapest": ("eq4_pick_rank_wide", ">", 1.0,
-                              "eq. (4)'s cheapest random feasible cycle is not the one that draws least"),
-    "ruckig_slower_than_eq5": ("ruckig_over_eq5", ">", 1.0, "the ruckig motion takes longer than eq. (5) says"),
-    "simulated_winner_saves": ("simulated_winner_saving", ">", 0.0,
-                               "the simulated-energy optimum draws less than the eq. (4) optimum"),
-    "robust_winner_saves": ("robust_winner_saving", ">", 0.0,
-                            "the energy optimum over parameter sets draws less than the optimum on the nominal data"),
-    "within_torque_limits": ("peak_torque_ratio", "<=", SATURATION_RATIO,
-                             "the arm can follow this cycle (peak torque within every limit)"),
+    "eq4_overcharges": (
+        "drawn_over_eq4",
+        "<",
+        1.0,
+        "eq. (4) charges this cycle more than the simulated motors draw",
+    ),
+    "meter_below_eq4": (
+        "electrical_over_eq4",
+        "<",
+        1.0,
+        "a meter would read less than eq. (4) charges",
+    ),
+    "eq4_no_usable_proxy": (
+        "rho_wide",
+        "<=",
+        USABLE_PROXY_RHO,
+        f"eq. (4) is no usable proxy across the feasible space (rho <= {USABLE_PROXY_RHO:g})",
+    ),
+    "eq4_pick_not_cheapest": (
+        "eq4_pick_rank_wide",
+        ">",
+        1.0,
+        "eq. (4)'s cheapest random feasible cycle is not the one that draws least",
+    ),
+    "ruckig_slower_than_eq5": (
+        "ruckig_over_eq5",
+        ">",
+        1.0,
+        "the ruckig motion takes longer than eq. (5) says",
+    ),
+    "simulated_winner_saves": (
+        "simulated_winner_saving",
+        ">",
+        0.0,
+        "the simulated-energy optimum draws less than the eq. (4) optimum",
+    ),
+    "robust_winner_saves": (
+        "robust_winner_saving",
+        ">",
+        0.0,
+        "the energy optimum over parameter sets draws less than the optimum on the nominal data",
+    ),
+    "within_torque_limits": (
+        "peak_torque_ratio",
+        "<=",
+        SATURATION_RATIO,
+        "the arm can follow this cycle (peak torque within every limit)",
+    ),
 }
 _TESTS = {"<": np.less, "<=": np.less_equal, ">": np.greater}
 
@@ -97,19 +140,40 @@ class SetCycles:
     robust: tuple[str, str] | None = None
 
 
-def set_cycles(points_m: np.ndarray, groups: dict[str, np.ndarray], named: dict[str, np.ndarray], label: str,
-               winners: tuple[str, str] | None, candidates: int, *, robust: tuple[str, str] | None = None) -> SetCycles:
+def set_cycles(
+    points_m: np.ndarray,
+    groups: dict[str, np.ndarray],
+    named: dict[str, np.ndarray],
+    label: str,
+    winners: tuple[str, str] | None,
+    candidates: int,
+    *,
+    robust: tuple[str, str] | None = None,
+) -> SetCycles:
     """SetCycles of about `candidates` study candidates (the first of each group of `groups`, in proportion to
     its size) and the `named` cycles (N, 6), `label` among them."""
     total = sum(len(g) for g in groups.values())
-    take = {k: min(len(g), round(candidates * len(g) / total)) if total else 0 for k, g in groups.items()}
+    take = {
+        k: min(len(g), round(candidates * len(g) / total)) if total else 0
+        for k, g in groups.items()
+    }
     parts = [np.asarray(g, dtype=float)[: take[k]] for k, g in groups.items()]
     parts += [np.asarray(q, dtype=float)[None] for q in named.values()]
     if label not in named:
         raise ValueError(f"label {label!r} is not among the named cycles")
-    winners, robust = (pair if pair is not None and set(pair) <= set(named) else None for pair in (winners, robust))
-    return SetCycles(points_m=np.asarray(points_m, dtype=float), stack=np.concatenate(parts), sizes=take,
-                     named=tuple(named), label=label, winners=winners, requested=int(candidates), robust=robust)
+    winners, robust = (
+        pair if pair is not None and set(pair) <= set(named) else None for pair in (winners, robust)
+    )
+    return SetCycles(
+        points_m=np.asarray(points_m, dtype=float),
+        stack=np.concatenate(parts),
+        sizes=take,
+        named=tuple(named),
+        label=label,
+        winners=winners,
+        requested=int(candidates),
+        robust=robust,
+    )
 
 
 def set_figures(robot: Robot, batch: BatchSimulator, cycles: SetCycles) -> dict:
@@ -122,8 +186,12 @@ def set_figures(robot: Robot, batch: BatchSimulator, cycles: SetCycles) -> dict:
     r = at[cycles.label]
     drawn, peak = sim["energy_drawn_Ws"], sim["peak_torque_ratio"]
     fig = dict.fromkeys(FIGURES, np.nan)
-    fig.update(energy_drawn_Ws=drawn[r], drawn_over_eq4=drawn[r] / crit.E_Ws[r], peak_torque_ratio=peak[r],
-               ruckig_over_eq5=sim["motion_time_s"][r] / crit.T_s[r])
+    fig.update(
+        energy_drawn_Ws=drawn[r],
+        drawn_over_eq4=drawn[r] / crit.E_Ws[r],
+        peak_torque_ratio=peak[r],
+        ruckig_over_eq5=sim["motion_time_s"][r] / crit.T_s[r],
+    )
     if n_cand and sim["ok"][:n_cand].any():
         groups = study_statistics(cycles.sizes, [], crit.E_Ws, sim, None)["per_group"]
         for key, group in (("wide", RANDOM_GROUP), ("near", NEAR_GROUP)):
@@ -134,17 +202,25 @@ def set_figures(robot: Robot, batch: BatchSimulator, cycles: SetCycles) -> dict:
     if cycles.label in meter:
         fig["energy_electrical_Ws"] = meter[cycles.label]
         fig["electrical_over_eq4"] = meter[cycles.label] / crit.E_Ws[r]
-    for key, pair in (("simulated_winner_saving", cycles.winners), ("robust_winner_saving", cycles.robust)):
+    for key, pair in (
+        ("simulated_winner_saving", cycles.winners),
+        ("robust_winner_saving", cycles.robust),
+    ):
         if pair:
             ref, new = pair if key == "simulated_winner_saving" else pair[::-1]
             fig[key] = 1.0 - drawn[at[new]] / drawn[at[ref]]
             if ref in meter and new in meter:
                 fig[f"{key}_electrical"] = 1.0 - meter[new] / meter[ref]
-    named = {name: {"energy_drawn_Ws": float(drawn[i]), "peak_torque_ratio": float(peak[i])} for name, i in at.items()}
+    named = {
+        name: {"energy_drawn_Ws": float(drawn[i]), "peak_torque_ratio": float(peak[i])}
+        for name, i in at.items()
+    }
     return {"figures": {k: float(v) for k, v in fig.items()}, "named": named}
 
 
-def _meter_Ws(robot: Robot, batch: BatchSimulator, cycles: SetCycles, at: dict[str, int]) -> dict[str, float]:
+def _meter_Ws(
+    robot: Robot, batch: BatchSimulator, cycles: SetCycles, at: dict[str, int]
+) -> dict[str, float]:
     """Energy at the meter [W*s] (gaik_sim.criteria.electrical) of the reported cycle and the compared optima, from the
     batch's per-sample inverse dynamics; empty for a robot without drive data."""
     if robot.cabinet is None or not robot.drives:
@@ -187,7 +263,9 @@ def chance_rho(n: int, parameters: int) -> float:
     return float(norm.ppf(1.0 - 0.025 / parameters) / np.sqrt(n - 1))
 
 
-def influential(values: np.ndarray, widths: np.ndarray, figure: np.ndarray, noise: float, most: int = 3) -> list[int]:
+def influential(
+    values: np.ndarray, widths: np.ndarray, figure: np.ndarray, noise: float, most: int = 3
+) -> list[int]:
     """Up to `most` parameters (column indices of values (n, P)) that move a figure (n,), strongest first, by
     stepwise rank regression: the parameter whose ranks correlate most with what the parameters already
     chosen leave unexplained of the figure's ranks, while that |rho| exceeds `noise` (chance_rho). The
@@ -225,14 +303,23 @@ def shown_parameters(u: dict, most: int = 20) -> list[str]:
     return ([p for p in ranked if p in named] or [p for p in ranked if strength[p] > 0][:8])[:most]
 
 
-def uncertainty_study(robot: Robot, cycles: SetCycles, n: int, seed: int, *, balancing: bool = True,
-                      nominal_batch: BatchSimulator | None = None,
-                      progress: Callable[[int, int, float], None] | None = None) -> dict:
+def uncertainty_study(
+    robot: Robot,
+    cycles: SetCycles,
+    n: int,
+    seed: int,
+    *,
+    balancing: bool = True,
+    nominal_batch: BatchSimulator | None = None,
+    progress: Callable[[int, int, float], None] | None = None,
+) -> dict:
     """The report's `uncertainty` block over n parameter sets seeded by `seed` (see the module docstring);
     `progress(done, n, elapsed_s)` is called after every set."""
     values, robots = parameter_sets(robot, n, seed)
     started = time.perf_counter()
-    nominal = set_figures(robot, nominal_batch or BatchSimulator(robot, balancing=balancing), cycles)
+    nominal = set_figures(
+        robot, nominal_batch or BatchSimulator(robot, balancing=balancing), cycles
+    )
     per_set = []
     for k, r in enumerate(robots):
         per_set.append(set_figures(r, BatchSimulator(r, balancing=balancing), cycles))
@@ -241,8 +328,11 @@ def uncertainty_study(robot: Robot, cycles: SetCycles, n: int, seed: int, *, bal
     names = [p.name for p in robot.ranges]
     widths = np.array([p.high - p.low for p in robot.ranges])
     table = {f: np.array([s["figures"][f] for s in per_set]) for f in FIGURES}
-    figures = {f: {"nominal": _finite(nominal["figures"][f]), **band(x)} for f, x in table.items()
-               if np.isfinite(x).any() or np.isfinite(nominal["figures"][f])}
+    figures = {
+        f: {"nominal": _finite(nominal["figures"][f]), **band(x)}
+        for f, x in table.items()
+        if np.isfinite(x).any() or np.isfinite(nominal["figures"][f])
+    }
     sens = {f: dict(zip(names, sensitivity(values, widths, table[f]).tolist())) for f in figures}
     noise = chance_rho(n, int(np.count_nonzero(widths > 0)))
     moving = {f: [names[k] for k in influential(values, widths, table[f], noise)] for f in figures}
@@ -253,25 +343,53 @@ def uncertainty_study(robot: Robot, cycles: SetCycles, n: int, seed: int, *, bal
             continue
         conclusions[key] = float(np.mean(_TESTS[op](x, threshold)))
         nom = nominal["figures"][f]
-        statements[key] = {"text": text, "figure": f, "sets": int(x.size), "holds": int(np.sum(_TESTS[op](x, threshold))),
-                           "holds_nominally": bool(_TESTS[op](nom, threshold)) if np.isfinite(nom) else None,
-                           "depends_on": moving[f]}
+        statements[key] = {
+            "text": text,
+            "figure": f,
+            "sets": int(x.size),
+            "holds": int(np.sum(_TESTS[op](x, threshold))),
+            "holds_nominally": bool(_TESTS[op](nom, threshold)) if np.isfinite(nom) else None,
+            "depends_on": moving[f],
+        }
     peak = table["peak_torque_ratio"]
     saturated = np.flatnonzero(peak > SATURATION_RATIO)
-    named = {name: {k: {"nominal": _finite(nominal["named"][name][k]), **band([s["named"][name][k] for s in per_set])}
-                    for k in ("energy_drawn_Ws", "peak_torque_ratio")}
-             | {"saturated_sets": int(sum(s["named"][name]["peak_torque_ratio"] > SATURATION_RATIO for s in per_set))}
-             for name in cycles.named}
+    named = {
+        name: {
+            k: {
+                "nominal": _finite(nominal["named"][name][k]),
+                **band([s["named"][name][k] for s in per_set]),
+            }
+            for k in ("energy_drawn_Ws", "peak_torque_ratio")
+        }
+        | {
+            "saturated_sets": int(
+                sum(s["named"][name]["peak_torque_ratio"] > SATURATION_RATIO for s in per_set)
+            )
+        }
+        for name in cycles.named
+    }
     return {
-        "sets": {"n": int(n), "seed": int(seed), "design": "Latin hypercube (scipy.stats.qmc)",
-                 "parameters": [{"name": p.name, "nominal": p.nominal, "low": p.low, "high": p.high} for p in robot.ranges],
-                 "varied": int(np.count_nonzero(widths > 0)), "values": values.tolist()},
-        "cycles": {"label": cycles.label, "candidates": dict(cycles.sizes), "candidates_requested": cycles.requested,
-                   "named": list(cycles.named),
-                   "winners": list(cycles.winners) if cycles.winners else None,
-                   "robust": list(cycles.robust) if cycles.robust else None,
-                   "evaluator": f"inverse dynamics along each ruckig motion on a {FEEDFORWARD_INTERVAL_S * 1e3:g} ms grid "
-                                "(BatchSimulator), one per parameter set"},
+        "sets": {
+            "n": int(n),
+            "seed": int(seed),
+            "design": "Latin hypercube (scipy.stats.qmc)",
+            "parameters": [
+                {"name": p.name, "nominal": p.nominal, "low": p.low, "high": p.high}
+                for p in robot.ranges
+            ],
+            "varied": int(np.count_nonzero(widths > 0)),
+            "values": values.tolist(),
+        },
+        "cycles": {
+            "label": cycles.label,
+            "candidates": dict(cycles.sizes),
+            "candidates_requested": cycles.requested,
+            "named": list(cycles.named),
+            "winners": list(cycles.winners) if cycles.winners else None,
+            "robust": list(cycles.robust) if cycles.robust else None,
+            "evaluator": f"inverse dynamics along each ruckig motion on a {FEEDFORWARD_INTERVAL_S * 1e3:g} ms grid "
+            "(BatchSimulator), one per parameter set",
+        },
         "figures": figures,
         "per_set": {f: table[f].tolist() for f in figures},
         "conclusions": conclusions,
@@ -279,8 +397,12 @@ def uncertainty_study(robot: Robot, cycles: SetCycles, n: int, seed: int, *, bal
         "sensitivity": sens,
         "sensitivity_noise": float(noise) if np.isfinite(noise) else None,
         "influential": moving,
-        "saturated": {"count": int(saturated.size), "sets": saturated.tolist(), "ratio_above": SATURATION_RATIO,
-                      "depends_on": moving.get("peak_torque_ratio", [])},
+        "saturated": {
+            "count": int(saturated.size),
+            "sets": saturated.tolist(),
+            "ratio_above": SATURATION_RATIO,
+            "depends_on": moving.get("peak_torque_ratio", []),
+        },
         "named": named,
     }
 
