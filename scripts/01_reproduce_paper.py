@@ -200,7 +200,10 @@ def render_markdown(result: dict, robot: Robot, seconds: float) -> str:
         "|---|---|---|---:|---|",
     ]
     for j, r in enumerate(result["reach"]):
-        fmt = lambda v: "[" + ", ".join(f"{x:.4f}" for x in v) + "]"
+
+        def fmt(v):
+            return "[" + ", ".join(f"{x:.4f}" for x in v) + "]"
+
         L.append(
             f"| P{j + 1} | {fmt(r['target_m'])} | {fmt(r['nearest_m'])} | {r['distance_m']:.4f} | {', '.join(r['at_limit']) or '-'} |"
         )

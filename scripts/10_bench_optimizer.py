@@ -135,7 +135,7 @@ def main(argv=None) -> dict:
             if formulation == "paper":
                 head += f"; the paper's own solution: FF_{objective} = {paper_ff(robot, objective, points):.1f}"
             print(head, flush=True)
-            for s, row in zip(args.seeds, rows):
+            for s, row in zip(args.seeds, rows, strict=False):
                 print(f"   seed {s}: {fmt(row)}", flush=True)
 
     if args.operators_budget_s > 0:

@@ -27,6 +27,7 @@ simulation itself costs.
 from __future__ import annotations
 
 import argparse
+import itertools
 import multiprocessing
 import os
 import subprocess
@@ -179,14 +180,14 @@ def realtime_factors(robot, q: np.ndarray, points: np.ndarray, repeats: int) -> 
     """Per cycle: motion time [s], rollout-only and whole simulate_cycle real-time factors at 1 ms."""
     out = []
     plant = Plant(robot, 0.001, True)
-    for name, cycle in zip(PAPER, q):
+    for name, cycle in zip(PAPER, q, strict=False):
         motion = plan_cycle(robot, cycle)
         nstep = plant.n_steps(motion.duration_s)
         ctrl = plant.controls(motion, nstep)[0][None]
         initial = plant.initial_state(cycle[0])[None]
-        physics = best_of(lambda: plant.run(initial, ctrl), repeats)
-        whole = best_of(lambda: simulate_cycle(robot, cycle, points), repeats)
-        whole_cpu = best_of(lambda: simulate_cycle(robot, cycle, points), repeats, cpu=True)
+        physics = best_of(lambda initial=initial, ctrl=ctrl: plant.run(initial, ctrl), repeats)
+        whole = best_of(lambda cycle=cycle: simulate_cycle(robot, cycle, points), repeats)
+        whole_cpu = best_of(lambda cycle=cycle: simulate_cycle(robot, cycle, points), repeats, cpu=True)
         out.append(
             {
                 "cycle": name,
@@ -205,8 +206,9 @@ def command_wall_s(repeats: int) -> float:
     solution = MODELS_DIR / "solutions" / "paper-energy.json"
     with tempfile.TemporaryDirectory() as tmp:
 
-        def once(i=[0]):
-            i[0] += 1
+        runs = itertools.count(1)
+
+        def once():
             subprocess.run(
                 [
                     sys.executable,
@@ -215,7 +217,7 @@ def command_wall_s(repeats: int) -> float:
                     "--solution",
                     str(solution),
                     "--out",
-                    os.path.join(tmp, f"run{i[0]}"),
+                    os.path.join(tmp, f"run{next(runs)}"),
                 ],
                 check=True,
                 stdout=subprocess.DEVNULL,

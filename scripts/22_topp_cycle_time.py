@@ -232,7 +232,7 @@ def main(argv=None) -> int:
     times = [plan_topp(plant, q_energy, intervals=k).duration_s for k in grids]
     print(
         "\npaper energy cycle, torque-limited time by pieces per segment: "
-        + ", ".join(f"{k}: {t:.4f} s" for k, t in zip(grids, times))
+        + ", ".join(f"{k}: {t:.4f} s" for k, t in zip(grids, times, strict=False))
     )
 
     if args.forward:

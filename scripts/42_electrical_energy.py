@@ -44,7 +44,7 @@ def electrical_row(robot, path: Path) -> dict:
     )
     return {
         "name": path.stem,
-        **{k: v / 1e3 for k, v in zip(COLUMNS, values)},
+        **{k: v / 1e3 for k, v in zip(COLUMNS, values, strict=False)},
         "mean_kW": el["mean_power_W"] / 1e3,
         "per_axis_bus": float(per_axis["energy_Ws"]) / 1e3,
     }

@@ -250,7 +250,7 @@ class BoundSearch:
         if cached is None:
             return lo, hi, v, r, c
         return (
-            *(np.concatenate([a, b]) for a, b in zip(cached[:4], (lo, hi, v, r))),
+            *(np.concatenate([a, b]) for a, b in zip(cached[:4], (lo, hi, v, r), strict=False)),
             np.concatenate([cached[4], c + n0]),
         )
 

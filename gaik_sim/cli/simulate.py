@@ -97,7 +97,9 @@ def format_table(summary: dict) -> str:
         f"{'segment':<10} {'T_p2p [s]':>9} {'ruckig [s]':>10} {'x T_p2p':>7} {'E_paper [W*s]':>13} {'E_sim [W*s]':>11} "
         f"{'E_net [W*s]':>11} {'peak/lim':>8} {'D_sim [m]':>9}"
     ]
-    for seg, pt in zip(summary["segments"], summary["points"][1:] + summary["points"][:1]):
+    for seg, pt in zip(
+        summary["segments"], summary["points"][1:] + summary["points"][:1], strict=False
+    ):
         sim = seg["simulated"]
         lines.append(
             f"{seg['label']:<10} {seg['analytic']['T_p2p_s']:>9.3f} {seg['ruckig']['duration_s']:>10.3f} "

@@ -174,7 +174,7 @@ def summary_figures(
     record = lambda fig: {k: (v.tolist() if np.ndim(v) else float(v)) for k, v in fig.items()}  # noqa: E731
     segments = [
         record(energy_figures(drives, {k: v[lo:hi] for k, v in power.items()}, dt_s))
-        for lo, hi in zip(bounds[:-1], bounds[1:])
+        for lo, hi in zip(bounds[:-1], bounds[1:], strict=False)
     ]
     totals = record(energy_figures(drives, power, dt_s))
     totals.update(

@@ -223,7 +223,9 @@ def _robot_xml(robot: Robot, kp, kv, home_torque_Nm) -> str:
         _el(asset, "material", name=name, rgba=rgba)
     parent = _el(root, "worldbody")
     materials = ("abb_orange", "abb_orange", "abb_orange", "steel", "abb_orange", "dark")
-    for i, (link, joint, offset) in enumerate(zip(robot.links, robot.joints, _offsets(robot))):
+    for i, (link, joint, offset) in enumerate(
+        zip(robot.links, robot.joints, _offsets(robot), strict=False)
+    ):
         parent = _el(
             parent,
             "body",

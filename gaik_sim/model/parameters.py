@@ -51,7 +51,7 @@ def perturbed_robot(robot: Robot, values: np.ndarray) -> Robot:
             f"values.shape={values.shape}, expected ({len(robot.ranges)},) for the robot's ranges"
         )
     data = copy.deepcopy(read_robot_data(robot.source))
-    for r, v in zip(robot.ranges, values):
+    for r, v in zip(robot.ranges, values, strict=False):
         *where, last = r.path
         table = data
         for key in where:

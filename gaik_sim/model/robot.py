@@ -341,7 +341,7 @@ def parameter_ranges(data: dict, where: str) -> tuple[ParameterRange, ...]:
                 raise ModelError(
                     f"{w}.{key}: expected {want} beside the number(s) of '{base}', found {shown(spec)}"
                 )
-            for k, (v, pair) in enumerate(zip(values, pairs)):
+            for k, (v, pair) in enumerate(zip(values, pairs, strict=False)):
                 if not isinstance(pair, list) or len(pair) != 2:
                     raise ModelError(
                         f"{w}.{key}: expected [low, high] with low <= high, found {shown(pair)}"

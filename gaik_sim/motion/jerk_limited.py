@@ -304,7 +304,7 @@ def plan_cycles(robot: Robot, joints_rad: np.ndarray) -> MotionBatch:
         | (np.abs(kv[..., -1]) > _END_TOL)
         | (np.abs(ka[..., -1]) > _END_TOL)
     )
-    for p, j in zip(*np.nonzero(miss.any(axis=2) & ~bad[:, None])):
+    for p, j in zip(*np.nonzero(miss.any(axis=2) & ~bad[:, None]), strict=False):
         if error[p] is None:  # a brake or accel pre-profile would start the main profile elsewhere
             error[p] = (
                 f"segment {segment_label(j, n)}: the ruckig profile does not end at rest on the target"

@@ -374,7 +374,9 @@ def _phases(a, b, c, d, x, dq, vmax, tmax, knot_t_cycle, moving, names) -> list[
     out = []
     for m in range(x.shape[0]):
         cuts = np.flatnonzero(np.diff(key[m])) + 1
-        for lo, hi in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [key.shape[1]]])):
+        for lo, hi in zip(
+            np.concatenate([[0], cuts]), np.concatenate([cuts, [key.shape[1]]]), strict=False
+        ):
             w = which[m, lo]
             out.append(
                 Phase(

@@ -129,7 +129,7 @@ def read_cycle(path: str | Path) -> CycleRecording:
     tf_msgs = [m for _, _, m in topics["/tf"]]
     first = tf_msgs[0].transforms
     frame_names = (first[0].parent_frame_id,) + tuple(t.child_frame_id for t in first)
-    parent_of = dict(zip(frame_names[1:], frame_names[:-1]))
+    parent_of = dict(zip(frame_names[1:], frame_names[:-1], strict=False))
     rel_p = np.zeros((len(tf_msgs), len(frame_names) - 1, 3))
     rel_q = np.tile([1.0, 0.0, 0.0, 0.0], (len(tf_msgs), len(frame_names) - 1, 1))
     complete = np.zeros(len(tf_msgs), dtype=bool)

@@ -234,7 +234,9 @@ def points_entity(
 ) -> SceneEntity:
     entity = SceneEntity(timestamp=stamp, frame_id=WORLD, id="points", frame_locked=False)
     d = POINT_DIAMETER_M
-    for j, (p, err, seen) in enumerate(zip(points_m.tolist(), error_m.tolist(), visited.tolist())):
+    for j, (p, err, seen) in enumerate(
+        zip(points_m.tolist(), error_m.tolist(), visited.tolist(), strict=False)
+    ):
         rgba = PENDING_RGBA if not seen else REACHED_RGBA if err <= REACHED_TOL_M else MISSED_RGBA
         entity.spheres.append(
             SpherePrimitive(pose=_pose(p), size=Vector3(x=d, y=d, z=d), color=_color(rgba))

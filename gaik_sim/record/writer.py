@@ -65,7 +65,7 @@ def _joint_states(stamp: Timestamp, names, q, qd, qdd, tau) -> JointStates:
         timestamp=stamp,
         joints=[
             JointState(name=n, position=a, velocity=b, acceleration=c, effort=d)
-            for n, a, b, c, d in zip(names, q, qd, qdd, tau)
+            for n, a, b, c, d in zip(names, q, qd, qdd, tau, strict=False)
         ],
     )
 
@@ -117,7 +117,7 @@ def _events(
         )
         ev.append((trace.segment_end_s[j], Log.INFO, f"segment {j + 1} P{j + 1}->P{k + 1} ends"))
     arrivals = np.append(trace.arrival_s, trace.segment_end_s[-1])
-    for j, (t, err) in enumerate(zip(arrivals.tolist(), arrival_error_m.tolist())):
+    for j, (t, err) in enumerate(zip(arrivals.tolist(), arrival_error_m.tolist(), strict=False)):
         label = f"P{j % n + 1}" + (" (cycle closed)" if j == n else "")
         ok = err <= REACHED_TOL_M
         ev.append(
@@ -165,14 +165,15 @@ def _events(
             t_end,
             Log.INFO,
             "max tracking error [mrad]: "
-            + ", ".join(f"{a} {b * 1e3:.2f}" for a, b in zip(names, track)),
+            + ", ".join(f"{a} {b * 1e3:.2f}" for a, b in zip(names, track, strict=False)),
         )
     )
     ev.append(
         (
             t_end,
             Log.INFO,
-            "peak |torque| / limit: " + ", ".join(f"{a} {b:.2f}" for a, b in zip(names, peak)),
+            "peak |torque| / limit: "
+            + ", ".join(f"{a} {b:.2f}" for a, b in zip(names, peak, strict=False)),
         )
     )
     return ev
@@ -246,9 +247,9 @@ def _tf_messages(
     rel_p, rel_q = (
         _quantized(np.round(a, TF_DECIMALS), bits).tolist() for a in relative_chain(pos, quat)
     )
-    links = list(zip(frames[1:-1], frames[2:]))
+    links = list(zip(frames[1:-1], frames[2:], strict=False))
     out = []
-    for t_ns, stamp, ps, qs in zip(stamps, ts, rel_p, rel_q):
+    for t_ns, stamp, ps, qs in zip(stamps, ts, rel_p, rel_q, strict=False):
         tf = [
             FrameTransform(
                 timestamp=stamp,
@@ -266,7 +267,7 @@ def _tf_messages(
                 translation=Vector3(x=p[0], y=p[1], z=p[2]),
                 rotation=Quaternion(x=q[1], y=q[2], z=q[3], w=q[0]),
             )
-            for (parent, child), p, q in zip(links, ps, qs)
+            for (parent, child), p, q in zip(links, ps, qs, strict=False)
         ]
         out.append((t_ns, "/tf", FrameTransforms(transforms=tf).SerializeToString()))
     return out
@@ -281,27 +282,32 @@ def _joint_messages(
         *(
             _quantized(a, bits).tolist()
             for a in (trace.q_rad, trace.qd_rad_s, trace.qdd_rad_s2, trace.torque_Nm)
-        )
+        ),
+        strict=False,
     )
     ref = zip(
         *(
             _quantized(a, bits).tolist()
             for a in (trace.q_ref_rad, trace.qd_ref_rad_s, trace.qdd_ref_rad_s2, trace.torque_id_Nm)
-        )
+        ),
+        strict=False,
     )
     met = zip(
         *(
             _rounded(a)
             for a in (power, trace.q_rad - trace.q_ref_rad, power.sum(axis=1), drawn_Ws.sum(axis=1))
-        )
+        ),
+        strict=False,
     )
     out = []
-    for t_ns, stamp, a, b, (pw, err, pw_tot, dr_tot) in zip(stamps, ts, sim, ref, met):
+    for t_ns, stamp, a, b, (pw, err, pw_tot, dr_tot) in zip(
+        stamps, ts, sim, ref, met, strict=False
+    ):
         doc = {
             "timestamp": {"sec": stamp.seconds, "nsec": stamp.nanos},
             "joints": [
                 {"name": n, "power_W": p, "tracking_error_rad": e}
-                for n, p, e in zip(names, pw, err)
+                for n, p, e in zip(names, pw, err, strict=False)
             ],
             "total_power_W": pw_tot,
             "total_energy_drawn_Ws": dr_tot,

@@ -69,7 +69,7 @@ def energy_rows(eb: dict) -> dict:
             "net_Ws": float(z),
             "ratio_drawn": ratio_or_none(y, x),
         }
-        for lab, x, y, z in zip(labels, a, d, n)
+        for lab, x, y, z in zip(labels, a, d, n, strict=False)
     ]
     return {
         "segments": rows(eb["segment_labels"], A.sum(1), D.sum(1), N.sum(1)),

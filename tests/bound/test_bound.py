@@ -132,7 +132,10 @@ def test_split_cells_cover_their_parent(rng):
         and cells[:, 3].max() == np.pi
     )
     kids = split_cells(cells)
-    area = lambda c: np.sum((np.sin(c[:, 1]) - np.sin(c[:, 0])) * (c[:, 3] - c[:, 2]))
+
+    def area(c):
+        return np.sum((np.sin(c[:, 1]) - np.sin(c[:, 0])) * (c[:, 3] - c[:, 2]))
+
     assert area(kids) == pytest.approx(area(cells)) == pytest.approx(4 * np.pi)
 
 
@@ -268,7 +271,7 @@ def test_ring_bounds_are_exact_against_brute_force(rng, mode):
             states, w, ww, mode, max_starts=1
         )  # closure relaxed: never above
         assert grouped <= best + 1e-12 and all(
-            np.all(g <= t + 1e-12) for g, t in zip(got_grp, through)
+            np.all(g <= t + 1e-12) for g, t in zip(got_grp, through, strict=False)
         )
 
 

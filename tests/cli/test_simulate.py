@@ -118,7 +118,7 @@ def test_topp_run_records_each_phase_and_its_limit(tmp_path, capsys):
         assert ph[0]["start_s"] == pytest.approx(seg["start_s"]) and ph[-1][
             "end_s"
         ] == pytest.approx(seg["end_s"])
-        assert all(a["end_s"] == b["start_s"] for a, b in zip(ph, ph[1:]))
+        assert all(a["end_s"] == b["start_s"] for a, b in zip(ph, ph[1:], strict=False))
         assert all(
             p["limit"] in ("torque", "velocity") and p["joint"] in names and p["ratio"] > 0.98
             for p in ph
@@ -134,5 +134,7 @@ def test_topp_run_records_each_phase_and_its_limit(tmp_path, capsys):
     rec = read_cycle(out / "cycle.mcap")
     logged = [m for _, _, m in rec.events if "-limited by" in m]
     assert len(logged) == len(phases)
-    assert all(f"{p['limit']}-limited by {p['joint']}" in m for p, m in zip(phases, logged))
+    assert all(
+        f"{p['limit']}-limited by {p['joint']}" in m for p, m in zip(phases, logged, strict=False)
+    )
     assert rec.time_s[-1] == pytest.approx(tot["topp"]["duration_s"], abs=0.01)

@@ -71,7 +71,7 @@ def test_printed_energy_rows_follow_one_linear_law_not_table1(robot, paper, pape
         name: _printed_energy_fit(paper, paper_joints, name)
         for name in ("angle", "energy", "combined")
     }
-    for name, (c, worst) in fits.items():
+    for name, (_c, worst) in fits.items():
         assert worst < 0.001, name  # the rows are printed to 3 decimals
     direction = {name: c / np.linalg.norm(c) for name, (c, _) in fits.items()}
     np.testing.assert_allclose(direction["angle"], direction["energy"], atol=0.003)

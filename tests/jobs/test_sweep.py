@@ -214,12 +214,18 @@ def test_a_lost_worker_is_retried_and_finished_entries_are_kept(ray_local, tmp_p
     sweep = parse_sweep(TINY)
     flag = tmp_path / "die"
     flag.touch()
-    runner = lambda e, f: _dies_once(e, f, str(flag), "energy-")
+
+    def runner(e, f):
+        return _dies_once(e, f, str(flag), "energy-")
+
     out = run_sweep(sweep, tmp_path / "once", runner, executor="ray", workers=2, max_retries=2)
     assert not flag.exists() and [o.status for o in out] == ["done", "done"]
 
     flag.touch()
-    runner = lambda e, f: _dies_once(e, f, str(flag), "energy-", consume=False)
+
+    def runner(e, f):
+        return _dies_once(e, f, str(flag), "energy-", consume=False)
+
     out = run_sweep(sweep, tmp_path / "always", runner, executor="ray", workers=2, max_retries=0)
     assert [o.status for o in out] == ["done", "failed"]
     assert "worker lost after 0 retries" in out[1].error

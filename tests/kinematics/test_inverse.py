@@ -43,7 +43,7 @@ def test_nearest_reachable_deterministic(robot):
     pts = load_points()[:3]
     a = nearest_reachable(robot, pts, seeds=8, rng=3)
     b = nearest_reachable(robot, pts, seeds=8, rng=3)
-    for x, y in zip(a, b):
+    for x, y in zip(a, b, strict=False):
         np.testing.assert_array_equal(x, y)
 
 

@@ -93,7 +93,7 @@ def test_masses_inertias_geoms_and_balancing_from_data_file(robot, model):
         g for g in range(model.ngeom) if model.geom_group[g] == 2 and model.geom_bodyid[g] <= 6
     ]
     assert len(visual) == 6
-    for g, link in zip(visual, robot.links):
+    for g, link in zip(visual, robot.links, strict=False):
         expected = (
             np.asarray(link.size_m) / 2
             if link.shape == "box"

@@ -48,7 +48,7 @@ def test_a_zero_width_range_never_moves_and_leaves_the_design_alone(robot, tmp_p
 def test_each_set_is_a_full_robot_with_its_numbers_in_the_mjcf(robot):
     values, robots = parameter_sets(robot, 4, seed=0)
     names = [r.name for r in robot.ranges]
-    for v, r in zip(values, robots):
+    for v, r in zip(values, robots, strict=False):
         assert r.links[0].mass_kg == v[names.index("links[link1].mass_kg")]
         assert (
             r.drives[1].winding_resistance_ohm

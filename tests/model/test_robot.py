@@ -14,7 +14,7 @@ from gaik_sim.model.robot import load_robot
 def test_table1_and_link_lengths(robot, paper):
     assert robot.name == "abb-irb6400fhd"
     assert robot.joint_names == tuple(j["name"] for j in paper["joints"])
-    for joint, printed in zip(robot.joints, paper["joints"]):
+    for joint, printed in zip(robot.joints, paper["joints"], strict=False):
         assert (joint.min_deg, joint.max_deg) == (printed["min_deg"], printed["max_deg"])
         assert joint.velocity_deg_s == printed["velocity_deg_s"]
         assert joint.rated_output_W == printed["rated_output_W"]

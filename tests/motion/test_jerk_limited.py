@@ -120,5 +120,5 @@ def test_batch_planning_equals_ruckig_and_single_cycles(robot, paper_joints):
         rows = slice(offsets[b], offsets[b + 1])
         expected = np.arange(int(np.ceil(batch.duration_s[p] / 0.01 - 1e-9)) + 1) * 0.01
         np.testing.assert_array_equal(t[rows], expected)
-        for got, want in zip(sampled, batch.motion(p).sample(expected)):
+        for got, want in zip(sampled, batch.motion(p).sample(expected), strict=False):
             np.testing.assert_array_equal(got[rows], want)

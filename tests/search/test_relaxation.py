@@ -122,7 +122,7 @@ def test_relaxed_cost_never_exceeds_the_criterion(robot, points, rng, angle_prob
     wrists = _random_wrists(robot, rng, 400)
     sol, valid = arm_ik(robot, angle_problem.targets_m[:, None, :], wrists[None])  # (N, 400, 4, 6)
     within = feasible_samples(angle_problem, 8, 32)  # P9: configurations within its limit
-    for trial in range(40):
+    for _trial in range(40):
         cycle = []
         for j in range(10):
             options = sol[j][valid[j]] if angle_problem.reachable[j] else within
@@ -167,7 +167,7 @@ def test_relaxed_search_is_exact_on_its_grid(robot, points):
         ok = (excess <= 0) & np.all(
             (arm >= robot.lower_rad[:3]) & (arm <= robot.upper_rad[:3]), axis=-1
         )
-        states.append([(a, V[m]) for (m, _), a in zip(np.argwhere(ok), arm[ok])])
+        states.append([(a, V[m]) for (m, _), a in zip(np.argwhere(ok), arm[ok], strict=False)])
     best = np.inf
     for combo in itertools.product(*states):
         cost = 0.0

@@ -147,10 +147,10 @@ def plot_time_series(path, trace, joint_names) -> None:
     )
     fig, axes = plt.subplots(len(panels), 1, figsize=(11, 10), sharex=True, layout="constrained")
     n = trace.arrival_s.size
-    for ax, (label, values) in zip(axes, panels):
+    for ax, (label, values) in zip(axes, panels, strict=False):
         for j, name in enumerate(joint_names):
             ax.plot(t, values[:, j], lw=1.0, color=_SERIES_COLORS[j], label=name)
-        for k, ta in enumerate(np.r_[trace.arrival_s, trace.segment_end_s[-1]]):
+        for ta in np.r_[trace.arrival_s, trace.segment_end_s[-1]]:
             ax.axvline(ta, color="black", lw=0.5, ls="--", alpha=0.6)
         ax.set_ylabel(label)
     top = axes[0]
@@ -178,7 +178,12 @@ def plot_durations(path, segment_labels, analytic_s, ruckig_s, topp_s=None) -> N
     }
     if topp_s is not None:
         series["torque-limited (topp)"] = np.asarray(topp_s, dtype=float)
-    _grouped_bars(ax, segment_labels, series, dict(zip(series, ("#8c8c8c", "#4c72b0", "#c44e52"))))
+    _grouped_bars(
+        ax,
+        segment_labels,
+        series,
+        dict(zip(series, ("#8c8c8c", "#4c72b0", "#c44e52"), strict=False)),
+    )
     ax.set_ylabel("segment duration [s]")
     ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=len(series), frameon=False)
     _save(fig, path)
@@ -293,11 +298,11 @@ def plot_solutions(
     if meter_Ws is not None:
         energy["electrical, at the meter"] = meter_Ws
         colors.append(_METER_COLOR)
-    _grouped_bars(left, labels, energy, dict(zip(energy, colors)), 1e-3)
+    _grouped_bars(left, labels, energy, dict(zip(energy, colors, strict=False)), 1e-3)
     left.set_ylabel("energy per cycle [kW·s]")
     left.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2, frameon=False, fontsize=8)
     times = {"T, eq. (5)": analytic_T_s, "ruckig": ruckig_T_s}
-    _grouped_bars(right, labels, times, dict(zip(times, ("#8c8c8c", "#4c72b0"))))
+    _grouped_bars(right, labels, times, dict(zip(times, ("#8c8c8c", "#4c72b0"), strict=False)))
     right.set_ylabel("cycle time [s]")
     right.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2, frameon=False, fontsize=8)
     for ax in (left, right):

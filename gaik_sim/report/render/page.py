@@ -143,7 +143,7 @@ def page_blocks(doc: dict) -> list[Block]:
             fmt_ratio(r["ratio_drawn"]),
             f"{p / 1e3:.2f}",
         )
-        for r, p in zip(e["segments"], e["potential_Ws"])
+        for r, p in zip(e["segments"], e["potential_Ws"], strict=False)
     )
     tot = e["total"]
     seg_rows += (
@@ -421,7 +421,7 @@ def _electrical_blocks(doc: dict) -> list[Block]:
             k(j["gear_loss_Ws"]),
             k(j["drive_loss_Ws"]),
         )
-        for j, m in zip(el["joints"], doc["energy"]["joints"])
+        for j, m in zip(el["joints"], doc["energy"]["joints"], strict=False)
     )
     bus = (
         "one DC bus shared by the six inverters"

@@ -189,10 +189,13 @@ def solution_files(solutions_dir) -> list:
 
     d = Path(solutions_dir)
     order = {name: i for i, name in enumerate(OBJECTIVES)}
-    key = lambda p: (
-        order.get(p.stem.split("-")[1], len(order)) if "-" in p.stem else len(order),
-        p.stem,
-    )  # noqa: E731
+
+    def key(p):
+        return (
+            order.get(p.stem.split("-")[1], len(order)) if "-" in p.stem else len(order),
+            p.stem,
+        )  # noqa: E731
+
     return sorted(d.glob("paper-*.json"), key=key) + sorted(d.glob("gaik-*.json"), key=key)
 
 

@@ -74,7 +74,10 @@ def _row(label: str, T_p2p_s: float, ruckig_s: float, topp_s: float, phases: lis
         key = f"{p['limit']} {p['joint']}"
         share[key] = share.get(key, 0.0) + (p["end_s"] - p["start_s"]) / topp_s
     torque = sum(v for k, v in share.items() if k.startswith("torque"))
-    ratio = lambda x, y: float(x / y) if y > 0 and np.isfinite(x) else None
+
+    def ratio(x, y):
+        return float(x / y) if y > 0 and np.isfinite(x) else None
+
     return {
         "label": label,
         "T_p2p_s": float(T_p2p_s),

@@ -333,7 +333,10 @@ def uncertainty_study(
         for f, x in table.items()
         if np.isfinite(x).any() or np.isfinite(nominal["figures"][f])
     }
-    sens = {f: dict(zip(names, sensitivity(values, widths, table[f]).tolist())) for f in figures}
+    sens = {
+        f: dict(zip(names, sensitivity(values, widths, table[f]).tolist(), strict=False))
+        for f in figures
+    }
     noise = chance_rho(n, int(np.count_nonzero(widths > 0)))
     moving = {f: [names[k] for k in influential(values, widths, table[f], noise)] for f in figures}
     conclusions, statements = {}, {}
