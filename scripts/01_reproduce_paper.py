@@ -188,7 +188,8 @@ def render_markdown(result: dict, robot: Robot, seconds: float) -> str:
     ]
     for row in result["convention"]:
         L.append(
-            f"| {'yes' if row['with_J'] else 'no (eq. 15 as printed)'} | {row['tool']} | {row['D_tr_m']:.3f} | {row['within_1cm']} |"
+            f"| {'yes' if row['with_J'] else 'no (eq. 15 as printed)'} | {row['tool']} "
+            f"| {row['D_tr_m']:.3f} | {row['within_1cm']} |"
         )
     L += [
         "",
@@ -205,7 +206,8 @@ def render_markdown(result: dict, robot: Robot, seconds: float) -> str:
             return "[" + ", ".join(f"{x:.4f}" for x in v) + "]"
 
         L.append(
-            f"| P{j + 1} | {fmt(r['target_m'])} | {fmt(r['nearest_m'])} | {r['distance_m']:.4f} | {', '.join(r['at_limit']) or '-'} |"
+            f"| P{j + 1} | {fmt(r['target_m'])} | {fmt(r['nearest_m'])} | {r['distance_m']:.4f} "
+            f"| {', '.join(r['at_limit']) or '-'} |"
         )
     floor = sum(r["distance_m"] for r in result["reach"])
     L += ["", f"The smallest positioning error any cycle can have is D_tr = {floor:.4f} m.", ""]
@@ -221,30 +223,37 @@ def render_markdown(result: dict, robot: Robot, seconds: float) -> str:
         matched = sum(r["T_match"] and r["A_match"] for r in s["rows"])
         if matched < len(s["rows"]) - 1:
             L += [
-                f"Table {st} does not agree with Table {jt}, in the printed order or shifted by one row; the rows are shown "
+                f"Table {st} does not agree with Table {jt}, "
+                "in the printed order or shifted by one row; the rows are shown "
                 f"in the alignment that matches best ({'shifted by one' if s['shift'] else 'as printed'}).",
                 "",
             ]
         elif s["shift"]:
             L += [
-                f"The printed rows of Table {st} are shifted by one: the row printed as P1->P2 holds P10->P1, and so on. Each row below is compared with the segment it holds.",
+                f"The printed rows of Table {st} are shifted by one: the row printed as P1->P2 "
+                "holds P10->P1, and so on. Each row below is compared with the segment it holds.",
                 "",
             ]
         L += [
-            '| printed row | holds | T printed | T ours [s] | T | A printed | A ours [rad] | A | E printed ["Ws"] | E eq. (4) [W*s] |',
+            "| printed row | holds | T printed | T ours [s] | T | A printed | A ours [rad] | A "
+            '| E printed ["Ws"] | E eq. (4) [W*s] |',
             "|---|---|---:|---:|:-:|---:|---:|:-:|---:|---:|",
         ]
         for r in s["rows"]:
             p, o = r["printed"], r["ours"]
             L.append(
-                f"| {r['printed_row']} | {r['our_segment']} | {p['T_s']:.3f} | {o['T_s']:.3f} | {_yes(r['T_match'])} | {p['A_rad']:.3f} | {o['A_rad']:.3f} | {_yes(r['A_match'])} | {p['E']:.3f} | {o['E_Ws']:.1f} |"
+                f"| {r['printed_row']} | {r['our_segment']} | {p['T_s']:.3f} | {o['T_s']:.3f} "
+                f"| {_yes(r['T_match'])} | {p['A_rad']:.3f} | {o['A_rad']:.3f} "
+                f"| {_yes(r['A_match'])} | {p['E']:.3f} | {o['E_Ws']:.1f} |"
             )
         t = s["totals"]
         L += [
             "",
-            f"Totals (Table 11): T printed {t['printed']['T_s']} s, ours {t['ours']['T_s']:.4f} s ({_yes(t['T_match'])}); "
+            f"Totals (Table 11): T printed {t['printed']['T_s']} s, "
+            f"ours {t['ours']['T_s']:.4f} s ({_yes(t['T_match'])}); "
             f"A printed {t['printed']['A_rad']} rad, ours {t['ours']['A_rad']:.4f} rad ({_yes(t['A_match'])}); "
-            f'E printed {t["printed"]["E_Ws"]} "Ws", eq. (4) gives {t["ours"]["E_Ws"]:.0f} W*s = {t["ours"]["E_Wh"]:.2f} W*h.',
+            f'E printed {t["printed"]["E_Ws"]} "Ws", eq. (4) gives {t["ours"]["E_Ws"]:.0f} W*s '
+            f"= {t['ours']['E_Wh']:.2f} W*h.",
             "",
         ]
         L.append(f"{matched} of {len(s['rows'])} rows match in T and A.")
@@ -262,7 +271,8 @@ def render_markdown(result: dict, robot: Robot, seconds: float) -> str:
             )
         else:
             L.append(
-                f"No per-joint linear law in |delta| fits the printed energy rows (max error {s['energy_law_max_err']:.3f})."
+                "No per-joint linear law in |delta| fits the printed energy rows "
+                f"(max error {s['energy_law_max_err']:.3f})."
             )
         L.append("")
     return "\n".join(L) + "\n"
@@ -288,8 +298,10 @@ def main(argv: list[str] | None = None) -> Path:
     for name, s in result["solutions"].items():
         matched = sum(r["T_match"] and r["A_match"] for r in s["rows"])
         print(
-            f"{name:>9}: {matched}/10 rows match, shift {s['shift']}, T {s['totals']['ours']['T_s']:.3f} s vs {s['totals']['printed']['T_s']}, "
-            f"A {s['totals']['ours']['A_rad']:.3f} rad vs {s['totals']['printed']['A_rad']}, E(eq.4) {s['totals']['ours']['E_Ws']:.0f} W*s"
+            f"{name:>9}: {matched}/10 rows match, shift {s['shift']}, "
+            f"T {s['totals']['ours']['T_s']:.3f} s vs {s['totals']['printed']['T_s']}, "
+            f"A {s['totals']['ours']['A_rad']:.3f} rad vs {s['totals']['printed']['A_rad']}, "
+            f"E(eq.4) {s['totals']['ours']['E_Ws']:.0f} W*s"
         )
     print(f"wrote {path}")
     return path

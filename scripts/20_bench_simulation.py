@@ -187,7 +187,9 @@ def realtime_factors(robot, q: np.ndarray, points: np.ndarray, repeats: int) -> 
         initial = plant.initial_state(cycle[0])[None]
         physics = best_of(lambda initial=initial, ctrl=ctrl: plant.run(initial, ctrl), repeats)
         whole = best_of(lambda cycle=cycle: simulate_cycle(robot, cycle, points), repeats)
-        whole_cpu = best_of(lambda cycle=cycle: simulate_cycle(robot, cycle, points), repeats, cpu=True)
+        whole_cpu = best_of(
+            lambda cycle=cycle: simulate_cycle(robot, cycle, points), repeats, cpu=True
+        )
         out.append(
             {
                 "cycle": name,
@@ -205,7 +207,6 @@ def command_wall_s(repeats: int) -> float:
     """Wall time [s] of `simulate-cycle --solution models/solutions/paper-energy.json` in a new process."""
     solution = MODELS_DIR / "solutions" / "paper-energy.json"
     with tempfile.TemporaryDirectory() as tmp:
-
         runs = itertools.count(1)
 
         def once():
@@ -288,8 +289,8 @@ def main(argv=None) -> int:
         f"{r['one_process_cpu_ms']:.3f} ms CPU each (Pinocchio on 2 OpenMP threads)"
     )
     print(
-        f"  per-sample mj_inverse loop:     {r['loop_per_s']:8.1f} candidates/s wall, {r['loop_cpu_ms']:.3f} ms CPU each "
-        f"({r['mj_inverse_us']:.2f} us per call)"
+        f"  per-sample mj_inverse loop:     {r['loop_per_s']:8.1f} candidates/s wall, "
+        f"{r['loop_cpu_ms']:.3f} ms CPU each ({r['mj_inverse_us']:.2f} us per call)"
     )
     print(
         f"  ratio: {r['ratio']:.1f} x by wall time, {r['ratio_cpu']:.1f} x by CPU time; Pinocchio "
@@ -320,7 +321,8 @@ def main(argv=None) -> int:
             f"(new process, MCAP included)"
         )
     print(
-        f"{'batch mode':<10} {'timestep [s]':>12} {'candidates/s':>13} {'ms CPU each':>12} {'energy vs 1 ms forward':>23}"
+        f"{'batch mode':<10} {'timestep [s]':>12} {'candidates/s':>13} {'ms CPU each':>12} "
+        f"{'energy vs 1 ms forward':>23}"
     )
     modes = batch_figures(robot, q, points, args.forward_candidates, args.repeats)
     for m in modes:
@@ -340,13 +342,16 @@ def main(argv=None) -> int:
         f"  per-sample mj_inverse loop:  {r['loop_per_s']:8.1f} candidates/s wall, {r['loop_cpu_ms']:.3f} ms CPU each"
     )
     print(
-        f"  ratio:                       {r['ratio']:8.1f} x by wall time (issue 11: >= 8 x), {r['ratio_cpu']:.1f} x by CPU time"
+        f"  ratio:                       {r['ratio']:8.1f} x by wall time (issue 11: >= 8 x), "
+        f"{r['ratio_cpu']:.1f} x by CPU time"
     )
     print(
-        f"  forward mode (2 ms):         {forward['candidates_per_s']:8.1f} candidates/s wall, {forward['cpu_ms']:.2f} ms CPU each"
+        f"  forward mode (2 ms):         {forward['candidates_per_s']:8.1f} candidates/s wall, "
+        f"{forward['cpu_ms']:.2f} ms CPU each"
     )
     print(
-        f"  simulated-energy GA:         {g['per_s']:8.2f} generations/s wall, {g['cpu_s_per_generation']:.3f} s CPU each"
+        f"  simulated-energy GA:         {g['per_s']:8.2f} generations/s wall, "
+        f"{g['cpu_s_per_generation']:.3f} s CPU each"
     )
     return 0
 

@@ -79,7 +79,8 @@ def main(argv=None) -> int:
     robot = load_robot(args.robot)
     names = " ".join(f"{n:>7}" for n in robot.joint_names)
     print(
-        f"peak |torque| / limit along the ruckig reference (inverse dynamics every {FEEDFORWARD_INTERVAL_S * 1000:g} ms)"
+        "peak |torque| / limit along the ruckig reference "
+        f"(inverse dynamics every {FEEDFORWARD_INTERVAL_S * 1000:g} ms)"
     )
     print(f"{'cycle':<9} {'balancing':<9} {'ruckig [s]':>10}  {'':<7} {names}")
     for balancing in (True, False):
@@ -94,7 +95,8 @@ def main(argv=None) -> int:
                 print(f"{lead}  {kind:<7} {ratios}")
     rate = servo_stiffest_rate(robot)
     print(
-        f"servo: largest eigenvalue of M^-1 Kv along the cycles {rate:.0f} 1/s -> Euler stable below {2000 / rate:.1f} ms"
+        f"servo: largest eigenvalue of M^-1 Kv along the cycles {rate:.0f} 1/s "
+        f"-> Euler stable below {2000 / rate:.1f} ms"
     )
     return 0
 

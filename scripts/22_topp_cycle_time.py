@@ -1,6 +1,7 @@
 """The cycle time the arm can really achieve: torque-limited time-optimal motions beside ruckig and eq. (5).
 
-    python scripts/22_topp_cycle_time.py [--repeats 7] [--forward] [--grids 50,100,200] [--ranking N] [--batch N]
+    python scripts/22_topp_cycle_time.py [--repeats 7] [--forward] [--grids 50,100,200]
+        [--ranking N] [--batch N]
 
 1. Planning speed: wall and CPU time (time.process_time) to plan the paper's energy cycle (10 segments)
    under the torque limits (`motion.torque_limited.plan_topp`, default grid), split into the inverse dynamics that give
@@ -12,12 +13,14 @@
 4. With --forward: the MuJoCo forward run of each cycle following ruckig and the torque-limited motion:
    peak torque / limit, steps with a joint at its limit, largest tracking error, energy drawn.
 5. With --ranking N: does eq. (5) (or ruckig's time) rank cycles as the torque-limited time does
-   (`report.time_study`, the energy report's time ranking study)? N random feasible cycles (every reachable point reached exactly, wrists uniform, the energy report's
-   generator; P9, out of reach, as in gaik-time.json) and N near gaik-time.json (wrists +-0.5 rad): Spearman's rho with a 95 % bootstrap
-   interval, the fraction of pairs ordered the wrong way, and where each model's fastest cycle ranks
-   by the torque-limited time.
-6. With --batch N: the cost per cycle of `motion.torque_limited.plan_topp_durations` (the report's candidates) on N random
-   feasible cycles, one or ten cycles per LP, with Pinocchio's inverse dynamics and with mj_inverse.
+   (`report.time_study`, the energy report's time ranking study)? N random feasible cycles (every
+   reachable point reached exactly, wrists uniform, the energy report's generator; P9, out of
+   reach, as in gaik-time.json) and N near gaik-time.json (wrists +-0.5 rad): Spearman's rho with
+   a 95 % bootstrap interval, the fraction of pairs ordered the wrong way, and where each model's
+   fastest cycle ranks by the torque-limited time.
+6. With --batch N: the cost per cycle of `motion.torque_limited.plan_topp_durations` (the report's
+   candidates) on N random feasible cycles, one or ten cycles per LP, with Pinocchio's inverse
+   dynamics and with mj_inverse.
 """
 
 from __future__ import annotations
@@ -143,8 +146,9 @@ def ranking(robot, points_m, around_rad, n: int, seed: int, resamples: int = 100
 
 
 def batch_planning(robot, points_m, n: int, seed: int) -> list[dict]:
-    """Wall and CPU time [s] per cycle of `motion.torque_limited.plan_topp_durations` on n random feasible cycles: one cycle per LP
-    and ten, with Pinocchio's batched inverse dynamics (the report's candidates) and with mj_inverse."""
+    """Wall and CPU time [s] per cycle of `motion.torque_limited.plan_topp_durations` on n random
+    feasible cycles: one cycle per LP and ten, with Pinocchio's batched inverse dynamics (the
+    report's candidates) and with mj_inverse."""
     from gaik_sim.kinematics.inverse import nearest_reachable
     from gaik_sim.report import random_feasible_cycles
 
@@ -212,7 +216,8 @@ def main(argv=None) -> int:
     print(
         f"planning the paper energy cycle (10 segments, {GRID_INTERVALS} pieces each), best of {args.repeats}: "
         f"{t['wall_s'] * 1e3:.1f} ms wall, {t['cpu_s'] * 1e3:.1f} ms CPU (target <= 50 ms); "
-        f"inverse dynamics {t['id_cpu_s'] * 1e3:.1f} ms CPU, LP and the rest {(t['cpu_s'] - t['id_cpu_s']) * 1e3:.1f} ms CPU"
+        f"inverse dynamics {t['id_cpu_s'] * 1e3:.1f} ms CPU, "
+        f"LP and the rest {(t['cpu_s'] - t['id_cpu_s']) * 1e3:.1f} ms CPU"
     )
 
     names = robot.joint_names
@@ -225,7 +230,8 @@ def main(argv=None) -> int:
         share = " ".join(f"{r['joint_share'][n]:.2f}" for n in names)
         print(
             f"{name:<22} {r['T_eq5_s']:>10.3f} {r['ruckig_s']:>10.3f} {r['ruckig_peak']:>11.3f} {r['topp_s']:>9.3f} "
-            f"{r['topp_s'] / r['ruckig_s']:>7.3f} {r['topp_s'] / r['T_eq5_s']:>7.3f} {r['torque_share']:>10.2f}  {share}"
+            f"{r['topp_s'] / r['ruckig_s']:>7.3f} {r['topp_s'] / r['T_eq5_s']:>7.3f} "
+            f"{r['torque_share']:>10.2f}  {share}"
         )
 
     grids = [int(g) for g in args.grids.split(",") if g]
@@ -266,12 +272,14 @@ def main(argv=None) -> int:
         for label, g in study["groups"].items():
             topp = np.array(g["topp_s"])
             print(
-                f"{label:<7} n={len(topp)} (failed {g['failed']}); torque-limited {topp.min():.3f} to {topp.max():.3f} s"
+                f"{label:<7} n={len(topp)} (failed {g['failed']}); "
+                f"torque-limited {topp.min():.3f} to {topp.max():.3f} s"
             )
             for model, ra in study["per_group"][label].items():
                 lo, hi = ra["spearman_interval_95"]
                 print(
-                    f"  {model:<7} rho={ra['spearman_rho']:.2f} [{lo:.2f}, {hi:.2f}], {100 * ra['discordant_pair_fraction']:.0f} % of pairs "
+                    f"  {model:<7} rho={ra['spearman_rho']:.2f} [{lo:.2f}, {hi:.2f}], "
+                    f"{100 * ra['discordant_pair_fraction']:.0f} % of pairs "
                     f"misordered; its fastest ranks {ra['analytic_best_sim_rank']} of {len(topp)} "
                     f"(+{100 * ra['excess_over_sim_best']:.1f} % over the fastest)"
                 )

@@ -1,6 +1,7 @@
 """Render an energy report's report.html in headless Chromium to a PNG, to look at it as a reader would.
 
-    python scripts/40_report_screenshot.py runs/NAME/report.html [--out runs/NAME/report.png] [--width 1200] [--height 3000]
+    python scripts/40_report_screenshot.py runs/NAME/report.html [--out runs/NAME/report.png]
+        [--width 1200] [--height 3000]
 
 Needs Debian's chromium (`apt-get install chromium`); prints the PNG's path and size. The browser runs
 with a fresh profile, no network services and no sandbox (a container has no user namespaces).

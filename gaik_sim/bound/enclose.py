@@ -15,8 +15,9 @@ function of few others): with u = R3 x + L v, m^2 = ux^2 + uz^2, beta = atan2(ux
 each wrapped into [-pi, pi) and kept only inside the joint ranges (tests/test_bound.py checks it equals
 `arm_from_reach`). Every operation is evaluated in interval arithmetic: + - * / and sqrt are correctly
 rounded in IEEE doubles, so widening each result by at least one unit in the last place (`_dn`, `_up`:
-|x| 2.3e-16 + 1e-300, cheaper than np.spacing) makes it outward; libm's sin, cos, asin, acos and atan2 are within 2 ulp (glibc's documented bounds), so
-their results are widened by 4 ulp plus 1e-15 absolute (which also covers np.pi's rounding).
+|x| 2.3e-16 + 1e-300, cheaper than np.spacing) makes it outward; libm's sin, cos, asin, acos and
+atan2 are within 2 ulp (glibc's documented bounds), so their results are widened by 4 ulp plus 1e-15
+absolute (which also covers np.pi's rounding).
 Monotone functions are evaluated at the interval ends; atan2 over a box at its corners (the angular
 range of a box that does not hold the origin is spanned by its corners); asin/acos arguments are
 intersected with [-1, 1] and sqrt arguments with [0, inf): the part cut off holds no configuration.

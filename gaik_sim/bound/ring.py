@@ -12,8 +12,9 @@ per state, the cheapest ring through it (forward and backward passes from every 
 with the fewest states). Partial costs whose ring would reach cut = limit (1 + 1e-12) + 1e-12 are
 dropped (treated as inf): a ring through them costs more than `limit` (the margin covers the rounding of
 the comparisons), so `min(ring, limit)` is unchanged. Both passes visit the states of the earlier point
-in increasing partial cost and stop once no later one can improve (pair costs are >= 0). Single-threaded: on the shared 2 cores
-two numba threads ran 10 x slower in wall time than one (3-point instance, load average 8).
+in increasing partial cost and stop once no later one can improve (pair costs are >= 0).
+Single-threaded: on the shared 2 cores two numba threads ran 10 x slower in wall time than one
+(3-point instance, load average 8).
 """
 
 from __future__ import annotations

@@ -45,7 +45,8 @@ def format_table(ev: dict, names: Sequence[str] | None = None) -> str:
     for j in range(n):
         label = f"P{j + 1}->P{(j + 1) % n + 1}"
         lines.append(
-            f"{label:<10} {ev['D_m'][j]:>11.4f} {ev['T_seg_s'][j]:>8.3f} {ev['A_seg_rad'][j]:>9.3f} {ev['E_seg_Ws'][j]:>10.1f}"
+            f"{label:<10} {ev['D_m'][j]:>11.4f} {ev['T_seg_s'][j]:>8.3f} "
+            f"{ev['A_seg_rad'][j]:>9.3f} {ev['E_seg_Ws'][j]:>10.1f}"
         )
     lines.append(
         f"{'total':<10} {ev['D_tr_m']:>11.4f} {ev['T_s']:>8.3f} {ev['A_rad']:>9.3f} {ev['E_Ws']:>10.1f}"

@@ -175,7 +175,8 @@ def _main(argv: Sequence[str] | None) -> int:
 
     if args.run and (args.timestep is not None or args.no_balancing):
         raise InputError(
-            "--timestep and --no-balancing apply only with --solution: a run folder keeps the settings it was simulated with"
+            "--timestep and --no-balancing apply only with --solution: "
+            "a run folder keeps the settings it was simulated with"
         )
     robot = load_robot(args.robot)
     if not Path(args.solutions_dir).is_dir():

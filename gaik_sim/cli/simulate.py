@@ -103,7 +103,8 @@ def format_table(summary: dict) -> str:
         sim = seg["simulated"]
         lines.append(
             f"{seg['label']:<10} {seg['analytic']['T_p2p_s']:>9.3f} {seg['ruckig']['duration_s']:>10.3f} "
-            f"{_ratio(seg['ruckig']['ratio_to_T_p2p'])} {seg['analytic']['E_Ws']:>13.1f} {sim['energy_drawn_Ws']:>11.1f} "
+            f"{_ratio(seg['ruckig']['ratio_to_T_p2p'])} {seg['analytic']['E_Ws']:>13.1f} "
+            f"{sim['energy_drawn_Ws']:>11.1f} "
             f"{sim['energy_net_Ws']:>11.1f} {max(sim['peak_torque_ratio_joint']):>8.3f} {pt['D_simulated_m']:>9.4f}"
         )
     tot = summary["totals"]
@@ -115,11 +116,13 @@ def format_table(summary: dict) -> str:
     )
     lines.append(
         f"inverse dynamics drawn {i['energy_drawn_Ws']:.1f} W*s; "
-        f"tracking error max {s['tracking_error_max_rad']:.2e} rad; saturated {100 * s['saturated_fraction']:.1f} % of steps; "
+        f"tracking error max {s['tracking_error_max_rad']:.2e} rad; "
+        f"saturated {100 * s['saturated_fraction']:.1f} % of steps; "
         f"balancing {'on' if summary['model']['balancing'] else 'off'}"
     )
     lines.append(
-        "E_paper: the paper's energy, eq. (3) per segment and eq. (4) in total; E_sim / E_net: simulated energy drawn / net"
+        "E_paper: the paper's energy, eq. (3) per segment and eq. (4) in total; "
+        "E_sim / E_net: simulated energy drawn / net"
     )
     if "topp" in tot:
         lines += [format_topp(summary)]

@@ -1,1 +1,2 @@
-"""Long-running drivers behind the commands: optimisation runs (optimize.py), sweeps (sweep.py) and bound runs (bound.py)."""
+"""Long-running drivers behind the commands: optimisation runs (optimize.py), sweeps (sweep.py) and
+bound runs (bound.py)."""

@@ -46,7 +46,8 @@ def _progress_line(problem, search, elapsed: float) -> str:
         return f"gen {search.generation:>9d}  (no feasible cycle yet)  {elapsed:6.0f} s"
     c = problem.criteria(search.best_x)
     return (
-        f"gen {search.generation:>9d}  best {search.best_fitness:.6g}  D {float(c.D_tr_m):.4f} m  T {float(c.T_s):.3f} s  "
+        f"gen {search.generation:>9d}  best {search.best_fitness:.6g}  "
+        f"D {float(c.D_tr_m):.4f} m  T {float(c.T_s):.3f} s  "
         f"A {float(c.A_rad):.3f} rad  E {float(c.E_Ws):.0f} W*s  {elapsed:6.0f} s"
     )
 
@@ -62,8 +63,9 @@ def optimize(
     progress_interval_s: float | None = None,
     executor=None,
 ) -> RunResult:
-    """Run a search to its stopping rule (or Ctrl-C / SIGTERM), with checkpoints; write the best solution by the output policy.
-    `executor` (gaik_sim.parallel.executors, paper formulation only) evaluates the GA's populations; the caller closes it.
+    """Run a search to its stopping rule (or Ctrl-C / SIGTERM), with checkpoints; write the best
+    solution by the output policy. `executor` (gaik_sim.parallel.executors, paper formulation only)
+    evaluates the GA's populations; the caller closes it.
 
     Only one run at a time writes an output (a second is refused, InputError). An InputError leaves no file
     this run created. An exception inside the search ends the run as "failed": the best so far (complete:

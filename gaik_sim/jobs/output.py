@@ -124,7 +124,8 @@ def existing_output(
     sol = load_solution(out, robot)
     if (sol.objective, sol.formulation) != (run.objective, run.formulation):
         raise InputError(
-            f"{out}: holds a {sol.objective}/{sol.formulation} solution, not {run.objective}/{run.formulation}; choose another --out"
+            f"{out}: holds a {sol.objective}/{sol.formulation} solution, "
+            f"not {run.objective}/{run.formulation}; choose another --out"
         )
     stored = sol.optimizer.get("settings", {})
     models = {

@@ -174,8 +174,10 @@ def _header(robot: Robot, what: str) -> str:
             f"     rated [N*m]: {rated}",
             f"     peak  [N*m]: {peak}",
             f"     Balancing: passive torsion spring on {robot.balancing_joint}_joint, "
-            f"{robot.balancing_stiffness_Nm_per_rad:g} N*m/rad, {robot.balancing_torque_at_zero_Nm:g} N*m at 0 (joint stiffness, springref).",
-            f"     Servo: {SERVO_BANDWIDTH_HZ:g} Hz, damping ratio {SERVO_DAMPING_RATIO:g} on the home-pose joint inertia.",
+            f"{robot.balancing_stiffness_Nm_per_rad:g} N*m/rad, "
+            f"{robot.balancing_torque_at_zero_Nm:g} N*m at 0 (joint stiffness, springref).",
+            f"     Servo: {SERVO_BANDWIDTH_HZ:g} Hz, damping ratio {SERVO_DAMPING_RATIO:g} "
+            "on the home-pose joint inertia.",
         ]
     )
 

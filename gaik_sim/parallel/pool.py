@@ -1,8 +1,9 @@
 """This process's pool of worker processes, shared by every batch simulator in it.
 
 Spawned, not forked (the parent may hold OpenMP and MuJoCo threads, which a fork does not copy); a worker
-ignores SIGINT and its group's SIGTERM, since they are the parent's: it saves and stops the run. Workers keep their own state
-(a simulator per robot and settings), so what a caller submits must be a module-level function."""
+ignores SIGINT and its group's SIGTERM, since they are the parent's: it saves and stops the run.
+Workers keep their own state (a simulator per robot and settings), so what a caller submits must be
+a module-level function."""
 
 from __future__ import annotations
 

@@ -183,7 +183,8 @@ class ElectricalEnergyProblem(_SimulatorEnergy):
 
 
 class RuckigTimeProblem(LoopProblem):
-    """T = cycle time of ruckig's jerk-limited motions [s] (`motion.jerk_limited.plan_cycles`; kinematic limits only)."""
+    """T = cycle time of ruckig's jerk-limited motions [s] (`motion.jerk_limited.plan_cycles`;
+    kinematic limits only)."""
 
     objective = "time"
     model = "ruckig"

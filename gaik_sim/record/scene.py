@@ -1,4 +1,5 @@
-"""The arm and the cell drawn for Foxglove: link geoms from the compiled model, points, tool path; pose chains (quaternions w, x, y, z)."""
+"""The arm and the cell drawn for Foxglove: link geoms from the compiled model, points, tool path;
+pose chains (quaternions w, x, y, z)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""One simulated cycle written to MCAP (`write_cycle_mcap`): every message stamped with simulated time, so equal inputs give byte-identical files."""
+"""One simulated cycle written to MCAP (`write_cycle_mcap`): every message stamped with simulated
+time, so equal inputs give byte-identical files."""
 
 from __future__ import annotations
 
@@ -124,7 +125,8 @@ def _events(
             (
                 t,
                 Log.INFO if ok else Log.WARNING,
-                f"arrived at {label}: error {err * 1e3:.1f} mm ({'reached' if ok else 'missed'}, tolerance {REACHED_TOL_M * 1e3:.0f} mm)",
+                f"arrived at {label}: error {err * 1e3:.1f} mm "
+                f"({'reached' if ok else 'missed'}, tolerance {REACHED_TOL_M * 1e3:.0f} mm)",
             )
         )
     sat = np.asarray(trace.saturated, dtype=bool)
@@ -157,7 +159,8 @@ def _events(
             t_end,
             Log.INFO,
             f"cycle time {trace.segment_end_s[-1]:.3f} s; energy drawn {drawn_total:.0f} W*s "
-            f"(net {net_Ws:.0f} W*s); points reached {reached}/{n}, summed error {arrival_error_m[:n].sum() * 1e3:.1f} mm",
+            f"(net {net_Ws:.0f} W*s); points reached {reached}/{n}, "
+            f"summed error {arrival_error_m[:n].sum() * 1e3:.1f} mm",
         )
     )
     ev.append(

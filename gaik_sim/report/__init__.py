@@ -6,8 +6,9 @@ static torques, the per-segment energy breakdown), `ranking` (candidate cycles, 
 bands over parameter sets), `bounds` (the committed bounds). Rendering shows them (`render`): `verdict`
 (the sentences), `figures` (matplotlib, Agg backend), `page` (blocks rendered to HTML and Markdown),
 `uncertainty` (the bands' words and page section), `fmt` (number formats). `document` (`build_report`:
-report.json, the page, the figures) joins the two, and `inputs` reads a run folder or a checkpoint back. The document (`report.json`) holds every number the page shows, so the
-page is a deterministic function of it: same inputs and seed -> byte-identical files.
+report.json, the page, the figures) joins the two, and `inputs` reads a run folder or a checkpoint
+back. The document (`report.json`) holds every number the page shows, so the page is a
+deterministic function of it: same inputs and seed -> byte-identical files.
 """
 
 from .document import FIGURE_FILES, REPORT_FORMAT, build_report, cycle_figures

@@ -196,7 +196,8 @@ class CycleSearch:
         return out, np.all((out >= self._lo) & (out <= self._hi), axis=-1)
 
     def _family(self, q: np.ndarray, phi: np.ndarray) -> np.ndarray:
-        """Configurations with q's arm joints and tool point for wrist angles phi (`kinematics.inverse.wrist_family`)."""
+        """Configurations with q's arm joints and tool point for wrist angles phi
+        (`kinematics.inverse.wrist_family`)."""
         sol, valid = wrist_family(self.problem.robot, q, phi)
         return sol[valid]
 
@@ -280,10 +281,10 @@ class CycleSearch:
         return found
 
     def _relaxed_banks(self) -> list[np.ndarray] | None:
-        """Banks from the relaxation's optimum (`search.relaxation.relaxed_search`): each point's arm joints and tool point
-        with every phi of a grid (a wrist still across points that share a direction costs nothing).
-        None if the grid holds no closed cycle, or the relaxation would need more than
-        RELAXATION_BUDGET_BYTES (the search then starts from global banks)."""
+        """Banks from the relaxation's optimum (`search.relaxation.relaxed_search`): each point's arm
+        joints and tool point with every phi of a grid (a wrist still across points that share a
+        direction costs nothing). None if the grid holds no closed cycle, or the relaxation would
+        need more than RELAXATION_BUDGET_BYTES (the search then starts from global banks)."""
         s, prob = self.settings, self.problem
         # relaxed_search keeps N + 1 tables of (states at a point) x (states at its start point) doubles:
         # the start is the point with the fewest states (128 samples when some point is out of reach,

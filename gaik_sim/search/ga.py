@@ -117,7 +117,8 @@ class GeneticAlgorithm:
             or not np.all(self.lower < self.upper)
         ):
             raise ValueError(
-                f"lower.shape={self.lower.shape}, upper.shape={self.upper.shape}: expected equal 1-D shapes, lower < upper"
+                f"lower.shape={self.lower.shape}, upper.shape={self.upper.shape}: "
+                "expected equal 1-D shapes, lower < upper"
             )
         self.settings = settings
         self.n_genes = self.lower.size

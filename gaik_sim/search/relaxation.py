@@ -9,9 +9,10 @@ direction by at most s = |(t_y, t_z)| / |R4 x + t| = 0.196 per rad (`wrist_turn_
 objective that weighs each joint's |dq| (A, and E of eq. 4)
     cost >= sum over segments of sum_j w_j |d q_j| over the arm + w_wrist * angle(v_i, v_k),
 w_wrist = min(w_phi, w_rho, w_eps / s) (`relaxed_cost`; the cheapest way to turn v: 1 per rad for A,
-rho's 5.0 W*s/deg for E), with 2 continuous variables per point instead of 6. `relaxed_search` finds the cheapest closed cycle of this relaxation exactly (min-plus
-dynamic programming around the ring) with v on a Fibonacci grid at the reachable points and the
-points out of reach at sampled configurations within their limit; `CycleSearch` starts from it.
+rho's 5.0 W*s/deg for E), with 2 continuous variables per point instead of 6. `relaxed_search`
+finds the cheapest closed cycle of this relaxation exactly (min-plus dynamic programming around the
+ring) with v on a Fibonacci grid at the reachable points and the points out of reach at sampled
+configurations within their limit; `CycleSearch` starts from it.
 On the paper's points its optimum keeps v still at every reachable point and turns the wrist by a
 fraction of a degree at P9 (using its slack): a basin the IK-branch search alone does not find.
 """
@@ -176,10 +177,12 @@ def relaxed_search(
 ) -> tuple[float, np.ndarray]:
     """The cheapest closed cycle of the relaxation with each reachable point's v on a grid (every arm branch
     inside the ranges; `directions`: a count for `fibonacci_directions` over the cap, or the unit
-    directions (M, 3) themselves) and each out-of-reach point at one of `feasible_samples`: exact over that grid (not a bound: the continuous minimum may lie between
-    grid points). Returns (relaxed cost, cycle (N, 6) [rad]) whose wrists give the chosen directions
-    (`kinematics.inverse.wrist_for_direction`; choose among their `kinematics.inverse.wrist_family` for the true cost). limit: cycles
-    above it are not followed. (inf, empty) if no cycle is below it, or some point has no grid state."""
+    directions (M, 3) themselves) and each out-of-reach point at one of `feasible_samples`: exact
+    over that grid (not a bound: the continuous minimum may lie between grid points). Returns
+    (relaxed cost, cycle (N, 6) [rad]) whose wrists give the chosen directions
+    (`kinematics.inverse.wrist_for_direction`; choose among their `kinematics.inverse.wrist_family`
+    for the true cost). limit: cycles above it are not followed. (inf, empty) if no cycle is below
+    it, or some point has no grid state."""
     robot = problem.robot
     w_arm, w_wrist = relaxed_weights(problem)
     V = (

@@ -1,1 +1,2 @@
-"""The MuJoCo simulation of a cycle (cycle.py), its batch evaluator (batch.py), inverse dynamics (dynamics.py) and the sampled trace (trace.py)."""
+"""The MuJoCo simulation of a cycle (cycle.py), its batch evaluator (batch.py), inverse dynamics
+(dynamics.py) and the sampled trace (trace.py)."""

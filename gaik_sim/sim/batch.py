@@ -72,11 +72,12 @@ class BatchSimulator:
     equal to mj_inverse, whose Python loop is `simulate_cycle`'s reference), energies and peak torque in
     one compiled pass over the samples. A population of at least PARALLEL_MIN candidates is shared out
     over worker processes (`processes`, default `usable_cpus()`; one set per Python process, shared by
-    all its simulators, see `start_workers`), each running that whole path on one core; smaller ones, those that come before the
-    workers are ready, and `reference_samples` run here on `threads` OpenMP threads. Along the tracked
-    (unsaturated) paper cycles this agrees with the 1 ms forward simulation's energy drawn to the
-    tolerance printed by scripts/20_bench_simulation.py (about 0.1 %); a ratio above 1 flags a motion the
-    drives cannot follow. `reference_samples` returns the per-sample torques and velocities themselves.
+    all its simulators, see `start_workers`), each running that whole path on one core; smaller
+    ones, those that come before the workers are ready, and `reference_samples` run here on
+    `threads` OpenMP threads. Along the tracked (unsaturated) paper cycles this agrees with the 1 ms
+    forward simulation's energy drawn to the tolerance printed by scripts/20_bench_simulation.py
+    (about 0.1 %); a ratio above 1 flags a motion the drives cannot follow. `reference_samples`
+    returns the per-sample torques and velocities themselves.
     mode "forward": the servo-tracked MuJoCo forward simulation at `timestep_s` (default 2 ms), rolled out
     over `threads` MjData in C (timestep_s <= MAX_TIMESTEP_S), `chunk` candidates per rollout.
     """
@@ -193,7 +194,8 @@ class BatchSimulator:
         cand, t, offs = motions.grid(FEEDFORWARD_INTERVAL_S, planned)
         qs, qd, qdd, _ = motions.sample(cand, t)
         tau = self.dynamics.torque(qs, qd, qdd)
-        # criteria.energy.grid_weights per candidate: the next grid time (the last one's + the interval), clipped to the end.
+        # criteria.energy.grid_weights per candidate: the next grid time (the last one's + the
+        # interval), clipped to the end.
         end = motions.duration_s[cand]
         nxt = np.empty_like(t)
         nxt[:-1] = t[1:]

@@ -59,7 +59,8 @@ def _inside(robot, lo, hi, ok, arm):
 
 def test_enclosures_contain_every_configuration_of_the_cell(robot, points, rng):
     """The core of the rigour: for random cells (1e-5 to 0.3 rad wide) and tool-point boxes (1e-6 m to 1 cm),
-    every configuration `kinematics.inverse.arm_from_reach` gives inside the joint ranges lies in its branch's intervals."""
+    every configuration `kinematics.inverse.arm_from_reach` gives inside the joint ranges lies in its
+    branch's intervals."""
     M = 3000
     lat, lon = _random_cells(rng, M, 0.3)
     P = points[rng.integers(0, len(points), M)]

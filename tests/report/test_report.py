@@ -500,7 +500,8 @@ def test_cli_refuses_simulation_options_with_a_run_folder(tmp_path, extra, capsy
 
 
 def test_cli_reports_on_a_topp_run_folder(tmp_path, small_solutions, capsys):
-    """A --motion topp run: the time section takes its torque-limited figures from the run, the page names the motion."""
+    """A --motion topp run: the time section takes its torque-limited figures from the run, the page
+    names the motion."""
     run = tmp_path / "run"
     code, out = _exit(
         simulate_main, ["--solution", PAPER_ENERGY, "--out", run, "--motion", "topp"], capsys
@@ -706,7 +707,8 @@ def test_report_warns_when_the_drives_saturate(
 
 
 def test_the_docs_quote_the_pages_eq4_comparison_of_the_energy_winners(robot):
-    """docs/energy-report.md's '1.6 % less (28.98 against 29.46 kW*s)' is what the page computes from the solution files."""
+    """docs/energy-report.md's '1.6 % less (28.98 against 29.46 kW*s)' is what the page computes
+    from the solution files."""
     from gaik_sim.report.render.fmt import change_text as _change
     from gaik_sim.solution import load_solution
 

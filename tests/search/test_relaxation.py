@@ -1,4 +1,5 @@
-"""The wrist-direction relaxation (gaik_sim.search.relaxation): its inequalities, its grid, and its exact ring search."""
+"""The wrist-direction relaxation (gaik_sim.search.relaxation): its inequalities, its grid, and its
+exact ring search."""
 
 from __future__ import annotations
 

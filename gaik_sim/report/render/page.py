@@ -39,7 +39,8 @@ class Block:
 _HTML_STYLE = """
 body { font-family: "DejaVu Sans", Helvetica, Arial, sans-serif; max-width: 1120px; margin: 2em auto; color: #222;
        line-height: 1.45; }
-h1 { font-size: 1.6em; margin-bottom: 0.2em; } h2 { font-size: 1.25em; margin-top: 1.8em; border-bottom: 1px solid #ddd; }
+h1 { font-size: 1.6em; margin-bottom: 0.2em; } \
+h2 { font-size: 1.25em; margin-top: 1.8em; border-bottom: 1px solid #ddd; }
 h3 { font-size: 1.05em; margin: 1.2em 0 0.3em; }
 .verdict { background: #f4f6fa; border-left: 4px solid #4c72b0; padding: 0.6em 1.2em; }
 .verdict li { margin: 0.35em 0; }
@@ -471,7 +472,8 @@ def _electrical_blocks(doc: dict) -> list[Block]:
         ),
         Block(
             "note",
-            f"Electrical model (gaik_sim.criteria.electrical): per axis, mechanical power plus gear loss in the direction "
+            f"Electrical model (gaik_sim.criteria.electrical): per axis, mechanical power plus "
+            f"gear loss in the direction "
             f"the power flows plus copper loss R (motor torque / k_t)^2, through the inverter, onto {bus}; the "
             "grid supplies the positive part of the bus power, a braking resistor takes what is left negative, "
             "and the cabinet draws its standby power throughout. Every drive number is assumed (sized in "

@@ -187,7 +187,8 @@ def uncertainty_blocks(doc: dict) -> list[Block]:
             f"range, seed {s['seed']}; each set is a full robot (its MJCF generated like generate-model's) "
             f"simulated by its own evaluator: {c['evaluator']}. Every set simulates the same cycles: "
             f"{len(c['named'])} named cycles ({c['label']} and the solution files with its points) and {cand} of "
-            "the ranking study's candidates (the first of each group). The nominal column is the same evaluator with the "
+            "the ranking study's candidates (the first of each group). "
+            "The nominal column is the same evaluator with the "
             "nominal data, so it can differ slightly from the forward-simulated figures above, and the rank "
             "figures describe this subset of candidates.",
         ),

@@ -28,7 +28,8 @@ def explain_segment(eb: dict, j: int) -> list[str]:
     rest, hold = np.asarray(eb["rest"][j]), np.asarray(eb["holding_Nm"][j])
     A, Dr, Ne, dPE = A_j.sum(), D_j.sum(), N_j.sum(), float(eb["potential_Ws"][j])
     out = [
-        f"Eq. (4) charges {kws(A)}, the simulated motors draw {kws(Dr)} ({fmt_ratio(ratio_or_none(Dr, A))} times as much)."
+        f"Eq. (4) charges {kws(A)}, the simulated motors draw {kws(Dr)} "
+        f"({fmt_ratio(ratio_or_none(Dr, A))} times as much)."
     ]
     returned, losses = Dr - Ne, Ne - dPE
     flow = (
@@ -175,7 +176,10 @@ def verdict(doc: dict) -> list[str]:
         mark = cand["marks"].get(doc["label"])
         if mark:
             n = sum(len(g["drawn_Ws"]) for g in cand["groups"].values())
-            text = f"{mark['candidates_drawing_less']} of the {n} feasible candidates draw less energy than {doc['label']}"
+            text = (
+                f"{mark['candidates_drawing_less']} of the {n} feasible candidates "
+                f"draw less energy than {doc['label']}"
+            )
             D = doc["cycle"]["D_analytic_m"]
             if D > POSITIONING_SLACK_M:
                 text += f", although they reach every point and {doc['label']} misses them by {D:.2f} m in total"
@@ -326,7 +330,8 @@ def electrical_overview(doc: dict) -> list[str]:
         f"{fmt_ratio(ratio_or_none(E, t['drawn_Ws']))} times the mechanical energy drawn. Copper losses take "
         f"{kws(t['copper_loss_Ws'])}, the cabinet's standby "
         f"{kws(t['standby_Ws'])}, the braking resistor {kws(t['dumped_Ws'])}, gear losses {kws(t['gear_loss_Ws'])}, "
-        f"the inverters {kws(t['drive_loss_Ws'])}; the mechanical work left in the arm is {kws(t['mechanical_net_Ws'])}."
+        f"the inverters {kws(t['drive_loss_Ws'])}; "
+        f"the mechanical work left in the arm is {kws(t['mechanical_net_Ws'])}."
     ]
     returned = sum(j["returned_Ws"] for j in joints)
     if returned > 0:

@@ -31,12 +31,14 @@ def random_feasible_cycles(
     fallback_rad: np.ndarray | None = None,
     draws: int = 48,
 ) -> np.ndarray:
-    """`n` random closed cycles (n, N, 6) [rad] whose every configuration is inside the joint ranges and reaches its point.
+    """`n` random closed cycles (n, N, 6) [rad] whose every configuration is inside the joint ranges
+    and reaches its point.
 
-    Each configuration is a random wrist (phi, rho, epsilon) plus a random valid arm branch (`kinematics.inverse.arm_ik`).
-    Wrists are uniform in their ranges, or, with `around_rad` (N, 6), the cycle's wrist angles plus a
-    uniform offset of +-`spread_rad`. A point with no valid configuration after `draws` tries (a point
-    out of reach, such as P9) takes its row of `fallback_rad` (N, 6), by default `around_rad`.
+    Each configuration is a random wrist (phi, rho, epsilon) plus a random valid arm branch
+    (`kinematics.inverse.arm_ik`). Wrists are uniform in their ranges, or, with `around_rad`
+    (N, 6), the cycle's wrist angles plus a uniform offset of +-`spread_rad`. A point with no valid
+    configuration after `draws` tries (a point out of reach, such as P9) takes its row of
+    `fallback_rad` (N, 6), by default `around_rad`.
     """
 
     points = np.asarray(points_m, dtype=float)

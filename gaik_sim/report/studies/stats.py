@@ -7,7 +7,8 @@ from scipy.stats import rankdata
 
 
 def spearman_rho(x: np.ndarray, y: np.ndarray) -> float:
-    """Spearman's rank correlation of two samples (n,) (Pearson correlation of tie-averaged ranks); NaN if n < 2 or constant."""
+    """Spearman's rank correlation of two samples (n,) (Pearson correlation of tie-averaged ranks);
+    NaN if n < 2 or constant."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     if x.shape != y.shape or x.ndim != 1:
         raise ValueError(f"x.shape={x.shape} and y.shape={y.shape}, expected two equal (n,) arrays")

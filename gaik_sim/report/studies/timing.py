@@ -28,8 +28,8 @@ def cycle_times(summary: dict, topp_motion=None, topp_error: str | None = None) 
     ratios, and the limits that set the torque-limited motion's pace.
 
     The torque-limited figures are the summary's `topp` blocks in a --motion topp run, or, for a ruckig run,
-    those of `topp_motion` (the `motion.torque_limited.PathMotion` of the run's cycle); None with `topp_error` (why the cycle has
-    no motion within the limits): NaN."""
+    those of `topp_motion` (the `motion.torque_limited.PathMotion` of the run's cycle); None with
+    `topp_error` (why the cycle has no motion within the limits): NaN."""
     segs, tot = summary["segments"], summary["totals"]
     if summary["settings"].get("motion", "ruckig") == "topp":
         topp_s = [s["topp"]["duration_s"] for s in segs]
@@ -103,11 +103,12 @@ def time_study(
     resamples: int = 1000,
 ) -> dict:
     """Eq. (5) and ruckig's time against the torque-limited time over the candidate `groups` (label -> (n, N, 6)
-    [rad], the energy study's), planned by `motion.torque_limited.plan_topp_durations` with `batch`'s limits and inverse dynamics
-    (a BatchSimulator: Pinocchio in inverse mode). `named` cycles (N, 6) are reported as marks, not counted as
-    candidates, and planned with MuJoCo's mj_inverse as simulate-cycle --motion topp plans them (it adds a joint
-    limit's constraint force where a cycle sits on a limit, as the paper's cycles do). `resamples`: bootstrap
-    resamples of each interval of rho."""
+    [rad], the energy study's), planned by `motion.torque_limited.plan_topp_durations` with `batch`'s
+    limits and inverse dynamics (a BatchSimulator: Pinocchio in inverse mode). `named` cycles (N, 6)
+    are reported as marks, not counted as candidates, and planned with MuJoCo's mj_inverse as
+    simulate-cycle --motion topp plans them (it adds a joint limit's constraint force where a cycle
+    sits on a limit, as the paper's cycles do). `resamples`: bootstrap resamples of each interval of
+    rho."""
     named = named or {}
     cand = np.concatenate(list(groups.values()))
     marked = np.array([np.asarray(q, dtype=float) for q in named.values()]).reshape(
@@ -203,7 +204,8 @@ def _group_text(st: dict, n: int) -> str:
 
 
 def answer(study: dict | None) -> str:
-    """'Does the paper's time model pick the fastest cycles?' answered from the wide and near groups' eq. (5) ranking."""
+    """'Does the paper's time model pick the fastest cycles?' answered from the wide and near groups'
+    eq. (5) ranking."""
     groups = (study or {}).get("per_group", {})
     wide, near = groups.get(RANDOM_GROUP), groups.get(NEAR_GROUP)
     if not (wide and near):

@@ -47,7 +47,9 @@ FIGURES = {
     "simulated_winner_saving": "simulated-energy optimum's saving over the eq. (4) optimum, drawn",
     "simulated_winner_saving_electrical": "simulated-energy optimum's saving over the eq. (4) optimum, at the meter",
     "robust_winner_saving": "optimum over parameter sets: its saving over the nominal-data optimum, drawn",
-    "robust_winner_saving_electrical": "optimum over parameter sets: its saving over the nominal-data optimum, at the meter",
+    "robust_winner_saving_electrical": (
+        "optimum over parameter sets: its saving over the nominal-data optimum, at the meter"
+    ),
     "peak_torque_ratio": "peak torque / limit",
 }
 
