@@ -25,8 +25,10 @@ print(f"D_tr = {crit.D_tr_m:.4f} m    (positioning error summed over the points)
 print(f"T    = {crit.T_s:.3f} s     (eq. 5)")
 print(f"A    = {crit.A_rad:.3f} rad  (total joint rotation)")
 print(f"E    = {crit.E_Ws:,.0f} W*s = {crit.E_Ws / 3600:.2f} W*h  (eq. 4)")
-print(f"per-point error: {crit.D_m.min() * 1e3:.0f} to {crit.D_m.max() * 1e3:.0f} mm "
-      "(the paper's GA trades positioning error against the objective)")
+print(
+    f"per-point error: {crit.D_m.min() * 1e3:.0f} to {crit.D_m.max() * 1e3:.0f} mm "
+    "(the paper's GA trades positioning error against the objective)"
+)
 
 weights = gaik_sim.Weights()  # the paper's: beta 20, gamma 15, delta 20; D in mm, E in W*h
 for objective in ("time", "angle", "energy", "combined"):

@@ -25,13 +25,16 @@ GENERATIONS = 10 if "--quick" in sys.argv[1:] else 300
 robot = gaik_sim.load_robot()
 points = gaik_sim.load_points()  # the paper's ten points (models/points-paper.toml)
 search = SearchSettings(bank_size=64, restart_bank_size=128, relaxed_directions=0)
-run = gaik_sim.RunSettings(objective="energy", formulation="exact", seed=1,
-                           generations=GENERATIONS, search=search)
+run = gaik_sim.RunSettings(
+    objective="energy", formulation="exact", seed=1, generations=GENERATIONS, search=search
+)
 
 with tempfile.TemporaryDirectory(prefix="gaik-example-") as tmp:
     result = gaik_sim.optimize(robot, points, run, Path(tmp) / "best.json", progress=None)
-    print(f"stopped by {result.stop} after {result.wall_time_s:.1f} s; files: "
-          + ", ".join(sorted(p.name for p in Path(tmp).iterdir())))
+    print(
+        f"stopped by {result.stop} after {result.wall_time_s:.1f} s; files: "
+        + ", ".join(sorted(p.name for p in Path(tmp).iterdir()))
+    )
     ours = gaik_sim.load_solution(Path(tmp) / "best.json", robot)
 
 paper = gaik_sim.load_solution(ROOT / "models" / "solutions" / "paper-energy.json", robot)

@@ -23,29 +23,44 @@ path = ROOT / "models" / "solutions" / "paper-energy.json"
 
 robot = gaik_sim.load_robot()
 sol = gaik_sim.load_solution(path, robot)
-result = gaik_sim.simulate_cycle(robot, sol.joints_clipped(robot), sol.points_m,
-                                 timestep_s=TIMESTEP_S)
+result = gaik_sim.simulate_cycle(
+    robot, sol.joints_clipped(robot), sol.points_m, timestep_s=TIMESTEP_S
+)
 totals = result.summary["totals"]
-print(f"simulated {totals['ruckig']['duration_s']:.3f} s of motion at a "
-      f"{TIMESTEP_S * 1e3:.0f} ms step (eq. 5 says {totals['analytic']['T_s']:.3f} s)")
+print(
+    f"simulated {totals['ruckig']['duration_s']:.3f} s of motion at a "
+    f"{TIMESTEP_S * 1e3:.0f} ms step (eq. 5 says {totals['analytic']['T_s']:.3f} s)"
+)
 
 # the model the cycle ran on, as simulate-cycle attaches it (scene.xml includes irb6400fhd.xml)
-mjcf_files = {"scene.xml": scene_mjcf(robot, sol.points_m, path.name),
-              "irb6400fhd.xml": robot_mjcf(robot)}
+mjcf_files = {
+    "scene.xml": scene_mjcf(robot, sol.points_m, path.name),
+    "irb6400fhd.xml": robot_mjcf(robot),
+}
 with tempfile.TemporaryDirectory(prefix="gaik-example-") as tmp:
-    mcap = gaik_sim.write_cycle_mcap(Path(tmp) / "cycle.mcap", result.trace, robot=robot,
-                                     solution=sol, mjcf_files=mjcf_files,
-                                     settings=result.summary["settings"], summary=result.summary)
+    mcap = gaik_sim.write_cycle_mcap(
+        Path(tmp) / "cycle.mcap",
+        result.trace,
+        robot=robot,
+        solution=sol,
+        mjcf_files=mjcf_files,
+        settings=result.summary["settings"],
+        summary=result.summary,
+    )
     print(f"wrote {mcap.name}: {mcap.stat().st_size / 1e6:.2f} MB")
     rec = gaik_sim.read_cycle(mcap)
 
-print(f"read back {len(rec.time_s)} samples over {rec.time_s[-1]:.2f} s; "
-      f"messages: {sum(rec.message_counts.values())} on {len(rec.message_counts)} topics")
+print(
+    f"read back {len(rec.time_s)} samples over {rec.time_s[-1]:.2f} s; "
+    f"messages: {sum(rec.message_counts.values())} on {len(rec.message_counts)} topics"
+)
 summary_Ws = totals["simulated"]["energy_drawn_Ws"]
 recorded_Ws = float(rec.total_energy_drawn_Ws[-1])
 print(f"energy drawn, summary.json:    {summary_Ws:9.1f} W*s")
-print(f"energy drawn, /joint_metrics:  {recorded_Ws:9.1f} W*s "
-      f"({(recorded_Ws / summary_Ws - 1) * 100:+.3f} %)")
+print(
+    f"energy drawn, /joint_metrics:  {recorded_Ws:9.1f} W*s "
+    f"({(recorded_Ws / summary_Ws - 1) * 100:+.3f} %)"
+)
 print("end-of-cycle event:", next(m for _, _, m in reversed(rec.events) if "energy drawn" in m))
 tool_error_mm = totals["simulated"]["tool_error_max_m"] * 1e3
 print(f"largest tool error on the simulated path: {tool_error_mm:.3f} mm")

@@ -25,15 +25,20 @@ joints = sol.joints_clipped(robot)
 result = gaik_sim.simulate_cycle(robot, joints, sol.points_m)
 
 with tempfile.TemporaryDirectory(prefix="gaik-example-") as tmp:
-    doc = gaik_sim.build_report(robot, result, joints, Path(tmp), label="paper-energy",
-                                candidates=CANDIDATES, seed=0)
-    print(f"report of {doc['label']!r} with {CANDIDATES} candidates: "
-          + ", ".join(sorted(p.name for p in Path(tmp).iterdir())))
+    doc = gaik_sim.build_report(
+        robot, result, joints, Path(tmp), label="paper-energy", candidates=CANDIDATES, seed=0
+    )
+    print(
+        f"report of {doc['label']!r} with {CANDIDATES} candidates: "
+        + ", ".join(sorted(p.name for p in Path(tmp).iterdir()))
+    )
 
 totals = result.summary["totals"]
-print(f"eq. (4): {totals['analytic']['E_Ws']:,.0f} W*s; "
-      f"simulated, drawn: {totals['simulated']['energy_drawn_Ws']:,.0f} W*s; "
-      f"at the meter: {totals['electrical']['energy_Ws']:,.0f} W*s")
+print(
+    f"eq. (4): {totals['analytic']['E_Ws']:,.0f} W*s; "
+    f"simulated, drawn: {totals['simulated']['energy_drawn_Ws']:,.0f} W*s; "
+    f"at the meter: {totals['electrical']['energy_Ws']:,.0f} W*s"
+)
 print("Verdict:")
 for line in doc["verdict"]:
     print(" -", line)

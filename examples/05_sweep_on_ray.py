@@ -18,14 +18,17 @@ from gaik_sim.jobs.sweep import parse_sweep, run_sweep
 
 GENERATIONS = 20 if "--quick" in sys.argv[1:] else 2000
 
-sweep = parse_sweep({
-    "format": "gaik-sim/sweep@1",
-    "objectives": ["time", "energy"],
-    "formulations": ["paper"],
-    "seeds": [0],
-    "generations": GENERATIONS,
-    "ga": {"population_size": 60},
-}, source="05_sweep_on_ray.py")
+sweep = parse_sweep(
+    {
+        "format": "gaik-sim/sweep@1",
+        "objectives": ["time", "energy"],
+        "formulations": ["paper"],
+        "seeds": [0],
+        "generations": GENERATIONS,
+        "ga": {"population_size": 60},
+    },
+    source="05_sweep_on_ray.py",
+)
 print(f"{len(sweep.entries)} entries:", ", ".join(e.name for e in sweep.entries))
 
 with tempfile.TemporaryDirectory(prefix="gaik-example-") as tmp:
@@ -34,7 +37,9 @@ with tempfile.TemporaryDirectory(prefix="gaik-example-") as tmp:
 
 for o in outcomes:
     r = o.result or {}
-    print(f"{o.entry.name:<28} {o.status:<6} fitness {r.get('fitness', float('nan')):10.4g}  "
-          f"T {r.get('T_s', float('nan')):.3f} s  E {r.get('E_Ws', float('nan')):,.0f} W*s  "
-          f"D {r.get('D_tr_m', float('nan')):.3f} m")
+    print(
+        f"{o.entry.name:<28} {o.status:<6} fitness {r.get('fitness', float('nan')):10.4g}  "
+        f"T {r.get('T_s', float('nan')):.3f} s  E {r.get('E_Ws', float('nan')):,.0f} W*s  "
+        f"D {r.get('D_tr_m', float('nan')):.3f} m"
+    )
 print(f"summary.md: a {len(table) - 2}-row table with columns {table[0]}")

@@ -18,17 +18,25 @@ PACKAGE_PARENT = Path(gaik_sim.__file__).resolve().parents[1]  # the subprocesse
 
 # script, patterns its quick run's output must contain
 CASES = [
-    ("01_evaluate_paper_cycle.py",
-     [r"D_tr = 1\.2410 m", r"E    = 33,143 W\*s", r"FF_energy\s+=\s+1425\.2"]),
+    (
+        "01_evaluate_paper_cycle.py",
+        [r"D_tr = 1\.2410 m", r"E    = 33,143 W\*s", r"FF_energy\s+=\s+1425\.2"],
+    ),
     ("02_optimize_exact.py", [r"stopped by generations", r"exact, 10 generations\s+0\.0\d+ "]),
-    ("03_simulate_and_replay.py",
-     [r"wrote cycle\.mcap", r"energy drawn, /joint_metrics: +\d+\.\d W\*s \([+-]0\.0"]),
-    pytest.param("04_energy_report.py",
-                 [r"report\.html", r"Verdict:\n - On this cycle eq\. \(4\) charges"],
-                 marks=pytest.mark.slow),
-    pytest.param("05_sweep_on_ray.py",
-                 [r"time-paper-paper-seed0 +done", r"energy-paper-paper-seed0 +done"],
-                 marks=pytest.mark.slow),
+    (
+        "03_simulate_and_replay.py",
+        [r"wrote cycle\.mcap", r"energy drawn, /joint_metrics: +\d+\.\d W\*s \([+-]0\.0"],
+    ),
+    pytest.param(
+        "04_energy_report.py",
+        [r"report\.html", r"Verdict:\n - On this cycle eq\. \(4\) charges"],
+        marks=pytest.mark.slow,
+    ),
+    pytest.param(
+        "05_sweep_on_ray.py",
+        [r"time-paper-paper-seed0 +done", r"energy-paper-paper-seed0 +done"],
+        marks=pytest.mark.slow,
+    ),
 ]
 
 
@@ -40,9 +48,15 @@ def test_every_example_is_tested():
 @pytest.mark.parametrize(("script", "expected"), CASES)
 def test_example_runs(script, expected, tmp_path):
     path = os.pathsep.join([str(PACKAGE_PARENT), os.environ.get("PYTHONPATH", "")])
-    proc = subprocess.run([sys.executable, str(EXAMPLES / script), "--quick"], check=False,
-                          cwd=tmp_path, env={**os.environ, "PYTHONPATH": path},
-                          capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / script), "--quick"],
+        check=False,
+        cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": path},
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     for pattern in expected:
         assert re.search(pattern, proc.stdout), f"{pattern!r} not in the output:\n{proc.stdout}"
