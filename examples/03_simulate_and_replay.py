@@ -15,7 +15,6 @@ import tempfile
 from pathlib import Path
 
 import gaik_sim
-from gaik_sim.model.mjcf import robot_mjcf, scene_mjcf
 
 ROOT = Path(__file__).resolve().parents[1]
 TIMESTEP_S = 0.002 if "--quick" in sys.argv[1:] else 0.001
@@ -32,18 +31,12 @@ print(
     f"{TIMESTEP_S * 1e3:.0f} ms step (eq. 5 says {totals['analytic']['T_s']:.3f} s)"
 )
 
-# the model the cycle ran on, as simulate-cycle attaches it (scene.xml includes irb6400fhd.xml)
-mjcf_files = {
-    "scene.xml": scene_mjcf(robot, sol.points_m, path.name),
-    "irb6400fhd.xml": robot_mjcf(robot),
-}
 with tempfile.TemporaryDirectory(prefix="gaik-example-") as tmp:
     mcap = gaik_sim.write_cycle_mcap(
         Path(tmp) / "cycle.mcap",
         result.trace,
         robot=robot,
-        solution=sol,
-        mjcf_files=mjcf_files,
+        solution=sol,  # the model it ran on is attached, as simulate-cycle does
         settings=result.summary["settings"],
         summary=result.summary,
     )

@@ -14,7 +14,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from gaik_sim.jobs.sweep import parse_sweep, run_sweep
+from gaik_sim.jobs.sweep import run_sweep
+from gaik_sim.jobs.sweep_file import parse_sweep
 
 GENERATIONS = 20 if "--quick" in sys.argv[1:] else 2000
 

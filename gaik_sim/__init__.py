@@ -8,7 +8,9 @@ The public face (each name loads its stage on first use, so `import gaik_sim` st
     load_points, load_solution   the operating points and a solution file; save_solution, solution_document
     evaluate_cycle, Weights      the paper's criteria of a cycle (D, T, A, E) and the objective weights
     objective_value              FF_time, FF_angle, FF_energy or FF_combined of a cycle
-    RunSettings, optimize        an optimisation run (paper GA or exact search) to a solution file
+    RunSettings, optimize        an optimisation run (paper GA or exact search) to a solution file;
+                                 GASettings, SearchSettings tune its search
+    load_sweep, run_sweep        many runs (objectives x formulations x seeds), serial or on Ray
     simulate_cycle               one cycle through the MuJoCo model (ruckig or torque-limited motion)
     write_cycle_mcap, read_cycle the Foxglove recording of a simulated cycle, and reading it back
     build_report                 the analytic-versus-simulated energy report of a simulated cycle
@@ -26,7 +28,7 @@ from .version import __version__
 
 _LAZY = {
     "Robot": "model.robot",
-    "load_robot": "model.robot",
+    "load_robot": "model.robot_file",
     "load_points": "model.points",
     "load_solution": "solution",
     "save_solution": "solution",
@@ -37,6 +39,10 @@ _LAZY = {
     "evaluate_cycle": "criteria.paper",
     "objective_value": "criteria.paper",
     "RunSettings": "jobs.settings",
+    "GASettings": "search.ga",
+    "SearchSettings": "search.exact",
+    "load_sweep": "jobs.sweep_file",
+    "run_sweep": "jobs.sweep",
     "optimize": "jobs.optimize",
     "simulate_cycle": "sim.cycle",
     "write_cycle_mcap": "record.writer",
@@ -46,11 +52,13 @@ _LAZY = {
 
 __all__ = [
     "CycleCriteria",
+    "GASettings",
     "GaikError",
     "InputError",
     "ModelError",
     "Robot",
     "RunSettings",
+    "SearchSettings",
     "Solution",
     "Weights",
     "__version__",
@@ -59,9 +67,11 @@ __all__ = [
     "load_points",
     "load_robot",
     "load_solution",
+    "load_sweep",
     "objective_value",
     "optimize",
     "read_cycle",
+    "run_sweep",
     "save_solution",
     "simulate_cycle",
     "solution_document",

@@ -13,7 +13,7 @@ import argparse
 import json
 from pathlib import Path
 
-from gaik_sim.model.robot import load_robot
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.solution import PAPER_ROUNDING_TOL_RAD, save_solution, solution_document
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -22,7 +22,8 @@ from gaik_sim.criteria.paper import WS_PER_WH, evaluate_cycle, segment_deltas
 from gaik_sim.fileio import atomic_write_text
 from gaik_sim.kinematics.forward import tool_points
 from gaik_sim.kinematics.inverse import nearest_reachable
-from gaik_sim.model.robot import Robot, load_robot
+from gaik_sim.model.robot import Robot
+from gaik_sim.model.robot_file import load_robot
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER_JSON = ROOT / "models" / "paper" / "irb6400fhd_paper.json"

@@ -27,7 +27,8 @@ from gaik_sim.criteria.paper import OBJECTIVES, evaluate_cycle, objective_value
 from gaik_sim.jobs.settings import RunSettings, build_search
 from gaik_sim.kinematics.compiled import cycle_criteria, robot_constants
 from gaik_sim.model.points import load_points
-from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.model.robot import MODELS_DIR
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.search.ga import CROSSOVERS, MUTATIONS, GASettings
 from gaik_sim.solution import load_solution
 

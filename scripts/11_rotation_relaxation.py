@@ -21,7 +21,8 @@ import time
 import numpy as np
 
 from gaik_sim.model.points import load_points
-from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.model.robot import MODELS_DIR
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.problems.analytic import ExactProblem
 from gaik_sim.search.exact import CycleSearch, SearchSettings
 from gaik_sim.search.relaxation import (

@@ -26,7 +26,7 @@ from gaik_sim.jobs.optimize import optimize
 from gaik_sim.jobs.output import sidecar_paths
 from gaik_sim.jobs.settings import RunSettings
 from gaik_sim.model.points import load_points
-from gaik_sim.model.robot import load_robot
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.search.exact import SearchSettings
 
 

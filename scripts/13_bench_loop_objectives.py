@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from gaik_sim.model.points import load_points
-from gaik_sim.model.robot import load_robot
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.problems.analytic import PaperProblem
 from gaik_sim.problems.in_loop import loop_problem
 

@@ -29,7 +29,8 @@ from gaik_sim.criteria.paper import evaluate_cycle
 from gaik_sim.fileio import write_json
 from gaik_sim.jobs.bound import BOUNDS_DIR, UNITS, BoundRun, bound_cycle, load_bound
 from gaik_sim.model.points import load_points
-from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.model.robot import MODELS_DIR
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.problems.analytic import CRITERION_KEYS, ExactProblem
 from gaik_sim.solution import load_solution
 

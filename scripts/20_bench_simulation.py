@@ -38,7 +38,8 @@ import time
 import numpy as np
 
 from gaik_sim.jobs.settings import RunSettings, build_search
-from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.model.robot import MODELS_DIR
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.motion.jerk_limited import plan_cycle, plan_cycles
 from gaik_sim.sim.batch import BatchSimulator
 from gaik_sim.sim.cycle import simulate_cycle

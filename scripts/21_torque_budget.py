@@ -18,7 +18,8 @@ import sys
 import mujoco
 import numpy as np
 
-from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.model.robot import MODELS_DIR
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.motion.jerk_limited import plan_cycle
 from gaik_sim.sim.plant import FEEDFORWARD_INTERVAL_S, Plant
 from gaik_sim.solution import load_solution

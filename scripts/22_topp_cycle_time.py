@@ -32,7 +32,8 @@ import time
 import numpy as np
 
 from gaik_sim.criteria.paper import evaluate_cycle
-from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.model.robot import MODELS_DIR
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.motion.jerk_limited import plan_cycle
 from gaik_sim.motion.torque_limited import GRID_INTERVALS, plan_topp, plan_topp_durations
 from gaik_sim.sim.batch import BatchSimulator

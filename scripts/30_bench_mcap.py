@@ -22,7 +22,7 @@ from mcap_protobuf.decoder import DecoderFactory
 
 from gaik_sim import record as mcaplog
 from gaik_sim.model.mjcf import ROBOT_XML_PATH, SCENE_XML_PATH
-from gaik_sim.model.robot import load_robot
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.sim.cycle import simulate_cycle
 from gaik_sim.solution import load_solution
 

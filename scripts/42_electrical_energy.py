@@ -14,7 +14,8 @@ import sys
 from pathlib import Path
 
 from gaik_sim.criteria.electrical import cycle_electrical
-from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.model.robot import MODELS_DIR
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.report import solution_files
 from gaik_sim.sim.cycle import simulate_cycle
 from gaik_sim.solution import load_solution

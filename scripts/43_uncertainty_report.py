@@ -64,7 +64,7 @@ def profile_sets(n: int, set_candidates: int) -> dict[str, float]:
     """CPU time [ms] per parameter set of each part of the uncertainty study, over n sets of paper-energy."""
     from gaik_sim.criteria.paper import evaluate_cycle
     from gaik_sim.model.parameters import parameter_sets
-    from gaik_sim.model.robot import load_robot
+    from gaik_sim.model.robot_file import load_robot
     from gaik_sim.report.studies.ranking import candidate_groups, solution_files, study_statistics
     from gaik_sim.report.studies.uncertainty import _meter_Ws, set_cycles
     from gaik_sim.sim.batch import BatchSimulator

@@ -21,7 +21,8 @@ import time
 import numpy as np
 
 from gaik_sim.model.points import load_points
-from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.model.robot import MODELS_DIR
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.parallel.executors import connect_ray, make_executor
 from gaik_sim.problems.analytic import PaperProblem
 from gaik_sim.sim.batch import BatchSimulator

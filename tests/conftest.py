@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from gaik_sim.model.points import load_points
-from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, load_robot
+from gaik_sim.model.robot import DEFAULT_ROBOT_PATH
+from gaik_sim.model.robot_file import load_robot
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER_JSON = ROOT / "models" / "paper" / "irb6400fhd_paper.json"

@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 
 from gaik_sim.errors import InputError
 from gaik_sim.model.points import load_points
-from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.model.robot import MODELS_DIR
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.solution import (
     PAPER_ROUNDING_TOL_RAD,
     load_solution,

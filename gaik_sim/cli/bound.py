@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from ..bound.search import BOUND_OBJECTIVES
 from ..jobs.bound import UNITS, BoundRun, bound_cycle
 from ..model.points import load_points
-from ..model.robot import load_robot
+from ..model.robot_file import load_robot
 from ..stopping import graceful_stop
 from .common import EXIT_INTERRUPTED, ArgumentParser, positive_float, positive_int, run
 

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 from ..criteria.paper import OBJECTIVES, Weights, evaluate_cycle, objective_value
 from ..fileio import dumps_json
-from ..model.robot import load_robot
+from ..model.robot_file import load_robot
 from ..solution import load_solution
 from .common import ArgumentParser, run
 

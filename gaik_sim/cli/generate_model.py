@@ -8,7 +8,8 @@ from pathlib import Path
 
 from ..model.mjcf import write_models
 from ..model.points import DEFAULT_POINTS_PATH
-from ..model.robot import MODELS_DIR, load_robot
+from ..model.robot import MODELS_DIR
+from ..model.robot_file import load_robot
 from .common import ArgumentParser, run
 
 PROG = "generate-model"

@@ -14,9 +14,10 @@ from ..errors import SearchFailed
 from ..jobs.optimize import optimize
 from ..jobs.output import sidecar_paths
 from ..jobs.settings import FORMULATIONS, RunSettings, build_problem
-from ..jobs.sweep import format_summary, load_sweep, run_sweep
+from ..jobs.sweep import format_summary, run_sweep
+from ..jobs.sweep_file import load_sweep
 from ..model.points import load_points
-from ..model.robot import load_robot
+from ..model.robot_file import load_robot
 from ..parallel.executors import EXECUTORS, make_executor
 from ..problems.in_loop import ENERGY_MODELS, MAX_UNCERTAINTY_SETS, TIME_MODELS
 from ..stopping import exit_code, graceful_stop

@@ -21,7 +21,8 @@ from ..fileio import staged_folder
 from ..jobs.simulate import fresh_run_dir, simulate_run
 from ..model.mjcf import check_committed
 from ..model.parameters import DEFAULT_SET_CANDIDATES
-from ..model.robot import MODELS_DIR, load_robot
+from ..model.robot import MODELS_DIR
+from ..model.robot_file import load_robot
 from ..solution import load_solution
 from .common import (
     MAX_CANDIDATES,

@@ -9,7 +9,8 @@ from pathlib import Path
 from ..fileio import staged_folder
 from ..jobs.simulate import fresh_run_dir, simulate_run
 from ..model.mjcf import check_committed
-from ..model.robot import MODELS_DIR, load_robot
+from ..model.robot import MODELS_DIR
+from ..model.robot_file import load_robot
 from ..sim.cycle import MOTIONS
 from ..solution import load_solution
 from .common import (

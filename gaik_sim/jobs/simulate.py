@@ -7,7 +7,6 @@ import re
 from pathlib import Path
 
 from ..fileio import write_json
-from ..model.mjcf import robot_mjcf, scene_mjcf
 from ..model.robot import Robot
 from ..record.writer import write_cycle_mcap
 from ..sim.cycle import SimulationResult, simulate_cycle
@@ -63,17 +62,12 @@ def simulate_run(
     result.summary["solution"] = str(solution_path)
     names = []
     if mcap:
-        mjcf_files = {
-            "scene.xml": scene_mjcf(robot, solution.points_m, solution_path.name),
-            "irb6400fhd.xml": robot_mjcf(robot),
-        }
         names.append(
             write_cycle_mcap(
                 folder / "cycle.mcap",
                 result.trace,
                 robot=robot,
                 solution=solution,
-                mjcf_files=mjcf_files,
                 rate_hz=mcap_rate_hz,
                 settings=result.summary["settings"],
                 summary=result.summary,

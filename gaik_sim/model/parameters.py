@@ -19,7 +19,8 @@ import copy
 import numpy as np
 from scipy.stats import qmc
 
-from .robot import ParameterRange, Robot, read_robot_data, robot_from_data
+from .robot import ParameterRange, Robot
+from .robot_file import read_robot_data, robot_from_data
 
 __all__ = ["DEFAULT_SET_CANDIDATES", "parameter_design", "parameter_sets", "perturbed_robot"]
 

@@ -3,44 +3,47 @@
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass
-from functools import cached_property, partial
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
-from .. import validate
-from ..errors import InputError, ModelError, shown
-from ..fileio import read_toml
-
 __all__ = [
+    "Cabinet",
+    "DEFAULT_ROBOT_PATH",
+    "Drive",
+    "GRAVITY_M_S2",
     "Joint",
     "Link",
-    "Drive",
-    "Cabinet",
-    "ParameterRange",
-    "Robot",
-    "load_robot",
-    "read_robot_data",
-    "robot_from_data",
-    "parameter_ranges",
     "MODELS_DIR",
-    "DEFAULT_ROBOT_PATH",
-    "GRAVITY_M_S2",
+    "N_JOINTS",
+    "ParameterRange",
+    "ROBOT_FORMAT",
+    "Robot",
 ]
 
 # Installed from a wheel, the models ship inside the package (gaik_sim/models); in a source tree
 # (editable install, a clone on PYTHONPATH) they are the top-level models/ folder beside it.
 _PACKAGED_MODELS = Path(__file__).resolve().parents[1] / "models"
+
+
 MODELS_DIR = (
     _PACKAGED_MODELS
     if _PACKAGED_MODELS.is_dir()
     else Path(__file__).resolve().parents[2] / "models"
 )
+
+
 DEFAULT_ROBOT_PATH = MODELS_DIR / "irb6400fhd.toml"
+
+
 ROBOT_FORMAT = "gaik-sim/robot@1"
+
+
 GRAVITY_M_S2 = 9.81
+
+
 N_JOINTS = 6
 
 
@@ -208,304 +211,3 @@ class Robot:
     def moving_mass_kg(self) -> float:
         """Mass of every body turned by axis 1, payload included [kg]."""
         return sum(link.mass_kg for link in self.links) + self.payload.mass_kg
-
-
-# Plausible ranges of every number in the data file: [low, high], `open` excludes low. Generous (an arm of
-# a few metres and tonnes), but they keep non-physical values (1e300, 1e308 W*s/deg) out of the criteria
-# and the MJCF. A new per-axis key is one row here and one field in Joint.
-_JOINT_NUMBERS = {  # key: (low, high, low open, default; None = required)
-    "min_deg": (-720.0, 720.0, False, None),
-    "max_deg": (-720.0, 720.0, False, None),
-    "velocity_deg_s": (0.0, 3600.0, True, None),
-    "rated_output_W": (0.0, 1e6, True, None),
-    "energy_Ws_per_deg": (0.0, 1e6, True, None),
-    "accel_deg_s2": (0.0, 1e6, True, None),
-    "jerk_deg_s3": (0.0, 1e8, True, None),
-    "peak_torque_factor": (1.0, 100.0, False, None),
-    "armature_kgm2": (0.0, 1e5, False, 0.0),
-    "damping_Nms_per_rad": (0.0, 1e6, False, 0.0),
-}
-LENGTH_MAX_M = 10.0
-MASS_MAX_KG = 1e5
-INERTIA_MAX_KGM2 = 1e6
-INERTIA_SCALE_BOUNDS = (0.0, 10.0, True)  # (low, high, low open) of a link's inertia_scale
-SPRING_MAX = 1e7  # [N*m/rad] and [N*m]
-# MJCF names: joints and links become body, joint, actuator, sensor and default-class names (`<joint>_servo`,
-# `<link>_pos`, ...); a conservative identifier keeps them valid and unambiguous in the XML.
-NAME_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}")
-ROBOT_NAME_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_]*(?:[-.][A-Za-z0-9_]+)*")
-RESERVED_NAMES = frozenset({"world", "payload", "tool", "visual", "collision", "main"})
-
-
-# The robot file's checks (gaik_sim.validate); its defects are ModelErrors.
-_kind = validate.kind
-_number = partial(validate.number, error=ModelError)
-_vector = partial(validate.vector, low=-LENGTH_MAX_M, high=LENGTH_MAX_M, error=ModelError)
-_string = partial(validate.string, error=ModelError)
-_subtable = partial(validate.table, error=ModelError)
-_tables = partial(validate.tables, error=ModelError)
-
-
-_DRIVE_NUMBERS = {  # key: (low, high, low open): the per-axis drive data, one row per key as for the joints
-    "motor_kt_Nm_per_A": (0.0, 1e3, True),
-    "winding_resistance_ohm": (0.0, 1e3, False),
-    "gear_ratio": (0.0, 1e4, True),
-    "gear_efficiency_motoring": (0.0, 1.0, True),
-    "gear_efficiency_braking": (0.0, 1.0, True),
-    "drive_efficiency": (0.0, 1.0, True),
-}
-STANDBY_MAX_W = 1e5
-
-
-def _drives(data: dict, where: str, joint_names: list[str]) -> tuple[tuple[Drive, ...], Cabinet]:
-    """[[drives]] (one per joint, chain order, `joint` naming it) and [cabinet]."""
-    drives = []
-    for i, dr in enumerate(_tables(data, "drives", where, N_JOINTS)):
-        w = f"{where}[drives][{i}]"
-        _string(dr, "joint", w, (joint_names[i],))
-        drives.append(
-            Drive(
-                **{
-                    key: _number(dr, key, w, lo, hi, low_open)
-                    for key, (lo, hi, low_open) in _DRIVE_NUMBERS.items()
-                }
-            )
-        )
-    cab = _subtable(data, "cabinet", where)
-    cabinet = Cabinet(
-        standby_W=_number(cab, "standby_W", f"{where}[cabinet]", 0.0, STANDBY_MAX_W),
-        dc_bus=_string(cab, "dc_bus", f"{where}[cabinet]", ("shared", "per_axis")),
-    )
-    return tuple(drives), cabinet
-
-
-RANGE_SUFFIX = "_range"
-
-
-def _range_bounds(base: str, where: str) -> tuple[float, float, bool]:
-    """The plausible bounds (low, high, low open) a range of `base` must keep, as the loader's for the number."""
-    if base in _JOINT_NUMBERS:
-        return _JOINT_NUMBERS[base][:3]
-    if base in _DRIVE_NUMBERS:
-        return _DRIVE_NUMBERS[base]
-    other = {
-        "mass_kg": (0.0, MASS_MAX_KG, True),
-        "com_m": (-LENGTH_MAX_M, LENGTH_MAX_M, False),
-        "inertia_scale": INERTIA_SCALE_BOUNDS,
-        "standby_W": (0.0, STANDBY_MAX_W, False),
-        "stiffness_Nm_per_rad": (0.0, SPRING_MAX, False),
-        "torque_at_zero_Nm": (-SPRING_MAX, SPRING_MAX, False),
-        "R1_m": (0.0, LENGTH_MAX_M, True),
-        "R2_m": (0.0, LENGTH_MAX_M, True),
-        "R3_m": (0.0, LENGTH_MAX_M, True),
-        "R4_m": (0.0, LENGTH_MAX_M, True),
-        "tool_m": (-LENGTH_MAX_M, LENGTH_MAX_M, False),
-    }
-    if base not in other:
-        raise ModelError(f"{where}: no range can be stated for '{base}'")
-    return other[base]
-
-
-def parameter_ranges(data: dict, where: str) -> tuple[ParameterRange, ...]:
-    """Every `<key>_range` of the data file: [low, high] beside a number, one [low, high] per component beside a
-    list of numbers; refuses (ModelError, one line) a malformed range or one that excludes its nominal value."""
-    tables = [
-        ((name,), name, data[name])
-        for name in ("kinematics", "payload", "balancing", "cabinet")
-        if isinstance(data.get(name), dict)
-    ]
-    tables += [
-        ((name, i), f"{name}[{t.get('name', t.get('joint', i))}]", t)
-        for name in ("joints", "links", "drives")
-        if isinstance(data.get(name), list)
-        for i, t in enumerate(data[name])
-        if isinstance(t, dict)
-    ]
-    out = []
-    for path, label, table in tables:
-        for key, spec in table.items():
-            if not key.endswith(RANGE_SUFFIX):
-                continue
-            base, w = key[: -len(RANGE_SUFFIX)], where + "".join(f"[{p}]" for p in path)
-            if base not in table:
-                raise ModelError(f"{w}.{key}: no key '{base}' beside it")
-            vector = isinstance(table[base], list)
-            values = (
-                [_number({base: v}, base, w) for v in table[base]]
-                if vector
-                else [_number(table, base, w)]
-            )
-            pairs = spec if vector else [spec]
-            if not isinstance(pairs, list) or len(pairs) != len(values):
-                want = f"a list of {len(values)} [low, high] pairs" if vector else "[low, high]"
-                raise ModelError(
-                    f"{w}.{key}: expected {want} beside the number(s) of '{base}', found {shown(spec)}"
-                )
-            for k, (v, pair) in enumerate(zip(values, pairs, strict=False)):
-                if not isinstance(pair, list) or len(pair) != 2:
-                    raise ModelError(
-                        f"{w}.{key}: expected [low, high] with low <= high, found {shown(pair)}"
-                    )
-                low, high = (
-                    _number({key: x}, key, w, *_range_bounds(base, f"{w}.{key}")) for x in pair
-                )
-                if low > high:
-                    raise ModelError(
-                        f"{w}.{key}: expected [low, high] with low <= high, found {shown(pair)}"
-                    )
-                if not low <= v <= high:
-                    raise ModelError(
-                        f"{w}.{key}: [{low}, {high}] excludes the nominal {base} = {v}"
-                    )
-                suffix = f"[{k}]" if vector else ""
-                out.append(
-                    ParameterRange(
-                        name=f"{label}.{base}{suffix}",
-                        path=path + (base,) + ((k,) if vector else ()),
-                        nominal=v,
-                        low=low,
-                        high=high,
-                    )
-                )
-    return tuple(out)
-
-
-def _link(table: dict, where: str, name: str | None = None) -> Link:
-    shape = _string(table, "shape", where, ("box", "cylinder"), default="box")
-    axis = _string(table, "shape_axis", where, ("x", "y", "z"), default="x")
-    size = _vector(
-        table,
-        "size_m",
-        where,
-        length=3 if shape == "box" else 2,
-        low=0.0,
-        high=LENGTH_MAX_M,
-        low_open=True,
-    )
-    inertia = _vector(table, "inertia_kgm2", where, low=0.0, high=INERTIA_MAX_KGM2, low_open=True)
-    a, b, c = sorted(inertia)
-    if a + b < c * (1 - 1e-9):
-        raise ModelError(f"{where}.inertia_kgm2: {inertia} violates the triangle inequality")
-    # One factor on the whole diagonal (what an uncertainty range varies): it keeps the triangle inequality,
-    # which independent ranges on the three components would break.
-    scale = _number(table, "inertia_scale", where, *INERTIA_SCALE_BOUNDS, default=1.0)
-    inertia = tuple(scale * x for x in inertia)
-    return Link(
-        name=name or _string(table, "name", where, pattern=NAME_PATTERN),
-        mass_kg=_number(table, "mass_kg", where, 0.0, MASS_MAX_KG, low_open=True),
-        com_m=_vector(table, "com_m", where),
-        inertia_kgm2=inertia,
-        shape=shape,
-        size_m=size,
-        shape_axis=axis,
-    )
-
-
-def _joint(table: dict, where: str) -> Joint:
-    numbers = {
-        key: _number(table, key, where, lo, hi, low_open, default)
-        for key, (lo, hi, low_open, default) in _JOINT_NUMBERS.items()
-    }
-    if not numbers["min_deg"] < numbers["max_deg"]:
-        raise ModelError(
-            f"{where}: min_deg {numbers['min_deg']} must be below max_deg {numbers['max_deg']}"
-        )
-    return Joint(
-        name=_string(table, "name", where, pattern=NAME_PATTERN),
-        axis=_string(table, "axis", where, ("x", "y", "z")),
-        **numbers,
-    )
-
-
-def _unique_names(where: str, robot_name: str, names: list[str]) -> None:
-    seen = {robot_name}
-    for name in names:
-        if name in seen or name in RESERVED_NAMES:
-            why = (
-                "is reserved"
-                if name in RESERVED_NAMES
-                else "is used twice (joint and link names must all differ)"
-            )
-            raise ModelError(f"{where}: name {name!r} {why}")
-        seen.add(name)
-
-
-def read_robot_data(path: str | Path | None = None) -> dict:
-    """The parsed TOML of a robot data file (default: `models/irb6400fhd.toml`), not yet validated."""
-    path = Path(path) if path is not None else DEFAULT_ROBOT_PATH
-    try:
-        return read_toml(path, "robot data file")
-    except InputError as exc:
-        raise ModelError(str(exc)) from None
-
-
-def load_robot(path: str | Path | None = None) -> Robot:
-    """Load and validate a robot data file (default: `models/irb6400fhd.toml`); every defect is one ModelError line."""
-    path = Path(path) if path is not None else DEFAULT_ROBOT_PATH
-    return robot_from_data(read_robot_data(path), path)
-
-
-def robot_from_data(data: dict, path: Path) -> Robot:
-    """Validate the parsed data file `data` (read from `path`) into a Robot: the one path every Robot takes."""
-    where = path.name
-    if data.get("format") != ROBOT_FORMAT:
-        raise ModelError(
-            f"{where}: format must be '{ROBOT_FORMAT}', found {shown(data.get('format'))}"
-        )
-    name = _string(data, "name", where, pattern=ROBOT_NAME_PATTERN)
-    if len(name) > 64:
-        raise ModelError(f"{where}.name: at most 64 characters, found {len(name)}")
-    kin = _subtable(data, "kinematics", where)
-    lengths = {
-        k: _number(kin, k, f"{where}[kinematics]", 0.0, LENGTH_MAX_M, low_open=True)
-        for k in ("R1_m", "R2_m", "R3_m", "R4_m")
-    }
-    tool = _vector(kin, "tool_m", f"{where}[kinematics]")
-
-    joints = [
-        _joint(jt, f"{where}[joints][{i}]")
-        for i, jt in enumerate(_tables(data, "joints", where, N_JOINTS))
-    ]
-    if [j.axis for j in joints] != ["z", "y", "y", "x", "y", "x"]:
-        raise ModelError(
-            f"{where}: joint axes must be z,y,y,x,y,x (Table 2), found {[j.axis for j in joints]}"
-        )
-    links = tuple(
-        _link(lk, f"{where}[links][{i}]")
-        for i, lk in enumerate(_tables(data, "links", where, N_JOINTS))
-    )
-    _unique_names(where, name, [j.name for j in joints] + [lk.name for lk in links])
-    payload = _link(
-        dict(_subtable(data, "payload", where), shape="box"), f"{where}[payload]", name="payload"
-    )
-
-    bal = _subtable(data, "balancing", where)
-    bal_joint = _string(bal, "axis", f"{where}[balancing]")
-    if bal_joint not in [j.name for j in joints]:
-        raise ModelError(f"{where}[balancing].axis: {shown(bal_joint)} is not a joint name")
-    stiffness = _number(bal, "stiffness_Nm_per_rad", f"{where}[balancing]", 0.0, SPRING_MAX)
-    preload = _number(
-        bal, "torque_at_zero_Nm", f"{where}[balancing]", -SPRING_MAX, SPRING_MAX, default=0.0
-    )
-    if stiffness == 0 and preload != 0:
-        raise ModelError(
-            f"{where}[balancing].torque_at_zero_Nm: a spring of zero stiffness cannot exert {preload} N*m"
-        )
-
-    drives, cabinet = _drives(data, where, [j.name for j in joints])
-
-    return Robot(
-        name=name,
-        source=path,
-        tool_m=tool,
-        joints=tuple(joints),
-        links=links,
-        payload=payload,
-        balancing_joint=bal_joint,
-        balancing_stiffness_Nm_per_rad=stiffness,
-        balancing_torque_at_zero_Nm=preload,
-        drives=drives,
-        cabinet=cabinet,
-        ranges=parameter_ranges(data, where),
-        **lengths,
-    )

@@ -29,7 +29,8 @@ from .render.figures import (
     plot_solutions,
     plot_time_series,
 )
-from .render.page import Block, page_blocks, render_html, render_markdown
+from .render.page import Block, render_html, render_markdown
+from .render.sections import page_blocks
 from .render.verdict import (
     MAX_INTERVAL_WIDTH,
     POSITIONING_SLACK_M,

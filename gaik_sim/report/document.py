@@ -26,7 +26,8 @@ from .render.figures import (
     plot_time_series,
 )
 from .render.fmt import ratio_or_none
-from .render.page import page_blocks, render_html, render_markdown
+from .render.page import render_html, render_markdown
+from .render.sections import page_blocks
 from .render.uncertainty import robustness_verdict, uncertainty_blocks
 from .render.verdict import explain_segment, verdict
 from .studies.balance import electrical_breakdown, energy_breakdown, widest_gap

@@ -21,7 +21,8 @@ from pathlib import Path
 
 import pytest
 
-from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.model.robot import MODELS_DIR
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.solution import load_solution
 
 pytestmark = pytest.mark.slow

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from gaik_sim.criteria.paper import Weights, evaluate_cycle, objective_value, segment_deltas
-from gaik_sim.model.robot import load_robot
+from gaik_sim.model.robot_file import load_robot
 
 ROBOT = load_robot()
 # Printed angles are rounded to 3 decimals: each segment delta is off by up to 2 x 0.0005 rad per joint.

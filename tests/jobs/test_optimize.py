@@ -12,7 +12,7 @@ import pytest
 from gaik_sim.cli.optimize import main
 from gaik_sim.jobs.optimize import optimize
 from gaik_sim.jobs.settings import RunSettings, build_problem
-from gaik_sim.model.robot import load_robot
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.search.exact import SearchSettings
 from gaik_sim.solution import load_solution
 

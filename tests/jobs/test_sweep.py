@@ -14,7 +14,8 @@ import ray.cloudpickle
 from gaik_sim.cli.optimize import main as optimize_main
 from gaik_sim.errors import ExecutorError, InputError
 from gaik_sim.fileio import read_json
-from gaik_sim.jobs.sweep import load_sweep, parse_sweep, run_entry, run_sweep
+from gaik_sim.jobs.sweep import run_entry, run_sweep
+from gaik_sim.jobs.sweep_file import load_sweep, parse_sweep
 
 # Ray workers cannot import this test module: ship its runners by value.
 ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])

@@ -5,7 +5,8 @@ import numpy as np
 from gaik_sim.criteria.paper import evaluate_cycle
 from gaik_sim.kinematics.compiled import cycle_criteria, robot_constants
 from gaik_sim.model.points import load_points
-from gaik_sim.model.robot import MODELS_DIR, load_robot
+from gaik_sim.model.robot import MODELS_DIR
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.solution import load_solution
 
 

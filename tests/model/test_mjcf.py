@@ -18,7 +18,8 @@ from gaik_sim.model.mjcf import (
     check_committed,
     compile_robot,
 )
-from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, load_robot
+from gaik_sim.model.robot import DEFAULT_ROBOT_PATH
+from gaik_sim.model.robot_file import load_robot
 
 
 @pytest.fixture(scope="module")

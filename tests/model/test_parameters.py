@@ -8,7 +8,8 @@ from scipy.stats import spearmanr
 
 from gaik_sim.model.mjcf import compile_robot
 from gaik_sim.model.parameters import parameter_design, parameter_sets, perturbed_robot
-from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, ModelError, load_robot
+from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, ModelError
+from gaik_sim.model.robot_file import load_robot
 
 
 def test_sets_lie_within_the_ranges_and_cover_them(robot):

@@ -8,7 +8,7 @@ import pytest
 from conftest import mutated_robot_file
 
 from gaik_sim.errors import ModelError
-from gaik_sim.model.robot import load_robot
+from gaik_sim.model.robot_file import load_robot
 
 
 def test_table1_and_link_lengths(robot, paper):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gaik_sim.model.points import load_points
-from gaik_sim.model.robot import load_robot
+from gaik_sim.model.robot_file import load_robot
 from gaik_sim.problems.analytic import ExactProblem
 from gaik_sim.search.exact import CycleSearch, SearchSettings
 
