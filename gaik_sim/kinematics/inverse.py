@@ -104,6 +104,9 @@ def solve_ik(
     return q, np.sqrt(cost)
 
 
+NEAREST_TIE_M = 1e-9  # starts this close to the nearest distance [m] are ties
+
+
 def nearest_reachable(
     robot: Robot,
     points_m: np.ndarray,
@@ -117,6 +120,11 @@ def nearest_reachable(
     points_m: (N, 3) targets [m]. seeds: number of random starts per point (uniform in the ranges,
     drawn from `rng`, deterministic for a given seed) or an array (S, 6) of starts [rad].
     Returns q_rad (N, 6), reached_m (N, 3) and distance_m (N,).
+
+    For a point out of reach the nearest configuration is often not unique (the paper's P9: a family
+    of wrist angles reaches the same nearest distance), and the starts converge onto it equal to the
+    last bits, which depend on the BLAS kernel of the machine. So the lowest start within
+    NEAREST_TIE_M of the nearest distance is taken: the same configuration on every machine.
     """
     points = np.asarray(points_m, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3:
@@ -129,7 +137,7 @@ def nearest_reachable(
     q, dist = solve_ik(
         robot, points[:, None, :], starts[None, :, :], iterations=iterations, tol_m=1e-12
     )
-    best = np.argmin(dist, axis=1)
+    best = np.argmax(dist <= np.min(dist, axis=1, keepdims=True) + NEAREST_TIE_M, axis=1)
     rows = np.arange(points.shape[0])
     q_best = q[rows, best]
     return q_best, tool_points(robot, q_best), dist[rows, best]
