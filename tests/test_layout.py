@@ -45,6 +45,7 @@ def _imports(name: str, path: Path) -> list[tuple[str, list[str]]]:
     return [(t, n) for t, n in out if t in MODULES]
 
 
+@pytest.mark.slow
 def test_no_import_cycle():
     graph = {m: sorted({t for t, _ in _imports(m, p)} - {m}) for m, p in MODULES.items()}
     # A package's __init__ importing its own submodules is how it re-exports them, not a cycle.

@@ -155,6 +155,7 @@ def _assert_accepted_or_refused_in_one_line(path):
         assert "\n" not in text and text.startswith(str(path)), text
 
 
+@pytest.mark.slow
 @settings(
     max_examples=250, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
@@ -165,6 +166,7 @@ def test_mutated_files_are_accepted_or_refused_cleanly(tmp_path, doc):
     _assert_accepted_or_refused_in_one_line(path)
 
 
+@pytest.mark.slow
 @settings(
     max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )

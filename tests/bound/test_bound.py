@@ -165,6 +165,7 @@ def _states(robot, prob, j, cells):
     return point_states(robot, cells, prob.points_m[j], prob.limit_m[j] + 1e-9, BoundSettings())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_pair_cost_never_exceeds_a_segment_of_two_configurations_it_holds(
     robot, points, rng, objective
@@ -241,6 +242,7 @@ def _brute_ring(states, w, ww, mode):
     return best, through
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", [0, 1])
 def test_ring_bounds_are_exact_against_brute_force(rng, mode):
     def random_states(k):
@@ -299,6 +301,7 @@ def _exhaustive_grid_optimum(robot, prob, wrists):
     return float(np.min(ring))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("objective,gap", [("angle", 0.045), ("energy", 0.16), ("time", 0.08)])
 def test_bound_on_a_reduced_instance_is_below_its_optima_and_close(robot, points, objective, gap):
     """Three reachable points (P1-P3): the exhaustive optimum over a coarse wrist grid (every arm branch) and
@@ -339,6 +342,7 @@ def bounds(robot, points):
     return out
 
 
+@pytest.mark.slow
 def test_bound_never_exceeds_a_feasible_cycle(robot, points, bounds, rng):
     prob = bounds["angle"][0]
     cycles = random_feasible_cycles(robot, points, 200, rng, fallback_rad=prob.nearest_q_rad)
@@ -371,6 +375,7 @@ def _exit_code(argv):
         return exc.code
 
 
+@pytest.mark.slow
 def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
     out = tmp_path / "b.json"
     cases = [
@@ -394,6 +399,7 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
         assert not out.exists()
 
 
+@pytest.mark.slow
 def test_cli_resume_equals_a_straight_run_and_refuses_other_settings(tmp_path, capsys):
     straight, split = tmp_path / "straight.json", tmp_path / "split.json"
     assert (

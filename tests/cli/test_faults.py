@@ -116,6 +116,7 @@ def run_folder(tmp_path_factory):
 # -- a full disk -----------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_optimize_paper_on_a_full_disk_keeps_the_best_so_far(small_disk):
     """The issue's case: 300 KB hold the solution, not the 0.4 MB checkpoint of the paper's 240 x 60 population."""
     disk = small_disk(300)
@@ -131,6 +132,7 @@ def test_optimize_paper_on_a_full_disk_keeps_the_best_so_far(small_disk):
     assert not out.with_name("best.checkpoint.json").exists() and leftovers(disk) == []
 
 
+@pytest.mark.slow
 def test_optimize_paper_file_too_large_keeps_the_previous_outputs(tmp_path):
     """EFBIG on a resumed run: neither the checkpoint nor best.json can be replaced; both keep their bytes."""
     out = tmp_path / "best.json"
@@ -167,6 +169,7 @@ def test_optimize_paper_file_too_large_keeps_the_previous_outputs(tmp_path):
     assert leftovers(tmp_path) == []
 
 
+@pytest.mark.slow
 def test_optimize_exact_with_a_time_limit_file_too_large(tmp_path):
     out = tmp_path / "best.json"
     proc = gaik(
@@ -188,6 +191,7 @@ def test_optimize_exact_with_a_time_limit_file_too_large(tmp_path):
     assert not out.exists() and leftovers(tmp_path) == []
 
 
+@pytest.mark.slow
 def test_optimize_exact_on_a_full_disk(small_disk):
     """A 16 KB disk holds the exact search's 5 KB checkpoint and solution once, not twice: the run ends
     with a full disk on a rewrite, the first complete versions are kept."""
@@ -233,6 +237,7 @@ def test_optimize_exact_on_a_full_disk(small_disk):
     assert leftovers(disk) == []
 
 
+@pytest.mark.slow
 def test_simulate_on_a_full_disk_writes_no_run_folder(small_disk):
     disk = small_disk(300)
     out = disk / "run"
@@ -243,6 +248,7 @@ def test_simulate_on_a_full_disk_writes_no_run_folder(small_disk):
     assert os.listdir(disk) == []
 
 
+@pytest.mark.slow
 def test_simulate_refresh_file_too_large_keeps_the_run_folder(run_folder):
     before = snapshot(run_folder)
     proc = gaik("simulate", "--solution", SOLUTION, "--out", run_folder, max_file_bytes=64_000)
@@ -254,6 +260,7 @@ def test_simulate_refresh_file_too_large_keeps_the_run_folder(run_folder):
     assert snapshot(run_folder) == before and leftovers(run_folder.parent) == []
 
 
+@pytest.mark.slow
 def test_energy_report_on_a_full_disk_keeps_the_run_folder(run_folder, small_disk, tmp_path):
     """The run folder (0.9 MB) fits on a 1,000 KB disk, its report (0.6 MB of pages and figures) does not."""
     disk = small_disk(1000)
@@ -287,6 +294,7 @@ def wait_for(proc: subprocess.Popen, prefix: str) -> None:
     assert line.startswith(prefix), line + proc.stderr.read()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("formulation", ["paper", "exact"])
 def test_optimize_sigterm_saves_the_best_so_far(tmp_path, formulation):
     out = tmp_path / "best.json"
@@ -339,6 +347,7 @@ def test_optimize_sigterm_saves_the_best_so_far(tmp_path, formulation):
         assert json.loads(out.read_text())["optimizer"]["generations"] == more
 
 
+@pytest.mark.slow
 def test_optimize_second_sigterm_stops_at_once(tmp_path):
     out = tmp_path / "best.json"
     proc = start("optimize", "--objective", "time", "--time-limit", "60", "--out", out)
@@ -353,6 +362,7 @@ def test_optimize_second_sigterm_stops_at_once(tmp_path):
     assert leftovers(tmp_path) == []
 
 
+@pytest.mark.slow
 def test_optimize_sigint_still_exits_130(tmp_path):
     out = tmp_path / "best.json"
     proc = start("optimize", "--objective", "time", "--time-limit", "60", "--out", out)
@@ -364,6 +374,7 @@ def test_optimize_sigint_still_exits_130(tmp_path):
     assert json.loads(out.read_text())["optimizer"]["stop"] == "interrupted"
 
 
+@pytest.mark.slow
 def test_bound_sigterm_says_what_it_kept(tmp_path):
     out = tmp_path / "bound.json"
     proc = start("bound", "--objective", "time", "--time-limit", "60", "--out", out)
@@ -382,6 +393,7 @@ def test_bound_sigterm_says_what_it_kept(tmp_path):
     assert leftovers(tmp_path) == []
 
 
+@pytest.mark.slow
 def test_sweep_sigterm_keeps_the_running_entry_and_starts_no_other(tmp_path):
     sweep = tmp_path / "sweep.toml"
     sweep.write_text(

@@ -380,6 +380,7 @@ def _argv(template, path, sandbox, run_dir=None):
     ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("main, kind, template", COMMANDS, ids=IDS)
 def test_hostile_files_are_refused_in_one_line(
     main, kind, template, sandbox, capfd, run_folder, request
@@ -611,6 +612,7 @@ def test_a_failed_or_killed_run_folder_leaves_nothing_under_its_name(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
 
 
+@pytest.mark.slow
 def test_a_killed_simulate_cycle_leaves_no_run_folder(tmp_path):
     """SIGKILL while the report is being written: the run folder does not exist, only a hidden
     `.run.partial-*` folder beside it does (no `.summary.json.*.tmp` inside a run folder)."""
@@ -706,6 +708,7 @@ def test_a_cell_above_the_base_simulates(robot, tmp_path, capfd):
     ).is_file()
 
 
+@pytest.mark.slow
 def test_a_hostile_file_among_the_compared_solutions_is_refused(sandbox, capfd):
     """energy-report loads the side-by-side solutions while it builds the page: a bad one fails the
     report and leaves no half-written output (the page is staged), and with --solution no run folder."""
@@ -822,6 +825,7 @@ def _damaged_bound(text: str, variant: str) -> bytes:
     return json.dumps(doc).encode()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "variant",
     [

@@ -98,6 +98,7 @@ def test_stale_model_is_refused(tmp_path, capsys, monkeypatch):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_topp_run_records_each_phase_and_its_limit(tmp_path, capsys):
     out = tmp_path / "run"
     assert cli.main(["--solution", str(PAPER_ENERGY), "--out", str(out), "--motion", "topp"]) == 0

@@ -9,6 +9,7 @@ import pytest
 from gaik_sim.criteria.energy import energy_totals, running_energy_Ws, sample_energy, segment_energy
 
 
+@pytest.mark.slow
 def test_summary_batch_and_running_forms_agree_to_1e12(rng):
     """Per segment (summary.json), per candidate in one compiled pass (batch evaluator) and as a running
     series (recording): one left-Riemann sum of tau * qd * dt, drawn counting positive power only."""
@@ -35,6 +36,7 @@ def test_summary_batch_and_running_forms_agree_to_1e12(rng):
     assert run_drawn[0].tolist() == [0.0] * 6 and np.all(np.diff(run_drawn, axis=0) >= 0)
 
 
+@pytest.mark.slow
 def test_the_recording_closes_with_the_summarys_energy(tmp_path, robot):
     from gaik_sim.jobs.simulate import simulate_run
     from gaik_sim.model.robot import MODELS_DIR

@@ -63,6 +63,7 @@ def test_resume_continues_bit_identically(tmp_path):
     assert full.read_bytes() == part.read_bytes()
 
 
+@pytest.mark.slow
 def test_exact_formulation_resume_identical(tmp_path):
     full, part = tmp_path / "full" / "best.json", tmp_path / "part" / "best.json"
     assert (
@@ -183,6 +184,7 @@ def test_unwritable_output_and_bad_checkpoints(tmp_path, capsys):
     assert out.read_bytes() == before
 
 
+@pytest.mark.slow
 def test_ctrl_c_saves_best_so_far(tmp_path):
     out = tmp_path / "best.json"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
@@ -219,6 +221,7 @@ def test_ctrl_c_saves_best_so_far(tmp_path):
     assert json.loads(out.read_text())["optimizer"]["complete"] is True
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "settings, key",
     [
@@ -284,6 +287,7 @@ def test_loop_models_write_a_valid_solution(tmp_path, robot, points, settings, k
     assert opt[key] != criterion  # not eq. (4) / (5)
 
 
+@pytest.mark.slow
 def test_loop_model_same_seed_same_bytes_and_resume_refuses_another_model(tmp_path, capsys):
     a, b = tmp_path / "a" / "best.json", tmp_path / "b" / "best.json"
     args = ("--objective", "time", "--time-model", "ruckig", "--generations", "5")
@@ -348,6 +352,7 @@ def test_loop_model_refusals(tmp_path, capsys, args, needle):
     assert not any(tmp_path.iterdir())
 
 
+@pytest.mark.slow
 def test_benchmark_script_with_tiny_budgets(capsys):
     from conftest import load_script
 
@@ -433,6 +438,7 @@ def test_second_run_on_one_output_refused(tmp_path, capsys):
     assert _files(tmp_path) == ["best.checkpoint.json", "best.json", "best.run.json"]
 
 
+@pytest.mark.slow
 def test_second_process_on_one_output_refused(tmp_path):
     out = tmp_path / "best.json"
     cmd = [
@@ -468,6 +474,7 @@ def test_second_process_on_one_output_refused(tmp_path):
     assert first.returncode == 130 and json.loads(out.read_text())["optimizer"]["seed"] == 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("formulation", ["paper", "exact"])
 def test_forged_checkpoints_refused(tmp_path, capsys, formulation):
     out = tmp_path / "best.json"
@@ -549,6 +556,7 @@ def test_too_many_points_refused_before_allocating(tmp_path, capsys, formulation
     assert not out.parent.exists() or _files(out.parent) == []
 
 
+@pytest.mark.slow
 def test_failure_mid_run_saves_best_and_resumable_checkpoint(tmp_path, capsys, monkeypatch):
     from gaik_sim.search.exact import CycleSearch
 
@@ -610,6 +618,7 @@ def test_failure_in_the_evaluator_of_the_ga(tmp_path, capsys, monkeypatch):
     )
 
 
+@pytest.mark.slow
 def test_seed_sweep_script_with_a_tiny_budget(capsys):
     from conftest import load_script
 

@@ -187,6 +187,7 @@ def _dies_once(entry: dict, folder: str, flag: str, victim: str, consume: bool =
     return run_entry(entry, folder)
 
 
+@pytest.mark.slow
 def test_a_tiny_sweep_through_ray_matches_the_serial_one_and_reruns_skip_it(ray_local, tmp_path):
     sweep = parse_sweep(TINY)
     ray_out = run_sweep(sweep, tmp_path / "ray", executor="ray", workers=2)
@@ -211,6 +212,7 @@ def test_a_tiny_sweep_through_ray_matches_the_serial_one_and_reruns_skip_it(ray_
         run_sweep(changed, tmp_path / "ray", executor="serial")
 
 
+@pytest.mark.slow
 def test_a_lost_worker_is_retried_and_finished_entries_are_kept(ray_local, tmp_path):
     sweep = parse_sweep(TINY)
     flag = tmp_path / "die"

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from scipy.stats import spearmanr
 
+from gaik_sim.errors import ModelError
 from gaik_sim.model.mjcf import compile_robot
 from gaik_sim.model.parameters import parameter_design, parameter_sets, perturbed_robot
-from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, ModelError
+from gaik_sim.model.robot import DEFAULT_ROBOT_PATH
 from gaik_sim.model.robot_file import load_robot
 
 

@@ -90,6 +90,7 @@ def test_one_joint_constant_inertia_gets_the_analytic_time(distance_rad):
     np.testing.assert_allclose(qd, 0.0, atol=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", SOLUTIONS, ids=lambda p: p.stem)
 def test_within_the_limits_between_the_knots(robot, plant, path):
     """mj_inverse along the planned motion, FINER x the planner's grid, against the torque limits."""
@@ -190,6 +191,7 @@ def test_batch_durations_equal_each_cycle_planned_alone(robot, plant):
     np.testing.assert_allclose(got[[0, 2]], alone[[0, 2]], rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_benchmark_script_runs(robot, plant):
     from conftest import load_script
 

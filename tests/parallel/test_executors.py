@@ -80,6 +80,7 @@ def test_unreachable_and_malformed_addresses_fail_fast():
         check_ray_address("no-port-here")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", EXECUTORS)
 def test_every_executor_returns_the_serial_numbers(ray_local, factory, population, kind):
     """The registry's API: each backend, built by name, evaluates a population to the serial numbers."""
@@ -90,6 +91,7 @@ def test_every_executor_returns_the_serial_numbers(ray_local, factory, populatio
         assert np.array_equal(ex.evaluate(population), expected), kind
 
 
+@pytest.mark.slow
 def test_ga_run_is_identical_across_executors(ray_local, factory):
     def run(kind: str):
         local = factory()
@@ -132,6 +134,7 @@ def _dies_on_flag(inner_factory, flag, consume, marker):
     return ev
 
 
+@pytest.mark.slow
 def test_a_dead_ray_worker_is_restarted_and_its_chunk_retried(
     ray_local, factory, population, tmp_path
 ):
@@ -144,6 +147,7 @@ def test_a_dead_ray_worker_is_restarted_and_its_chunk_retried(
     assert np.array_equal(got, factory().evaluate(population))
 
 
+@pytest.mark.slow
 def test_a_worker_that_keeps_dying_is_named(ray_local, factory, population, tmp_path):
     flag = tmp_path / "die-always"
     flag.touch()
@@ -165,6 +169,7 @@ class Raises:
         raise self.exc
 
 
+@pytest.mark.slow
 def test_an_evaluator_exception_is_reported_with_its_worker(ray_local, population):
     with (
         RayExecutor(functools.partial(Raises, ValueError("bad chunk")), workers=2) as ex,
@@ -180,6 +185,7 @@ def test_an_evaluator_exception_is_reported_with_its_worker(ray_local, populatio
         ex.evaluate(population)
 
 
+@pytest.mark.slow
 def test_simulated_figures_are_identical_across_executors(ray_local, robot, paper_joints):
     """The MuJoCo batch evaluator (dict of (P,) arrays) through every backend: same numbers, bit for bit."""
     from gaik_sim.sim.batch import BatchSimulator
@@ -202,6 +208,7 @@ def test_simulated_figures_are_identical_across_executors(ray_local, robot, pape
             np.testing.assert_array_equal(got[key], expected[key], err_msg=f"{kind}: {key}")
 
 
+@pytest.mark.slow
 def test_the_executor_benchmark_measures_every_backend(ray_local):
     from conftest import load_script
 
@@ -221,6 +228,7 @@ def _simulated_energy_problem(robot, points):
     return SimulatedEnergyProblem(PaperProblem(robot, points, "energy"))
 
 
+@pytest.mark.slow
 def test_a_simulated_fitness_ga_is_identical_on_ray(ray_local, robot, points, paper_joints):
     """The GA with MuJoCo energy in the loop, population 8 seeded near the paper's energy cycle."""
     factory = functools.partial(_simulated_energy_problem, robot, points)
@@ -244,6 +252,7 @@ def test_a_simulated_fitness_ga_is_identical_on_ray(ray_local, robot, points, pa
     assert np.array_equal(on_ray[0], serial[0]) and np.array_equal(on_ray[1], serial[1])
 
 
+@pytest.mark.slow
 def test_optimize_cycle_single_run_is_identical_on_every_executor(ray_local, tmp_path):
     """`optimize-cycle --executor threads|ray` evaluates the GA's populations there; best.json is byte-identical."""
     from gaik_sim.cli.optimize import main as optimize_main

@@ -57,6 +57,7 @@ def test_exact_problem_constraint_set(exact_time, paper_joints):
     assert prob.evaluate(x)[0] == pytest.approx(float(prob.criteria(x[0]).T_s), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_cycle_search_short_run_beats_paper_time(exact_time, paper_joints, robot, points):
     search = CycleSearch(exact_time, SearchSettings(), seed=0)
     for _ in range(30):
@@ -68,6 +69,7 @@ def test_cycle_search_short_run_beats_paper_time(exact_time, paper_joints, robot
     assert search.best_fitness == pytest.approx(float(crit.T_s), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_cycle_search_checkpoint_resume_identical(exact_time):
     a = CycleSearch(exact_time, SearchSettings(stall_iterations=3, polish_lps=3), seed=4)
     for _ in range(12):
@@ -82,6 +84,7 @@ def test_cycle_search_checkpoint_resume_identical(exact_time):
     np.testing.assert_array_equal(a.best_x, c.best_x)
 
 
+@pytest.mark.slow
 def test_refine_improves_and_stays_feasible(robot, points):
     prob = ExactProblem(robot, points, "energy")
     search = CycleSearch(

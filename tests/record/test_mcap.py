@@ -91,6 +91,7 @@ def arrival_samples(trace):
     return np.clip(np.rint(trace.arrival_s / trace.sample_dt_s).astype(int), 0, trace.n_samples - 1)
 
 
+@pytest.mark.slow
 def test_every_channel_decodes_with_its_foxglove_schema(recorded, trace):
     path, rec = recorded
     assert rec.schemas == mcaplog.TOPICS
@@ -207,6 +208,7 @@ def test_logged_joint_states_are_the_trace_at_float32_precision(recorded, trace)
     )
 
 
+@pytest.mark.slow
 def test_exact_doubles_when_asked(tmp_path, trace, robot, solution, mjcf_files):
     rec = mcaplog.read_cycle(
         write(tmp_path / "exact.mcap", trace, robot, solution, mjcf_files, mantissa_bits=52)
@@ -271,6 +273,7 @@ def test_scene_matches_the_mjcf_geoms_and_marks_the_points(recorded, trace, mjcf
     assert len(entities["tool_path"].lines[0].points) == trace.n_samples
 
 
+@pytest.mark.slow
 def test_events_segments_saturation_and_final_figures(tmp_path, trace, robot, solution, mjcf_files):
     saturated = np.zeros_like(trace.saturated)
     saturated[10:15, 1] = saturated[30, 1] = saturated[50:52, 4] = True
@@ -379,6 +382,7 @@ def test_read_rejects_what_is_not_a_recording(tmp_path, recorded):
             mcaplog.read_cycle(junk)
 
 
+@pytest.mark.slow
 def test_simulate_cycle_writes_cycle_mcap_beside_summary(tmp_path, capsys):
     """The issue's check through the command: energy from cycle.mcap's torques vs summary.json's, within 1 %."""
     run_dir = tmp_path / "run"
@@ -454,6 +458,7 @@ def test_layout_plots_recorded_series(recorded):
     assert any(v.get("topicToRender") == "/events" for v in configs.values())
 
 
+@pytest.mark.slow
 def test_bench_script_measures_the_choices():
     r = load_script("30_bench_mcap.py").bench(PAPER_ENERGY, rate_hz=20.0, repeats=1)
     assert r["samples"] == pytest.approx(r["cycle_s"] * 20 + 1, abs=1)

@@ -91,6 +91,7 @@ def test_discordant_fraction_counts_pairs_one_by_one(rng):
     assert discordant_pair_fraction(x, x) == 0.0
 
 
+@pytest.mark.slow
 def test_spearman_interval_brackets_the_estimate(rng):
     x = rng.normal(size=200)
     for noise, lo_min in ((0.1, 0.95), (3.0, -0.2)):
@@ -225,6 +226,7 @@ def report_dirs(robot, energy_cycle, small_solutions, tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_report_writes_the_page_with_every_figure(report_dirs):
     d, doc = report_dirs[0]
     assert set(doc["figures"]) == set(FIGURE_FILES)
@@ -342,6 +344,7 @@ def test_report_puts_the_meter_beside_eq4_and_the_mechanical_energy(report_dirs,
     assert doc["solutions"][0]["E_electrical_Ws"] > doc["solutions"][0]["E_drawn_Ws"]
 
 
+@pytest.mark.slow
 def test_report_without_an_electrical_record_says_so(robot, energy_cycle, tmp_path):
     q, res = energy_cycle
     summary = json.loads(json.dumps(res.summary))
@@ -372,6 +375,7 @@ def _exit(main, argv, capsys):
     return code, capsys.readouterr()
 
 
+@pytest.mark.slow
 def test_cli_reports_on_a_simulate_cycle_run(tmp_path, small_solutions, capsys):
     run = tmp_path / "run"
     code, _ = _exit(simulate_main, ["--solution", PAPER_ENERGY, "--out", run], capsys)
@@ -403,6 +407,7 @@ def test_cli_reports_on_a_simulate_cycle_run(tmp_path, small_solutions, capsys):
     assert "uncertainty: 2/2 parameter sets simulated" in out.out
 
 
+@pytest.mark.slow
 def test_cli_solution_mode_writes_a_run_folder(tmp_path, small_solutions, capsys):
     out_dir = tmp_path / "rep"
     code, out = _exit(
@@ -460,6 +465,7 @@ def _broken_runs(tmp_path):
     return cases
 
 
+@pytest.mark.slow
 def test_cli_bad_run_folders_exit_2_with_one_line(tmp_path, capsys):
     cases = _broken_runs(tmp_path)
     capsys.readouterr()
@@ -499,6 +505,7 @@ def test_cli_refuses_simulation_options_with_a_run_folder(tmp_path, extra, capsy
     )
 
 
+@pytest.mark.slow
 def test_cli_reports_on_a_topp_run_folder(tmp_path, small_solutions, capsys):
     """A --motion topp run: the time section takes its torque-limited figures from the run, the page
     names the motion."""
@@ -572,6 +579,7 @@ def test_screenshot_script_fails_cleanly_on_a_missing_page(tmp_path):
     assert proc.returncode == 2 and "not found" in proc.stderr
 
 
+@pytest.mark.slow
 def test_energy_study_script_times_a_small_report(tmp_path):
     script = load_script("41_energy_study.py")
     res = script.study(PAPER_ENERGY, tmp_path / "study", candidates=4)
@@ -580,6 +588,7 @@ def test_energy_study_script_times_a_small_report(tmp_path):
     assert "rho=" in text and "4 candidates" in text and "torque-limited" in text
 
 
+@pytest.mark.slow
 def test_simulate_cycle_report_option_writes_the_page(tmp_path, capsys):
     run = tmp_path / "run"
     code, out = _exit(
@@ -593,6 +602,7 @@ def test_simulate_cycle_report_option_writes_the_page(tmp_path, capsys):
     assert doc["label"] == "paper-energy" and doc["candidates"]["all"]["n"] == 4
 
 
+@pytest.mark.slow
 def test_cli_takes_the_final_ga_population_beside_the_solution(tmp_path, small_solutions, capsys):
     from gaik_sim.cli.optimize import main as optimize_main
 
@@ -645,6 +655,7 @@ def test_cli_takes_the_final_ga_population_beside_the_solution(tmp_path, small_s
     assert not (tmp_path / "rep2").exists()  # refused before anything was simulated
 
 
+@pytest.mark.slow
 def test_report_compares_the_two_energy_models_winners(
     robot, energy_cycle, paper_joints, points, tmp_path
 ):
@@ -686,6 +697,7 @@ def test_report_compares_the_two_energy_models_winners(
     assert "| simulated energy | gaik-energy-simulated |" in md
 
 
+@pytest.mark.slow
 def test_report_warns_when_the_drives_saturate(
     robot, paper_joints, points, small_solutions, tmp_path
 ):
@@ -871,6 +883,7 @@ def test_cli_uncertainty_refuses_a_bad_range_writing_nothing(tmp_path, old, new,
     assert not out_dir.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["robot.toml"]
 
 
+@pytest.mark.slow
 def test_uncertainty_benchmark_script_profiles_a_parameter_set():
     parts = load_script("43_uncertainty_report.py").profile_sets(1, 4)
     assert set(parts) >= {

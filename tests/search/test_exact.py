@@ -37,6 +37,7 @@ def test_seed_1_kick_that_emptied_p10s_bank_now_steps(problem):
     assert np.isfinite(search.best_fitness) and search.best_fitness <= state["best_fitness"]
 
 
+@pytest.mark.slow
 def test_empty_banks_fall_back_to_wider_then_nearest(problem):
     """With no shared wrists a kicked point has no bank of its own: one wider draw refills it, or, if that
     draw too holds no arm solution, the point's nearest configuration and its twins."""
@@ -63,6 +64,7 @@ def test_empty_banks_fall_back_to_wider_then_nearest(problem):
     assert paths == {"nearest", "wider"}
 
 
+@pytest.mark.slow
 def test_forged_state_refused(problem):
     search = CycleSearch(problem, SearchSettings(relaxed_directions=0), seed=0)
     for _ in range(2):
@@ -81,6 +83,7 @@ def test_forged_state_refused(problem):
     CycleSearch(problem, SearchSettings(relaxed_directions=0), seed=0).load_state_dict(good)
 
 
+@pytest.mark.slow
 def test_relaxation_skipped_where_its_tables_would_not_fit():
     """Every point reachable: the relaxation's start point has up to 4 x 20,000 states and its tables grow
     as their square, so the search starts from global banks instead (at once, nothing computed)."""

@@ -118,6 +118,7 @@ def test_fibonacci_directions_cover_the_cap(robot, rng):
     assert 450 <= len(local) <= 550 and angles.max() <= 5.0 + 1e-9 and angles.min() < 0.2
 
 
+@pytest.mark.slow
 def test_relaxed_cost_never_exceeds_the_criterion(robot, points, rng, angle_problem):
     energy = ExactProblem(robot, points, "energy")
     wrists = _random_wrists(robot, rng, 400)
@@ -183,6 +184,7 @@ def test_relaxed_search_is_exact_on_its_grid(robot, points):
     assert np.all(prob.distances_all(cycle) < 1e-9)
 
 
+@pytest.mark.slow
 def test_relaxed_search_on_the_paper_points(robot, angle_problem):
     value, cycle = relaxed_search(angle_problem, 2000)
     assert np.all(angle_problem.distances_all(cycle) <= angle_problem.limit_m)
@@ -195,6 +197,7 @@ def test_relaxed_search_on_the_paper_points(robot, angle_problem):
     assert coarse == np.inf and none.shape == (0, 6)
 
 
+@pytest.mark.slow
 def test_search_starts_from_the_relaxation(robot, angle_problem):
     with pytest.raises(ValueError, match="relaxed_directions >= 0"):
         SearchSettings(relaxed_directions=-1)
@@ -214,6 +217,7 @@ def test_search_starts_from_the_relaxation(robot, angle_problem):
     np.testing.assert_array_equal(again.best_x, seeded.best_x)
 
 
+@pytest.mark.slow
 def test_relaxation_script_with_tiny_budgets(capsys):
     from conftest import load_script
 

@@ -10,6 +10,7 @@ from gaik_sim.search.ga import GASettings
 SMALL = {"ga": GASettings(population_size=24), "search": SearchSettings(relaxed_directions=0)}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", FORMULATIONS)
 def test_every_search_steps_keeps_its_best_and_restores_its_state(robot, points, name):
     """Each search improves or keeps its best over steps, scores its best with the problem's own fitness,

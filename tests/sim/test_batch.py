@@ -15,6 +15,7 @@ from gaik_sim.sim.batch import BatchSimulator
 from gaik_sim.sim.plant import FEEDFORWARD_INTERVAL_S, Plant
 
 
+@pytest.mark.slow
 def test_batch_matches_single_cycles_and_scores_failures_nan(robot, paper_joints, energy_cycle):
     q = np.stack(
         [np.clip(paper_joints[k], robot.lower_rad, robot.upper_rad) for k in ("energy", "combined")]
@@ -109,6 +110,7 @@ def test_bad_candidates_score_nan_and_leave_the_others_alone(robot, paper_joints
     assert all(v.shape == (0,) for v in empty.values())
 
 
+@pytest.mark.slow
 def test_worker_processes_give_the_same_numbers_and_survive_a_dead_worker(
     robot, paper_joints, caplog
 ):
@@ -166,6 +168,7 @@ def test_one_pass_figures_equal_numpy_and_flag_non_finite_torques(rng):
     assert drawn[1] == net[1] == peak[1] == 0.0  # no samples
 
 
+@pytest.mark.slow
 def test_benchmark_script_runs_with_tiny_budgets(robot):
     bench = load_script("20_bench_simulation.py")
     q, points = bench.paper_cycles(robot)
