@@ -962,7 +962,8 @@ def test_the_energy_bound_line_reads_a_bound_file(tmp_path):
     path.write_text(json.dumps(doc))
     eb = energy_bound(sols, path)
     assert eb["bound_Ws"] == 27000.0 and eb["distance"] == {"a": 0.1, "b": -0.08}
-    from gaik_sim.report.render.page import _solution_blocks, render_markdown
+    from gaik_sim.report.render.page import render_markdown
+    from gaik_sim.report.render.sections import solution_blocks
 
     row = {
         "label": "a",
@@ -977,7 +978,7 @@ def test_the_energy_bound_line_reads_a_bound_file(tmp_path):
         "D_simulated_m": 0.052,
     }
     md = render_markdown(
-        _solution_blocks(
+        solution_blocks(
             {"solutions": [row], "figures": {"solutions": "s.png"}, "energy_bound": eb}
         )
     )

@@ -10,7 +10,7 @@ from .page import Block
 from .timing import MOTION_NOTE, MOTION_TEXT, time_blocks
 from .verdict import electrical_overview, energy_overview, meaning, pooled_note
 
-__all__ = ["page_blocks"]
+__all__ = ["page_blocks", "solution_blocks"]
 
 
 def page_blocks(doc: dict) -> list[Block]:
@@ -97,7 +97,7 @@ def page_blocks(doc: dict) -> list[Block]:
     ]
     blocks += time_blocks(doc)
     blocks += _candidate_blocks(doc)
-    blocks += _solution_blocks(doc)
+    blocks += solution_blocks(doc)
     return blocks
 
 
@@ -163,7 +163,7 @@ def _candidate_blocks(doc: dict) -> list[Block]:
     return out
 
 
-def _solution_blocks(doc: dict) -> list[Block]:
+def solution_blocks(doc: dict) -> list[Block]:
     sols = doc.get("solutions") or []
     out = [Block("h2", "The paper's solutions and ours, side by side")]
     if not sols:
