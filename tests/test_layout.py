@@ -2,6 +2,7 @@
 no module over MAX_LINES lines, and the public face of `gaik_sim` importable by name."""
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -89,3 +90,21 @@ def test_no_module_is_longer_than_the_limit():
 def test_the_public_face_resolves(name):
     assert getattr(gaik_sim, name) is not None
     assert name in dir(gaik_sim)
+
+
+def test_the_docs_name_only_files_that_exist():
+    """Every package, test, script or example path the README and docs/ name is in the tree."""
+    root = PACKAGE.parent
+    pages = [
+        root / "README.md",
+        root / "models" / "README.md",
+        *sorted((root / "docs").glob("*.md")),
+    ]
+    pattern = re.compile(r"\b(?:gaik_sim|tests|scripts|examples)/[A-Za-z0-9_/]+\.py\b")
+    missing = {
+        (p.name, m)
+        for p in pages
+        for m in pattern.findall(p.read_text())
+        if not (root / m).is_file()
+    }
+    assert not missing, sorted(missing)
