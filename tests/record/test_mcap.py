@@ -464,3 +464,18 @@ def test_bench_script_measures_the_choices():
     assert r["samples"] == pytest.approx(r["cycle_s"] * 20 + 1, abs=1)
     assert 0 < r["size_bytes"] < r["exact_size_bytes"] and r["size_bytes"] < r["json_size_bytes"]
     assert r["write_s"] > 0 and r["read_s"] > 0
+
+
+def test_the_diff_script_names_what_differs(
+    recorded, simulated, robot, solution, mjcf_files, tmp_path, capsys
+):
+    """scripts/91_mcap_diff.py: a recording equals itself; one written without the summary differs
+    (no totals in its metadata; its closing event line takes the trace's figures)."""
+    path, _ = recorded
+    diff = load_script("91_mcap_diff.py").main
+    assert diff([str(path), str(path)]) == 0
+    other = write(tmp_path / "other.mcap", simulated.trace, robot, solution, mjcf_files)
+    capsys.readouterr()
+    assert diff([str(path), str(other)]) == 1
+    out = capsys.readouterr().out
+    assert "/events" in out and "old: cycle time" in out and "/tf" in out
