@@ -30,8 +30,7 @@ from __future__ import annotations
 import json
 import tempfile
 import time
-from collections.abc import Callable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,9 +42,10 @@ from ..fileio import (
     read_json,
     write_json,
 )
-from ..parallel.executors import EXECUTORS, connect_ray, error_line, import_ray
+from ..parallel.executors import EXECUTORS
+from ..parallel.tasks import task_completions
 from ..search.ga import GASettings
-from ..stopping import StopRequest, graceful_stop
+from ..stopping import graceful_stop
 from .sweep_file import Sweep, SweepEntry
 
 __all__ = [
@@ -161,84 +161,6 @@ def _write_outcome(folder: Path, entry: SweepEntry, payload: dict, finished: boo
     return doc
 
 
-def _describe(exc: BaseException) -> str:
-    return f"{type(exc).__name__}: {error_line(exc)}"
-
-
-def _completions(
-    pending: list[SweepEntry],
-    runner: Runner,
-    executor: str,
-    workers: int,
-    ray_address: str | None,
-    max_retries: int,
-    request: StopRequest,
-) -> Iterator[tuple[SweepEntry, dict | None, str | None]]:
-    """(entry, payload, error) for each pending entry, in the order they finish. Once `request` is set no
-    entry starts; running ones finish their current generation (they share the request), Ray tasks are cancelled."""
-    if executor == "serial":
-        for entry in pending:
-            if request.requested:
-                return
-            try:
-                yield entry, _run_entry_files(runner, entry.as_dict()), None
-            except Exception as exc:  # noqa: BLE001 - one failed entry must not lose the others
-                yield entry, None, _describe(exc)
-        return
-    if executor == "threads":
-        with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="gaik-sweep") as pool:
-            futures = {pool.submit(_run_entry_files, runner, e.as_dict()): e for e in pending}
-            waiting = set(futures)
-            while waiting:
-                done, waiting = wait(waiting, timeout=0.5, return_when=FIRST_COMPLETED)
-                if request.requested:
-                    for fut in waiting:
-                        fut.cancel()  # not started yet: dropped
-                for fut in done:
-                    if fut.cancelled():
-                        continue
-                    exc = fut.exception()
-                    yield (
-                        futures[fut],
-                        (None if exc else fut.result()),
-                        (_describe(exc) if exc else None),
-                    )
-        return
-    ray = import_ray()
-    owns = connect_ray(ray_address, num_cpus=workers)
-    try:
-        task = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)(
-            _run_entry_files
-        )
-        refs = {task.remote(runner, e.as_dict()): e for e in pending}
-        waiting, cancelled = list(refs), False
-        while waiting:
-            ready, waiting = ray.wait(waiting, num_returns=1, timeout=0.5)
-            if request.requested and not cancelled:
-                for ref in waiting:
-                    ray.cancel(
-                        ref
-                    )  # a running task gets KeyboardInterrupt: its entry saves its best so far
-                cancelled = True
-            if not ready:
-                continue
-            entry = refs[ready[0]]
-            try:
-                yield entry, ray.get(ready[0]), None
-            except ray.exceptions.TaskCancelledError:
-                continue
-            except ray.exceptions.RayTaskError as exc:
-                cause = exc.cause if getattr(exc, "cause", None) is not None else exc
-                if cancelled and isinstance(cause, KeyboardInterrupt):
-                    continue
-                yield entry, None, _describe(cause)
-            except ray.exceptions.RayError as exc:
-                yield entry, None, f"worker lost after {max_retries} retries: {_describe(exc)}"
-    finally:
-        if owns:
-            ray.shutdown()
-
-
 def run_sweep(
     sweep: Sweep,
     out_dir: str | Path,
@@ -276,8 +198,9 @@ def run_sweep(
     # (best so far, checkpoint) without result.json; a second stops at once (gaik_sim.stopping).
     try:
         with graceful_stop() as request:
-            for entry, payload, error in _completions(
-                pending, runner, executor, workers, ray_address, max_retries, request
+            tasks = [(entry, (runner, entry.as_dict())) for entry in pending]
+            for entry, payload, error in task_completions(
+                _run_entry_files, tasks, executor, workers, ray_address, max_retries, request
             ):
                 if error is None:
                     interrupted = payload["result"].get("stop") == "interrupted"
