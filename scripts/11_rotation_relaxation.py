@@ -7,7 +7,7 @@
    formulation (a wrist motion charged only the angle v turns, never more than its rotation), exact on the
    grid, with the direction spacing [deg] and the wall time.
 2. The exact search (`search.exact.CycleSearch`, default settings) for the angle objective with and without the
-   relaxed seed, --budget-s each, per seed: the best A [rad] reached (issue 3's target: <= 21.0 rad).
+   relaxed seed, --budget-s each, per seed: the best A [rad] reached (the target: <= 21.0 rad).
 3. With --local: the relaxation on N directions within DEG of the best cycle's wrist direction
    (models/solutions/gaik-angle.json), P9 at SAMPLES configurations: how far the basin goes down.
 """
@@ -63,10 +63,12 @@ def grid_study(problem: ExactProblem, directions: list[int]) -> list[dict]:
     return rows
 
 
-def search_study(problem: ExactProblem, budget_s: float, seeds: list[int]) -> dict:
+def search_study(
+    problem: ExactProblem, budget_s: float, seeds: list[int], relaxed_directions: int
+) -> dict:
     out = {}
     for label, settings in (
-        ("relaxed seed", SearchSettings()),
+        ("relaxed seed", SearchSettings(relaxed_directions=relaxed_directions)),
         ("IK branches only", dataclasses.replace(SearchSettings(), relaxed_directions=0)),
     ):
         for seed in seeds:
@@ -114,6 +116,12 @@ def main(argv=None) -> dict:
         "--budget-s", type=float, default=60.0, help="wall time per search run [s] (0: skip part 2)"
     )
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
+    ap.add_argument(
+        "--search-directions",
+        type=int,
+        default=SearchSettings().relaxed_directions,
+        help="directions of the relaxation that seeds the search in part 2 (default: the search's own)",
+    )
     ap.add_argument("--local", type=float, nargs=3, default=None, metavar=("DEG", "N", "SAMPLES"))
     args = ap.parse_args(argv)
     problem = ExactProblem(load_robot(), load_points(), "angle")
@@ -122,7 +130,7 @@ def main(argv=None) -> dict:
     result = {"grid": grid}
     if args.budget_s > 0:
         print(f"2. exact search, angle objective, {args.budget_s:.0f} s per run:")
-        result["search"] = search_study(problem, args.budget_s, args.seeds)
+        result["search"] = search_study(problem, args.budget_s, args.seeds, args.search_directions)
         best = min(result["search"].values())
         print(
             f"best A {best:.4f} rad; target <= {TARGET_A_RAD} rad: {'met' if best <= TARGET_A_RAD else 'not met'}"

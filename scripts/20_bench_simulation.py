@@ -343,7 +343,7 @@ def main(argv=None) -> int:
         f"  per-sample mj_inverse loop:  {r['loop_per_s']:8.1f} candidates/s wall, {r['loop_cpu_ms']:.3f} ms CPU each"
     )
     print(
-        f"  ratio:                       {r['ratio']:8.1f} x by wall time (issue 11: >= 8 x), "
+        f"  ratio:                       {r['ratio']:8.1f} x by wall time (target: >= 8 x), "
         f"{r['ratio_cpu']:.1f} x by CPU time"
     )
     print(

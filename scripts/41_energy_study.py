@@ -6,7 +6,7 @@ Default solutions: the paper's energy-optimal cycle and ours (models/solutions/g
 present). For each: the wall time of `energy-report --solution` (simulate, solutions side by side,
 candidate study, figures, page) beside its CPU time, Spearman's rho and the share of misordered pairs per
 candidate group, and where eq. (4)'s pick ranks by simulated energy; then the time section's cycle times and
-the same statistics of eq. (5) (and ruckig's time) against the torque-limited time. Target (issue 6): under
+the same statistics of eq. (5) (and ruckig's time) against the torque-limited time. Target: under
 30 s for a few hundred candidates.
 """
 

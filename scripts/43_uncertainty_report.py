@@ -1,5 +1,5 @@
 """Time `energy-report --solution models/solutions/paper-energy.json --uncertainty 64` and what one parameter
-set costs, and print the bands. Target (issue 12): the whole command within 60 s.
+set costs, and print the bands. Target: the whole command within 60 s.
 
     python scripts/43_uncertainty_report.py [--sets 64] [--set-candidates K] [--profile-sets 8] [--out DIR]
 

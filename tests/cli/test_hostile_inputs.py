@@ -1,5 +1,5 @@
 """Every command refuses hostile files the way the README promises: exit 2, one stderr line, no traceback,
-nothing new on disk (issue 15).
+nothing new on disk.
 
 A property-based battery feeds each command's file arguments (solution, robot, points, sweep, run folder,
 checkpoint) truncated, retyped, huge, non-finite, duplicated and binary variants of real files; special
@@ -690,7 +690,7 @@ def test_mujoco_warnings_stay_off_stderr_and_disk(sandbox, capfd):
 
 
 def test_a_cell_above_the_base_simulates(robot, tmp_path, capfd):
-    """Issue 15: points all above the base made the scene's pedestal negative and simulate-cycle fail."""
+    """Points all above the base once made the scene's pedestal negative and simulate-cycle fail."""
     from gaik_sim.kinematics.inverse import nearest_reachable
     from gaik_sim.solution import save_solution, solution_document
 

@@ -105,7 +105,7 @@ def test_the_example_sweep_expands_to_every_combination():
             {"objectives": ["time"], "format": "gaik-sim/sweep@9"},
             r"format must be 'gaik-sim/sweep@1'",
         ),
-        # values that used to pass validation and fail only when the entry ran (issue 15)
+        # values that used to pass validation and fail only when the entry ran
         (
             {"objectives": ["time"], "ga": {"population_size": 4.5}},
             r"\[ga\] population_size = 4.5, expected an integer from 4",

@@ -130,7 +130,7 @@ def test_scene_has_operating_point_sites(robot, points):
     assert scene.geom("floor").pos[2] == base_foot_z(robot)
 
 
-CELLS = {  # issue 15: a cell above the base could not be simulated (the pedestal got a negative height)
+CELLS = {  # a cell above the base once could not be simulated (the pedestal got a negative height)
     "above": [[1.6, 0.2, 0.3], [1.5, -0.4, 0.6], [1.4, 0.5, 1.0]],
     "below": [[1.6, 0.2, -1.3], [1.5, -0.4, -1.0], [1.4, 0.5, -0.9]],
     "around": [[1.6, 0.2, -1.3], [1.5, -0.4, 0.0], [1.4, 0.5, 2.0]],

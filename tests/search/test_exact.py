@@ -1,4 +1,4 @@
-"""The exact search's banks: a bank that comes out empty is refilled (issue 16), and the state it resumes from."""
+"""The exact search's banks: a bank that comes out empty is refilled, and the state it resumes from."""
 
 import json
 from pathlib import Path

@@ -222,7 +222,8 @@ def test_relaxation_script_with_tiny_budgets(capsys):
     from conftest import load_script
 
     res = load_script("11_rotation_relaxation.py").main(
-        ["--directions", "300", "--budget-s", "0.1", "--seeds", "0", "--local", "3", "300", "16"]
+        ["--directions", "300", "--budget-s", "0.1", "--seeds", "0", "--search-directions", "300"]
+        + ["--local", "3", "300", "16"]
     )
     text = capsys.readouterr().out
     assert (
