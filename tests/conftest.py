@@ -87,3 +87,13 @@ def ray_local():
     )
     yield ray
     ray.shutdown()
+
+
+# Fixtures that cost seconds (a Ray cluster, a whole energy report): every test using one is slow.
+SLOW_FIXTURES = {"ray_local", "report_dirs"}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if SLOW_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.slow)

@@ -22,10 +22,15 @@ CASES = [
         "01_evaluate_paper_cycle.py",
         [r"D_tr = 1\.2410 m", r"E    = 33,143 W\*s", r"FF_energy\s+=\s+1425\.2"],
     ),
-    ("02_optimize_exact.py", [r"stopped by generations", r"exact, 10 generations\s+0\.0\d+ "]),
-    (
+    pytest.param(
+        "02_optimize_exact.py",
+        [r"stopped by generations", r"exact, 10 generations\s+0\.0\d+ "],
+        marks=pytest.mark.slow,
+    ),
+    pytest.param(
         "03_simulate_and_replay.py",
         [r"wrote cycle\.mcap", r"energy drawn, /joint_metrics: +\d+\.\d W\*s \([+-]0\.0"],
+        marks=pytest.mark.slow,
     ),
     pytest.param(
         "04_energy_report.py",

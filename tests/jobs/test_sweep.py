@@ -251,6 +251,7 @@ def test_a_sweep_where_nothing_can_run_is_an_error(tmp_path):
     assert "failed: ValueError: no energy" in (tmp_path / "out" / "summary.md").read_text()
 
 
+@pytest.mark.slow
 def test_optimize_cycle_sweep_command(ray_local, tmp_path, capsys):
     sweep_file = tmp_path / "sweep.toml"
     sweep_file.write_text(

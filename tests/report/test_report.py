@@ -244,6 +244,7 @@ def test_report_writes_the_page_with_every_figure(report_dirs):
     assert json.loads((d / "report.json").read_text())["format"] == "gaik-sim/energy-report@1"
 
 
+@pytest.mark.slow
 def test_report_numbers_come_from_the_simulation(report_dirs, energy_cycle):
     _, doc = report_dirs[0]
     _, res = energy_cycle
@@ -978,9 +979,7 @@ def test_the_energy_bound_line_reads_a_bound_file(tmp_path):
         "D_simulated_m": 0.052,
     }
     md = render_markdown(
-        solution_blocks(
-            {"solutions": [row], "figures": {"solutions": "s.png"}, "energy_bound": eb}
-        )
+        solution_blocks({"solutions": [row], "figures": {"solutions": "s.png"}, "energy_bound": eb})
     )
     assert (
         "27,000 W·s, 6.80 % below the best known 28,982 W·s" in md and "a +10.0 %; b -8.0 %" in md
