@@ -21,6 +21,7 @@ worker and the candidates it held.
 
 from __future__ import annotations
 
+import inspect
 import logging
 import queue
 import socket
@@ -81,6 +82,13 @@ def concat_results(
 class _Executor:
     """What every backend shares: `with make_executor(...) as ex:` closes it."""
 
+    @classmethod
+    def build(cls, factory: EvaluatorFactory, **options):
+        """The backend over `factory`, given the options its constructor takes (the others do not
+        apply to it: a serial executor has no workers, only Ray has an address)."""
+        taken = inspect.signature(cls.__init__).parameters
+        return cls(factory, **{k: v for k, v in options.items() if k in taken})
+
     def __enter__(self):
         return self
 
@@ -90,18 +98,6 @@ class _Executor:
 
 class SerialExecutor(_Executor):
     """One evaluator in this process; the whole population in one call (the reference backend)."""
-
-    @classmethod
-    def build(
-        cls,
-        factory: EvaluatorFactory,
-        *,
-        workers: int,
-        ray_address: str | None,
-        chunks_per_worker: int,
-        max_restarts: int,
-    ) -> SerialExecutor:
-        return cls(factory)
 
     def __init__(self, factory: EvaluatorFactory):
         self.workers = 1
@@ -119,18 +115,6 @@ class ThreadExecutor(_Executor):
 
     Pays off where the evaluator releases the GIL (MuJoCo rollout, numba `nogil` kernels, large numpy ops).
     """
-
-    @classmethod
-    def build(
-        cls,
-        factory: EvaluatorFactory,
-        *,
-        workers: int,
-        ray_address: str | None,
-        chunks_per_worker: int,
-        max_restarts: int,
-    ) -> ThreadExecutor:
-        return cls(factory, workers, chunks_per_worker)
 
     def __init__(self, factory: EvaluatorFactory, workers: int = 2, chunks_per_worker: int = 1):
         self.workers = int(workers)
@@ -232,18 +216,6 @@ class RayExecutor(_Executor):
     Chunk i of a population goes to actor i mod workers; `chunks_per_worker` > 1 trades overhead for
     balance on uneven chunks. A dead actor is restarted up to `max_restarts` times and its chunk retried.
     """
-
-    @classmethod
-    def build(
-        cls,
-        factory: EvaluatorFactory,
-        *,
-        workers: int,
-        ray_address: str | None,
-        chunks_per_worker: int,
-        max_restarts: int,
-    ) -> RayExecutor:
-        return cls(factory, workers, ray_address, chunks_per_worker, max_restarts)
 
     def __init__(
         self,
