@@ -17,7 +17,6 @@ from __future__ import annotations
 import copy
 
 import numpy as np
-from scipy.stats import qmc
 
 from .robot import ParameterRange, Robot
 from .robot_file import read_robot_data, robot_from_data
@@ -37,6 +36,8 @@ def parameter_design(ranges: tuple[ParameterRange, ...], n: int, seed: int) -> n
     values = np.tile([r.nominal for r in ranges], (n, 1)).astype(float)
     wide = [i for i, r in enumerate(ranges) if r.high > r.low]
     if wide and n:
+        from scipy.stats import qmc  # here: scipy.stats takes half a second to import
+
         u = qmc.LatinHypercube(d=len(wide), rng=np.random.default_rng(seed)).random(n)
         low, high = (np.array([getattr(ranges[i], k) for i in wide]) for k in ("low", "high"))
         values[:, wide] = low + u * (high - low)

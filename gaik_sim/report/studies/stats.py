@@ -3,7 +3,28 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import rankdata
+
+
+def rankdata(a: np.ndarray) -> np.ndarray:
+    """Tie-averaged ranks (1-based) of each row of `a` (..., n), as scipy.stats.rankdata(a, axis=-1) gives them
+    (the same values: whole and half numbers, exact), without importing scipy.stats (half a second)."""
+    a = np.asarray(a, dtype=float)
+    n = a.shape[-1]
+    flat = a.reshape(-1, n)
+    order = np.argsort(flat, axis=1, kind="mergesort")
+    srt = np.take_along_axis(flat, order, axis=1)
+    pos = np.broadcast_to(np.arange(n), flat.shape)
+    new = np.ones(flat.shape, dtype=bool)  # the first of a run of equal values
+    new[:, 1:] = srt[:, 1:] != srt[:, :-1]
+    last = np.ones(flat.shape, dtype=bool)
+    last[:, :-1] = new[:, 1:]
+    first_pos = np.maximum.accumulate(np.where(new, pos, 0), axis=1)
+    last_pos = np.flip(
+        np.minimum.accumulate(np.flip(np.where(last, pos, n - 1), axis=1), axis=1), axis=1
+    )
+    ranks = np.empty(flat.shape)
+    np.put_along_axis(ranks, order, (first_pos + last_pos) / 2.0 + 1.0, axis=1)
+    return ranks.reshape(a.shape)
 
 
 def spearman_rho(x: np.ndarray, y: np.ndarray) -> float:
@@ -50,10 +71,21 @@ def spearman_interval(
     if x.size < 3:
         return float("nan"), float("nan")
     idx = rng.integers(0, x.size, size=(resamples, x.size))
-    rho = np.array([spearman_rho(x[i], y[i]) for i in idx])
+    rho = _spearman_rows(x[idx], y[idx])
     rho = rho[np.isfinite(rho)]
     lo, hi = np.quantile(rho, [(1 - level) / 2, (1 + level) / 2])
     return float(lo), float(hi)
+
+
+def _spearman_rows(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """spearman_rho of each row pair of x, y (R, n), all at once: the same floats (each row reduced alone,
+    by numpy's pairwise sum over its contiguous values, as spearman_rho reduces one sample)."""
+    n = x.shape[1]
+    rx = rankdata(x) - (n + 1) / 2.0
+    ry = rankdata(y) - (n + 1) / 2.0
+    den = np.sqrt((rx * rx).sum(axis=1) * (ry * ry).sum(axis=1))
+    num = (rx * ry).sum(axis=1)
+    return np.divide(num, den, out=np.full(x.shape[0], np.nan), where=den > 0)
 
 
 def rank_agreement(analytic: np.ndarray, simulated: np.ndarray) -> dict:

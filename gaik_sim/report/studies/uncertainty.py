@@ -17,7 +17,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import norm, rankdata
 
 from ...criteria.electrical import candidate_figures
 from ...criteria.paper import evaluate_cycle
@@ -26,7 +25,7 @@ from ...model.robot import Robot
 from ...sim.batch import BatchSimulator
 from ...sim.plant import FEEDFORWARD_INTERVAL_S
 from .ranking import NEAR_GROUP, RANDOM_GROUP, study_statistics
-from .stats import spearman_rho
+from .stats import rankdata, spearman_rho
 
 BAND_PERCENTILES = (5.0, 50.0, 95.0)
 ROBUST_SHARE = 0.9  # a conclusion holding in at least this share of the sets is robust
@@ -262,6 +261,8 @@ def chance_rho(n: int, parameters: int) -> float:
     1 / sqrt(n - 1)); inf below 3 sets."""
     if n < 3 or parameters < 1:
         return float("inf")
+    from scipy.stats import norm  # here: scipy.stats takes half a second to import
+
     return float(norm.ppf(1.0 - 0.025 / parameters) / np.sqrt(n - 1))
 
 
