@@ -418,3 +418,26 @@ def test_sweep_sigterm_keeps_the_running_entry_and_starts_no_other(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert [e["status"] for e in summary["entries"]] == ["interrupted"]
     assert "| time-paper-paper-seed0 | interrupted |" in stdout
+
+
+@pytest.mark.slow
+def test_report_uncertainty_sigterm_keeps_the_previous_report(tmp_path):
+    """SIGTERM while the uncertainty sets are simulated: exit 143, one line, and the report folder it
+    was refreshing keeps its previous files, byte for byte."""
+    out = tmp_path / "report"
+    solution = SOLUTION
+    first = gaik("report", "--solution", solution, "--out", out, "--candidates", "20", timeout=300)
+    assert first.returncode == 0, first.stderr
+    before = snapshot(out)
+    proc = start(
+        "report", "--solution", solution, "--out", out, "--candidates", "20", "--uncertainty", "64"
+    )
+    line = proc.stdout.readline()
+    while line and not line.startswith("uncertainty:"):
+        line = proc.stdout.readline()
+    assert line.startswith("uncertainty:"), proc.stderr.read()
+    os.kill(proc.pid, signal.SIGTERM)
+    err = proc.communicate(timeout=120)[1].strip()
+    assert proc.returncode == 143, err
+    assert len(err.splitlines()) == 1 and "Traceback" not in err and "SIGTERM" in err, err
+    assert snapshot(out) == before and leftovers(tmp_path) == []
