@@ -1,7 +1,7 @@
 """This process's pool of worker processes, shared by every batch simulator in it.
 
 Spawned, not forked (the parent may hold OpenMP and MuJoCo threads, which a fork does not copy); a worker
-ignores SIGINT and its group's SIGTERM, since they are the parent's: it saves and stops the run.
+ignores SIGINT, since Ctrl-C is the parent's: it saves and stops the run.
 Workers keep their own state (a simulator per robot and settings), so what a caller submits must be
 a module-level function."""
 
@@ -35,21 +35,11 @@ def usable_cpus() -> int:
         return len(os.sched_getaffinity(0))
 
 
-_WORKER_PARENT: int | None = None  # in a worker: the pid of the process that started it
-
-
 def _start_worker() -> None:
-    """Ctrl-C, and a SIGTERM sent to the whole group (systemd, SLURM, `kill -- -PGID`), are the parent's: it
-    finishes its step, saves and stops the workers. An orphaned worker (its parent killed) obeys SIGTERM."""
-    global _WORKER_PARENT
-    _WORKER_PARENT = os.getppid()
+    """Ctrl-C is the parent's: it finishes its step, saves and stops the workers. SIGTERM keeps its
+    default (the worker ends): the executor stops a broken pool's workers with it, and a parent whose
+    worker died evaluates in its own process, so a group SIGTERM costs speed, not results."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, _worker_sigterm)
-
-
-def _worker_sigterm(signum, frame) -> None:
-    if os.getppid() != _WORKER_PARENT:
-        os._exit(128 + signum)
 
 
 def start_workers(processes: int, wait: bool = True) -> None:
