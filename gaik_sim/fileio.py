@@ -233,10 +233,11 @@ def read_toml(path: str | os.PathLike, what: str = "file") -> dict:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
+    # e.g. an integer beyond Python's 4,300-digit conversion limit
     except (
         ValueError,
         RecursionError,
-    ) as exc:  # e.g. an integer beyond Python's 4,300-digit conversion limit
+    ) as exc:
         raise InputError(
             f"{path}: not valid TOML ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"
         ) from None
@@ -302,9 +303,8 @@ def staged_folder(final: str | os.PathLike, last: Sequence[str] = ()) -> Iterato
             stage.rmdir()
         except (OSError, OutputError) as exc:
             raise _stage_failed(final, stage, exc, existed) from None
-    except (
-        KeyboardInterrupt
-    ) as exc:  # Ctrl-C, SIGTERM (gaik_sim.stopping): stopped, and what is kept
+    # Ctrl-C, SIGTERM (gaik_sim.stopping): stopped, and what is kept
+    except KeyboardInterrupt as exc:
         shutil.rmtree(stage, ignore_errors=True)
         kept = f"{final} keeps its previous files" if existed else f"no {final} written"
         raise Interrupted(getattr(exc, "signum", signal.SIGINT), kept) from None
@@ -324,9 +324,10 @@ def _stage_failed(
     reason = exc.reason if isinstance(exc, OutputError) else os_reason(exc)
     try:
         shown = final / Path(where).relative_to(stage) if where else final
+    # not a file of the stage (an input, a system file): named as it is
     except (
         ValueError,
         TypeError,
-    ):  # not a file of the stage (an input, a system file): named as it is
+    ):
         return OutputError(f"{where}: {reason}; {kept}", path=where, reason=reason)
     return OutputError(f"{shown}: cannot write ({reason}); {kept}", path=shown, reason=reason)

@@ -66,9 +66,8 @@ def measure(workers: int = 2, candidates: int = 96, repeats: int = 3, kinds=KIND
     """All figures as a dict: {"simulated"|"analytic": {kind: candidates_per_s}, "ray": {...}}."""
     robot, points = load_robot(), load_points()
     out: dict = {"workers": workers, "simulated": {}, "analytic": {}, "ray": {}}
-    if (
-        "ray" in kinds
-    ):  # Ray's workers cannot import this script by name: ship NullEvaluator by value
+    # Ray's workers cannot import this script by name: ship NullEvaluator by value
+    if "ray" in kinds:
         import ray.cloudpickle
 
         ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])

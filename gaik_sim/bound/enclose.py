@@ -120,9 +120,8 @@ def _cos(a):
 
 
 def _sin(a):
-    return _cos(
-        (a[0] - np.pi / 2, a[1] - np.pi / 2)
-    )  # sin x = cos(x - pi/2); the shift's rounding is within _cos's margin
+    # sin x = cos(x - pi/2); the shift's rounding is within _cos's margin
+    return _cos((a[0] - np.pi / 2, a[1] - np.pi / 2))
 
 
 def _atan2_box(y, x):

@@ -146,9 +146,8 @@ def ring_bounds(states, w, w_wrist, mode, limit=np.inf, max_starts=64):
     order = [(start + k) % N for k in range(N)]
     w = np.ascontiguousarray(w, dtype=float)
     ww, limit = float(w_wrist), float(limit)
-    cut = (
-        limit * (1 + 1e-12) + 1e-12
-    )  # pruning at cut (not limit) keeps every ring below limit despite rounding
+    # pruning at cut (not limit) keeps every ring below limit despite rounding
+    cut = limit * (1 + 1e-12) + 1e-12
     st = [states[order[k]] for k in range(N)] + [states[start]]
     P = [_pack(x) for x in st]
     # Open chain: f[k] from any start state to k, g[k] from k to any end state.

@@ -144,13 +144,14 @@ def point_states(
     rows_lo, rows_hi, rows_ok, rows_cell = [], [], [], []
     offsets = np.array([[(k >> i) & 1 for i in range(3)] for k in range(8)], dtype=float)
     while cell.size:
+        # no rounding gap between boxes
         lo, hi, ok = arm_enclosure(
             robot,
             (parts[cell, 0], parts[cell, 1]),
             (parts[cell, 2], parts[cell, 3]),
             box_lo - 1e-12,
             box_lo + side + 1e-12,
-        )  # no rounding gap between boxes
+        )
         alive = ok.any(axis=1)
         done = alive & (side <= target[part_of[cell]])
         rows_lo.append(lo[done])
@@ -235,9 +236,8 @@ class BoundSearch:
             0  # cells closed (every ring through them above the limit), summed over iterations
         )
         self.states_per_point: list[int] = []
-        self._cached = [
-            None
-        ] * problem.n_points  # per point: the states of its first cells, kept from the last step
+        # per point: the states of its first cells, kept from the last step
+        self._cached = [None] * problem.n_points
 
     def _point_states(self, j: int):
         """point_states of point j's cells, computing only those not cached (a cell's states depend on it alone)."""

@@ -33,9 +33,8 @@ __all__ = ["BOUNDS_DIR", "BOUND_FORMAT", "BoundRun", "best_known", "bound_cycle"
 BOUND_FORMAT = "gaik-sim/bound@1"
 DEFAULT_TIME_LIMIT_S = 600.0
 UNITS = {"time": "s", "angle": "rad", "energy": "W*s"}
-BOUNDS_DIR = (
-    MODELS_DIR / "bounds"
-)  # the committed bounds (<objective>.json, cells dropped: `scripts/14_bound.py --commit`)
+# the committed bounds (<objective>.json, cells dropped: `scripts/14_bound.py --commit`)
+BOUNDS_DIR = MODELS_DIR / "bounds"
 
 
 @dataclass(frozen=True)
@@ -227,9 +226,8 @@ def bound_cycle(
         raise InputError(f"{out}: exists; pass --resume to continue it, or remove it")
     if resume and not out.exists():
         raise InputError(f"{out}: bound file not found, nothing to resume")
-    sol = load_solution(
-        solution_file(run.objective, solution), robot
-    )  # a bad file is refused before the setup
+    # a bad file is refused before the setup
+    sol = load_solution(solution_file(run.objective, solution), robot)
     problem = ExactProblem(robot, points_m, run.objective, slack_m=run.slack_m)
     best = best_known(problem, solution, sol)
     search = BoundSearch(problem, best[0], run.settings)

@@ -153,9 +153,8 @@ def _optimize_locked(
                 if now - last_ckpt >= run.checkpoint_interval_s:
                     save_checkpoint()
                     last_ckpt = time.perf_counter()
-        except (
-            OutputError
-        ) as exc:  # the periodic checkpoint (after a whole generation): the run cannot go on
+        # the periodic checkpoint (after a whole generation): the run cannot go on
+        except OutputError as exc:
             write_error = exc
         except KeyboardInterrupt as exc:
             search.discard_step()

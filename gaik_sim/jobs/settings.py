@@ -37,9 +37,8 @@ PAPER_GENERATIONS = 750_000  # the paper's protocol
 EXACT_TIME_LIMIT_S = 300.0
 
 
-MEMORY_BUDGET_BYTES = (
-    2 * 2**30
-)  # a search estimated to need more (GeneticAlgorithm / CycleSearch.working_bytes) is refused
+# a search estimated to need more (GeneticAlgorithm / CycleSearch.working_bytes) is refused
+MEMORY_BUDGET_BYTES = 2 * 2**30
 
 
 @dataclass(frozen=True)

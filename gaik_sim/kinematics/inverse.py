@@ -170,14 +170,12 @@ def wrist_for_direction(robot: Robot, v: np.ndarray) -> np.ndarray:
     v = np.asarray(v, dtype=float)
     tx, ty, tz = robot.tool_m
     n = np.array([robot.R4_m + tx, ty, tz]) / reach_length_m(robot)  # R4 x + Rx(0) t, normalised
-    rho = np.arctan2(n[2], n[0]) + np.arccos(
-        np.clip(v[..., 0], -1.0, 1.0)
-    )  # x of Ry(rho) n equals v_x
+    # x of Ry(rho) n equals v_x
+    rho = np.arctan2(n[2], n[0]) + np.arccos(np.clip(v[..., 0], -1.0, 1.0))
     my = n[1]
     mz = -np.sin(rho) * n[0] + np.cos(rho) * n[2]
-    phi = np.arctan2(v[..., 2], v[..., 1]) - np.arctan2(
-        mz, my
-    )  # Rx(phi) turns (my, mz) onto (v_y, v_z)
+    # Rx(phi) turns (my, mz) onto (v_y, v_z)
+    phi = np.arctan2(v[..., 2], v[..., 1]) - np.arctan2(mz, my)
     return np.stack([wrap_angle(phi), wrap_angle(rho), np.zeros_like(rho)], axis=-1)
 
 

@@ -77,9 +77,8 @@ mujoco.set_mju_user_warning(MUJOCO_WARNINGS.append)
 def _f(x: float) -> str:
     """Shortest round-trip text of a float (so the XML holds the data file's numbers exactly)."""
     x = float(x)
-    if not math.isfinite(
-        x
-    ):  # the loaders refuse non-finite data; this keeps MuJoCo's NaN warning impossible
+    # the loaders refuse non-finite data; this keeps MuJoCo's NaN warning impossible
+    if not math.isfinite(x):
         raise ModelError(f"MJCF: a non-finite number ({x}) reached the model")
     return "0" if x == 0 else repr(x)
 

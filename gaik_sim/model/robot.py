@@ -147,9 +147,8 @@ class Robot:
     balancing_torque_at_zero_Nm: float = 0.0
     drives: tuple[Drive, ...] = ()  # one per joint, chain order
     cabinet: Cabinet | None = None
-    ranges: tuple[
-        ParameterRange, ...
-    ] = ()  # stated ranges of the [assumed] numbers; the rest have none
+    # stated ranges of the [assumed] numbers; the rest have none
+    ranges: tuple[ParameterRange, ...] = ()
 
     @property
     def balancing_springref_rad(self) -> float:

@@ -66,9 +66,8 @@ class _Planner:
             result = self.ruckig.calculate(self.inp, self.trajectory)
         except RuckigError as exc:
             raise MotionError(f"ruckig refused the input ({' '.join(str(exc).split())})") from None
-        except (
-            ValueError
-        ) as exc:  # an error code the Python enum does not list (e.g. -101 for huge positions)
+        # an error code the Python enum does not list (e.g. -101 for huge positions)
+        except ValueError as exc:
             raise MotionError(f"ruckig failed ({exc})") from None
         if result not in (Result.Working, Result.Finished):
             raise MotionError(f"ruckig failed ({result.name})")

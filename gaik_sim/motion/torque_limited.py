@@ -261,9 +261,8 @@ def _profiles(inverse_dynamics, q0, dq, s, damping, vmax, tmax, labels, names):
     segments from q0 (M, n) by dq (M, n); MotionError naming the segment (`labels`) that has none."""
     a, b, c, d = _coefficients(inverse_dynamics, q0, dq, s, damping)
     _check_rest(c, tmax, labels, s, names)
-    r = np.min(
-        vmax / np.maximum(np.abs(dq), 1e-300), axis=1
-    )  # velocity-limited path speed [1/s], (M,)
+    # velocity-limited path speed [1/s], (M,)
+    r = np.min(vmax / np.maximum(np.abs(dq), 1e-300), axis=1)
     x = _solve(a, b, c, d, r, tmax, 1.0 / (s.size - 1))
     slow = np.sqrt(x[:, 1:-1]) < _MIN_SPEED * r[:, None]
     if slow.any():
@@ -354,9 +353,8 @@ def _phases(a, b, c, d, x, dq, vmax, tmax, knot_t_cycle, moving, names) -> list[
     tau_l = path_torque(a[:, :-1], b[:, :-1], c[:, :-1], d, u[..., None], sd[:, :-1, None])
     tau_r = path_torque(a[:, 1:], b[:, 1:], c[:, 1:], d, u[..., None], sd[:, 1:, None])
     tau = np.where(np.abs(tau_l) >= np.abs(tau_r), tau_l, tau_r)  # (M, K, n)
-    vel_ratio = (
-        np.maximum(sd[:, :-1], sd[:, 1:])[..., None] * np.abs(dq)[:, None, :] / vmax
-    )  # (M, K, n)
+    # (M, K, n)
+    vel_ratio = np.maximum(sd[:, :-1], sd[:, 1:])[..., None] * np.abs(dq)[:, None, :] / vmax
     both = np.concatenate([np.abs(tau) / tmax, vel_ratio], axis=2)  # (M, K, 2n)
     which = np.argmax(both, axis=2)
     sign = np.where(

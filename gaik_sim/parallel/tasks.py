@@ -69,9 +69,8 @@ def task_completions(
             ready, waiting = ray.wait(waiting, num_returns=1, timeout=0.5)
             if request.requested and not cancelled:
                 for ref in waiting:
-                    ray.cancel(
-                        ref
-                    )  # a running task gets KeyboardInterrupt (an optimisation saves its best so far)
+                    # a running task gets KeyboardInterrupt (an optimisation saves its best so far)
+                    ray.cancel(ref)
                 cancelled = True
             if not ready:
                 continue

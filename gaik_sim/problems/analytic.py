@@ -104,9 +104,8 @@ class ExactProblem:
         self.nearest_q_rad, reached, self.d_min_m = nearest_reachable(
             robot, self.points_m, seeds=nearest_seeds, rng=0
         )
-        if not np.all(
-            np.isfinite(self.d_min_m)
-        ):  # e.g. a point at 1e300 m: no distance, and inf <= inf would pass
+        # e.g. a point at 1e300 m: no distance, and inf <= inf would pass
+        if not np.all(np.isfinite(self.d_min_m)):
             far = np.flatnonzero(~np.isfinite(self.d_min_m)) + 1
             raise InputError(
                 f"points {far.tolist()}: their distance to the workspace is not finite (coordinates too large)"

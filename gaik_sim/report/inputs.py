@@ -149,9 +149,8 @@ def _check_summary(summary: dict, where) -> None:
                     raise KeyError(f"segments[{j}].simulated.{key} (6 numbers)")
         for j, pt in enumerate(summary["points"]):
             _lookup({f"points[{j}]": pt}, f"points[{j}].arrival_s")
-        if (
-            summary["settings"].get("motion", "ruckig") == "topp"
-        ):  # the time section reads the run's topp blocks
+        # the time section reads the run's topp blocks
+        if summary["settings"].get("motion", "ruckig") == "topp":
             _lookup(summary, "totals.topp.grid_intervals")
             for j, seg in enumerate(summary["segments"]):
                 phases = _lookup({f"segments[{j}]": seg}, f"segments[{j}].topp.phases")
@@ -198,9 +197,8 @@ def load_run(run_dir, robot: Robot) -> RunInput:
         meta = rec.metadata["solution"]
         joints = np.array(json.loads(meta["joints_rad"]), dtype=float)
         points = np.array(json.loads(meta["points_m"]), dtype=float)
-        joints = np.clip(
-            joints, robot.lower_rad, robot.upper_rad
-        )  # as simulate-cycle ran it (joints_clipped)
+        # as simulate-cycle ran it (joints_clipped)
+        joints = np.clip(joints, robot.lower_rad, robot.upper_rad)
         if joints.shape != (len(summary["segments"]), 6):
             raise InputError(
                 f"{run_dir / RUN_RECORDING}: {joints.shape[0]} configurations, summary has "

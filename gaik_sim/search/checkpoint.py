@@ -30,9 +30,8 @@ def vector(value, shape: tuple[int, ...], key: str, lower=None, upper=None) -> n
         return None
     if not isinstance(value, list):
         raise TypeError(f"{key} is a {type(value).__name__}, expected a list")
-    a = np.asarray(
-        value, dtype=float
-    )  # OverflowError for a huge integer, ValueError for ragged lists
+    # OverflowError for a huge integer, ValueError for ragged lists
+    a = np.asarray(value, dtype=float)
     if a.shape != shape:
         raise ValueError(f"{key} has shape {a.shape}, expected {shape}")
     if not np.all(np.isfinite(a)):

@@ -35,9 +35,8 @@ __all__ = ["CycleSearch", "SearchSettings"]
 
 TWO_PI = 2.0 * np.pi
 RELAXED_OUT_OF_REACH_SAMPLES = 128  # configurations per point out of reach in the relaxation
-RELAXATION_BUDGET_BYTES = (
-    2 * 2**30
-)  # e.g. when every point is reachable and the relaxation's tables grow as directions^2
+# e.g. when every point is reachable and the relaxation's tables grow as directions^2
+RELAXATION_BUDGET_BYTES = 2 * 2**30
 # Twins: (2 pi shifts of phi, of epsilon, wrist flip) for every combination.
 _TWIN_SHIFT = np.array(
     [(ka, kc, f) for f in (0, 1) for ka in (-1, 0, 1) for kc in (-1, 0, 1)], dtype=float
@@ -226,9 +225,10 @@ class CycleSearch:
             noise = sigma * rng.standard_normal((N, s.local_samples, 6))
             inc3 = cycle[:, None, 3:]
             # Neighbour copies: some or all wrist angles of the previous / next point (no wrist motion there).
+            # (N, 2, 3)
             nb = np.stack(
                 [np.roll(cycle, 1, axis=0)[:, 3:], np.roll(cycle, -1, axis=0)[:, 3:]], axis=1
-            )  # (N, 2, 3)
+            )
             copies = np.where(_SUBSETS[None, None], nb[:, :, None, :], inc3[:, None]).reshape(
                 N, -1, 3
             )
@@ -312,9 +312,8 @@ class CycleSearch:
         N = prob.n_points
         banks = self._banks(incumbent, free) if banks is None else banks
         count = np.array([b.shape[0] for b in banks], dtype=np.int64)
-        if np.any(
-            count == 0
-        ):  # only banks passed in (the relaxation's); `_banks` never leaves one empty
+        # only banks passed in (the relaxation's); `_banks` never leaves one empty
+        if np.any(count == 0):
             raise RuntimeError(f"no IK solution found for points {np.flatnonzero(count == 0) + 1}")
         K = int(count.max())
         bank = np.zeros((N, K, 6))

@@ -275,9 +275,8 @@ class BatchSimulator:
             out["ok"][p] = True
 
 
-_WORKER_SIMULATORS: OrderedDict = (
-    OrderedDict()
-)  # in a worker: simulator per (robot, timestep, balancing)
+# in a worker: simulator per (robot, timestep, balancing)
+_WORKER_SIMULATORS: OrderedDict = OrderedDict()
 _WORKER_SIMULATORS_MAX = (
     64  # parameter sets of an uncertainty study fit; older ones are rebuilt on demand
 )

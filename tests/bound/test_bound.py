@@ -263,16 +263,14 @@ def test_ring_bounds_are_exact_against_brute_force(rng, mode):
         assert ring == pytest.approx(best, abs=1e-12)
         for j in range(len(sizes)):
             np.testing.assert_allclose(got[j], through[j], atol=1e-12)
-        limited, got_lim = ring_bounds(
-            states, w, ww, mode, limit=best + 0.05
-        )  # pruning keeps what is below
+        # pruning keeps what is below
+        limited, got_lim = ring_bounds(states, w, ww, mode, limit=best + 0.05)
         assert limited == pytest.approx(best, abs=1e-12)
         for j in range(len(sizes)):
             below = through[j] <= best + 0.05
             np.testing.assert_allclose(got_lim[j][below], through[j][below], atol=1e-12)
-        grouped, got_grp = ring_bounds(
-            states, w, ww, mode, max_starts=1
-        )  # closure relaxed: never above
+        # closure relaxed: never above
+        grouped, got_grp = ring_bounds(states, w, ww, mode, max_starts=1)
         assert grouped <= best + 1e-12 and all(
             np.all(g <= t + 1e-12) for g, t in zip(got_grp, through, strict=False)
         )
@@ -410,10 +408,11 @@ def test_cli_resume_equals_a_straight_run_and_refuses_other_settings(tmp_path, c
         bound_main(["--objective", "angle", "--iterations", "1", "--out", str(split), "--quiet"])
         == 0
     )
+    # exists
     assert (
         bound_main(["--objective", "angle", "--iterations", "1", "--out", str(split), "--quiet"])
         == 2
-    )  # exists
+    )
     assert (
         bound_main(["--objective", "angle", "--iterations", "2", "--out", str(split), "--resume"])
         == 0

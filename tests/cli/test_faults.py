@@ -33,9 +33,8 @@ ENV = dict(os.environ, PYTHONUNBUFFERED="1", PYTHONDONTWRITEBYTECODE="1")
 
 def _limit_file_size(max_bytes: int):
     def preexec():
-        signal.signal(
-            signal.SIGXFSZ, signal.SIG_IGN
-        )  # a write beyond the limit then fails with EFBIG
+        # a write beyond the limit then fails with EFBIG
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         resource.setrlimit(resource.RLIMIT_FSIZE, (max_bytes, max_bytes))
 
     return preexec
@@ -163,9 +162,8 @@ def test_optimize_paper_file_too_large_keeps_the_previous_outputs(tmp_path):
     after = snapshot(tmp_path)
     for name in ("best.json", "best.checkpoint.json"):
         assert after[name] == before[name], name
-    assert (
-        json.loads(after["best.run.json"])["written"] is False
-    )  # the small run record could be written
+    # the small run record could be written
+    assert json.loads(after["best.run.json"])["written"] is False
     assert leftovers(tmp_path) == []
 
 
@@ -210,9 +208,8 @@ def test_optimize_exact_on_a_full_disk(small_disk):
         "--out",
         out,
     )
-    if (
-        proc.returncode == 0
-    ):  # the first run fitted: fill the disk, then a resumed run cannot rewrite
+    # the first run fitted: fill the disk, then a resumed run cannot rewrite
+    if proc.returncode == 0:
         before = snapshot(disk)
         (disk / "filler2").write_bytes(b"\0" * max(0, shutil.disk_usage(disk).free - 1024))
         proc = gaik(
@@ -328,9 +325,8 @@ def test_optimize_sigterm_saves_the_best_so_far(tmp_path, formulation):
     assert json.loads(out.with_name("best.run.json").read_text())["stop"] == "interrupted"
     load_solution(out, load_robot())
     assert leftovers(tmp_path) == [] and took < 30
-    if (
-        formulation == "paper"
-    ):  # the checkpoint is consistent: the run resumes from it and completes
+    # the checkpoint is consistent: the run resumes from it and completes
+    if formulation == "paper":
         more = doc["optimizer"]["generations"] + 10
         proc = gaik(
             "optimize",

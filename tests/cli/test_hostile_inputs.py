@@ -271,9 +271,8 @@ def hostile_text(draw, kind: str) -> bytes:
         path = draw(st.sampled_from(tables))
         return dump(_replace(doc, path, Dup(_get(doc, path)) if path else Dup(doc))).encode()
     text = dump(doc)
-    if (
-        how == "truncate"
-    ):  # cut before a required value closes: a key or table is always lost or broken
+    # cut before a required value closes: a key or table is always lost or broken
+    if how == "truncate":
         end = {
             "points": text.rstrip().rfind("]"),
             "sweep": text.find('objectives = ["time"]') + 20,
@@ -584,9 +583,8 @@ def test_reads_are_bounded_and_regular_files_only(tmp_path):
     with pytest.raises(InputError, match=f"holds at most {MAX_INPUT_BYTES}"):
         read_input_bytes(big, "solution file")
     os.mkfifo(tmp_path / "fifo")
-    with pytest.raises(
-        InputError, match="not a regular file"
-    ):  # and returns at once: no writer needed
+    # and returns at once: no writer needed
+    with pytest.raises(InputError, match="not a regular file"):
         read_json(tmp_path / "fifo", "solution file")
     with pytest.raises(InputError, match="not a regular file"):
         read_input_bytes("/dev/zero")
@@ -603,9 +601,8 @@ def test_a_failed_or_killed_run_folder_leaves_nothing_under_its_name(tmp_path):
         (stage / "cycle.mcap").write_text("m")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
     assert sorted(p.name for p in final.iterdir()) == ["cycle.mcap", "summary.json"]
-    (final / "keep.txt").write_text(
-        "k"
-    )  # an existing folder: files replaced one by one, others kept
+    # an existing folder: files replaced one by one, others kept
+    (final / "keep.txt").write_text("k")
     with staged_folder(final, last=("summary.json",)) as stage:
         (stage / "summary.json").write_text("{1}")
     assert (final / "summary.json").read_text() == "{1}" and (final / "keep.txt").exists()
@@ -866,6 +863,7 @@ def test_a_damaged_bound_file_is_refused_on_resume(variant, sandbox, capfd, boun
     assert content is None or path.read_bytes() == content
 
 
+# infeasible: misses the points
 @pytest.mark.parametrize(
     "argv",
     [
@@ -881,7 +879,7 @@ def test_a_damaged_bound_file_is_refused_on_resume(variant, sandbox, capfd, boun
         [
             "--solution",
             str(MODELS_DIR / "solutions" / "paper-angle.json"),
-        ],  # infeasible: misses the points
+        ],
     ],
     ids=" ".join,
 )

@@ -109,9 +109,8 @@ def test_topp_run_records_each_phase_and_its_limit(tmp_path, capsys):
     assert tot["analytic"]["T_s"] < tot["topp"]["duration_s"] < tot["ruckig"]["duration_s"]
     assert tot["inverse_dynamics"]["peak_torque_ratio"] <= 1.0 + 1e-3
     assert tot["simulated"]["peak_torque_ratio"] <= 1.02
-    assert (
-        tot["simulated"]["tracking_error_max_rad"] < 2e-3
-    )  # followed: ruckig's reference 0.1 mrad, this 0.5
+    # followed: ruckig's reference 0.1 mrad, this 0.5
+    assert tot["simulated"]["tracking_error_max_rad"] < 2e-3
     names = summary["joint_names"]
     phases = []
     for seg in summary["segments"]:

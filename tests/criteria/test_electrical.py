@@ -31,9 +31,8 @@ def test_copper_loss_of_a_static_hold(robot, rng):
     T = 200
     fig = cycle_electrical(robot, np.broadcast_to(tau, (T, 6)), np.zeros((T, 6)), DT_S)
     d = drive_parameters(robot)
-    expected = (
-        d.resistance_ohm * (tau / (d.kt_Nm_per_A * d.gear_ratio)) ** 2 * T * DT_S
-    )  # R (tau / (k_t n))^2 T
+    # R (tau / (k_t n))^2 T
+    expected = d.resistance_ohm * (tau / (d.kt_Nm_per_A * d.gear_ratio)) ** 2 * T * DT_S
     np.testing.assert_allclose(fig["copper_loss_joint_Ws"], expected, rtol=1e-12)
     assert fig["gear_loss_Ws"] == 0 and fig["mechanical_net_Ws"] == 0 and fig["dumped_Ws"] == 0
     # At rest the bus supplies the copper loss through the inverter, plus standby.
@@ -55,12 +54,10 @@ def test_gear_loses_in_the_direction_the_power_flows(robot):
     d = drive_parameters(robot)
     tau = np.array([[100.0, 0, 0, 0, 0, 0], [-100.0, 0, 0, 0, 0, 0]])
     p = axis_power_W(d, tau, np.full((2, 6), 1.0))
-    assert p["gear_loss"][0, 0] == pytest.approx(
-        100 * (1 / d.eta_motoring[0] - 1)
-    )  # motor drives the joint
-    assert p["gear_loss"][1, 0] == pytest.approx(
-        100 * (1 - d.eta_braking[0])
-    )  # the joint drives the motor
+    # motor drives the joint
+    assert p["gear_loss"][0, 0] == pytest.approx(100 * (1 / d.eta_motoring[0] - 1))
+    # the joint drives the motor
+    assert p["gear_loss"][1, 0] == pytest.approx(100 * (1 - d.eta_braking[0]))
     # Braking, the motor sees the load torque reduced by the gear: less current than when driving it.
     assert p["copper_loss"][1, 0] < p["copper_loss"][0, 0]
     assert p["bus"][1, 0] < 0 < p["bus"][0, 0]
@@ -72,9 +69,8 @@ def test_separate_buses_never_draw_less_than_a_shared_one(robot, rng):
     separate = cycle_electrical(robot, tau, qd, DT_S, shared_bus=False)
     assert np.all(separate["energy_Ws"] >= shared["energy_Ws"] - 1e-9)
     assert np.all(separate["dumped_Ws"] >= shared["dumped_Ws"] - 1e-9)
-    assert np.any(
-        separate["energy_Ws"] > shared["energy_Ws"] + 1.0
-    )  # the random motions do exchange energy
+    # the random motions do exchange energy
+    assert np.any(separate["energy_Ws"] > shared["energy_Ws"] + 1.0)
     for key in ("copper_loss_Ws", "gear_loss_Ws", "drive_loss_Ws", "standby_Ws"):
         np.testing.assert_array_equal(separate[key], shared[key])
 

@@ -23,9 +23,8 @@ def test_summary_batch_and_running_forms_agree_to_1e12(rng):
     power = tau * qd
     run_drawn = running_energy_Ws(np.maximum(power, 0.0), 0.001)
     run_net = running_energy_Ws(power, 0.001)
-    last = (
-        np.maximum(power[-1], 0.0) * 0.001
-    ).sum()  # the running series ends before the last sample's interval
+    # the running series ends before the last sample's interval
+    last = (np.maximum(power[-1], 0.0) * 0.001).sum()
     for value in (drawn[0], run_drawn[-1].sum() + last):
         assert value == pytest.approx(totals["energy_drawn_Ws"], rel=1e-12)
     assert net[0] == pytest.approx(totals["energy_net_Ws"], rel=1e-12)

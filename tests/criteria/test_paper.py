@@ -54,9 +54,8 @@ def test_eq4_energy_is_kilowatt_seconds_not_the_printed_figures(robot, paper, pa
 
 def _printed_energy_fit(paper, paper_joints, name):
     """Least-squares per-joint coefficients of the printed (shifted) energy rows on |delta| [deg]."""
-    X = np.roll(np.degrees(np.abs(segment_deltas(paper_joints[name]))), 1, axis=0)[
-        :, :5
-    ]  # epsilon never moves here
+    # epsilon never moves here
+    X = np.roll(np.degrees(np.abs(segment_deltas(paper_joints[name]))), 1, axis=0)[:, :5]
     y = np.array(paper["segments_as_printed"][name]["E_Ws"])
     c = np.linalg.lstsq(X, y, rcond=None)[0]
     return c, np.abs(X @ c - y).max()

@@ -16,9 +16,8 @@ def test_page_has_every_table(reproduction):
     _, text = reproduction
     for a, b in ((3, 4), (5, 6), (7, 8), (9, 10)):
         assert f"Tables {a} and {b}" in text
-    assert (
-        sum(line.startswith("| P10->P1 |") for line in text.splitlines()) == 4
-    )  # every printed segment table
+    # every printed segment table
+    assert sum(line.startswith("| P10->P1 |") for line in text.splitlines()) == 4
     assert "The smallest positioning error any cycle can have is D_tr = 0.051" in text
 
 

@@ -543,9 +543,8 @@ def test_too_many_points_refused_before_allocating(tmp_path, capsys, formulation
         )
         == 2
     )
-    assert (
-        time.process_time() - t0 < 10
-    )  # refused up front, not after the exact problem's IK of 3,000 points
+    # refused up front, not after the exact problem's IK of 3,000 points
+    assert time.process_time() - t0 < 10
     err = capsys.readouterr().err.strip()
     assert (
         "3000 points" in err

@@ -81,9 +81,8 @@ def test_each_joint_turns_about_its_table2_axis(robot, rng):
         bumped[i] += 0.3
         f2 = link_frames(robot, bumped)
         axis_world = frames[i, :3, "xyz".index(joint.axis)]
-        np.testing.assert_allclose(
-            f2[i, :3, 3], frames[i, :3, 3], atol=1e-12
-        )  # joint origin does not move
+        # joint origin does not move
+        np.testing.assert_allclose(f2[i, :3, 3], frames[i, :3, 3], atol=1e-12)
         np.testing.assert_allclose(f2[i, :3, "xyz".index(joint.axis)], axis_world, atol=1e-12)
 
 

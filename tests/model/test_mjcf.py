@@ -117,9 +117,8 @@ def test_home_keyframe_holds_the_arm(robot, model):
     hold = data.ctrl[:6].copy()
     data.qacc[:] = 0
     mujoco.mj_inverse(model, data)
-    np.testing.assert_allclose(
-        hold, data.qfrc_inverse, rtol=0, atol=0.05 + 1e-9
-    )  # rounded to 0.1 N*m
+    # rounded to 0.1 N*m
+    np.testing.assert_allclose(hold, data.qfrc_inverse, rtol=0, atol=0.05 + 1e-9)
     assert np.abs(hold).max() > 100  # not trivially zero: gravity needs holding
 
 

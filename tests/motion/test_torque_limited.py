@@ -52,17 +52,15 @@ def plant(robot):
     return Plant(robot, 0.001, True)
 
 
-@pytest.mark.parametrize(
-    "distance_rad", [0.1, 0.15, 0.5, 2.0, 3.7]
-)  # bang-bang (peak speed below the limit), trapezoid
+# bang-bang (peak speed below the limit), trapezoid
+@pytest.mark.parametrize("distance_rad", [0.1, 0.15, 0.5, 2.0, 3.7])
 def test_one_joint_constant_inertia_gets_the_analytic_time(distance_rad):
     """To 1e-3 of the time on a grid of 100 pieces (the default 50 gives 2e-3 at worst: the piece where the
     acceleration ends cannot switch inside; the error falls about as 1 / pieces^2)."""
     model = mujoco.MjModel.from_xml_string(ONE_JOINT)
     inverse_dynamics = _mj_inverse(model)
-    inertia = inverse_dynamics(np.zeros((1, 1)), np.zeros((1, 1)), np.ones((1, 1)))[
-        0, 0
-    ]  # armature included
+    # armature included
+    inertia = inverse_dynamics(np.zeros((1, 1)), np.zeros((1, 1)), np.ones((1, 1)))[0, 0]
     v_max, tau_max = 1.0, 10.0
     accel = tau_max / inertia
     if distance_rad < v_max**2 / accel:
@@ -199,9 +197,8 @@ def test_benchmark_script_runs(robot, plant):
     q = load_solution(MODELS_DIR / "solutions" / "paper-energy.json", robot).joints_clipped(robot)
     t = bench.planning_time(robot, plant, q, repeats=1)
     assert 0 < t["id_cpu_s"] <= t["cpu_s"]
-    assert (
-        plant.inverse_dynamics.__func__ is Plant.inverse_dynamics
-    )  # the timing wrapper is gone again
+    # the timing wrapper is gone again
+    assert plant.inverse_dynamics.__func__ is Plant.inverse_dynamics
     row = bench.cycle_row(
         robot, plant, "paper-energy", MODELS_DIR / "solutions" / "paper-energy.json"
     )

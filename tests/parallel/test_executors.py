@@ -218,9 +218,8 @@ def test_the_executor_benchmark_measures_every_backend(ray_local):
         assert set(fig[case]) == {"serial", "threads", "ray"} and all(
             v > 0 for v in fig[case].values()
         )
-    assert (
-        0 < fig["ray"]["overhead_per_generation_s"] < 1.0 and "init_s" not in fig["ray"]
-    )  # Ray was already up
+    # Ray was already up
+    assert 0 < fig["ray"]["overhead_per_generation_s"] < 1.0 and "init_s" not in fig["ray"]
     assert "Ray overhead per generation" in bench.format_report(fig)
 
 

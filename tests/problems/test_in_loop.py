@@ -59,9 +59,10 @@ def test_simulated_energy_problem(robot, points, cycles, simulator):
     np.testing.assert_allclose(
         prob.evaluate(cycles), _ff(robot, points, cycles, "energy", ref), rtol=1e-12
     )
+    # not eq. (4)
     assert not np.allclose(
         ref, evaluate_cycle(robot, cycles.reshape(4, 10, 6), points).E_Ws, rtol=0.05
-    )  # not eq. (4)
+    )
     with pytest.raises(ValueError, match="energy"):
         SimulatedEnergyProblem(PaperProblem(robot, points, "time"), [simulator])
 
@@ -97,9 +98,8 @@ def test_ruckig_time_problem(robot, points, cycles):
     np.testing.assert_allclose(
         prob.evaluate(cycles), _ff(robot, points, cycles, "time", ref), rtol=1e-12
     )
-    assert np.all(
-        ref > evaluate_cycle(robot, cycles.reshape(4, 10, 6), points).T_s
-    )  # eq. (5) ignores acceleration
+    # eq. (5) ignores acceleration
+    assert np.all(ref > evaluate_cycle(robot, cycles.reshape(4, 10, 6), points).T_s)
     bad = cycles[:1].copy()
     bad[0, 3] = np.nan
     assert np.isnan(prob.measure(bad.reshape(1, 10, 6))["duration_s"][0])

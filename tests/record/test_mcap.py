@@ -98,9 +98,8 @@ def test_every_channel_decodes_with_its_foxglove_schema(recorded, trace):
     T = trace.n_samples
     for topic in ("/tf", "/joint_states", "/joint_states_reference", "/joint_metrics"):
         assert rec.message_counts[topic] == T, topic
-    assert (
-        rec.message_counts["/scene"] == len(trace.segment_start_s) + 1
-    )  # t = 0 is segment 1's start; + the end
+    # t = 0 is segment 1's start; + the end
+    assert rec.message_counts["/scene"] == len(trace.segment_start_s) + 1
     with path.open("rb") as fh:
         reader = make_reader(fh)
         summary = reader.get_summary()
@@ -137,9 +136,8 @@ def test_transform_chain_reaches_tool_every_sample(recorded, trace):
     assert rec.frame_names == ("world", "base") + tuple(trace.body_names)
     assert rec.frame_names[-1] == "tool" and rec.tf_complete.all()
     np.testing.assert_allclose(rec.frame_pos_m[:, 2:], trace.body_pos_m, atol=TOOL_TOL_M)
-    dots = np.abs(
-        np.sum(rec.frame_quat_wxyz[:, 2:] * trace.body_quat_wxyz, axis=-1)
-    )  # q and -q: same rotation
+    # q and -q: same rotation
+    dots = np.abs(np.sum(rec.frame_quat_wxyz[:, 2:] * trace.body_quat_wxyz, axis=-1))
     np.testing.assert_allclose(dots, 1.0, atol=1e-6)
 
 
@@ -157,10 +155,11 @@ def test_tool_frame_at_each_arrival_is_the_simulated_tool_point(recorded, simula
         step[np.maximum(idx_summary - 1, 0)], step[np.minimum(idx_summary, len(step) - 1)]
     )
     gap = np.linalg.norm(rec.tool_pos_m[idx_summary] - want, axis=1)
+    # within one sample's travel of the physics step
     assert np.all(gap <= TOOL_TOL_M + moved), (
         gap,
         moved,
-    )  # within one sample's travel of the physics step
+    )
     errors_mm = [
         float(m)
         for _, _, msg in rec.events
@@ -184,9 +183,8 @@ def test_energy_from_logged_torques_matches_the_summary(recorded, simulated):
     np.testing.assert_allclose(
         drawn, sim["energy_drawn_joint_Ws"], atol=0.01 * sim["energy_drawn_Ws"]
     )
-    np.testing.assert_allclose(
-        rec.power_W, power, rtol=1e-3, atol=1e-2
-    )  # JSON series: 4 significant digits
+    # JSON series: 4 significant digits
+    np.testing.assert_allclose(rec.power_W, power, rtol=1e-3, atol=1e-2)
     assert rec.total_energy_drawn_Ws[-1] == pytest.approx(drawn.sum(), rel=1e-3)
 
 
@@ -243,9 +241,8 @@ def test_scene_matches_the_mjcf_geoms_and_marks_the_points(recorded, trace, mjcf
         )
         q = p.pose.orientation
         np.testing.assert_allclose([q.w, q.x, q.y, q.z], model.geom_quat[g])
-    payload = mujoco.mj_name2id(
-        model, mujoco.mjtObj.mjOBJ_BODY, "payload"
-    )  # welded below link6: drawn in link6
+    # welded below link6: drawn in link6
+    payload = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "payload")
     np.testing.assert_allclose(
         entities["geoms/link6"].cubes[0].pose.position.x, model.body_pos[payload][0]
     )
@@ -266,9 +263,8 @@ def test_scene_matches_the_mjcf_geoms_and_marks_the_points(recorded, trace, mjcf
         f"P{j + 1} {e * 1e3:.1f} mm" for j, e in enumerate(err)
     ]
     first_points = {e.id: e for e in first.entities}["points"]
-    assert [t.text for t in first_points.texts][1:] == [
-        f"P{j + 1}" for j in range(1, n)
-    ]  # not yet visited
+    # not yet visited
+    assert [t.text for t in first_points.texts][1:] == [f"P{j + 1}" for j in range(1, n)]
     np.testing.assert_allclose([first_points.spheres[1].color.r], [mcaplog.PENDING_RGBA[0]])
     assert len(entities["tool_path"].lines[0].points) == trace.n_samples
 
@@ -359,9 +355,8 @@ def test_decimate_keeps_every_kth_sample_and_any_saturation(trace):
     np.testing.assert_array_equal(half.time_s, trace.time_s[::2])
     np.testing.assert_array_equal(half.q_rad, trace.q_rad[::2])
     assert half.sample_dt_s == pytest.approx(2 * trace.sample_dt_s)
-    assert (
-        half.saturated[1, 2] and half.saturated.sum() == 1
-    )  # sample 3 lies in the window of kept sample 2
+    # sample 3 lies in the window of kept sample 2
+    assert half.saturated[1, 2] and half.saturated.sum() == 1
     assert mcaplog.decimate(trace, RATE_HZ) is trace
     for bad in (30.0, 2 * RATE_HZ):
         with pytest.raises(InputError, match="must divide"):
@@ -400,9 +395,8 @@ def test_simulate_cycle_writes_cycle_mcap_beside_summary(tmp_path, capsys):
         np.maximum(rec.torque_Nm * rec.qd_rad_s, 0.0), np.diff(rec.time_s, append=rec.time_s[-1])
     )[-1].sum()
     assert drawn == pytest.approx(summary["totals"]["simulated"]["energy_drawn_Ws"], rel=0.01)
-    assert (
-        rec.attachments["irb6400fhd.xml"] == ROBOT_XML_PATH.read_bytes()
-    )  # the committed model was simulated
+    # the committed model was simulated
+    assert rec.attachments["irb6400fhd.xml"] == ROBOT_XML_PATH.read_bytes()
 
 
 def test_simulate_cycle_mcap_options(tmp_path, capsys):

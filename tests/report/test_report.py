@@ -258,9 +258,8 @@ def test_report_numbers_come_from_the_simulation(report_dirs, energy_cycle):
     assert cand["all"]["n"] == 20 == sum(g["n"] - g["failed"] for g in cand["groups"].values())
     assert -1.0 <= cand["all"]["spearman_rho"] <= 1.0
     assert {s["label"] for s in doc["solutions"]} == {"paper-time", "paper-energy"}
-    assert (
-        "Absent" in doc["energy_models"]["note"]
-    )  # no exact-formulation energy solutions in that folder
+    # no exact-formulation energy solutions in that folder
+    assert "Absent" in doc["energy_models"]["note"]
 
 
 def test_report_is_byte_identical_for_the_same_seed(report_dirs):

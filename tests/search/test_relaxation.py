@@ -178,9 +178,8 @@ def test_relaxed_search_is_exact_on_its_grid(robot, points):
             cost += np.abs(a - b).sum() + np.arccos(np.clip(va @ vb, -1, 1))
         best = min(best, cost)
     assert value == pytest.approx(best, abs=1e-9)
-    assert relaxed_cost(prob, cycle) == pytest.approx(
-        value, abs=1e-9
-    )  # the cycle returned is the one found
+    # the cycle returned is the one found
+    assert relaxed_cost(prob, cycle) == pytest.approx(value, abs=1e-9)
     assert np.all(prob.distances_all(cycle) < 1e-9)
 
 

@@ -133,9 +133,8 @@ def test_worker_processes_give_the_same_numbers_and_survive_a_dead_worker(
     with BatchSimulator(robot, processes=2) as batch:
         results = [batch.evaluate(cycles)]
         assert pool.pool_size() == 0  # the first large population: evaluated here
-        results.append(
-            batch.evaluate(cycles)
-        )  # the second one starts the workers in the background
+        # the second one starts the workers in the background
+        results.append(batch.evaluate(cycles))
         assert pool.pool_size() == 2
         batch.start_workers()
         results.append(batch.evaluate(cycles))

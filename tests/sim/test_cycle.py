@@ -71,9 +71,8 @@ def test_a_cycle_that_does_not_move_draws_no_energy(robot, paper_joints, points)
     for view in ("simulated", "inverse_dynamics"):
         assert tot[view]["energy_drawn_Ws"] == 0.0
         assert tot[view]["energy_net_Ws"] == 0.0
-    assert (
-        max(tot["inverse_dynamics"]["peak_torque_joint_Nm"]) > 100
-    )  # holding the arm is torque, not work
+    # holding the arm is torque, not work
+    assert max(tot["inverse_dynamics"]["peak_torque_joint_Nm"]) > 100
 
 
 def test_holding_still_for_a_second_draws_no_energy(robot, paper_joints):
@@ -124,9 +123,8 @@ def test_segment_figures_add_up_to_the_totals(energy_cycle):
         assert np.all(drawn >= net - 1e-9)
     ratio = [seg["ruckig"]["ratio_to_T_p2p"] for seg in s["segments"]]
     assert all(r > 1 for r in ratio)
-    assert s["totals"]["analytic"]["E_Ws"] == pytest.approx(
-        33141.5, abs=0.1
-    )  # eq. (3) of the clipped Table 7
+    # eq. (3) of the clipped Table 7
+    assert s["totals"]["analytic"]["E_Ws"] == pytest.approx(33141.5, abs=0.1)
 
 
 def test_trace_is_complete_and_poses_are_mujocos(robot, energy_cycle):
@@ -211,6 +209,5 @@ def test_paper_cycles_fit_the_torque_limits_only_with_balancing(robot):
 def test_largest_timestep_keeps_the_servo_stable(robot):
     """Euler integrates the servo damping explicitly: stable for timestep * max eig(M^-1 Kv) < 2."""
     rate = load_script("21_torque_budget.py").servo_stiffest_rate(robot, step_s=0.2)
-    assert (
-        0.4 < MAX_TIMESTEP_S * rate < 1.0
-    )  # at least a factor 2 from the edge, but not needlessly small
+    # at least a factor 2 from the edge, but not needlessly small
+    assert 0.4 < MAX_TIMESTEP_S * rate < 1.0

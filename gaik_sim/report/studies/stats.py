@@ -35,10 +35,11 @@ def spearman_rho(x: np.ndarray, y: np.ndarray) -> float:
         raise ValueError(f"x.shape={x.shape} and y.shape={y.shape}, expected two equal (n,) arrays")
     if x.size < 2:
         return float("nan")
+    # ties share their average rank
     rx, ry = (
         rankdata(x) - (x.size + 1) / 2.0,
         rankdata(y) - (y.size + 1) / 2.0,
-    )  # ties share their average rank
+    )
     den = np.sqrt((rx * rx).sum() * (ry * ry).sum())
     return float((rx * ry).sum() / den) if den > 0 else float("nan")
 
