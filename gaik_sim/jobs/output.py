@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..fileio import read_json
+from ..fileio import os_reason, read_json
 from ..model.robot import Robot
 from ..problems.in_loop import (
     LoopProblem,
@@ -65,7 +65,7 @@ def check_writable(out: Path) -> None:
         with tempfile.NamedTemporaryFile(dir=out.parent, prefix=f".{out.name}.", suffix=".probe"):
             pass
     except OSError as exc:
-        raise InputError(f"{out}: cannot write ({exc.strerror or exc})") from None
+        raise InputError(f"{out}: cannot write ({os_reason(exc)})") from None
 
 
 def run_fingerprint(robot: Robot, points_m: np.ndarray, run: RunSettings) -> dict:
@@ -221,7 +221,7 @@ def output_lock(out: Path):
         try:
             fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
-            raise InputError(f"{path}: cannot write ({exc.strerror or exc})") from None
+            raise InputError(f"{path}: cannot write ({os_reason(exc)})") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
