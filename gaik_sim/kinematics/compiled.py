@@ -2,22 +2,35 @@
 
 One fused kernel per population: tool point, error per point and the segment criteria of every cycle,
 no temporaries. It equals the numpy reference to 1e-12 (tests/kinematics/). Profiling showed the
-numpy reference to be the GA's bottleneck; scripts/10_bench_optimizer.py prints both timings. A
-population of PARALLEL_MIN_CANDIDATES or more is split over numba's threads (NUMBA_NUM_THREADS, the
-cores by default); each candidate is computed alone, so the result is the same on any number of them.
+numpy reference to be the GA's bottleneck; scripts/10_bench_optimizer.py prints both timings.
+`cycle_objective` also sums the criteria and weighs them in the kernel (`criteria.paper.objective_value`
+bit for bit: numpy's pairwise summation order). A population of PARALLEL_MIN_CANDIDATES or more may be
+split over numba's threads (NUMBA_NUM_THREADS, the cores by default), when that is measured to be faster
+(`ThreadChoice`: on cores busy with other work one thread is); each candidate is computed alone, so the
+result is the same on any number of them. The kernels' time is the sines and cosines (libm's sincos, 6
+per configuration), the rest overlaps with them.
 """
 
 from __future__ import annotations
 
 import math
+import time
 
 import numba
 import numpy as np
 
-from ..criteria.paper import CycleCriteria
+from ..criteria.paper import OBJECTIVES, CycleCriteria, Weights
 from ..model.robot import AXIS_INDEX, Robot
 
-__all__ = ["PARALLEL_MIN_CANDIDATES", "cycle_criteria", "robot_constants"]
+__all__ = [
+    "PAIRWISE_MAX",
+    "PARALLEL_MIN_CANDIDATES",
+    "ThreadChoice",
+    "cycle_criteria",
+    "cycle_objective",
+    "objective_weights",
+    "robot_constants",
+]
 
 
 _PER_JOINT = 15  # origin x, y, z; axis index; axis sign; rotated (0/1); rotation rows (9)
@@ -80,14 +93,14 @@ PARALLEL_MIN_CANDIDATES = 64  # below this, starting the threads costs more than
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
-def _candidate(q, p, points, c, D, T, A, E):
-    """Tool-point error per point and segment criteria of candidate p."""
+def _candidate(q, p, points, c, D, T, A, E, r):
+    """Tool-point error per point and segment criteria of candidate p, into row r of D, T, A, E."""
     N = q.shape[1]
     deg = 180.0 / math.pi
     for j in range(N):
         x, y, z = _tool_point(q, p, j, c)
         dx, dy, dz = points[j, 0] - x, points[j, 1] - y, points[j, 2] - z
-        D[p, j] = math.sqrt(dx * dx + dy * dy + dz * dz)
+        D[r, j] = math.sqrt(dx * dx + dy * dy + dz * dz)
         k = j + 1 if j + 1 < N else 0
         t = 0.0
         a = 0.0
@@ -98,33 +111,169 @@ def _candidate(q, p, points, c, D, T, A, E):
             t = max(t, ti)
             a += dq / deg
             e += dq * c[_ENERGY + i]
-        T[p, j] = t
-        A[p, j] = a
-        E[p, j] = e
+        T[r, j] = t
+        A[r, j] = a
+        E[r, j] = e
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True)
 def _kernel(q, points, c, D, T, A, E):
     for p in range(q.shape[0]):
-        _candidate(q, p, points, c, D, T, A, E)
+        _candidate(q, p, points, c, D, T, A, E, p)
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True, parallel=True)
 def _kernel_threads(q, points, c, D, T, A, E):
     # Candidates are independent: how they are split over threads cannot change a result.
     for p in numba.prange(q.shape[0]):
-        _candidate(q, p, points, c, D, T, A, E)
+        _candidate(q, p, points, c, D, T, A, E, p)
+
+
+PAIRWISE_MAX = 128  # numpy sums up to this many values with 8 accumulators, more by halves
+
+
+@numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
+def _pairwise_sum(a):
+    """numpy's a.sum() for a.size <= PAIRWISE_MAX (its pairwise_sum: 8 accumulators from 8 values)."""
+    n = a.size
+    if n < 8:
+        s = 0.0
+        for i in range(n):
+            s += a[i]
+        return s
+    r0, r1, r2, r3, r4, r5, r6, r7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
+    i = 8
+    while i < n - n % 8:
+        r0, r1, r2, r3 = r0 + a[i], r1 + a[i + 1], r2 + a[i + 2], r3 + a[i + 3]
+        r4, r5, r6, r7 = r4 + a[i + 4], r5 + a[i + 5], r6 + a[i + 6], r7 + a[i + 7]
+        i += 8
+    s = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    for k in range(i, n):
+        s += a[k]
+    return s
+
+
+@numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
+def _weighed(p, D, T, A, E, w):
+    """objective_value of candidate p: w = [code, D scale, E scale, w1, w2, w3] (`objective_weights`)."""
+    d = _pairwise_sum(D[p]) * w[1]
+    code = w[0]
+    if code == 0.0:
+        return d + w[3] * _pairwise_sum(T[p])
+    if code == 1.0:
+        return d + w[3] * _pairwise_sum(A[p])
+    e = _pairwise_sum(E[p]) * w[2]
+    if code == 2.0:
+        return d + w[3] * e
+    return (d + w[3] * e + w[4] * _pairwise_sum(T[p])) + w[5] * _pairwise_sum(A[p])
+
+
+@numba.njit(cache=True, fastmath=False, nogil=True)
+def _objective(q, points, c, w, out):
+    N = q.shape[1]
+    D, T, A, E = np.empty((1, N)), np.empty((1, N)), np.empty((1, N)), np.empty((1, N))
+    for p in range(q.shape[0]):
+        _candidate(q, p, points, c, D, T, A, E, 0)
+        out[p] = _weighed(0, D, T, A, E, w)
+
+
+@numba.njit(cache=True, fastmath=False, nogil=True, parallel=True)
+def _objective_threads(q, points, c, w, out):
+    P, N = q.shape[0], q.shape[1]
+    D, T, A, E = np.empty((P, N)), np.empty((P, N)), np.empty((P, N)), np.empty((P, N))
+    for p in numba.prange(P):
+        _candidate(q, p, points, c, D, T, A, E, p)
+        out[p] = _weighed(p, D, T, A, E, w)
+
+
+class ThreadChoice:
+    """Serial or threaded kernel for a population, by measured time per candidate [s]: the threaded one
+    while it is faster (it is not when other programs keep the cores busy: its threads wait for each
+    other). The mode in use is timed on every call (moving average), the other one once every `probe`
+    calls; each mode's first call (loading, starting threads) is not timed. `clock` [s]: for tests."""
+
+    def __init__(self, probe: int = 256, clock=time.perf_counter):
+        self.probe, self.clock = probe, clock
+        self.threads = numba.config.NUMBA_NUM_THREADS  # the most numba may use
+        self.cost = [np.inf, np.inf]  # serial, threaded [s per candidate]
+        self.timed = [False, False]
+        self.mode, self.calls = 1, 0
+
+    def run(self, serial, threads, n: int, *args) -> None:
+        """Run kernel(*args) for n candidates, serial below PARALLEL_MIN_CANDIDATES or with one thread
+        (NUMBA_NUM_THREADS=1)."""
+        if n < PARALLEL_MIN_CANDIDATES or self.threads < 2:
+            serial(*args)
+            return
+        self.calls += 1
+        mode = self.mode
+        if self.cost[1 - mode] == np.inf or self.calls % self.probe == 0:
+            mode = 1 - mode
+        t0 = self.clock()
+        (threads if mode else serial)(*args)
+        per = (self.clock() - t0) / n
+        if not self.timed[mode]:
+            self.timed[mode] = True
+            return
+        if mode == self.mode:
+            self.cost[mode] = (
+                per if self.cost[mode] == np.inf else 0.8 * self.cost[mode] + 0.2 * per
+            )
+        else:
+            self.cost[mode] = per
+        self.mode = 0 if self.cost[0] <= self.cost[1] else 1
+
+
+_criteria_threads, _objective_choice = ThreadChoice(), ThreadChoice()
+
+
+def _population(q_rad, points_m) -> np.ndarray:
+    q = np.ascontiguousarray(q_rad, dtype=np.float64)
+    if q.ndim != 3 or q.shape[2] != 6 or q.shape[1] != points_m.shape[0]:
+        raise ValueError(f"q_rad.shape={q.shape}, expected (P, {points_m.shape[0]}, 6)")
+    return q
 
 
 def cycle_criteria(constants: np.ndarray, q_rad: np.ndarray, points_m: np.ndarray) -> CycleCriteria:
     """`criteria.paper.evaluate_cycle` for a population `q_rad` (P, N, 6) [rad]; `constants` from `robot_constants`."""
-    q = np.ascontiguousarray(q_rad, dtype=np.float64)
-    if q.ndim != 3 or q.shape[2] != 6 or q.shape[1] != points_m.shape[0]:
-        raise ValueError(f"q_rad.shape={q.shape}, expected (P, {points_m.shape[0]}, 6)")
+    q = _population(q_rad, points_m)
     P, N = q.shape[:2]
     D, T, A, E = (np.empty((P, N)) for _ in range(4))
-    kernel = (
-        _kernel_threads if P >= PARALLEL_MIN_CANDIDATES and numba.get_num_threads() > 1 else _kernel
-    )
-    kernel(q, np.ascontiguousarray(points_m, dtype=np.float64), constants, D, T, A, E)
+    points = np.ascontiguousarray(points_m, dtype=np.float64)
+    _criteria_threads.run(_kernel, _kernel_threads, P, q, points, constants, D, T, A, E)
     return CycleCriteria(D_m=D, T_seg_s=T, A_seg_rad=A, E_seg_Ws=E)
+
+
+def objective_weights(objective: str, weights: Weights = Weights()) -> np.ndarray:
+    """The weights of FF_<objective> for `cycle_objective`: [code, D scale, E scale, w1, w2, w3]."""
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective={objective!r}, expected one of {', '.join(OBJECTIVES)}")
+    w = {
+        "time": (weights.beta, 0.0, 0.0),
+        "angle": (weights.gamma, 0.0, 0.0),
+        "energy": (weights.delta, 0.0, 0.0),
+        "combined": (weights.combined_E, weights.combined_T, weights.combined_A),
+    }[objective]
+    code = float(OBJECTIVES.index(objective))
+    return np.array([code, weights.D_scale, weights.E_scale, *w])
+
+
+def cycle_objective(
+    constants: np.ndarray, q_rad: np.ndarray, points_m: np.ndarray, weights: np.ndarray
+) -> np.ndarray:
+    """objective_value(cycle_criteria(constants, q_rad, points_m), objective, w) (P,), bit for bit, for
+    weights = objective_weights(objective, w)."""
+    q = _population(q_rad, points_m)
+    if q.shape[1] > PAIRWISE_MAX:  # numpy's sums by halves
+        crit = cycle_criteria(constants, q, points_m)
+        D, E = crit.D_tr_m * weights[1], crit.E_Ws * weights[2]
+        code, w1, w2, w3 = int(weights[0]), weights[3], weights[4], weights[5]
+        if code == 3:
+            return D + w1 * E + w2 * crit.T_s + w3 * crit.A_rad
+        return D + w1 * (crit.T_s, crit.A_rad, E)[code]
+    out = np.empty(q.shape[0])
+    points = np.ascontiguousarray(points_m, dtype=np.float64)
+    _objective_choice.run(
+        _objective, _objective_threads, q.shape[0], q, points, constants, weights, out
+    )
+    return out

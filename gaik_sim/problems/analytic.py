@@ -17,7 +17,12 @@ from ..criteria.paper import (
     objective_value,
 )
 from ..errors import InputError
-from ..kinematics.compiled import cycle_criteria, robot_constants
+from ..kinematics.compiled import (
+    cycle_criteria,
+    cycle_objective,
+    objective_weights,
+    robot_constants,
+)
 from ..kinematics.forward import tool_points
 from ..kinematics.inverse import nearest_reachable
 from ..model.robot import Robot
@@ -50,13 +55,12 @@ class PaperProblem:
         self.lower = np.tile(robot.lower_rad, self.n_points)
         self.upper = np.tile(robot.upper_rad, self.n_points)
         self._constants = robot_constants(robot)
+        self._weights = objective_weights(objective, weights)
 
     def evaluate(self, population: np.ndarray) -> np.ndarray:
-        """FF values (P,) of a population (P, N*6)."""
+        """FF values (P,) of a population (P, N*6): `objective_value` of its criteria, bit for bit."""
         q = np.asarray(population, dtype=float).reshape(-1, self.n_points, 6)
-        return objective_value(
-            cycle_criteria(self._constants, q, self.points_m), self.objective, self.weights
-        )
+        return cycle_objective(self._constants, q, self.points_m, self._weights)
 
     def joints(self, x: np.ndarray) -> np.ndarray:
         """Joint cycle (N, 6) [rad] of one individual."""

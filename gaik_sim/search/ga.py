@@ -8,7 +8,10 @@ One generation (the paper's section 3, in the Sheffield GA toolbox's terms it fo
   5. new population = the children + `population - children` individuals of the old population kept
      unchanged (reinsertion; "elitist" keeps the best ones, so the best never gets lost).
 The paper does not name its crossover, mutation or reinsertion operators; they are settings here
-(`GASettings`), defaults chosen by scripts/10_bench_optimizer.py. Usage:
+(`GASettings`), defaults chosen by scripts/10_bench_optimizer.py. A generation runs in compiled code
+(`search.ga_kernels`) on numpy's PCG64 stream drawn there (`search.pcg64`): the same draws, in the same
+order, as the numpy Generator calls of the former numpy implementation, so a seed gives the same run bit
+for bit (only the gaussian mutation's normal steps are still drawn by numpy). Usage:
 
     ga = GeneticAlgorithm(lower, upper, GASettings(), seed=0)
     while ga.generation < n:
@@ -23,7 +26,16 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .checkpoint import count, restore_rng, vector
-from .ga_kernels import blend_children, mutate
+from .ga_kernels import (
+    CROSSOVER_CODES,
+    clean_fitness,
+    mutate,
+    offspring,
+    reinsert,
+    select_parents,
+    stable_order,
+)
+from .pcg64 import state_from, state_into
 
 __all__ = ["GASearch", "CROSSOVERS", "MUTATIONS", "REINSERTIONS", "GASettings", "GeneticAlgorithm"]
 
@@ -126,7 +138,10 @@ class GeneticAlgorithm:
         self.population_size = settings.population_size or 4 * self.n_genes
         n_sel = round(settings.selection_fraction * self.population_size)
         self.n_children = max(2, n_sel - n_sel % 2)
-        self.rng = np.random.default_rng(seed)
+        # numpy's Generator draws the initial population and gaussian steps and holds checkpoints;
+        # between those the stream (search.pcg64) is the state: `_stream` is authoritative.
+        self._rng = np.random.default_rng(seed)
+        self._stream = state_from(self._rng.bit_generator)
         self.population: np.ndarray | None = None
         self.fitness: np.ndarray | None = None
         self.generation = 0
@@ -138,6 +153,36 @@ class GeneticAlgorithm:
         n = self.population_size
         # Linear ranking: position 0 = worst; sums to n.
         self._rank_fitness = 2.0 - p + 2.0 * (p - 1.0) * np.arange(n) / (n - 1)
+        self._cum = np.cumsum(self._rank_fitness)
+        d = settings.crossover_extension
+        low, high = -d, 1 + d  # Generator.uniform(-d, 1 + d) draws low + (high - low) u
+        self._rates = np.array(
+            [
+                settings.crossover_rate,
+                low,
+                high - low,
+                settings.mutation_rate,
+                settings.mutation_range,
+            ]
+        )
+        self._scale = self.upper - self.lower
+        self._bga = settings.mutation == "bga"
+        self._code = CROSSOVER_CODES[settings.crossover] + 4 * self._bga
+        self._elitist = settings.reinsertion == "elitist"
+        self._work = None
+        self._order: np.ndarray | None = None  # stable_order(fitness)
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """A numpy Generator at the GA's position in its random stream (a copy: drawing from it does not
+        move the GA)."""
+        rng = np.random.default_rng()
+        state_into(rng.bit_generator, self._stream)
+        return rng
+
+    def _numpy_rng(self) -> np.random.Generator:
+        state_into(self._rng.bit_generator, self._stream)
+        return self._rng
 
     @staticmethod
     def working_bytes(n_genes: int, settings: GASettings = GASettings()) -> int:
@@ -160,23 +205,30 @@ class GeneticAlgorithm:
         f = np.asarray(fitness, dtype=float).reshape(-1)
         if f.shape != (x.shape[0],):
             raise ValueError(f"fitness.shape={f.shape}, expected ({x.shape[0]},)")
-        f = np.where(np.isfinite(f), f, np.inf)
         self._pending = None
         self.evaluations += x.shape[0]
-        i = int(np.argmin(f))
+        if self.population is None:
+            self.fitness, i, self._order = clean_fitness(f)
+            self.population = x
+            f = self.fitness
+        else:
+            population, fitness = np.empty_like(self.population), np.empty_like(self.fitness)
+            i, self._order = reinsert(
+                self.population,
+                self.fitness,
+                self._order,
+                x,
+                f,
+                self._stream,
+                self._elitist,
+                population,
+                fitness,
+            )
+            self.population, self.fitness = population, fitness
+            self.generation += 1
+            f = fitness[fitness.size - x.shape[0] :]
         if f[i] < self.best_fitness:
             self.best_fitness, self.best_x = float(f[i]), x[i].copy()
-        if self.population is None:
-            self.population, self.fitness = x, f
-            return
-        keep = self.population_size - x.shape[0]
-        if self.settings.reinsertion == "elitist":
-            kept = np.argsort(self.fitness, kind="stable")[:keep]
-        else:
-            kept = self.rng.choice(self.population_size, size=keep, replace=False)
-        self.population = np.concatenate([self.population[kept], x])
-        self.fitness = np.concatenate([self.fitness[kept], f])
-        self.generation += 1
 
     def discard(self) -> None:
         """Forget the candidates of the last `ask()` (an interrupted generation); they are never told."""
@@ -184,47 +236,42 @@ class GeneticAlgorithm:
 
     # -- operators --------------------------------------------------------------------------------
     def _initial(self) -> np.ndarray:
-        return self.rng.uniform(self.lower, self.upper, size=(self.population_size, self.n_genes))
+        rng = self._numpy_rng()
+        x = rng.uniform(self.lower, self.upper, size=(self.population_size, self.n_genes))
+        self._stream = state_from(rng.bit_generator)
+        return x
 
     def _select(self) -> np.ndarray:
         """Stochastic universal sampling on linear-rank fitness: indices of `n_children` parents, shuffled."""
-        order = np.argsort(-self.fitness, kind="stable")  # worst first, matching _rank_fitness
-        cum = np.cumsum(self._rank_fitness)
-        n = self.n_children
-        pointers = (self.rng.random() + np.arange(n)) * (cum[-1] / n)
-        picked = order[
-            np.minimum(np.searchsorted(cum, pointers, side="right"), self.population_size - 1)
-        ]
-        return picked[self.rng.permutation(n)]
+        return select_parents(self.fitness, self._order, self._cum, self.n_children, self._stream)
 
     def _children(self) -> np.ndarray:
-        s, rng = self.settings, self.rng
-        parents = self.population[self._select()]
-        n_pairs, g = parents.shape[0] // 2, parents.shape[1]
-        # Draws in the order the operators need them (the random stream defines the run).
-        cross = rng.random(n_pairs) < s.crossover_rate
-        if s.crossover == "uniform":
-            alpha1 = rng.random((n_pairs, g))
-            alpha2 = alpha1
-        else:
-            d = s.crossover_extension
-            shape = (n_pairs, g) if s.crossover == "intermediate" else (n_pairs, 1)
-            alpha1 = rng.uniform(-d, 1 + d, size=shape)
-            alpha2 = rng.uniform(-d, 1 + d, size=shape)
-        children = blend_children(parents, cross, alpha1, alpha2, s.crossover == "uniform")
-        mask = rng.random(children.shape) < s.mutation_rate
-        n = int(np.count_nonzero(mask))
-        if s.mutation == "bga":
-            # sum_k a_k 2^-k with a_k ~ Bernoulli(1/16): the AND of four random 16-bit words has iid
-            # Bernoulli(1/16) bits, and as the bits are iid their order is immaterial: word / 2^15.
-            r = rng.integers(0, 1 << 16, size=(4, n), dtype=np.uint16)
-            delta = (r[0] & r[1] & r[2] & r[3]) / 32768.0
-            step = np.where(rng.random(n) < 0.5, -1.0, 1.0) * delta
-        else:
-            step = rng.normal(0.0, 1.0, n)
-        return mutate(
-            children, mask, step * s.mutation_range, self.upper - self.lower, self.lower, self.upper
+        shape = (self.n_children, self.n_genes)
+        if self._work is None:
+            self._work = np.empty(self.n_children * self.n_genes)  # the draws, kept
+        children, mask = np.empty(shape), np.empty(shape, dtype=bool)
+        lower, upper, scale = self.lower, self.upper, self._scale
+        n = offspring(
+            self.population,
+            self.fitness,
+            self._order,
+            self._cum,
+            self._stream,
+            self._rates,
+            scale,
+            lower,
+            upper,
+            self._code,
+            self._work,
+            children,
+            mask,
         )
+        if not self._bga:  # numpy's normal (ziggurat) draws
+            rng = self._numpy_rng()
+            step = rng.normal(0.0, 1.0, n)
+            self._stream = state_from(rng.bit_generator)
+            mutate(children, mask, step * self.settings.mutation_range, scale, lower, upper)
+        return children
 
     # -- checkpoint -------------------------------------------------------------------------------
     def state_dict(self) -> dict:
@@ -240,7 +287,7 @@ class GeneticAlgorithm:
             else [float(v) if np.isfinite(v) else None for v in self.fitness],
             "best_x": None if self.best_x is None else self.best_x.tolist(),
             "best_fitness": float(self.best_fitness) if np.isfinite(self.best_fitness) else None,
-            "rng": self.rng.bit_generator.state,
+            "rng": self._numpy_rng().bit_generator.state,
         }
 
     def load_state_dict(self, state: dict) -> None:
@@ -276,7 +323,8 @@ class GeneticAlgorithm:
         rng = restore_rng(state["rng"])
         self.population, self.fitness, self.best_x, self.best_fitness = pop, fit, best_x, best
         self.generation, self.evaluations = generation, evaluations
-        self.rng = rng
+        self._rng, self._stream = rng, state_from(rng.bit_generator)
+        self._order = None if fit is None else stable_order(fit)
         self._pending = None
 
 

@@ -1,9 +1,16 @@
-"""Compiled (numba) arithmetic of the GA's crossover and mutation, on random draws made by the caller.
+"""Compiled (numba) generation of the GA: selection, crossover, mutation and reinsertion, with their draws.
 
-The random stream stays numpy's (`GeneticAlgorithm.rng`, the same calls in the same order as before),
-so a seed gives the same children bit for bit; only the elementwise work is fused into one pass. One
-generation of the paper's GA (240 x 60 genes) spent more time in those numpy calls than in the fitness
-kernel (scripts/10_bench_optimizer.py prints both).
+The draws come from `search.pcg64`, numpy's PCG64 stream reproduced in compiled code: each step takes
+from the stream exactly what the numpy Generator calls of the former numpy GA took, in the same order,
+so a seed gives the same populations bit for bit (tests/search/test_ga_kernels.py keeps that numpy GA as
+the reference). One generation is two calls: `offspring` (ask) and `reinsert` (tell). Draw order:
+
+  selection   random() (the SUS offset), permutation(children) (the parents' order)
+  crossover   random(pairs) < crossover_rate; then intermediate: uniform(-d, 1 + d, (pairs, genes))
+              twice; line: the same with (pairs, 1); uniform: random((pairs, genes)) once
+  mutation    random((children, genes)) < mutation_rate; then bga: integers(0, 2**16, (4, n), uint16),
+              random(n) (the signs); gaussian: normal(0, 1, n) (numpy's, drawn by the caller)
+  reinsertion random only: choice(population, population - children, replace=False)
 """
 
 from __future__ import annotations
@@ -11,19 +18,108 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["blend_children", "mutate"]
+from .pcg64 import choice, fill_uniform, next_double, permutation, uint16_words
+
+__all__ = [
+    "CROSSOVER_CODES",
+    "blend_children",
+    "clean_fitness",
+    "mutate",
+    "offspring",
+    "reinsert",
+    "select_parents",
+    "stable_order",
+    "worst_first",
+]
+
+CROSSOVER_CODES = {"intermediate": 0, "line": 1, "uniform": 2}
+_BGA_SCALE = 32768.0  # 2^15: a 16-bit word of Bernoulli(1/16) bits / 2^15 = sum_k a_k 2^-k
 
 
-@numba.njit(cache=True, fastmath=False, nogil=True)
-def blend_children(parents, cross, alpha1, alpha2, uniform):
-    """Children (2 n_pairs, g) of consecutive parent pairs (2 n_pairs, g): where cross[i] (a crossed
-    pair) c1 = a + alpha1 (b - a), c2 = b + alpha2 (a - b), or with `uniform` gene-wise swaps where
-    alpha1 < 0.5; otherwise the parents. alpha arrays are (n_pairs, g) or (n_pairs, 1)."""
-    n_pairs, g = parents.shape[0] // 2, parents.shape[1]
-    out = np.empty((2 * n_pairs, g))
+@numba.njit(cache=True, nogil=True)
+def stable_order(keys):
+    """np.argsort(keys, kind="stable"): indices by increasing key, equal keys (-0.0 == 0.0) by increasing
+    index; no NaN in keys. An LSD radix sort on the keys' bits made monotone, bytes that all keys share
+    skipped."""
+    n = keys.size
+    bits = np.empty(n)
+    for i in range(n):
+        bits[i] = keys[i] + 0.0  # -0.0 -> 0.0
+    u = bits.view(np.uint64)
+    top = np.uint64(1) << np.uint64(63)
+    for i in range(n):
+        u[i] = ~u[i] if u[i] & top else u[i] | top  # unsigned order = numeric order
+    counts = np.zeros((8, 257), dtype=np.int64)
+    for i in range(n):
+        for d in range(8):
+            counts[d, ((u[i] >> np.uint64(8 * d)) & np.uint64(255)) + 1] += 1
+    a, b = np.arange(n), np.empty(n, dtype=np.int64)
+    for d in range(8):
+        shift = np.uint64(8 * d)
+        if n == 0 or counts[d, ((u[0] >> shift) & np.uint64(255)) + 1] == n:
+            continue  # one value of this byte: the pass would keep the order
+        start = counts[d]
+        for v in range(256):
+            start[v + 1] += start[v]
+        for i in range(n):
+            j = a[i]
+            v = (u[j] >> shift) & np.uint64(255)
+            b[start[v]] = j
+            start[v] += 1
+        a, b = b, a
+    return a
+
+
+@numba.njit(cache=True, nogil=True)
+def worst_first(order, keys):
+    """np.argsort(-keys, kind="stable") from order = np.argsort(keys, kind="stable"): the groups of equal
+    keys from the largest down, each in increasing index."""
+    n = order.size
+    out = np.empty(n, dtype=np.int64)
+    pos, hi = 0, n
+    while hi > 0:
+        lo = hi - 1
+        while lo > 0 and keys[order[lo - 1]] == keys[order[hi - 1]]:
+            lo -= 1
+        for t in range(lo, hi):
+            out[pos] = order[t]
+            pos += 1
+        hi = lo
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def select_parents(fitness, order, cum, n, s):
+    """Stochastic universal sampling of n parents on the linear-rank cumulative sums `cum` (worst first),
+    shuffled: population indices (n,). order = stable_order(fitness). Draws random(), then permutation(n)."""
+    size = fitness.size
+    worst = worst_first(order, fitness)
+    step = cum[size - 1] / n
+    r = next_double(s)
+    picked = np.empty(n, dtype=np.int64)
+    j = 0
+    for i in range(n):
+        pointer = (r + i) * step
+        while j < size and cum[j] <= pointer:  # np.searchsorted(cum, pointer, side="right")
+            j += 1
+        picked[i] = worst[min(j, size - 1)]
+    perm = permutation(s, n)
+    out = np.empty(n, dtype=np.int64)
+    for t in range(n):
+        out[t] = picked[perm[t]]
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def blend_children(population, parents, cross, alpha1, alpha2, uniform, out):
+    """Children (2 n_pairs, g), into `out`, of the consecutive pairs of rows `parents` (2 n_pairs,) of
+    `population`: where cross[i] (a crossed pair) c1 = a + alpha1 (b - a), c2 = b + alpha2 (a - b), or
+    with `uniform` gene-wise swaps where alpha1 < 0.5; otherwise the parents. alpha arrays are
+    (n_pairs, g) or (n_pairs, 1). Child i comes from pair i for i < n_pairs, child n_pairs + i is its twin."""
+    n_pairs, g = parents.size // 2, population.shape[1]
     per_gene = alpha1.shape[1] != 1
     for i in range(n_pairs):
-        a, b = parents[2 * i], parents[2 * i + 1]
+        a, b = population[parents[2 * i]], population[parents[2 * i + 1]]
         for k in range(g):
             j = k if per_gene else 0
             if cross[i]:
@@ -54,3 +150,103 @@ def mutate(children, mask, step, scale, lower, upper):
                 m += 1
             children[i, k] = min(max(x, lower[k]), upper[k])
     return children
+
+
+@numba.njit(cache=True, nogil=True)
+def _bga_mutate(s, children, mask, n, mutation_range, scale, lower, upper):
+    """Breeder-GA mutation of the n genes of `mask`, then clip (in place). Step / domain: +-(AND of four
+    16-bit words) / 2^15 x mutation_range, the words drawn as integers(0, 2**16, (4, n), uint16), then
+    random(n) for the signs (negative below 0.5), in the mask's row-major order."""
+    r = uint16_words(s, 4 * n)  # the rows of integers(0, 2**16, (4, n), dtype=np.uint16)
+    words = r[:n] & r[n : 2 * n] & r[2 * n : 3 * n] & r[3 * n :]
+    rows, g = children.shape
+    m = 0
+    for i in range(rows):
+        for k in range(g):
+            x = children[i, k]
+            if mask[i, k]:
+                delta = np.float64(words[m]) / _BGA_SCALE
+                step = ((-1.0 if next_double(s) < 0.5 else 1.0) * delta) * mutation_range
+                x = x + step * scale[k]
+                m += 1
+            children[i, k] = min(max(x, lower[k]), upper[k])
+
+
+@numba.njit(cache=True, nogil=True)
+def offspring(
+    population, fitness, order, cum, s, rates, scale, lower, upper, code, work, children, mask
+):
+    """One generation's children, into `children` (n_children, g), and its mutation mask, into `mask`,
+    drawn from stream s; order = stable_order(fitness). rates = [crossover_rate, alpha low, alpha
+    width, mutation_rate, mutation_range] (alpha = low + width u: uniform(-d, 1 + d)); code =
+    CROSSOVER_CODES[crossover] + 4 bga. With bga the children are mutated and clipped into [lower,
+    upper]; otherwise only crossed (the caller draws the gaussian steps and calls `mutate`). work: a
+    buffer of n_children g floats. Returns the number of genes to mutate."""
+    n_children, g = children.shape
+    crossover, bga = code % 4, code >= 4
+    parents = select_parents(fitness, order, cum, n_children, s)
+    n_pairs = n_children // 2
+    u = np.empty(n_pairs)
+    fill_uniform(s, u, 0.0, 1.0)
+    cross = u < rates[0]
+    columns = 1 if crossover == 1 else g
+    alpha1 = work[: n_pairs * columns].reshape(n_pairs, columns)
+    alpha2 = work[n_pairs * columns : 2 * n_pairs * columns].reshape(n_pairs, columns)
+    if crossover == 2:
+        fill_uniform(s, alpha1.reshape(-1), 0.0, 1.0)
+        alpha2 = alpha1
+    else:
+        fill_uniform(s, alpha1.reshape(-1), rates[1], rates[2])
+        fill_uniform(s, alpha2.reshape(-1), rates[1], rates[2])
+    blend_children(population, parents, cross, alpha1, alpha2, crossover == 2, children)
+    draws = work[: n_children * g]
+    fill_uniform(s, draws, 0.0, 1.0)
+    flat = mask.reshape(-1)
+    n = 0
+    for i in range(draws.size):
+        flat[i] = draws[i] < rates[3]
+        n += flat[i]
+    if bga:
+        _bga_mutate(s, children, mask, n, rates[4], scale, lower, upper)
+    return n
+
+
+@numba.njit(cache=True, nogil=True)
+def _clean(f, out):
+    """out[:] = f with every non-finite value as inf; the index of its first minimum."""
+    best = 0
+    for i in range(f.size):
+        v = f[i]
+        out[i] = v if np.isfinite(v) else np.inf
+        if out[i] < out[best]:
+            best = i
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
+def clean_fitness(f):
+    """(f with every non-finite value as inf, the index of its first minimum, its stable_order)."""
+    out = np.empty(f.size)
+    best = _clean(f, out)
+    return out, best, stable_order(out)
+
+
+@numba.njit(cache=True, nogil=True)
+def reinsert(population, fitness, order, x, f, s, elitist, new_pop, new_fit):
+    """The next population and its fitness, into new_pop and new_fit: `population.shape[0] - x.shape[0]`
+    old individuals, then the children x with fitness f (non-finite as inf). elitist: the best old ones
+    (order = stable_order(fitness)); otherwise drawn as choice(population, keep, replace=False) from
+    stream s. Returns (the index in x of the children's first best, stable_order(new_fit))."""
+    size, k = population.shape[0], x.shape[0]
+    keep = size - k
+    kept = order[:keep] if elitist else choice(s, size, keep)
+    g = population.shape[1]
+    for i in range(keep):
+        for j in range(g):
+            new_pop[i, j] = population[kept[i], j]
+        new_fit[i] = fitness[kept[i]]
+    for i in range(k):
+        for j in range(g):
+            new_pop[keep + i, j] = x[i, j]
+    best = _clean(f, new_fit[keep:])
+    return best, stable_order(new_fit)

@@ -12,8 +12,6 @@ constraint set by `kinematics.inverse.solve_ik` and kept only if the true criter
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linprog
-from scipy.sparse import coo_matrix
 
 from ..kinematics.inverse import jacobian, solve_ik
 from ..problems.analytic import ExactProblem
@@ -23,6 +21,10 @@ __all__ = ["refine_cycle"]
 
 def _lp_step(problem: ExactProblem, q: np.ndarray, radius: float) -> np.ndarray | None:
     """The LP step (N, 6) [rad] for cycle q (N, 6), or None if the LP fails."""
+    # here: scipy.optimize takes about 0.7 s to import, a GA run (which never refines) does without it
+    from scipy.optimize import linprog
+    from scipy.sparse import coo_matrix
+
     robot = problem.robot
     N = problem.n_points
     n = 6 * N

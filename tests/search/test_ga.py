@@ -144,7 +144,9 @@ def test_compiled_operators_equal_the_numpy_formulas_bit_for_bit(uniform, per_ge
     else:
         c1, c2 = a + alpha1 * (b - a), b + alpha2 * (a - b)
     want = np.concatenate([np.where(cross[:, None], c1, a), np.where(cross[:, None], c2, b)])
-    got = blend_children(parents, cross, alpha1, alpha2, uniform)
+    # the rows are picked by index from a population (here reversed)
+    population, rows = parents[::-1].copy(), np.arange(2 * n_pairs)[::-1].copy()
+    got = blend_children(population, rows, cross, alpha1, alpha2, uniform, np.empty_like(parents))
     assert np.array_equal(got, want)
     lower, upper = np.full(g, -2.5), np.full(g, 2.0)
     mask = rng.random(want.shape) < 0.1
