@@ -7,8 +7,8 @@ numpy reference to be the GA's bottleneck; scripts/10_bench_optimizer.py prints 
 bit for bit: numpy's pairwise summation order). A population of PARALLEL_MIN_CANDIDATES or more may be
 split over numba's threads (NUMBA_NUM_THREADS, the cores by default), when that is measured to be faster
 (`ThreadChoice`: on cores busy with other work one thread is); each candidate is computed alone, so the
-result is the same on any number of them. The kernels' time is the sines and cosines (libm's sincos, 6
-per configuration), the rest overlaps with them.
+result is the same on any number of them. The kernels' time is mostly the sines and cosines (libm's
+sincos, 6 per configuration); the chain after them is vectorised over the candidates (`_block`).
 """
 
 from __future__ import annotations
@@ -59,80 +59,101 @@ def robot_constants(robot: Robot) -> np.ndarray:
     ).astype(np.float64)
 
 
-@numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
-def _tool_point(q, p, j, c):
-    """The tool point of configuration q[p, j] (the same arithmetic as `forward.chain_points`)."""
-    x, y, z = c[_TOOL], c[_TOOL + 1], c[_TOOL + 2]
-    for i in range(5, -1, -1):
-        b = i * _PER_JOINT
-        ci, si = math.cos(q[p, j, i]), c[b + 4] * math.sin(q[p, j, i])
-        axis = c[b + 3]
-        if axis == 0.0:
-            y, z = ci * y - si * z, si * y + ci * z
-        elif axis == 1.0:
-            x, z = ci * x + si * z, -si * x + ci * z
-        else:
-            x, y = ci * x - si * y, si * x + ci * y
-        if c[b + 5] != 0.0:
-            r = b + 6
-            x, y, z = (
-                c[r] * x + c[r + 1] * y + c[r + 2] * z,
-                c[r + 3] * x + c[r + 4] * y + c[r + 5] * z,
-                c[r + 6] * x + c[r + 7] * y + c[r + 8] * z,
-            )
-        if c[b] != 0.0:
-            x += c[b]
-        if c[b + 1] != 0.0:
-            y += c[b + 1]
-        if c[b + 2] != 0.0:
-            z += c[b + 2]
-    return x, y, z
-
-
 PARALLEL_MIN_CANDIDATES = 64  # below this, starting the threads costs more than they save
 
 
-@numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
-def _candidate(q, p, points, c, D, T, A, E, r):
-    """Tool-point error per point and segment criteria of candidate p, into row r of D, T, A, E."""
-    N = q.shape[1]
+@numba.njit(cache=True, fastmath=False, nogil=True)
+def _block(q, p0, p1, points, c, D, T, A, E):
+    """Tool-point error per point and segment criteria of candidates p0 to p1 - 1, into those rows of
+    D, T, A, E. The sines and cosines of all their joint angles first (libm's sincos, the kernel's cost),
+    then each step of the chain (the arithmetic of `forward.chain_points`) over all candidates at once,
+    which the compiler vectorises: per candidate the same operations in the same order as one by one."""
+    B, N = p1 - p0, q.shape[1]
     deg = 180.0 / math.pi
+    Q, cos_, sin_ = np.empty((N, 6, B)), np.empty((N, 6, B)), np.empty((N, 6, B))
+    for b in range(B):
+        for j in range(N):
+            for i in range(6):
+                v = q[p0 + b, j, i]
+                Q[j, i, b] = v
+                cos_[j, i, b] = math.cos(v)
+                sin_[j, i, b] = c[i * _PER_JOINT + 4] * math.sin(v)  # the axis sign
+    X, Y, Z = np.empty(B), np.empty(B), np.empty(B)
+    Dj, Tj, Aj, Ej = np.empty((N, B)), np.empty((N, B)), np.empty((N, B)), np.empty((N, B))
     for j in range(N):
-        x, y, z = _tool_point(q, p, j, c)
-        dx, dy, dz = points[j, 0] - x, points[j, 1] - y, points[j, 2] - z
-        D[r, j] = math.sqrt(dx * dx + dy * dy + dz * dz)
+        X[:], Y[:], Z[:] = c[_TOOL], c[_TOOL + 1], c[_TOOL + 2]
+        for i in range(5, -1, -1):
+            base = i * _PER_JOINT
+            co, si = cos_[j, i], sin_[j, i]
+            axis = c[base + 3]
+            if axis == 0.0:
+                for b in range(B):
+                    y, z = Y[b], Z[b]
+                    Y[b], Z[b] = co[b] * y - si[b] * z, si[b] * y + co[b] * z
+            elif axis == 1.0:
+                for b in range(B):
+                    x, z = X[b], Z[b]
+                    X[b], Z[b] = co[b] * x + si[b] * z, -si[b] * x + co[b] * z
+            else:
+                for b in range(B):
+                    x, y = X[b], Y[b]
+                    X[b], Y[b] = co[b] * x - si[b] * y, si[b] * x + co[b] * y
+            if c[base + 5] != 0.0:
+                r0, r1, r2, r3, r4, r5, r6, r7, r8 = c[base + 6 : base + 15]
+                for b in range(B):
+                    x, y, z = X[b], Y[b], Z[b]
+                    X[b] = r0 * x + r1 * y + r2 * z
+                    Y[b] = r3 * x + r4 * y + r5 * z
+                    Z[b] = r6 * x + r7 * y + r8 * z
+            ox, oy, oz = c[base], c[base + 1], c[base + 2]
+            if ox != 0.0:
+                for b in range(B):
+                    X[b] += ox
+            if oy != 0.0:
+                for b in range(B):
+                    Y[b] += oy
+            if oz != 0.0:
+                for b in range(B):
+                    Z[b] += oz
+        px, py, pz = points[j, 0], points[j, 1], points[j, 2]
+        d = Dj[j]
+        for b in range(B):
+            dx, dy, dz = px - X[b], py - Y[b], pz - Z[b]
+            d[b] = math.sqrt(dx * dx + dy * dy + dz * dz)
         k = j + 1 if j + 1 < N else 0
-        t = 0.0
-        a = 0.0
-        e = 0.0
+        t, a, e = Tj[j], Aj[j], Ej[j]
+        t[:], a[:], e[:] = 0.0, 0.0, 0.0
         for i in range(6):
-            dq = abs(q[p, k, i] - q[p, j, i]) * deg
-            ti = dq / c[_VELOCITY + i]
-            t = max(t, ti)
-            a += dq / deg
-            e += dq * c[_ENERGY + i]
-        T[r, j] = t
-        A[r, j] = a
-        E[r, j] = e
+            qk, qj = Q[k, i], Q[j, i]
+            velocity, energy = c[_VELOCITY + i], c[_ENERGY + i]
+            for b in range(B):
+                dq = abs(qk[b] - qj[b]) * deg
+                t[b] = max(t[b], dq / velocity)
+                a[b] += dq / deg
+                e[b] += dq * energy
+    for b in range(B):
+        for j in range(N):
+            D[p0 + b, j], T[p0 + b, j] = Dj[j, b], Tj[j, b]
+            A[p0 + b, j], E[p0 + b, j] = Aj[j, b], Ej[j, b]
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True)
 def _kernel(q, points, c, D, T, A, E):
-    for p in range(q.shape[0]):
-        _candidate(q, p, points, c, D, T, A, E, p)
+    _block(q, 0, q.shape[0], points, c, D, T, A, E)
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True, parallel=True)
-def _kernel_threads(q, points, c, D, T, A, E):
-    # Candidates are independent: how they are split over threads cannot change a result.
-    for p in numba.prange(q.shape[0]):
-        _candidate(q, p, points, c, D, T, A, E, p)
+def _kernel_threads(q, points, c, D, T, A, E, n):
+    # Candidates are independent: how they are split (n blocks, one a thread) cannot change a result.
+    P = q.shape[0]
+    for t in numba.prange(n):
+        _block(q, t * P // n, (t + 1) * P // n, points, c, D, T, A, E)
 
 
 PAIRWISE_MAX = 128  # numpy sums up to this many values with 8 accumulators, more by halves
 
 
-@numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
+@numba.njit(cache=True, fastmath=False, nogil=True)
 def _pairwise_sum(a):
     """numpy's a.sum() for a.size <= PAIRWISE_MAX (its pairwise_sum: 8 accumulators from 8 values)."""
     n = a.size
@@ -153,37 +174,46 @@ def _pairwise_sum(a):
     return s
 
 
-@numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
-def _weighed(p, D, T, A, E, w):
-    """objective_value of candidate p: w = [code, D scale, E scale, w1, w2, w3] (`objective_weights`)."""
-    d = _pairwise_sum(D[p]) * w[1]
-    code = w[0]
+@numba.njit(cache=True, fastmath=False, nogil=True)
+def _weighed(w, D, T, A, E):
+    """objective_value of one cycle from its sums D [m], T [s], A [rad], E [W*s]; w = [code, D scale,
+    E scale, w1, w2, w3] (`objective_weights`)."""
+    code, d, e = w[0], D * w[1], E * w[2]
     if code == 0.0:
-        return d + w[3] * _pairwise_sum(T[p])
+        return d + w[3] * T
     if code == 1.0:
-        return d + w[3] * _pairwise_sum(A[p])
-    e = _pairwise_sum(E[p]) * w[2]
+        return d + w[3] * A
     if code == 2.0:
         return d + w[3] * e
-    return (d + w[3] * e + w[4] * _pairwise_sum(T[p])) + w[5] * _pairwise_sum(A[p])
+    return (d + w[3] * e + w[4] * T) + w[5] * A
+
+
+@numba.njit(cache=True, fastmath=False, nogil=True)
+def _fitness(w, D, T, A, E, r):
+    """objective_value of the cycle in row r of D, T, A, E (numpy's summation order)."""
+    return _weighed(
+        w, _pairwise_sum(D[r]), _pairwise_sum(T[r]), _pairwise_sum(A[r]), _pairwise_sum(E[r])
+    )
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True)
 def _objective(q, points, c, w, out):
-    N = q.shape[1]
-    D, T, A, E = np.empty((1, N)), np.empty((1, N)), np.empty((1, N)), np.empty((1, N))
-    for p in range(q.shape[0]):
-        _candidate(q, p, points, c, D, T, A, E, 0)
-        out[p] = _weighed(0, D, T, A, E, w)
+    P, N = q.shape[0], q.shape[1]
+    D, T, A, E = np.empty((P, N)), np.empty((P, N)), np.empty((P, N)), np.empty((P, N))
+    _block(q, 0, P, points, c, D, T, A, E)
+    for p in range(P):
+        out[p] = _fitness(w, D, T, A, E, p)
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True, parallel=True)
-def _objective_threads(q, points, c, w, out):
+def _objective_threads(q, points, c, w, out, n):
     P, N = q.shape[0], q.shape[1]
     D, T, A, E = np.empty((P, N)), np.empty((P, N)), np.empty((P, N)), np.empty((P, N))
-    for p in numba.prange(P):
-        _candidate(q, p, points, c, D, T, A, E, p)
-        out[p] = _weighed(p, D, T, A, E, w)
+    for t in numba.prange(n):
+        p0, p1 = t * P // n, (t + 1) * P // n
+        _block(q, p0, p1, points, c, D, T, A, E)
+        for p in range(p0, p1):
+            out[p] = _fitness(w, D, T, A, E, p)
 
 
 class ThreadChoice:
@@ -200,8 +230,8 @@ class ThreadChoice:
         self.mode, self.calls = 1, 0
 
     def run(self, serial, threads, n: int, *args) -> None:
-        """Run kernel(*args) for n candidates, serial below PARALLEL_MIN_CANDIDATES or with one thread
-        (NUMBA_NUM_THREADS=1)."""
+        """serial(*args) or threads(*args, blocks) for n candidates (blocks: one a thread), serial below
+        PARALLEL_MIN_CANDIDATES or with one thread (NUMBA_NUM_THREADS=1)."""
         if n < PARALLEL_MIN_CANDIDATES or self.threads < 2:
             serial(*args)
             return
@@ -210,7 +240,10 @@ class ThreadChoice:
         if self.cost[1 - mode] == np.inf or self.calls % self.probe == 0:
             mode = 1 - mode
         t0 = self.clock()
-        (threads if mode else serial)(*args)
+        if mode:
+            threads(*args, self.threads)
+        else:
+            serial(*args)
         per = (self.clock() - t0) / n
         if not self.timed[mode]:
             self.timed[mode] = True

@@ -111,28 +111,38 @@ def select_parents(fitness, order, cum, n, s):
 
 
 @numba.njit(cache=True, nogil=True)
-def blend_children(population, parents, cross, alpha1, alpha2, uniform, out):
+def blend_children(
+    population, parents, cross, alpha1, alpha2, uniform, mask, step, scale, lower, upper, out
+):
     """Children (2 n_pairs, g), into `out`, of the consecutive pairs of rows `parents` (2 n_pairs,) of
     `population`: where cross[i] (a crossed pair) c1 = a + alpha1 (b - a), c2 = b + alpha2 (a - b), or
     with `uniform` gene-wise swaps where alpha1 < 0.5; otherwise the parents. alpha arrays are
-    (n_pairs, g) or (n_pairs, 1). Child i comes from pair i for i < n_pairs, child n_pairs + i is its twin."""
+    (n_pairs, g) or (n_pairs, 1). Child i comes from pair i for i < n_pairs, child n_pairs + i is its
+    twin. With a step array (not None): `mutate(out, mask, step, scale, lower, upper)` in the same pass."""
     n_pairs, g = parents.size // 2, population.shape[1]
     per_gene = alpha1.shape[1] != 1
-    for i in range(n_pairs):
+    m = 0
+    for r in range(2 * n_pairs):
+        first = r < n_pairs
+        i = r if first else r - n_pairs
         a, b = population[parents[2 * i]], population[parents[2 * i + 1]]
+        p, q = (a, b) if first else (b, a)  # the child is p + alpha (q - p)
+        alpha = alpha1 if first else alpha2
+        crossed = cross[i]
         for k in range(g):
             j = k if per_gene else 0
-            if cross[i]:
+            x = p[k]
+            if crossed:
                 if uniform:
-                    take = alpha1[i, j] < 0.5
-                    out[i, k] = a[k] if take else b[k]
-                    out[n_pairs + i, k] = b[k] if take else a[k]
+                    x = p[k] if alpha1[i, j] < 0.5 else q[k]
                 else:
-                    out[i, k] = a[k] + alpha1[i, j] * (b[k] - a[k])
-                    out[n_pairs + i, k] = b[k] + alpha2[i, j] * (a[k] - b[k])
-            else:
-                out[i, k] = a[k]
-                out[n_pairs + i, k] = b[k]
+                    x = p[k] + alpha[i, j] * (q[k] - p[k])
+            if step is not None:
+                if mask[r, k]:
+                    x = x + step[m] * scale[k]
+                    m += 1
+                x = min(max(x, lower[k]), upper[k])
+            out[r, k] = x
     return out
 
 
@@ -153,23 +163,17 @@ def mutate(children, mask, step, scale, lower, upper):
 
 
 @numba.njit(cache=True, nogil=True)
-def _bga_mutate(s, children, mask, n, mutation_range, scale, lower, upper):
-    """Breeder-GA mutation of the n genes of `mask`, then clip (in place). Step / domain: +-(AND of four
-    16-bit words) / 2^15 x mutation_range, the words drawn as integers(0, 2**16, (4, n), uint16), then
-    random(n) for the signs (negative below 0.5), in the mask's row-major order."""
+def _bga_steps(s, n, mutation_range):
+    """n breeder-GA steps / domain: +-(AND of four 16-bit words) / 2^15 x mutation_range; the words
+    drawn as integers(0, 2**16, (4, n), uint16), then random(n) for the signs (negative below 0.5)."""
     r = uint16_words(s, 4 * n)  # the rows of integers(0, 2**16, (4, n), dtype=np.uint16)
-    words = r[:n] & r[n : 2 * n] & r[2 * n : 3 * n] & r[3 * n :]
-    rows, g = children.shape
-    m = 0
-    for i in range(rows):
-        for k in range(g):
-            x = children[i, k]
-            if mask[i, k]:
-                delta = np.float64(words[m]) / _BGA_SCALE
-                step = ((-1.0 if next_double(s) < 0.5 else 1.0) * delta) * mutation_range
-                x = x + step * scale[k]
-                m += 1
-            children[i, k] = min(max(x, lower[k]), upper[k])
+    signs = np.empty(n)
+    fill_uniform(s, signs, 0.0, 1.0)
+    step = np.empty(n)
+    for m in range(n):
+        delta = np.float64(r[m] & r[n + m] & r[2 * n + m] & r[3 * n + m]) / _BGA_SCALE
+        step[m] = ((-1.0 if signs[m] < 0.5 else 1.0) * delta) * mutation_range
+    return step
 
 
 @numba.njit(cache=True, nogil=True)
@@ -181,7 +185,7 @@ def offspring(
     width, mutation_rate, mutation_range] (alpha = low + width u: uniform(-d, 1 + d)); code =
     CROSSOVER_CODES[crossover] + 4 bga. With bga the children are mutated and clipped into [lower,
     upper]; otherwise only crossed (the caller draws the gaussian steps and calls `mutate`). work: a
-    buffer of n_children g floats. Returns the number of genes to mutate."""
+    buffer of 2 n_children g floats. Returns the number of genes to mutate."""
     n_children, g = children.shape
     crossover, bga = code % 4, code >= 4
     parents = select_parents(fitness, order, cum, n_children, s)
@@ -198,16 +202,29 @@ def offspring(
     else:
         fill_uniform(s, alpha1.reshape(-1), rates[1], rates[2])
         fill_uniform(s, alpha2.reshape(-1), rates[1], rates[2])
-    blend_children(population, parents, cross, alpha1, alpha2, crossover == 2, children)
-    draws = work[: n_children * g]
+    draws = work[n_children * g : 2 * n_children * g]
     fill_uniform(s, draws, 0.0, 1.0)
     flat = mask.reshape(-1)
     n = 0
     for i in range(draws.size):
         flat[i] = draws[i] < rates[3]
         n += flat[i]
-    if bga:
-        _bga_mutate(s, children, mask, n, rates[4], scale, lower, upper)
+    uniform = crossover == 2
+    step = _bga_steps(s, n, rates[4]) if bga else None
+    blend_children(
+        population,
+        parents,
+        cross,
+        alpha1,
+        alpha2,
+        uniform,
+        mask,
+        step,
+        scale,
+        lower,
+        upper,
+        children,
+    )
     return n
 
 

@@ -95,7 +95,7 @@ def _mul_add128(typingctx, hi, lo, a_hi, a_lo, c_hi, c_lo):
     return sig, codegen
 
 
-_jit = numba.njit(cache=True, nogil=True, inline="always")
+_jit = numba.njit(cache=True, nogil=True)
 
 
 @_jit

@@ -1,6 +1,7 @@
 """The compiled kernel equals the numpy reference (kinematics.tool_points + criteria.evaluate_cycle)."""
 
 import numpy as np
+import pytest
 
 from gaik_sim.criteria.paper import evaluate_cycle
 from gaik_sim.kinematics.compiled import cycle_criteria, robot_constants
@@ -72,9 +73,12 @@ def test_objective_kernel_equals_objective_value_bit_for_bit(robot):
                 assert np.array_equal(cycle_objective(c, q, points, w), want)
                 assert np.array_equal(cycle_objective(c, q[:5], points, w), want[:5])
                 if N <= compiled.PAIRWISE_MAX:
-                    for kernel in (compiled._objective, compiled._objective_threads):
+                    for kernel, blocks in (
+                        (compiled._objective, ()),
+                        (compiled._objective_threads, (3,)),
+                    ):
                         out = np.empty(len(q))
-                        kernel(q, points, c, w, out)
+                        kernel(q, points, c, w, out, *blocks)
                         assert np.array_equal(out, want)
 
 
@@ -87,7 +91,7 @@ def test_thread_choice_takes_the_faster_kernel():
     calls = []
 
     def kernel(name):
-        def run():
+        def run(*blocks):
             calls.append(name)
             now[0] += cost[name]
 
@@ -105,3 +109,86 @@ def test_thread_choice_takes_the_faster_kernel():
     assert choice.mode == 1 and calls[-1] == "threads"
     choice.run(kernel("serial"), kernel("threads"), 10)  # below PARALLEL_MIN_CANDIDATES: serial
     assert calls[-1] == "serial"
+
+
+def _scalar_reference():
+    """The kernel as it was, one candidate and one joint at a time (commit 8f3a892): the reference
+    `kinematics.compiled._block` keeps bit for bit."""
+    import math
+
+    import numba
+
+    per_joint, tool = 15, 90  # the layout of robot_constants
+    velocity, energy = tool + 3, tool + 9
+
+    @numba.njit
+    def kernel(q, points, c, D, T, A, E):
+        P, N = q.shape[0], q.shape[1]
+        deg = 180.0 / math.pi
+        for p in range(P):
+            for j in range(N):
+                x, y, z = c[tool], c[tool + 1], c[tool + 2]
+                for i in range(5, -1, -1):
+                    b = i * per_joint
+                    ci, si = math.cos(q[p, j, i]), c[b + 4] * math.sin(q[p, j, i])
+                    axis = c[b + 3]
+                    if axis == 0.0:
+                        y, z = ci * y - si * z, si * y + ci * z
+                    elif axis == 1.0:
+                        x, z = ci * x + si * z, -si * x + ci * z
+                    else:
+                        x, y = ci * x - si * y, si * x + ci * y
+                    if c[b + 5] != 0.0:
+                        r = b + 6
+                        x, y, z = (
+                            c[r] * x + c[r + 1] * y + c[r + 2] * z,
+                            c[r + 3] * x + c[r + 4] * y + c[r + 5] * z,
+                            c[r + 6] * x + c[r + 7] * y + c[r + 8] * z,
+                        )
+                    if c[b] != 0.0:
+                        x += c[b]
+                    if c[b + 1] != 0.0:
+                        y += c[b + 1]
+                    if c[b + 2] != 0.0:
+                        z += c[b + 2]
+                dx, dy, dz = points[j, 0] - x, points[j, 1] - y, points[j, 2] - z
+                D[p, j] = math.sqrt(dx * dx + dy * dy + dz * dz)
+                k = j + 1 if j + 1 < N else 0
+                t, a, e = 0.0, 0.0, 0.0
+                for i in range(6):
+                    dq = abs(q[p, k, i] - q[p, j, i]) * deg
+                    t = max(t, dq / c[velocity + i])
+                    a += dq / deg
+                    e += dq * c[energy + i]
+                T[p, j], A[p, j], E[p, j] = t, a, e
+
+    return kernel
+
+
+@pytest.mark.parametrize("name", ["irb6400fhd", "fanuc-r2000ic-165f", "irb2400-10", "ur10e"])
+def test_vectorised_kernel_equals_the_scalar_one_bit_for_bit(name):
+    """The chain over all candidates at once (serial, threaded, the objective's) gives the bits of the
+    former one-candidate-at-a-time kernel, on every shipped robot, at the bounds and at zero."""
+    from gaik_sim.kinematics import compiled
+
+    robot = load_robot(MODELS_DIR / f"{name}.toml")
+    c = robot_constants(robot)
+    rng = np.random.default_rng(7)
+    reference = _scalar_reference()
+    for P, N in ((1, 1), (3, 2), (70, 10), (201, 13)):
+        points = rng.uniform(-1.5, 2.0, (N, 3))
+        q = rng.uniform(robot.lower_rad, robot.upper_rad, (P, N, 6))
+        q[::3, ::2] = robot.lower_rad
+        q[1::4, 1::3] = robot.upper_rad
+        q[2::5, :, ::2] = 0.0
+        q[2::7, :, 1::2] = -0.0
+        want = [np.empty((P, N)) for _ in range(4)]
+        reference(q, points, c, *want)
+        for kernel, blocks in (
+            (compiled._kernel, ()),
+            (compiled._kernel_threads, (2,)),
+            (compiled._kernel_threads, (5,)),
+        ):
+            got = [np.empty((P, N)) for _ in range(4)]
+            kernel(q, points, c, *got, *blocks)
+            assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True)), kernel

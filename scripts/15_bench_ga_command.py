@@ -1,0 +1,115 @@
+"""Whole-command speed of the paper's GA: `optimize-cycle --formulation paper` timed from outside, imports,
+JIT cache loading and output writing included; optionally against another source tree.
+
+    python scripts/15_bench_ga_command.py [--old PATH] [--generations 20000] [--seed 3] [--repeats 2]
+                                          [--threads 2 1] [--cold]
+
+Runs `python -m gaik_sim.cli.optimize --formulation paper --objective time --generations N --seed S`
+with PYTHONPATH set to this tree (and to --old, runs alternating), once per repeat and NUMBA_NUM_THREADS
+value, and prints per tree and thread count the best of the repeats: generations / wall time of the whole
+process [1/s], its wall and CPU time [s], with the load average before the runs. --cold first runs each
+tree once with an empty numba cache (NUMBA_CACHE_DIR in a temporary folder: every kernel compiled), shown
+apart. The last lines say whether every best.json (this tree's, --old's, every thread count) has the same
+bytes. Nothing is written outside a temporary folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parents[1]
+
+
+def run_command(
+    tree: Path, out: Path, generations: int, seed: int, threads: int | None, cache: Path | None
+) -> dict:
+    """One optimize-cycle process on `tree`: wall and CPU time [s] (CPU: user + system of the child)."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    if threads is not None:
+        env["NUMBA_NUM_THREADS"] = str(threads)
+    if cache is not None:
+        env["NUMBA_CACHE_DIR"] = str(cache)
+    argv = [sys.executable, "-m", "gaik_sim.cli.optimize", "--formulation", "paper"]
+    argv += ["--objective", "time", "--generations", str(generations), "--seed", str(seed)]
+    argv += ["--out", str(out), "--quiet"]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(argv, env=env, cwd=tree, check=True, capture_output=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
+    return {"wall_s": wall, "cpu_s": cpu, "rate": generations / wall, "bytes": out.read_bytes()}
+
+
+def fmt(row: dict) -> str:
+    return f"{row['rate']:7.0f} generations/s  (wall {row['wall_s']:6.2f} s, CPU {row['cpu_s']:6.2f} s)"
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--old", type=Path, help="another source tree to time side by side")
+    ap.add_argument("--generations", type=int, default=20000)
+    ap.add_argument("--seed", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument(
+        "--threads",
+        type=int,
+        nargs="+",
+        default=[None],
+        help="NUMBA_NUM_THREADS values (default: the environment's)",
+    )
+    ap.add_argument("--cold", action="store_true", help="also time a run with an empty numba cache")
+    args = ap.parse_args(argv)
+    trees = {"this": HERE} | ({"old": args.old.resolve()} if args.old else {})
+    results: dict = {}
+    with tempfile.TemporaryDirectory(prefix="bench-ga-") as tmp:
+        tmp = Path(tmp)
+        load = os.getloadavg()
+        print(
+            f"{args.generations} generations, seed {args.seed}, best of {args.repeats}; "
+            f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; {os.cpu_count()} cores",
+            flush=True,
+        )
+        if args.cold:
+            for name, tree in trees.items():
+                cache = tmp / f"cache-{name}"
+                out = tmp / f"cold-{name}" / "best.json"
+                row = run_command(tree, out, args.generations, args.seed, args.threads[0], cache)
+                results[(name, "cold")] = row
+                print(f"  {name:<4} empty numba cache: {fmt(row)}", flush=True)
+        for threads in args.threads:
+            for i in range(args.repeats):
+                for name, tree in trees.items():  # alternating: both see the same load
+                    out = tmp / f"{name}-t{threads}-{i}" / "best.json"
+                    row = run_command(tree, out, args.generations, args.seed, threads, None)
+                    results.setdefault((name, threads), []).append(row)
+            for name in trees:
+                best = max(results[(name, threads)], key=lambda r: r["rate"])
+                label = "env" if threads is None else threads
+                print(f"  {name:<4} threads {label}: {fmt(best)}", flush=True)
+        load = os.getloadavg()
+        print(f"load average after: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    outputs = {key: [r["bytes"] for r in rows] for key, rows in results.items() if key[1] != "cold"}
+    cold = [r["bytes"] for key, r in results.items() if key[1] == "cold"]
+    first = next(iter(outputs.values()))[0]
+    same = all(b == first for rows in outputs.values() for b in rows) and all(
+        b == first for b in cold
+    )
+    results["same_bytes"] = same
+    print(
+        "best.json: the same bytes in every run"
+        + (" of both trees" if args.old else "")
+        + ("" if same else " -- NO: they differ")
+    )
+    return results
+
+
+if __name__ == "__main__":
+    main()
