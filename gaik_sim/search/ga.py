@@ -248,7 +248,7 @@ class GeneticAlgorithm:
     def _children(self) -> np.ndarray:
         shape = (self.n_children, self.n_genes)
         if self._work is None:
-            self._work = np.empty(2 * self.n_children * self.n_genes)  # the draws, kept
+            self._work = np.empty(self.n_children * self.n_genes)  # the draws, kept
         children, mask = np.empty(shape), np.empty(shape, dtype=bool)
         lower, upper, scale = self.lower, self.upper, self._scale
         n = offspring(

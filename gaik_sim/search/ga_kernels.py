@@ -111,38 +111,31 @@ def select_parents(fitness, order, cum, n, s):
 
 
 @numba.njit(cache=True, nogil=True)
-def blend_children(
-    population, parents, cross, alpha1, alpha2, uniform, mask, step, scale, lower, upper, out
-):
+def blend_children(population, parents, cross, alpha1, alpha2, uniform, out):
     """Children (2 n_pairs, g), into `out`, of the consecutive pairs of rows `parents` (2 n_pairs,) of
     `population`: where cross[i] (a crossed pair) c1 = a + alpha1 (b - a), c2 = b + alpha2 (a - b), or
     with `uniform` gene-wise swaps where alpha1 < 0.5; otherwise the parents. alpha arrays are
-    (n_pairs, g) or (n_pairs, 1). Child i comes from pair i for i < n_pairs, child n_pairs + i is its
-    twin. With a step array (not None): `mutate(out, mask, step, scale, lower, upper)` in the same pass."""
+    (n_pairs, g) or (n_pairs, 1). Child i comes from pair i for i < n_pairs, child n_pairs + i is its twin."""
     n_pairs, g = parents.size // 2, population.shape[1]
     per_gene = alpha1.shape[1] != 1
-    m = 0
     for r in range(2 * n_pairs):
         first = r < n_pairs
         i = r if first else r - n_pairs
         a, b = population[parents[2 * i]], population[parents[2 * i + 1]]
         p, q = (a, b) if first else (b, a)  # the child is p + alpha (q - p)
         alpha = alpha1 if first else alpha2
-        crossed = cross[i]
-        for k in range(g):
-            j = k if per_gene else 0
-            x = p[k]
-            if crossed:
-                if uniform:
-                    x = p[k] if alpha1[i, j] < 0.5 else q[k]
-                else:
-                    x = p[k] + alpha[i, j] * (q[k] - p[k])
-            if step is not None:
-                if mask[r, k]:
-                    x = x + step[m] * scale[k]
-                    m += 1
-                x = min(max(x, lower[k]), upper[k])
-            out[r, k] = x
+        child = out[r]
+        if not cross[i]:
+            child[:] = p
+        elif uniform:
+            for k in range(g):
+                child[k] = p[k] if alpha1[i, k if per_gene else 0] < 0.5 else q[k]
+        elif per_gene:
+            for k in range(g):
+                child[k] = p[k] + alpha[i, k] * (q[k] - p[k])
+        else:
+            for k in range(g):
+                child[k] = p[k] + alpha[i, 0] * (q[k] - p[k])
     return out
 
 
@@ -185,7 +178,7 @@ def offspring(
     width, mutation_rate, mutation_range] (alpha = low + width u: uniform(-d, 1 + d)); code =
     CROSSOVER_CODES[crossover] + 4 bga. With bga the children are mutated and clipped into [lower,
     upper]; otherwise only crossed (the caller draws the gaussian steps and calls `mutate`). work: a
-    buffer of 2 n_children g floats. Returns the number of genes to mutate."""
+    buffer of n_children g floats. Returns the number of genes to mutate."""
     n_children, g = children.shape
     crossover, bga = code % 4, code >= 4
     parents = select_parents(fitness, order, cum, n_children, s)
@@ -202,29 +195,25 @@ def offspring(
     else:
         fill_uniform(s, alpha1.reshape(-1), rates[1], rates[2])
         fill_uniform(s, alpha2.reshape(-1), rates[1], rates[2])
-    draws = work[n_children * g : 2 * n_children * g]
+    blend_children(population, parents, cross, alpha1, alpha2, crossover == 2, children)
+    draws = work[: n_children * g]  # the alphas are used
     fill_uniform(s, draws, 0.0, 1.0)
-    flat = mask.reshape(-1)
+    flat, where = mask.reshape(-1), np.empty(draws.size, dtype=np.int64)
     n = 0
-    for i in range(draws.size):
-        flat[i] = draws[i] < rates[3]
-        n += flat[i]
-    uniform = crossover == 2
-    step = _bga_steps(s, n, rates[4]) if bga else None
-    blend_children(
-        population,
-        parents,
-        cross,
-        alpha1,
-        alpha2,
-        uniform,
-        mask,
-        step,
-        scale,
-        lower,
-        upper,
-        children,
-    )
+    for i in range(draws.size):  # branch-free: the mask is random
+        hit = draws[i] < rates[3]
+        flat[i] = hit
+        where[n] = i
+        n += hit
+    if bga:
+        step = _bga_steps(s, n, rates[4])
+        x = children.reshape(-1)
+        for m in range(n):  # `mutate`, in two passes
+            x[where[m]] = x[where[m]] + step[m] * scale[where[m] % g]
+        for r in range(n_children):
+            child = children[r]
+            for k in range(g):
+                child[k] = min(max(child[k], lower[k]), upper[k])
     return n
 
 

@@ -146,8 +146,7 @@ def test_compiled_operators_equal_the_numpy_formulas_bit_for_bit(uniform, per_ge
     want = np.concatenate([np.where(cross[:, None], c1, a), np.where(cross[:, None], c2, b)])
     # the rows are picked by index from a population (here reversed)
     population, picked = parents[::-1].copy(), np.arange(2 * n_pairs)[::-1].copy()
-    args = (population, picked, cross, alpha1, alpha2, uniform)
-    got = blend_children(*args, None, None, None, None, None, np.empty_like(parents))
+    got = blend_children(population, picked, cross, alpha1, alpha2, uniform, np.empty_like(parents))
     assert np.array_equal(got, want)
     lower, upper = np.full(g, -2.5), np.full(g, 2.0)
     mask = rng.random(want.shape) < 0.1
@@ -155,9 +154,6 @@ def test_compiled_operators_equal_the_numpy_formulas_bit_for_bit(uniform, per_ge
     step = rng.normal(0, 1, rows.size) * 0.1
     domain = np.broadcast_to(upper - lower, want.shape)
     want[rows, cols] += step * domain[rows, cols]
-    # crossover and mutation in one pass
-    fused = blend_children(*args, mask, step, upper - lower, lower, upper, np.empty_like(parents))
     assert np.array_equal(
         mutate(got, mask, step, upper - lower, lower, upper), np.clip(want, lower, upper)
     )
-    assert np.array_equal(fused, got)
