@@ -2,7 +2,7 @@
 JIT cache loading and output writing included; optionally against another source tree.
 
     python scripts/15_bench_ga_command.py [--old PATH] [--generations 20000] [--seed 3] [--repeats 2]
-                                          [--threads 2 1] [--cold]
+                                          [--threads 2 1] [--cold] [--parts 3000]
 
 Runs `python -m gaik_sim.cli.optimize --formulation paper --objective time --generations N --seed S`
 with PYTHONPATH set to this tree (and to --old, runs alternating), once per repeat and NUMBA_NUM_THREADS
@@ -10,7 +10,10 @@ value, and prints per tree and thread count the best of the repeats: generations
 process [1/s], its wall and CPU time [s], with the load average before the runs. --cold first runs each
 tree once with an empty numba cache (NUMBA_CACHE_DIR in a temporary folder: every kernel compiled), shown
 apart. The last lines say whether every best.json (this tree's, --old's, every thread count) has the same
-bytes. Nothing is written outside a temporary folder.
+bytes. --parts N: instead, where a generation of this tree goes, in this process (N generations after
+200 of warm-up): ask (selection, crossover, mutation and their draws), evaluate (the fitness kernel and
+FF), tell (reinsertion), the driver's whole step [ms per generation]. Nothing is written outside a
+temporary folder.
 """
 
 from __future__ import annotations
@@ -48,6 +51,39 @@ def run_command(
     return {"wall_s": wall, "cpu_s": cpu, "rate": generations / wall, "bytes": out.read_bytes()}
 
 
+def parts(generations: int, seed: int) -> dict:
+    """ms per generation of ask, evaluate, tell and the whole step, of this tree (imported from it)."""
+    sys.path.insert(0, str(HERE))
+    from gaik_sim.jobs.settings import RunSettings, build_search
+    from gaik_sim.model.points import load_points
+    from gaik_sim.model.robot_file import load_robot
+
+    problem, search = build_search(
+        load_robot(), load_points(), RunSettings("time", "paper", seed=seed)
+    )
+    ga = search.ga
+    for _ in range(200):
+        search.step()
+    spent = {"ask": 0.0, "evaluate": 0.0, "tell": 0.0}
+    clock = time.perf_counter
+    for _ in range(generations):
+        t0 = clock()
+        x = ga.ask()
+        t1 = clock()
+        f = problem.evaluate(x)
+        t2 = clock()
+        ga.tell(f)
+        t3 = clock()
+        spent["ask"] += t1 - t0
+        spent["evaluate"] += t2 - t1
+        spent["tell"] += t3 - t2
+    t0, c0 = clock(), time.process_time()
+    for _ in range(generations):
+        search.step()
+    spent["step"], spent["step_cpu"] = clock() - t0, time.process_time() - c0
+    return {k: v / generations * 1e3 for k, v in spent.items()}
+
+
 def fmt(row: dict) -> str:
     return f"{row['rate']:7.0f} generations/s  (wall {row['wall_s']:6.2f} s, CPU {row['cpu_s']:6.2f} s)"
 
@@ -66,7 +102,19 @@ def main(argv=None) -> dict:
         help="NUMBA_NUM_THREADS values (default: the environment's)",
     )
     ap.add_argument("--cold", action="store_true", help="also time a run with an empty numba cache")
+    ap.add_argument(
+        "--parts", type=int, metavar="N", help="time the parts of N generations instead"
+    )
     args = ap.parse_args(argv)
+    if args.parts:
+        load = os.getloadavg()
+        row = parts(args.parts, args.seed)
+        print(
+            f"ms per generation ({args.parts} generations, load average {load[0]:.2f}): "
+            f"ask {row['ask']:.4f}, evaluate {row['evaluate']:.4f}, tell {row['tell']:.4f}; "
+            f"the driver's step {row['step']:.4f} (CPU {row['step_cpu']:.4f})"
+        )
+        return row
     trees = {"this": HERE} | ({"old": args.old.resolve()} if args.old else {})
     results: dict = {}
     with tempfile.TemporaryDirectory(prefix="bench-ga-") as tmp:

@@ -81,7 +81,8 @@ def _block(q, p0, p1, points, c, D, T, A, E):
     X, Y, Z = np.empty(B), np.empty(B), np.empty(B)
     Dj, Tj, Aj, Ej = np.empty((N, B)), np.empty((N, B)), np.empty((N, B)), np.empty((N, B))
     for j in range(N):
-        X[:], Y[:], Z[:] = c[_TOOL], c[_TOOL + 1], c[_TOOL + 2]
+        for b in range(B):  # loops, not slice assignments: no shape checks to compile
+            X[b], Y[b], Z[b] = c[_TOOL], c[_TOOL + 1], c[_TOOL + 2]
         for i in range(5, -1, -1):
             base = i * _PER_JOINT
             co, si = cos_[j, i], sin_[j, i]
@@ -99,7 +100,9 @@ def _block(q, p0, p1, points, c, D, T, A, E):
                     x, y = X[b], Y[b]
                     X[b], Y[b] = co[b] * x - si[b] * y, si[b] * x + co[b] * y
             if c[base + 5] != 0.0:
-                r0, r1, r2, r3, r4, r5, r6, r7, r8 = c[base + 6 : base + 15]
+                r0, r1, r2 = c[base + 6], c[base + 7], c[base + 8]
+                r3, r4, r5 = c[base + 9], c[base + 10], c[base + 11]
+                r6, r7, r8 = c[base + 12], c[base + 13], c[base + 14]
                 for b in range(B):
                     x, y, z = X[b], Y[b], Z[b]
                     X[b] = r0 * x + r1 * y + r2 * z
@@ -122,7 +125,8 @@ def _block(q, p0, p1, points, c, D, T, A, E):
             d[b] = math.sqrt(dx * dx + dy * dy + dz * dz)
         k = j + 1 if j + 1 < N else 0
         t, a, e = Tj[j], Aj[j], Ej[j]
-        t[:], a[:], e[:] = 0.0, 0.0, 0.0
+        for b in range(B):
+            t[b], a[b], e[b] = 0.0, 0.0, 0.0
         for i in range(6):
             qk, qj = Q[k, i], Q[j, i]
             velocity, energy = c[_VELOCITY + i], c[_ENERGY + i]
@@ -139,7 +143,7 @@ def _block(q, p0, p1, points, c, D, T, A, E):
 
 @numba.njit(cache=True, fastmath=False, nogil=True)
 def _kernel(q, points, c, D, T, A, E):
-    _block(q, 0, q.shape[0], points, c, D, T, A, E)
+    _block(q, np.int64(0), np.int64(q.shape[0]), points, c, D, T, A, E)
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True, parallel=True)
@@ -147,7 +151,7 @@ def _kernel_threads(q, points, c, D, T, A, E, n):
     # Candidates are independent: how they are split (n blocks, one a thread) cannot change a result.
     P = q.shape[0]
     for t in numba.prange(n):
-        _block(q, t * P // n, (t + 1) * P // n, points, c, D, T, A, E)
+        _block(q, np.int64(t * P // n), np.int64((t + 1) * P // n), points, c, D, T, A, E)
 
 
 PAIRWISE_MAX = 128  # numpy sums up to this many values with 8 accumulators, more by halves
@@ -200,7 +204,7 @@ def _fitness(w, D, T, A, E, r):
 def _objective(q, points, c, w, out):
     P, N = q.shape[0], q.shape[1]
     D, T, A, E = np.empty((P, N)), np.empty((P, N)), np.empty((P, N)), np.empty((P, N))
-    _block(q, 0, P, points, c, D, T, A, E)
+    _block(q, np.int64(0), np.int64(P), points, c, D, T, A, E)
     for p in range(P):
         out[p] = _fitness(w, D, T, A, E, p)
 
@@ -210,7 +214,7 @@ def _objective_threads(q, points, c, w, out, n):
     P, N = q.shape[0], q.shape[1]
     D, T, A, E = np.empty((P, N)), np.empty((P, N)), np.empty((P, N)), np.empty((P, N))
     for t in numba.prange(n):
-        p0, p1 = t * P // n, (t + 1) * P // n
+        p0, p1 = np.int64(t * P // n), np.int64((t + 1) * P // n)
         _block(q, p0, p1, points, c, D, T, A, E)
         for p in range(p0, p1):
             out[p] = _fitness(w, D, T, A, E, p)

@@ -126,7 +126,8 @@ def blend_children(population, parents, cross, alpha1, alpha2, uniform, out):
         alpha = alpha1 if first else alpha2
         child = out[r]
         if not cross[i]:
-            child[:] = p
+            for k in range(g):
+                child[k] = p[k]
         elif uniform:
             for k in range(g):
                 child[k] = p[k] if alpha1[i, k if per_gene else 0] < 0.5 else q[k]

@@ -381,6 +381,21 @@ def test_benchmark_script_with_tiny_budgets(capsys):
     assert len([k for k in res if k[0] == "operators"]) == 6
 
 
+@pytest.mark.slow
+def test_ga_command_benchmark_script(capsys):
+    """scripts/15_bench_ga_command.py times the whole command (here against this same tree) and finds
+    the same best.json bytes; --parts times a generation's parts."""
+    from conftest import load_script
+
+    bench = load_script("15_bench_ga_command.py")
+    res = bench.main(["--generations", "20", "--repeats", "1", "--old", str(bench.HERE)])
+    text = capsys.readouterr().out
+    assert res["same_bytes"] and "the same bytes in every run of both trees" in text
+    assert all(r["rate"] > 0 for key in (("this", None), ("old", None)) for r in res[key])
+    parts = bench.main(["--parts", "5"])
+    assert all(parts[k] > 0 for k in ("ask", "evaluate", "tell", "step"))
+
+
 def _files(folder):
     return sorted(p.name for p in folder.iterdir())
 
