@@ -1,8 +1,9 @@
 """Compiled (numba) twin of `kinematics.forward.tool_points` + `criteria.paper.evaluate_cycle` for the GA's hot loop.
 
-One fused kernel per population: tool point, error per point and the segment criteria of every cycle,
-no temporaries. It equals the numpy reference to 1e-12 (tests/kinematics/). Profiling showed the
-numpy reference to be the GA's bottleneck; scripts/10_bench_optimizer.py prints both timings.
+One fused kernel per population: tool point, error per point and the segment criteria of every cycle
+(its scratch: a few arrays of the population's size). It equals the numpy reference to 1e-12
+(tests/kinematics/). Profiling showed the numpy reference to be the GA's bottleneck;
+scripts/10_bench_optimizer.py prints both timings.
 `cycle_objective` also sums the criteria and weighs them in the kernel (`criteria.paper.objective_value`
 bit for bit: numpy's pairwise summation order). A population of PARALLEL_MIN_CANDIDATES or more may be
 split over numba's threads (NUMBA_NUM_THREADS, the cores by default), when that is measured to be faster

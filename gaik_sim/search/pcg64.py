@@ -16,8 +16,8 @@ in the same order, so the numbers and the state afterwards are the same (tests/s
   permutation, choice       Generator.permutation(n), .choice(n, k, replace=False)
 
 PCG64: state <- state * M + increment (mod 2^128), output the XSL-RR of the new state. `fill_uniform`
-runs four interleaved lanes, each jumping four steps (state <- state * M^4 + c4), which is the same
-sequence of states, about three times faster than one 128-bit multiply chain.
+runs four interleaved lanes, each jumping four steps (state <- state * M^4 + c4): the same sequence
+of states, 1.8 ns a double here against 2.5 ns for one chain of 128-bit multiplies.
 """
 
 from __future__ import annotations
@@ -29,7 +29,6 @@ from numba import types
 from numba.extending import intrinsic
 
 __all__ = [
-    "STREAM_SIZE",
     "bounded32",
     "choice",
     "fill_uniform",
@@ -43,7 +42,6 @@ __all__ = [
     "uint16_words",
 ]
 
-STREAM_SIZE = 6
 _MULT = (2549297995355413924 << 64) | 4865540595714422341  # PCG_DEFAULT_MULTIPLIER_128
 _M64 = (1 << 64) - 1
 _MULT_HI, _MULT_LO = np.uint64(_MULT >> 64), np.uint64(_MULT & _M64)
