@@ -18,8 +18,6 @@ import numpy as np
 
 from ..errors import InputError
 from ..fileio import staged_folder
-from ..jobs.simulate import fresh_run_dir, simulate_run
-from ..model.generated import check_shipped
 from ..model.parameters import DEFAULT_SET_CANDIDATES
 from ..model.robot import MODELS_DIR
 from ..solution import load_solution, solution_robot
@@ -153,6 +151,9 @@ def _progress(done: int, n: int, elapsed_s: float) -> None:
 
 def _simulated(args, robot, folder: Path) -> Path:
     """The run of --solution simulated into `folder` (empty), as simulate-cycle writes it."""
+    from ..jobs.simulate import simulate_run
+    from ..model.generated import check_shipped
+
     if args.robot is None:
         check_shipped(robot)
     solution = load_solution(args.solution, robot)
@@ -192,6 +193,8 @@ def _main(argv: Sequence[str] | None) -> int:
         n = load_solution(args.solution, robot).n_points if args.solution else None
         explicit = _check_ranges(load_population(args.population, n), robot, args.population)
     if args.solution:
+        from ..jobs.simulate import fresh_run_dir
+
         out = Path(args.out) if args.out else fresh_run_dir(Path(args.solution))
     else:
         out = Path(args.out) if args.out else Path(args.run)

@@ -15,6 +15,7 @@ from ..motion.torque_limited import plan_topp
 from ..sim.batch import BatchSimulator
 from ..sim.cycle import simulate_cycle
 from ..solution import load_solution
+from .render.canvas import gc_frozen
 from .render.figures import (
     plot_candidates,
     plot_durations,
@@ -274,33 +275,51 @@ def build_report(
     doc["figures"] = {k: v for k, v in FIGURE_FILES.items() if not absent.get(k)}
     doc["verdict"] = verdict(doc) + robustness_verdict(doc)
 
+    write_figures(out_dir, doc, trace)
+    blocks = page_blocks(doc) + uncertainty_blocks(doc)
+    write_json(out_dir / "report.json", doc)
+    atomic_write_text(out_dir / "report.md", render_markdown(blocks))
+    atomic_write_text(out_dir / "report.html", render_html(blocks))
+    return doc
+
+
+def write_figures(out_dir, doc: dict, trace) -> None:
+    """The PNG figures that `doc["figures"]` names, drawn from the document and the cycle's trace."""
+    with gc_frozen():
+        _draw_figures(Path(out_dir), doc, trace)
+
+
+def _draw_figures(out_dir: Path, doc: dict, trace) -> None:
+    e, timing, study, solutions, bands = (
+        doc[k] for k in ("energy", "time", "candidates", "solutions", "uncertainty")
+    )
     plot_energy(
         out_dir / FIGURE_FILES["energy"],
-        eb["segment_labels"],
-        eb["joint_names"],
-        eb["analytic_Ws"],
-        eb["drawn_Ws"],
-        eb["net_Ws"],
+        e["segment_labels"],
+        e["joint_names"],
+        e["analytic_Ws"],
+        e["drawn_Ws"],
+        e["net_Ws"],
     )
     plot_energy_cells(
         out_dir / FIGURE_FILES["energy_cells"],
-        eb["segment_labels"],
-        eb["joint_names"],
-        eb["analytic_Ws"],
-        eb["drawn_Ws"],
+        e["segment_labels"],
+        e["joint_names"],
+        e["analytic_Ws"],
+        e["drawn_Ws"],
     )
     if doc["electrical"]:
         plot_electrical(
             out_dir / FIGURE_FILES["electrical"],
-            eb["segment_labels"],
+            e["segment_labels"],
             doc["electrical"]["segments"],
             doc["electrical"]["total"],
         )
-    plot_time_series(out_dir / FIGURE_FILES["time_series"], trace, eb["joint_names"])
+    plot_time_series(out_dir / FIGURE_FILES["time_series"], trace, e["joint_names"])
     rows = timing["cycle"]["segments"]
     plot_durations(
         out_dir / FIGURE_FILES["durations"],
-        eb["segment_labels"],
+        e["segment_labels"],
         [r["T_p2p_s"] for r in rows],
         [r["ruckig_s"] for r in rows],
         [r["topp_s"] for r in rows],
@@ -331,7 +350,6 @@ def build_report(
             *cols.values(),
             meter_Ws=meter if all(m is not None for m in meter) else None,
         )
-
     if bands:
         shown = shown_parameters(bands)
         keys = list(bands["figures"])
@@ -342,9 +360,3 @@ def build_report(
             [[bands["sensitivity"][k][p] for k in keys] for p in shown],
             [[p in bands["influential"][k] for k in keys] for p in shown],
         )
-
-    blocks = page_blocks(doc) + uncertainty_blocks(doc)
-    write_json(out_dir / "report.json", doc)
-    atomic_write_text(out_dir / "report.md", render_markdown(blocks))
-    atomic_write_text(out_dir / "report.html", render_html(blocks))
-    return doc

@@ -1,15 +1,24 @@
-"""The report's figures: matplotlib on the Agg backend, PNGs without version
-metadata so equal inputs give equal bytes."""
+"""The report's figures: matplotlib drawn on `canvas` (its own Agg canvas, a measured layout, one draw, a PNG
+without metadata, so equal inputs give equal bytes). Bars and markers are collections, one artist per series."""
 
 from __future__ import annotations
 
-import io
-
 import numpy as np
 
-from ...fileio import atomic_write_bytes
+from .canvas import FIGURE_DPI, envelope, fit, grid, new_figure, save
 
-FIGURE_DPI = 100
+__all__ = [
+    "FIGURE_DPI",
+    "plot_candidates",
+    "plot_durations",
+    "plot_electrical",
+    "plot_energy",
+    "plot_energy_cells",
+    "plot_sensitivity",
+    "plot_solutions",
+    "plot_time_series",
+]
+
 _SERIES_COLORS = (
     "#4c72b0",
     "#dd8452",
@@ -22,7 +31,9 @@ _SERIES_COLORS = (
 )
 _ENERGY_COLORS = {"analytic": "#8c8c8c", "drawn": "#c44e52", "net": "#4c72b0"}
 _METER_COLOR = "#ccb974"
-_MAX_PLOT_SAMPLES = 4000
+# Time series: at most this many runs of samples, each drawn as its lowest and highest (the panels are
+# narrower in pixels).
+_PLOT_COLUMNS = 1000
 _MARKERS = ("*", "P", "X", "D", "^", "v", "s", "p", "h", "<", ">", "o")
 _MARK_COLORS = (
     "#000000",
@@ -34,36 +45,26 @@ _MARK_COLORS = (
     "#937860",
     "#da8bc3",
 )
+_MARK_SIZE = 70.0  # [pt^2]
+_COLORBAR_IN, _COLORBAR_GAP_IN = 0.17, 0.45  # a colorbar's width and its gap to the map [in]
 
 
-def _pyplot():
-    """matplotlib.pyplot on the Agg backend (no display needed)."""
-    import matplotlib
+def _bars(ax, x, heights, width: float, color, *, bottom=0.0, label=None):
+    """Bars centred at x like `Axes.bar`, as one PolyCollection (bars of no finite height left out);
+    color: one colour name, or one per bar."""
+    from matplotlib.collections import PolyCollection
 
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    plt.rcParams.update(
-        {
-            "font.size": 9,
-            "axes.titlesize": 10,
-            "axes.grid": True,
-            "grid.alpha": 0.3,
-            "axes.spines.top": False,
-            "axes.spines.right": False,
-            "svg.hashsalt": "gaik-sim",
-        }
-    )
-    return plt
-
-
-def _save(fig, path) -> None:
-    """Write a figure as PNG without version metadata (byte-identical for equal inputs)."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=FIGURE_DPI, metadata={"Software": None})
-    fig.clf()
-    _pyplot().close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    x, h = np.asarray(x, dtype=float), np.asarray(heights, dtype=float)
+    b = np.broadcast_to(np.asarray(bottom, dtype=float), h.shape)
+    ok = np.isfinite(h) & np.isfinite(x)
+    colors = [color] * int(ok.sum()) if isinstance(color, str) else list(np.asarray(color)[ok])
+    x, h, b = x[ok], h[ok], b[ok]
+    lo, hi = x - width / 2, x + width / 2
+    verts = np.stack([np.c_[lo, b], np.c_[lo, b + h], np.c_[hi, b + h], np.c_[hi, b]], axis=1)
+    bars = PolyCollection(verts, facecolors=colors, edgecolors="none", linewidths=0, label=label)
+    bars.sticky_edges.y.extend(np.unique(b).tolist())  # as Axes.bar: no margin below a bar's base
+    ax.add_collection(bars)
+    return bars
 
 
 def _grouped_bars(
@@ -73,12 +74,13 @@ def _grouped_bars(
     x = np.arange(len(labels))
     width = 0.8 / len(series)
     for k, (name, values) in enumerate(series.items()):
-        ax.bar(
+        _bars(
+            ax,
             x + (k - (len(series) - 1) / 2) * width,
-            np.asarray(values) * scale,
+            np.asarray(values, dtype=float) * scale,
             width,
+            colors[name],
             label=name,
-            color=colors[name],
         )
     ax.set_xticks(x, labels)
     ax.axhline(0.0, color="black", lw=0.6)
@@ -86,8 +88,9 @@ def _grouped_bars(
 
 def plot_energy(path, segment_labels, joint_names, analytic_Ws, drawn_Ws, net_Ws) -> None:
     """Grouped bars [kW*s]: per segment (top) and per joint over the cycle (bottom); arrays (N, 6)."""
-    plt = _pyplot()
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(11, 7), layout="constrained")
+    fig = new_figure(11, 7)
+    panels = grid(fig, 2)
+    (top,), (bottom,) = panels
     names = {"analytic": "eq. (4), analytic", "drawn": "simulated, drawn", "net": "simulated, net"}
     colors = {names[k]: c for k, c in _ENERGY_COLORS.items()}
     per = {
@@ -106,19 +109,27 @@ def plot_energy(path, segment_labels, joint_names, analytic_Ws, drawn_Ws, net_Ws
     )
     bottom.set_ylabel("energy per cycle [kW·s]")
     bottom.set_title("Per joint, whole cycle")
-    _save(fig, path)
+    fit(fig, panels)
+    save(fig, path)
+
+
+def _heat_map(fig, values, vmin: float, vmax: float, label: str):
+    """The panel and its colorbar (a fixed-width column on the right) for a heat map of `values`."""
+    ax, cax = fig.add_subplot(), fig.add_axes((0.9, 0.1, 0.02, 0.8))  # placed by `fit`
+    im = ax.imshow(values, cmap="RdBu_r", vmin=vmin, vmax=vmax, aspect="auto")
+    ax.grid(False)
+    fig.colorbar(im, cax=cax, label=label)
+    return ax, [[ax, cax]]
 
 
 def plot_energy_cells(path, segment_labels, joint_names, analytic_Ws, drawn_Ws) -> None:
     """Heat map per segment and joint of simulated energy drawn minus eq. (4) [kW*s], values written in the cells."""
-    plt = _pyplot()
     diff = (np.asarray(drawn_Ws) - np.asarray(analytic_Ws)).T * 1e-3  # (6, N)
     lim = max(float(np.abs(diff).max()), 1e-3)
-    fig, ax = plt.subplots(figsize=(11, 3.8), layout="constrained")
-    im = ax.imshow(diff, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="auto")
+    fig = new_figure(11, 3.8)
+    ax, panels = _heat_map(fig, diff, -lim, lim, "drawn - eq. (4) [kW·s]")
     ax.set_xticks(np.arange(len(segment_labels)), segment_labels)
     ax.set_yticks(np.arange(len(joint_names)), joint_names)
-    ax.grid(False)
     for (i, j), v in np.ndenumerate(diff):
         text = f"{v:+.2f}" if abs(v) >= 0.005 else "0"
         ax.text(
@@ -129,49 +140,69 @@ def plot_energy_cells(path, segment_labels, joint_names, analytic_Ws, drawn_Ws) 
             va="center",
             fontsize=8,
             color="white" if abs(v) > 0.6 * lim else "black",
+            clip_on=True,  # inside the map anyway; clipped texts are left out of the layout's measure
         )
-    fig.colorbar(im, ax=ax, label="drawn - eq. (4) [kW·s]")
-    _save(fig, path)
+    fit(fig, panels, fixed={1: _COLORBAR_IN}, gaps={1: _COLORBAR_GAP_IN})
+    save(fig, path)
 
 
 def plot_time_series(path, trace, joint_names) -> None:
     """Joint angle [deg], velocity [deg/s], torque [kN*m] and power [kW] over the cycle, arrivals marked."""
-    plt = _pyplot()
-    step = max(1, trace.n_samples // _MAX_PLOT_SAMPLES)
-    t = trace.time_s[::step]
+    from matplotlib.collections import LineCollection
+    from matplotlib.lines import Line2D
+
     panels = (
-        ("angle [deg]", np.degrees(trace.q_rad[::step])),
-        ("velocity [deg/s]", np.degrees(trace.qd_rad_s[::step])),
-        ("torque [kN·m]", trace.torque_Nm[::step] * 1e-3),
-        ("power [kW]", trace.power_W[::step] * 1e-3),
+        ("angle [deg]", np.degrees(trace.q_rad)),
+        ("velocity [deg/s]", np.degrees(trace.qd_rad_s)),
+        ("torque [kN·m]", trace.torque_Nm * 1e-3),
+        ("power [kW]", trace.power_W * 1e-3),
     )
-    fig, axes = plt.subplots(len(panels), 1, figsize=(11, 10), sharex=True, layout="constrained")
-    n = trace.arrival_s.size
-    for ax, (label, values) in zip(axes, panels, strict=False):
-        for j, name in enumerate(joint_names):
-            ax.plot(t, values[:, j], lw=1.0, color=_SERIES_COLORS[j], label=name)
-        for ta in np.r_[trace.arrival_s, trace.segment_end_s[-1]]:
-            ax.axvline(ta, color="black", lw=0.5, ls="--", alpha=0.6)
+    fig = new_figure(11, 10)
+    axes = grid(fig, len(panels), sharex=True)
+    marks = np.r_[trace.arrival_s, trace.segment_end_s[-1]]
+    colors = _SERIES_COLORS[: len(joint_names)]
+    for (ax,), (label, values) in zip(axes, panels, strict=False):
+        ts, vs = envelope(trace.time_s, values[:, : len(joint_names)], _PLOT_COLUMNS)
+        ax.add_collection(
+            LineCollection(
+                [np.c_[t, v] for t, v in zip(ts, vs, strict=True)], colors=colors, lw=1.0
+            )
+        )
+        ax.vlines(
+            marks,
+            0,
+            1,
+            transform=ax.get_xaxis_transform(),
+            colors="black",
+            lw=0.5,
+            ls="--",
+            alpha=0.6,
+        )
         ax.set_ylabel(label)
-    top = axes[0]
-    for k, ta in enumerate(np.r_[trace.arrival_s, trace.segment_end_s[-1]]):
-        top.annotate(
+    top = axes[0][0]
+    n = trace.arrival_s.size
+    for k, ta in enumerate(marks):
+        top.text(
+            ta,
+            1.0,
             f"P{k % n + 1}",
-            (ta, 1.0),
-            xycoords=("data", "axes fraction"),
+            transform=top.get_xaxis_transform(),
             ha="center",
             va="bottom",
             fontsize=8,
         )
-    axes[0].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
-    axes[-1].set_xlabel("time [s] (dashed: tool due at the operating point)")
-    _save(fig, path)
+    handles = [Line2D([], [], lw=1.0, color=c) for c in colors]
+    top.legend(handles, joint_names, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+    axes[-1][0].set_xlabel("time [s] (dashed: tool due at the operating point)")
+    fit(fig, axes)
+    save(fig, path)
 
 
 def plot_durations(path, segment_labels, analytic_s, ruckig_s, topp_s=None) -> None:
     """Per segment: the paper's T_p2p (eq. 5) beside the ruckig duration [s] and, given, the torque-limited one."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(11, 3.6), layout="constrained")
+    fig = new_figure(11, 3.6)
+    panels = grid(fig, 1)
+    ax = panels[0][0]
     series = {
         "T_p2p, eq. (5)": np.asarray(analytic_s),
         "ruckig, finite acceleration and jerk": np.asarray(ruckig_s),
@@ -186,7 +217,47 @@ def plot_durations(path, segment_labels, analytic_s, ruckig_s, topp_s=None) -> N
     )
     ax.set_ylabel("segment duration [s]")
     ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=len(series), frameon=False)
-    _save(fig, path)
+    fit(fig, panels)
+    save(fig, path)
+
+
+def _marks(ax, marks: dict[str, tuple[float, float]], scale: float):
+    """The single cycles as one PathCollection of open markers, and their legend proxies."""
+    from matplotlib.collections import PathCollection
+    from matplotlib.lines import Line2D
+    from matplotlib.markers import MarkerStyle
+    from matplotlib.transforms import IdentityTransform
+
+    shapes = [_MARKERS[k % len(_MARKERS)] for k in range(len(marks))]
+    colors = [_MARK_COLORS[k % len(_MARK_COLORS)] for k in range(len(marks))]
+    if marks:
+        styles = [MarkerStyle(m) for m in shapes]
+        ax.add_collection(
+            PathCollection(
+                [m.get_path().transformed(m.get_transform()) for m in styles],
+                sizes=[_MARK_SIZE],
+                offsets=np.array([[a * scale, d * scale] for a, d in marks.values()]),
+                offset_transform=ax.transData,
+                transform=IdentityTransform(),  # as Axes.scatter: marker paths in points, not data
+                facecolors="white",
+                edgecolors=colors,
+                linewidths=1.5,
+                zorder=5,
+            )
+        )
+    return [
+        Line2D(
+            [],
+            [],
+            ls="none",
+            marker=m,
+            markersize=_MARK_SIZE**0.5,
+            markerfacecolor="white",
+            markeredgecolor=c,
+            markeredgewidth=1.5,
+        )
+        for m, c in zip(shapes, colors, strict=True)
+    ]
 
 
 def plot_candidates(
@@ -202,24 +273,24 @@ def plot_candidates(
     """Scatter of a simulated figure against its analytic model per candidate group (by default energy drawn
     against eq. (4), [W*s] shown x `scale` as kW*s); `marks` labels single cycles. `zoom`: a group shown again
     alone in a second panel on its own scale (with the marks that fall inside it)."""
-    plt = _pyplot()
-    if zoom is None:
-        fig, ax = plt.subplots(figsize=(10, 6), layout="constrained")
-        axes = (ax,)
-    else:
-        fig, axes = plt.subplots(1, 2, figsize=(12, 5.6), layout="constrained")
+    fig = new_figure(10, 6) if zoom is None else new_figure(12, 5.6)
+    panels = grid(fig, 1, 1 if zoom is None else 2)
+    axes = panels[0]
+    handles, labels = [], []
     for panel, ax in enumerate(axes):
         shown = groups if panel == 0 else {zoom: groups[zoom]}
         for k, (label, (analytic, drawn)) in enumerate(groups.items()):
             if label in shown:
-                ax.scatter(
+                dots = ax.scatter(
                     np.asarray(analytic) * scale,
                     np.asarray(drawn) * scale,
                     s=10,
                     alpha=0.6,
                     color=_SERIES_COLORS[k],
-                    label=label if panel == 0 else None,
                 )
+                if panel == 0:
+                    handles.append(dots)
+                    labels.append(label)
         if panel:
             x, y = (np.asarray(v, dtype=float) * scale for v in groups[zoom])
             if x.size:
@@ -227,43 +298,33 @@ def plot_candidates(
                 ax.set_xlim(x.min() - pad(x), x.max() + pad(x))
                 ax.set_ylim(y.min() - pad(y), y.max() + pad(y))
             ax.set_title(zoom)
-        for k, (label, (a, d)) in enumerate(marks.items()):
-            ax.scatter(
-                [a * scale],
-                [d * scale],
-                s=70,
-                marker=_MARKERS[k % len(_MARKERS)],
-                color="white",
-                edgecolor=_MARK_COLORS[k % len(_MARK_COLORS)],
-                linewidth=1.5,
-                zorder=5,
-                label=label if panel == 0 else None,
-            )
+        proxies = _marks(ax, marks, scale)
+        if panel == 0:
+            handles += proxies
+            labels += list(marks)
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
     axes[-1].legend(
-        *axes[0].get_legend_handles_labels(),
+        handles,
+        labels,
         loc="upper left",
         bbox_to_anchor=(1.01, 1.0),
         frameon=False,
         fontsize=8,
     )
-    _save(fig, path)
+    fit(fig, panels)
+    save(fig, path)
 
 
 def plot_sensitivity(path, figure_labels, parameter_names, rho, moves) -> None:
     """Heat map of Spearman's rho (len(parameter_names), len(figure_labels)) of each parameter with each figure,
     written in the cells: in bold where `moves` (same shape, bool) names the parameter as moving the figure,
     else in grey."""
-    plt = _pyplot()
     rho = np.asarray(rho, dtype=float).reshape(len(parameter_names), len(figure_labels))
-    fig, ax = plt.subplots(
-        figsize=(11, 1.6 + 0.32 * max(len(parameter_names), 1)), layout="constrained"
-    )
-    im = ax.imshow(rho, cmap="RdBu_r", vmin=-1.0, vmax=1.0, aspect="auto")
+    fig = new_figure(11, 1.6 + 0.32 * max(len(parameter_names), 1))
+    ax, panels = _heat_map(fig, rho, -1.0, 1.0, "Spearman's rho")
     ax.set_xticks(np.arange(len(figure_labels)), figure_labels, rotation=30, ha="right")
     ax.set_yticks(np.arange(len(parameter_names)), parameter_names)
-    ax.grid(False)
     moves = np.asarray(moves, dtype=bool).reshape(rho.shape)
     for (i, j), v in np.ndenumerate(rho):
         color = ("white" if abs(v) > 0.6 else "black") if moves[i, j] else "#8c8c8c"
@@ -276,9 +337,10 @@ def plot_sensitivity(path, figure_labels, parameter_names, rho, moves) -> None:
             fontsize=7,
             color=color,
             fontweight="bold" if moves[i, j] else "normal",
+            clip_on=True,
         )
-    fig.colorbar(im, ax=ax, label="Spearman's rho")
-    _save(fig, path)
+    fit(fig, panels, fixed={1: _COLORBAR_IN}, gaps={1: _COLORBAR_GAP_IN})
+    save(fig, path)
 
 
 def plot_solutions(
@@ -286,8 +348,9 @@ def plot_solutions(
 ) -> None:
     """Side by side per solution: energy by both models [kW*s] (left; with `meter_Ws`, the electrical energy at
     the meter too) and cycle time by both [s] (right)."""
-    plt = _pyplot()
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.4), layout="constrained")
+    fig = new_figure(11, 4.4)
+    panels = grid(fig, 1, 2)
+    left, right = panels[0]
     labels = list(names)
     energy = {
         "eq. (4), analytic": analytic_Ws,
@@ -309,7 +372,8 @@ def plot_solutions(
         for tick in ax.get_xticklabels():
             tick.set_rotation(35)
             tick.set_horizontalalignment("right")
-    _save(fig, path)
+    fit(fig, panels)
+    save(fig, path)
 
 
 _PART_COLORS = {
@@ -330,26 +394,27 @@ _PART_NAMES = {
 }
 
 
-def _stacked(ax, x, parts: dict[str, np.ndarray], width: float, scale: float) -> None:
-    """Bars of `parts` stacked at x: positive parts upwards, negative ones downwards from zero."""
+def _stacked(ax, x, parts: dict[str, np.ndarray], width: float, scale: float) -> list:
+    """Bars of `parts` stacked at x: positive parts upwards, negative ones downwards from zero; their artists."""
     up, down = np.zeros(len(x)), np.zeros(len(x))
+    out = []
     for key, values in parts.items():
         v = np.asarray(values, dtype=float) * scale
         base = np.where(v >= 0, up, down)
-        ax.bar(x, v, width, bottom=base, color=_PART_COLORS[key], label=_PART_NAMES[key])
+        out.append(_bars(ax, x, v, width, _PART_COLORS[key], bottom=base, label=_PART_NAMES[key]))
         up, down = np.where(v >= 0, up + v, up), np.where(v < 0, down + v, down)
+    return out
 
 
 def plot_electrical(path, segment_labels, segments: list[dict], total: dict) -> None:
     """The energy at the meter [kW*s] by part, per segment (top; dots: the meter) and for the cycle beside
     eq. (4) and the mechanical energy drawn and net (bottom)."""
-    plt = _pyplot()
-    fig, (top, bottom) = plt.subplots(
-        2, 1, figsize=(11, 7.4), layout="constrained", height_ratios=(3, 2)
-    )
+    fig = new_figure(11, 7.4)
+    panels = grid(fig, 2)
+    (top,), (bottom,) = panels
     x = np.arange(len(segment_labels))
-    _stacked(top, x, {k: [s[k] for s in segments] for k in _PART_COLORS}, 0.7, 1e-3)
-    top.scatter(
+    parts = _stacked(top, x, {k: [s[k] for s in segments] for k in _PART_COLORS}, 0.7, 1e-3)
+    meter = top.scatter(
         x,
         [s["electrical_Ws"] * 1e-3 for s in segments],
         color="black",
@@ -360,14 +425,25 @@ def plot_electrical(path, segment_labels, segments: list[dict], total: dict) -> 
     top.set_xticks(x, segment_labels)
     top.axhline(0.0, color="black", lw=0.6)
     top.set_ylabel("energy per segment [kW·s]")
-    top.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False, fontsize=8)
+    top.legend(
+        handles=[meter, *parts],
+        loc="upper left",
+        bbox_to_anchor=(1.0, 1.0),
+        frameon=False,
+        fontsize=8,
+    )
     labels = ("eq. (4)", "mechanical, drawn", "mechanical, net", "electrical, at the meter")
     values = [total[k] * 1e-3 for k in ("analytic_Ws", "drawn_Ws", "net_Ws")]
-    bottom.bar(
-        np.arange(3), values, 0.6, color=[_ENERGY_COLORS[k] for k in ("analytic", "drawn", "net")]
+    _bars(
+        bottom,
+        np.arange(3),
+        values,
+        0.6,
+        [_ENERGY_COLORS[k] for k in ("analytic", "drawn", "net")],
     )
     _stacked(bottom, np.array([3.0]), {k: [total[k]] for k in _PART_COLORS}, 0.6, 1e-3)
     bottom.set_xticks(np.arange(4), labels)
     bottom.axhline(0.0, color="black", lw=0.6)
     bottom.set_ylabel("energy per cycle [kW·s]")
-    _save(fig, path)
+    fit(fig, panels, heights=(3, 2))
+    save(fig, path)
