@@ -2,6 +2,7 @@
 simulated-energy GA, real-time factor of one cycle, the `simulate-cycle` command, the batch modes.
 
     python scripts/20_bench_simulation.py [--candidates 240] [--repeats 3] [--ga-generations 5] [--skip-cycles]
+        [--intervals 0.01 0.02 0.03 0.04 0.05] [--convergence-candidates 240]
 
 Prints:
 - candidate cycles per second of `BatchSimulator(mode="inverse")` (Pinocchio; its default worker
@@ -18,6 +19,9 @@ Prints:
   a fresh process (MCAP included) [skipped with --skip-cycles];
 - candidate cycles per second of each batch mode ("inverse", "forward" at 2 ms and 1 ms) on perturbed
   paper cycles, and how far each agrees with the 1 ms forward simulation's energy drawn;
+- per energy grid interval of the inverse path (`--intervals`): candidates per second and the worst
+  error of the energy drawn against the reference integral (1 ms grid), the 1 ms forward simulation and
+  the forward simulation's limit (Richardson over 1 and 0.5 ms, `--convergence-candidates` cycles);
 - a summary of the headline figures.
 Best of `--repeats` runs; other processes on the machine slow every wall-clock figure down (the load
 average is printed), the CPU-time figures (this process and its worker processes) are what the
@@ -259,6 +263,55 @@ def batch_figures(
     return out
 
 
+def energy_grids(
+    robot, candidates: np.ndarray, intervals, repeats: int, forward_candidates: int
+) -> dict:
+    """Per energy grid interval [s] of the inverse batch path: candidates per second on the worker
+    processes (wall) and CPU ms each, and its worst relative error in energy drawn over `candidates`
+    against the reference integral (the 1 ms grid, itself within 1e-6 of a 0.2 ms one), and over the first
+    `forward_candidates` against the 1 ms forward simulation and against the forward simulation's limit
+    (Richardson: 2 E(0.5 ms) - E(1 ms), the forward run's error being first order in its step)."""
+    P = len(candidates)
+    exact = BatchSimulator(robot, processes=1, energy_interval_s=0.001).evaluate(candidates)
+    ok = exact["ok"]
+    k = min(P, forward_candidates)
+    fwd = {
+        dt: BatchSimulator(robot, mode="forward", timestep_s=dt, threads=2).evaluate(
+            candidates[:k]
+        )["energy_drawn_Ws"]
+        for dt in (0.001, 0.0005)
+    }
+    limit = 2 * fwd[0.0005] - fwd[0.001]
+    rows = []
+    for h in intervals:
+        with BatchSimulator(robot, threads=2, energy_interval_s=h) as batch:
+            batch.start_workers()
+            batch.evaluate(candidates)
+            wall, cpu = best_of_both(lambda batch=batch: batch.evaluate(candidates), repeats)
+            drawn = batch.evaluate(candidates)["energy_drawn_Ws"]
+        rows.append(
+            {
+                "interval_s": h,
+                "per_s": P / wall,
+                "cpu_ms": 1e3 * cpu / P,
+                "vs_reference": float(np.max(np.abs(drawn[ok] / exact["energy_drawn_Ws"][ok] - 1))),
+                "vs_forward_1ms": float(np.max(np.abs(drawn[:k] / fwd[0.001] - 1))),
+                "vs_forward_limit": float(np.max(np.abs(drawn[:k] / limit - 1))),
+            }
+        )
+    return {
+        "candidates": P,
+        "forward_candidates": k,
+        "reference_vs_forward_1ms": float(
+            np.max(np.abs(exact["energy_drawn_Ws"][:k] / fwd[0.001] - 1))
+        ),
+        "reference_vs_forward_limit": float(
+            np.max(np.abs(exact["energy_drawn_Ws"][:k] / limit - 1))
+        ),
+        "rows": rows,
+    }
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--candidates", type=int, default=240)
@@ -266,6 +319,19 @@ def main(argv=None) -> int:
     p.add_argument("--ga-generations", type=int, default=5)
     p.add_argument(
         "--forward-candidates", type=int, default=32, help="candidates of the batch modes table"
+    )
+    p.add_argument(
+        "--intervals",
+        type=float,
+        nargs="+",
+        default=[0.01, 0.02, 0.03, 0.04, 0.05],
+        help="energy grid intervals [s] of the grid table",
+    )
+    p.add_argument(
+        "--convergence-candidates",
+        type=int,
+        default=240,
+        help="candidates simulated forward at 1 and 0.5 ms for the grid table",
     )
     p.add_argument(
         "--skip-cycles",
@@ -330,6 +396,31 @@ def main(argv=None) -> int:
         print(
             f"{m['mode']:<10} {m['timestep_s']:>12.3f} {m['candidates_per_s']:>13.1f} {m['cpu_ms']:>12.2f} "
             f"{100 * m['max_rel_diff_vs_1ms']:>22.3f}%"
+        )
+    grids = energy_grids(
+        robot,
+        perturbed(robot, q[2:3], args.candidates),
+        args.intervals,
+        args.repeats,
+        args.convergence_candidates,
+    )
+    print(
+        f"energy grid of the inverse path, {grids['candidates']} perturbed paper-energy cycles; worst error of "
+        f"the energy drawn against the reference integral (1 ms grid) and, over {grids['forward_candidates']}, "
+        "against the 1 ms forward simulation and its limit (2 E(0.5 ms) - E(1 ms)):"
+    )
+    print(
+        f"  the reference integral itself: {100 * grids['reference_vs_forward_1ms']:.3f} % from the 1 ms forward "
+        f"run, {100 * grids['reference_vs_forward_limit']:.4f} % from its limit"
+    )
+    print(
+        f"  {'interval [s]':>12} {'candidates/s':>13} {'ms CPU each':>12} {'vs reference':>13} "
+        f"{'vs 1 ms forward':>16} {'vs forward limit':>17}"
+    )
+    for g in grids["rows"]:
+        print(
+            f"  {g['interval_s']:>12.3f} {g['per_s']:>13.1f} {g['cpu_ms']:>12.3f} {100 * g['vs_reference']:>12.4f}% "
+            f"{100 * g['vs_forward_1ms']:>15.3f}% {100 * g['vs_forward_limit']:>16.4f}%"
         )
     forward = next(m for m in modes if m["mode"] == "forward")
     print(

@@ -9,6 +9,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from ..criteria.energy import DEFAULT_ENERGY_INTERVAL_S, MAX_ENERGY_INTERVAL_S
 from ..criteria.paper import OBJECTIVES
 from ..errors import SearchFailed
 from ..jobs.optimize import optimize
@@ -93,6 +94,15 @@ def build_parser() -> ArgumentParser:
         help=f"with --energy-model simulated/electrical: minimise the mean over N parameter sets drawn "
         f"with --seed from the data file's ranges (0 = the nominal robot, at most {MAX_UNCERTAINTY_SETS})",
     )
+    p.add_argument(
+        "--energy-interval-s",
+        type=float,
+        default=DEFAULT_ENERGY_INTERVAL_S,
+        metavar="S",
+        help=f"with --energy-model simulated/electrical: the inverse-dynamics grid along each motion "
+        f"(default {DEFAULT_ENERGY_INTERVAL_S:g} s; 0.04 s is about 3 x faster and within 0.09 %% of the "
+        f"energy drawn, at most {MAX_ENERGY_INTERVAL_S:g} s)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.add_argument(
         "--executor",
@@ -168,6 +178,7 @@ def _main(argv: Sequence[str] | None) -> int:
                 ("energy_model", "analytic"),
                 ("time_model", "analytic"),
                 ("uncertainty", 0),
+                ("energy_interval_s", DEFAULT_ENERGY_INTERVAL_S),
             )
             if getattr(args, k) != default
         ]
@@ -194,6 +205,7 @@ def _main(argv: Sequence[str] | None) -> int:
         energy_model=args.energy_model,
         time_model=args.time_model,
         uncertainty=args.uncertainty,
+        energy_interval_s=args.energy_interval_s,
     )
     progress = None if args.quiet else sys.stderr
     executor = (

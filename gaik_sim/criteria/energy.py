@@ -8,7 +8,21 @@ import numpy as np
 
 from .paper import WS_PER_WH
 
-__all__ = ["energy_totals", "grid_weights", "running_energy_Ws", "sample_energy", "segment_energy"]
+# [s] Grid of the inverse-dynamics energy along a motion: simulate_cycle's feed-forward grid by default.
+# Its error grows with the square of the interval (docs/simulation.md): 0.005 % of the energy drawn at
+# 10 ms, 0.09 % at 40 ms, 0.14 % at 50 ms, worst case over scripts/20_bench_simulation.py's 240 cycles.
+DEFAULT_ENERGY_INTERVAL_S = 0.01
+MAX_ENERGY_INTERVAL_S = 0.05
+
+__all__ = [
+    "DEFAULT_ENERGY_INTERVAL_S",
+    "MAX_ENERGY_INTERVAL_S",
+    "energy_totals",
+    "grid_weights",
+    "running_energy_Ws",
+    "sample_energy",
+    "segment_energy",
+]
 
 
 def grid_weights(t_s: np.ndarray, end_s: float, interval_s: float) -> np.ndarray:

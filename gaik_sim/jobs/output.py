@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..criteria.energy import DEFAULT_ENERGY_INTERVAL_S
 from ..errors import InputError
 from ..fileio import os_reason, read_json
 from ..model.robot import Robot
@@ -130,12 +131,18 @@ def existing_output(
     stored = sol.optimizer.get("settings", {})
     models = {
         k: stored.get(k, d)
-        for k, d in (("energy_model", "analytic"), ("time_model", "analytic"), ("uncertainty", 0))
+        for k, d in (
+            ("energy_model", "analytic"),
+            ("time_model", "analytic"),
+            ("uncertainty", 0),
+            ("energy_interval_s", DEFAULT_ENERGY_INTERVAL_S),
+        )
     }
     wanted = {
         "energy_model": run.energy_model,
         "time_model": run.time_model,
         "uncertainty": run.uncertainty,
+        "energy_interval_s": run.energy_interval_s,
     }
     if models != wanted:
         diff = ", ".join(f"{k} {models[k]!r}" for k in models if models[k] != wanted[k])

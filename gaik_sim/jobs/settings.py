@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..criteria.energy import DEFAULT_ENERGY_INTERVAL_S, MAX_ENERGY_INTERVAL_S
 from ..criteria.paper import OBJECTIVES, Weights
 from ..errors import InputError
 from ..model.robot import Robot
@@ -50,7 +51,9 @@ class RunSettings:
     the positioning slack the points out of reach share (ExactProblem). energy_model / time_model: the
     energy or time of the objective from eq. (4) / (5) ("analytic") or measured in the loop (`problems.in_loop`);
     uncertainty: with a simulated or electrical energy model, the mean over that many parameter sets
-    drawn with the run's seed (0: the nominal robot).
+    drawn with the run's seed (0: the nominal robot). energy_interval_s [s]: with a simulated or electrical
+    energy model, the grid of the inverse dynamics along each motion (`sim.batch.BatchSimulator`; coarser
+    is faster, its error in docs/simulation.md).
     """
 
     objective: str
@@ -65,6 +68,7 @@ class RunSettings:
     energy_model: str = "analytic"
     time_model: str = "analytic"
     uncertainty: int = 0
+    energy_interval_s: float = DEFAULT_ENERGY_INTERVAL_S
     checkpoint_interval_s: float = 5.0
 
     def __post_init__(self):
@@ -100,6 +104,19 @@ class RunSettings:
         ):
             raise InputError(
                 f"--uncertainty must be an integer in [0, {MAX_UNCERTAINTY_SETS}], found {u!r}"
+            )
+        h = self.energy_interval_s
+        if (
+            isinstance(h, bool)
+            or not isinstance(h, (int, float))
+            or not 0 < h <= MAX_ENERGY_INTERVAL_S
+        ):
+            raise InputError(
+                f"--energy-interval-s must be a number in (0, {MAX_ENERGY_INTERVAL_S:g}] s, found {h!r}"
+            )
+        if h != DEFAULT_ENERGY_INTERVAL_S and self.energy_model == "analytic":
+            raise InputError(
+                "--energy-interval-s needs --energy-model simulated or electrical (eq. (4) samples nothing)"
             )
         if u and self.energy_model == "analytic":
             raise InputError(
@@ -137,6 +154,8 @@ class RunSettings:
             out["time_model"] = self.time_model
         if self.uncertainty:
             out["uncertainty"] = self.uncertainty
+        if self.energy_interval_s != DEFAULT_ENERGY_INTERVAL_S:
+            out["energy_interval_s"] = self.energy_interval_s
         if self.formulation == "paper":
             out["ga"] = self.ga.as_dict()
             out["weights"] = self.weights.as_dict()
@@ -176,7 +195,9 @@ def build_problem(robot: Robot, points_m: np.ndarray, run: RunSettings):
     f = FORMULATIONS[run.formulation]
     options = {name: getattr(run, name) for name in f.problem_options}
     problem = f.problem(robot, points_m, run.objective, run.weights, **options)
-    return loop_problem(problem, run.energy_model, run.time_model, run.uncertainty, run.seed)
+    return loop_problem(
+        problem, run.energy_model, run.time_model, run.uncertainty, run.seed, run.energy_interval_s
+    )
 
 
 def _check_memory(n_points: int, run: RunSettings) -> None:

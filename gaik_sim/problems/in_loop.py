@@ -20,6 +20,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..criteria.electrical import candidate_figures
+from ..criteria.energy import DEFAULT_ENERGY_INTERVAL_S
 from ..criteria.paper import objective_value
 from ..errors import MotionError
 from ..kinematics.compiled import cycle_criteria
@@ -240,9 +241,11 @@ def loop_problem(
     time_model: str = "analytic",
     uncertainty: int = 0,
     seed: int = 0,
+    energy_interval_s: float = DEFAULT_ENERGY_INTERVAL_S,
 ):
     """`base` itself (both models analytic) or wrapped in the LoopProblem of its model; `uncertainty` > 0
-    (energy models simulated / electrical): the mean over that many parameter sets drawn with `seed`."""
+    (energy models simulated / electrical): the mean over that many parameter sets drawn with `seed`;
+    `energy_interval_s` [s]: those models' inverse-dynamics grid (`sim.batch.BatchSimulator`)."""
     if energy_model not in ENERGY_MODELS or time_model not in TIME_MODELS:
         raise ValueError(
             f"energy_model={energy_model!r}, time_model={time_model!r}: expected one of "
@@ -255,14 +258,14 @@ def loop_problem(
     if uncertainty and energy_model == "analytic":
         raise ValueError("uncertainty sets need the simulated or electrical energy model")
     if energy_model != "analytic":
-        simulators = None
+        from ..sim.batch import BatchSimulator
+
+        robots = [base.robot]
         if uncertainty:
             from ..model.parameters import parameter_sets
-            from ..sim.batch import BatchSimulator
 
-            simulators = [
-                BatchSimulator(r) for r in parameter_sets(base.robot, uncertainty, seed)[1]
-            ]
+            robots = parameter_sets(base.robot, uncertainty, seed)[1]
+        simulators = [BatchSimulator(r, energy_interval_s=energy_interval_s) for r in robots]
         return ENERGY_MODELS[energy_model](base, simulators)
     if time_model != "analytic":
         return TIME_MODELS[time_model](base)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..criteria.energy import sample_energy
+from ..criteria.energy import MAX_ENERGY_INTERVAL_S, sample_energy
 from ..errors import InputError
 from ..model.robot import Robot
 from ..motion.jerk_limited import MotionBatch, plan_cycles
@@ -35,8 +35,9 @@ _log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class ReferenceSamples:
-    """Inverse dynamics along the ruckig references of P candidate cycles on the FEEDFORWARD_INTERVAL_S
-    grid (the samples `simulate_cycle` integrates), candidate after candidate: candidate p's samples are
+    """Inverse dynamics along the ruckig references of P candidate cycles on the simulator's energy grid
+    (`energy_interval_s`; by default the FEEDFORWARD_INTERVAL_S grid `simulate_cycle` integrates), candidate
+    after candidate: candidate p's samples are
     offsets[p]:offsets[p + 1] (none for a candidate that could not be planned or leaves the ranges).
 
     ok (P,): within the joint ranges, planned, with finite dynamics; motion_time_s (P,) [s] (NaN where not ok);
@@ -67,7 +68,8 @@ class BatchSimulator:
     bad candidate.
 
     mode "inverse" (default): energy and torque from inverse dynamics along each ruckig reference on
-    the FEEDFORWARD_INTERVAL_S grid, no forward run: the motions planned (`motion.jerk_limited.plan_cycles`) and
+    a uniform grid of `energy_interval_s` [s] (default FEEDFORWARD_INTERVAL_S, at most
+    MAX_ENERGY_INTERVAL_S), no forward run: the motions planned (`motion.jerk_limited.plan_cycles`) and
     sampled at once, the torques of all samples in one call of `sim.dynamics.InverseDynamics` (Pinocchio;
     equal to mj_inverse, whose Python loop is `simulate_cycle`'s reference), energies and peak torque in
     one compiled pass over the samples. A population of at least PARALLEL_MIN candidates is shared out
@@ -76,7 +78,10 @@ class BatchSimulator:
     ones, those that come before the workers are ready, and `reference_samples` run here on
     `threads` OpenMP threads. Along the tracked (unsaturated) paper cycles this agrees with the 1 ms
     forward simulation's energy drawn to the tolerance printed by scripts/20_bench_simulation.py
-    (about 0.1 %); a ratio above 1 flags a motion the drives cannot follow. `reference_samples`
+    (about 0.1 %, which is the 1 ms forward run's own first-order time-step error: halving its step
+    halves the gap, docs/simulation.md); the grid's own error grows with the square of the interval
+    (0.005 % worst case at 10 ms, 0.09 % at 40 ms on the benchmark's 240 cycles). A ratio above 1
+    flags a motion the drives cannot follow. `reference_samples`
     returns the per-sample torques and velocities themselves.
     mode "forward": the servo-tracked MuJoCo forward simulation at `timestep_s` (default 2 ms), rolled out
     over `threads` MjData in C (timestep_s <= MAX_TIMESTEP_S), `chunk` candidates per rollout.
@@ -97,9 +102,20 @@ class BatchSimulator:
         mode: str = "inverse",
         chunk: int = 32,
         processes: int | None = None,
+        energy_interval_s: float = FEEDFORWARD_INTERVAL_S,
     ):
         if mode not in self.MODES:
             raise InputError(f"mode={mode!r}, expected one of {', '.join(self.MODES)}")
+        if not (
+            isinstance(energy_interval_s, (int, float))
+            and not isinstance(energy_interval_s, bool)
+            and 0 < energy_interval_s <= MAX_ENERGY_INTERVAL_S
+        ):
+            raise InputError(
+                f"energy_interval_s={energy_interval_s!r}, expected a number in "
+                f"(0, {MAX_ENERGY_INTERVAL_S:g}] s"
+            )
+        self.energy_interval_s = float(energy_interval_s)
         self.robot = robot
         self.mode = mode
         self.plant = Plant(robot, timestep_s, balancing, threads=threads)
@@ -111,7 +127,7 @@ class BatchSimulator:
         self.chunk = max(1, int(chunk))
         self.processes = usable_cpus() if processes is None else max(1, int(processes))
         self._large_calls = 0
-        self._worker_args = (robot, timestep_s, balancing)
+        self._worker_args = (robot, timestep_s, balancing, self.energy_interval_s)
         self._worker_key = hashlib.sha256(pickle.dumps(self._worker_args)).hexdigest()
 
     def start_workers(self, wait: bool = True) -> None:
@@ -191,7 +207,8 @@ class BatchSimulator:
         q = self._joints(joints_rad)
         motions = plan_cycles(self.robot, q)
         planned = np.flatnonzero(motions.ok & self._in_range(q))
-        cand, t, offs = motions.grid(FEEDFORWARD_INTERVAL_S, planned)
+        h = self.energy_interval_s
+        cand, t, offs = motions.grid(h, planned)
         qs, qd, qdd, _ = motions.sample(cand, t)
         tau = self.dynamics.torque(qs, qd, qdd)
         # criteria.energy.grid_weights per candidate: the next grid time (the last one's + the
@@ -200,7 +217,7 @@ class BatchSimulator:
         nxt = np.empty_like(t)
         nxt[:-1] = t[1:]
         last = offs[1:] - 1
-        nxt[last] = t[last] + FEEDFORWARD_INTERVAL_S
+        nxt[last] = t[last] + h
         dt = np.minimum(nxt, end) - np.minimum(t, end)
         offsets = np.zeros(q.shape[0] + 1, dtype=np.intp)
         offsets[planned + 1] = np.diff(offs)
@@ -285,9 +302,14 @@ _WORKER_SIMULATORS_MAX = (
 def _evaluate_in_worker(key: str, args: tuple, q: np.ndarray) -> dict[str, np.ndarray]:
     sim = _WORKER_SIMULATORS.pop(key, None)
     if sim is None:
-        robot, timestep_s, balancing = args
+        robot, timestep_s, balancing, interval_s = args
         sim = BatchSimulator(
-            robot, timestep_s=timestep_s, threads=1, balancing=balancing, processes=1
+            robot,
+            timestep_s=timestep_s,
+            threads=1,
+            balancing=balancing,
+            processes=1,
+            energy_interval_s=interval_s,
         )
         if len(_WORKER_SIMULATORS) >= _WORKER_SIMULATORS_MAX:
             _WORKER_SIMULATORS.popitem(last=False)

@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
+from ..criteria.energy import DEFAULT_ENERGY_INTERVAL_S
 from ..errors import InputError, SimulationError
 from ..model.mjcf import SERVO_BANDWIDTH_HZ, compile_robot, data_fingerprint, robot_mjcf
 from ..model.robot import Robot
@@ -23,7 +24,7 @@ __all__ = [
     "split_state",
 ]
 
-FEEDFORWARD_INTERVAL_S = 0.01
+FEEDFORWARD_INTERVAL_S = DEFAULT_ENERGY_INTERVAL_S
 # Explicit (Euler) servo damping is stable for timestep * max eigenvalue(M^-1 Kv) < 2. Along the paper
 # cycles that eigenvalue reaches 417 1/s (the coupled theta-psi inertia is smaller than its diagonal),
 # so 4.8 ms is the edge: at 5 ms axis 3 rings against its torque limit. 2 ms keeps a factor 2.4 and

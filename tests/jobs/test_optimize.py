@@ -306,6 +306,30 @@ def test_loop_model_same_seed_same_bytes_and_resume_refuses_another_model(tmp_pa
     assert json.loads(a.read_text())["optimizer"]["generations"] == 8
 
 
+@pytest.mark.slow
+def test_a_coarser_energy_grid_is_recorded_and_resumes_only_itself(tmp_path, capsys):
+    out = tmp_path / "best.json"
+    args = ("--objective", "energy", "--energy-model", "simulated", "--generations", "1")
+    assert run_cli(*args, "--energy-interval-s", "0.04", "--out", str(out)) == 0
+    doc = json.loads(out.read_text())
+    assert doc["optimizer"]["settings"]["energy_interval_s"] == 0.04
+    capsys.readouterr()
+    more = (
+        "--objective",
+        "energy",
+        "--energy-model",
+        "simulated",
+        "--generations",
+        "2",
+        "--resume",
+    )
+    assert run_cli(*more, "--out", str(out)) == 2  # the default grid is another run
+    err = capsys.readouterr().err.strip()
+    assert "energy_interval_s 0.04" in err and len(err.splitlines()) == 1
+    assert run_cli(*more, "--energy-interval-s", "0.04", "--out", str(out)) == 0
+    assert json.loads(out.read_text())["optimizer"]["generations"] == 2
+
+
 @pytest.mark.parametrize(
     "args, needle",
     [
@@ -343,6 +367,18 @@ def test_loop_model_same_seed_same_bytes_and_resume_refuses_another_model(tmp_pa
             "invalid int",
         ),
         (("--sweep", "none.toml", "--time-model", "ruckig"), "drop --time-model"),
+        (
+            ("--objective", "energy", "--energy-interval-s", "0.04"),
+            "--energy-interval-s needs --energy-model simulated or electrical",
+        ),
+        *(
+            (
+                ("--objective", "energy", "--energy-model", "simulated", "--energy-interval-s", v),
+                "--energy-interval-s must be a number in (0, 0.05] s",
+            )
+            for v in ("0", "0.06", "nan", "-0.01")
+        ),
+        (("--sweep", "none.toml", "--energy-interval-s", "0.02"), "drop --energy-interval-s"),
     ],
 )
 def test_loop_model_refusals(tmp_path, capsys, args, needle):

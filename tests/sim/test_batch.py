@@ -9,6 +9,7 @@ import pytest
 from conftest import load_script
 
 from gaik_sim.criteria.energy import energy_totals, grid_weights, sample_energy, segment_energy
+from gaik_sim.errors import InputError
 from gaik_sim.motion.jerk_limited import plan_cycle
 from gaik_sim.parallel import pool
 from gaik_sim.sim.batch import BatchSimulator
@@ -149,6 +150,41 @@ def test_worker_processes_give_the_same_numbers_and_survive_a_dead_worker(
             np.testing.assert_array_equal(got[key], expected[key], err_msg=key)
 
 
+def test_a_coarser_energy_grid_stays_within_its_stated_error(robot, paper_joints):
+    """The four paper cycles on the 40 ms grid against the 10 ms default and a 1 ms grid: within the 0.1 %
+    docs/simulation.md states for it (0.09 % worst case over the benchmark's 240 cycles), and the
+    default grid within 0.01 % of the fine one. An interval outside (0, 50 ms] is refused."""
+    q = np.clip(np.stack(list(paper_joints.values())), robot.lower_rad, robot.upper_rad)
+    drawn = {
+        h: BatchSimulator(robot, processes=1, energy_interval_s=h).evaluate(q)["energy_drawn_Ws"]
+        for h in (0.001, FEEDFORWARD_INTERVAL_S, 0.04)
+    }
+    assert np.abs(drawn[0.04] / drawn[0.001] - 1).max() < 1e-3
+    assert np.abs(drawn[FEEDFORWARD_INTERVAL_S] / drawn[0.001] - 1).max() < 1e-4
+    assert not np.array_equal(drawn[0.04], drawn[FEEDFORWARD_INTERVAL_S])
+    for bad in (0.0, -0.01, 0.051, float("nan"), "0.01", True):
+        with pytest.raises(InputError, match="energy_interval_s"):
+            BatchSimulator(robot, energy_interval_s=bad)
+
+
+@pytest.mark.slow
+def test_the_forward_simulation_converges_to_the_reference_integral(robot, paper_joints):
+    """The 1 ms forward simulation draws about 0.1 % less than the inverse dynamics along the reference:
+    a first-order time-step error of the forward run, not of the grid. Halving the step halves the gap,
+    and the Richardson limit 2 E(0.5 ms) - E(1 ms) lies within 0.01 % of the reference integral."""
+    q = np.clip(paper_joints["energy"], robot.lower_rad, robot.upper_rad)[None]
+    reference = BatchSimulator(robot, processes=1, energy_interval_s=0.001).evaluate(q)
+    forward = {
+        dt: BatchSimulator(robot, mode="forward", timestep_s=dt).evaluate(q)["energy_drawn_Ws"][0]
+        for dt in (0.001, 0.0005)
+    }
+    exact = reference["energy_drawn_Ws"][0]
+    gap = {dt: exact - e for dt, e in forward.items()}
+    assert 5e-4 < gap[0.001] / exact < 2e-3  # the forward run draws less
+    assert 1.8 < gap[0.001] / gap[0.0005] < 2.2  # first order in the step
+    assert abs(2 * forward[0.0005] - forward[0.001] - exact) / exact < 1e-4
+
+
 def test_one_pass_figures_equal_numpy_and_flag_non_finite_torques(rng):
     """The fused reduction against its numpy definition; a NaN or inf torque marks only its own candidate."""
     tau, qd = rng.normal(0.0, 100.0, (2, 40, 6))
@@ -193,5 +229,11 @@ def test_benchmark_script_runs_with_tiny_budgets(robot):
     batch = bench.batch_figures(robot, q[2:3], points, n_candidates=2, repeats=1)
     assert [b["mode"] for b in batch] == ["inverse", "forward", "forward"]
     assert all(b["candidates_per_s"] > 0 and b["max_rel_diff_vs_1ms"] < 0.01 for b in batch)
+    grids = bench.energy_grids(
+        robot, bench.perturbed(robot, q[2:3], 2), [0.01, 0.04], repeats=1, forward_candidates=1
+    )
+    assert [g["interval_s"] for g in grids["rows"]] == [0.01, 0.04]
+    assert grids["rows"][0]["vs_reference"] < grids["rows"][1]["vs_reference"] < 1e-3
+    assert grids["reference_vs_forward_limit"] < 1e-4 < grids["reference_vs_forward_1ms"]
     ga = bench.ga_speed(robot, points, generations=1)
     assert ga["per_s"] > 0

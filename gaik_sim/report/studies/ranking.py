@@ -12,7 +12,6 @@ from ...errors import InputError
 from ...fileio import read_json
 from ...kinematics.inverse import arm_ik, nearest_reachable
 from ...model.robot import Robot
-from ...sim.plant import FEEDFORWARD_INTERVAL_S
 from ..render.fmt import change_text, kws
 from .stats import rank_agreement, spearman_interval
 
@@ -184,7 +183,7 @@ def study_statistics(
 def _evaluator_text(batch) -> str:
     """How a BatchSimulator obtains the energy drawn, in words for a caption."""
     if getattr(batch, "mode", "forward") == "inverse":
-        return f"inverse dynamics along each ruckig motion on a {FEEDFORWARD_INTERVAL_S * 1e3:g} ms grid"
+        return f"inverse dynamics along each ruckig motion on a {batch.energy_interval_s * 1e3:g} ms grid"
     return f"forward simulation at {batch.plant.dt * 1e3:g} ms"
 
 
