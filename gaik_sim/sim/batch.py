@@ -13,6 +13,7 @@ import logging
 import math
 import pickle
 from collections import OrderedDict
+from collections.abc import Callable
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
@@ -159,6 +160,13 @@ class BatchSimulator:
     def evaluate(self, joints_rad: np.ndarray) -> dict[str, np.ndarray]:
         """Figures of P cycles `joints_rad` [rad], (P, N, 6), as (P,) arrays: energy_drawn_Ws,
         energy_net_Ws, motion_time_s (ruckig), peak_torque_ratio (max |tau| / limit), ok (bool)."""
+        return self.submit(joints_rad)()
+
+    def submit(self, joints_rad: np.ndarray) -> Callable[[], dict[str, np.ndarray]]:
+        """`evaluate` started now, its result waited for by the function returned: a population the
+        worker processes take (inverse mode, at least PARALLEL_MIN candidates, workers ready) is sent
+        to them at once, so this process can prepare the next while they work; any other is evaluated
+        when the function is called. The same numbers as `evaluate`."""
         q = self._joints(joints_rad)
         if self.mode == "inverse":
             if self.processes > 1 and q.shape[0] >= self.PARALLEL_MIN:
@@ -166,10 +174,13 @@ class BatchSimulator:
                 if self._large_calls >= 2:
                     self.start_workers(wait=False)
                 if pool.workers_ready():
-                    out = self._inverse_in_workers(q)
-                    if out is not None:
-                        return out
-            return self._inverse(q)
+                    futures = self._submit_to_workers(q)
+                    if futures is not None:
+                        return lambda: self._gather(futures, q)
+            return lambda: self._inverse(q)
+        return lambda: self._forward_all(q)
+
+    def _forward_all(self, q: np.ndarray) -> dict[str, np.ndarray]:
         out = self._empty(q.shape[0])
         motions = plan_cycles(self.robot, q)
         keys = np.flatnonzero(motions.ok & self._in_range(q)).tolist()
@@ -184,21 +195,32 @@ class BatchSimulator:
         ]
         return concat_results(parts) if parts else self._empty(0)
 
-    def _inverse_in_workers(self, q: np.ndarray) -> dict[str, np.ndarray] | None:
-        """`_inverse` on the started worker processes (one Pinocchio thread each), in pieces of about PIECE
-        candidates; None if a worker died or could not start (the caller then evaluates here; the
-        workers restart in the background at the next large evaluation)."""
+    def _submit_to_workers(self, q: np.ndarray) -> list | None:
+        """`_inverse` sent to the started worker processes (one Pinocchio thread each) in pieces of about
+        PIECE candidates: their futures, None if the pool is broken."""
         pieces = chunk_slices(q.shape[0], max(pool.pool_size(), math.ceil(q.shape[0] / self.PIECE)))
         try:
-            futures = [
+            return [
                 pool.submit(_evaluate_in_worker, self._worker_key, self._worker_args, q[s])
                 for s in pieces
             ]
+        except BrokenProcessPool as exc:
+            self._worker_died(exc)
+            return None
+
+    def _gather(self, futures: list, q: np.ndarray) -> dict[str, np.ndarray]:
+        """The workers' results; if a worker died or could not start, `_inverse` here (the workers restart
+        in the background at the next large evaluation)."""
+        try:
             return concat_results([f.result() for f in futures])
         except BrokenProcessPool as exc:
-            _log.warning("a batch worker process died (%s); evaluating in this process", exc)
-            pool.stop_workers(wait=False)
-            return None
+            self._worker_died(exc)
+            return self._inverse(q)
+
+    @staticmethod
+    def _worker_died(exc: BaseException) -> None:
+        _log.warning("a batch worker process died (%s); evaluating in this process", exc)
+        pool.stop_workers(wait=False)
 
     def reference_samples(self, joints_rad: np.ndarray) -> ReferenceSamples:
         """Per-sample inverse dynamics of P cycles `joints_rad` [rad], (P, N, 6), along their references."""

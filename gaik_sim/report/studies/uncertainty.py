@@ -13,6 +13,7 @@ every range of zero width each band collapses onto it.
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -31,6 +32,9 @@ BAND_PERCENTILES = (5.0, 50.0, 95.0)
 ROBUST_SHARE = 0.9  # a conclusion holding in at least this share of the sets is robust
 SATURATION_RATIO = 1.0  # peak torque / limit above which the arm cannot follow the reported cycle
 USABLE_PROXY_RHO = 0.7  # rho above which verdict._conclusion calls eq. (4) a usable proxy
+SETS_AHEAD = (
+    2  # parameter sets on the batch workers while this process takes the figures of an earlier one
+)
 
 # name: what it is, for the page (the order of the bands table)
 FIGURES = {
@@ -177,10 +181,14 @@ def set_cycles(
     )
 
 
-def set_figures(robot: Robot, batch: BatchSimulator, cycles: SetCycles) -> dict:
+def set_figures(
+    robot: Robot, batch: BatchSimulator, cycles: SetCycles, sim: dict | None = None
+) -> dict:
     """The headline figures (FIGURES, NaN where they cannot be had) and per named cycle its energy drawn [W*s]
-    and peak torque / limit, for one robot simulated by `batch` (inverse dynamics)."""
-    sim = batch.evaluate(cycles.stack)
+    and peak torque / limit, for one robot simulated by `batch` (inverse dynamics); `sim`: its
+    `evaluate(cycles.stack)` if already had."""
+    if sim is None:
+        sim = batch.evaluate(cycles.stack)
     crit = evaluate_cycle(robot, cycles.stack, cycles.points_m)
     n_cand = sum(cycles.sizes.values())
     at = {name: n_cand + k for k, name in enumerate(cycles.named)}
@@ -320,14 +328,25 @@ def uncertainty_study(
     `progress(done, n, elapsed_s)` is called after every set."""
     values, robots = parameter_sets(robot, n, seed)
     started = time.perf_counter()
-    nominal = set_figures(
-        robot, nominal_batch or BatchSimulator(robot, balancing=balancing), cycles
-    )
-    per_set = []
-    for k, r in enumerate(robots):
-        per_set.append(set_figures(r, BatchSimulator(r, balancing=balancing), cycles))
-        if progress:
-            progress(k + 1, n, time.perf_counter() - started)
+    # Each robot's cycles go to the batch worker processes SETS_AHEAD sets before its figures are taken,
+    # so this process builds the next simulators and takes figures while the workers simulate.
+    first = nominal_batch or BatchSimulator(robot, balancing=balancing)
+    queued = deque([(robot, first, first.submit(cycles.stack))])
+    figures_of: list[dict] = []  # the nominal robot's, then each set's
+
+    def take(ahead: int) -> None:
+        while len(queued) > ahead:
+            r, b, result = queued.popleft()
+            figures_of.append(set_figures(r, b, cycles, result()))
+            if progress and len(figures_of) > 1:
+                progress(len(figures_of) - 1, n, time.perf_counter() - started)
+
+    for r in robots:
+        b = BatchSimulator(r, balancing=balancing)
+        queued.append((r, b, b.submit(cycles.stack)))
+        take(SETS_AHEAD)
+    take(0)
+    nominal, per_set = figures_of[0], figures_of[1:]
     names = [p.name for p in robot.ranges]
     widths = np.array([p.high - p.low for p in robot.ranges])
     table = {f: np.array([s["figures"][f] for s in per_set]) for f in FIGURES}
