@@ -5,7 +5,8 @@
 
 1. Planning speed: wall and CPU time (time.process_time) to plan the paper's energy cycle (10 segments)
    under the torque limits (`motion.torque_limited.plan_topp`, default grid), split into the inverse dynamics that give
-   the path coefficients and the LP; the best of `--repeats` (target <= 50 ms).
+   the path coefficients and the rest (the sweep, or the LP with solver "lp": old = milp beside new = sweep); the best
+   of `--repeats` (target <= 50 ms).
 2. Per cycle (the paper's four and every committed gaik-*.json): eq. (5)'s T, the ruckig time and its
    peak inverse-dynamics torque / limit, the torque-limited time, and the share of the torque-limited
    time each kind of limit (torque, velocity) and each joint sets.
@@ -19,13 +20,15 @@
    a 95 % bootstrap interval, the fraction of pairs ordered the wrong way, and where each model's
    fastest cycle ranks by the torque-limited time.
 6. With --batch N: the cost per cycle of `motion.torque_limited.plan_topp_durations` (the report's
-   candidates) on N random feasible cycles, one or ten cycles per LP, with Pinocchio's inverse
-   dynamics and with mj_inverse.
+   candidates) on N random feasible cycles, 1, 10 and 50 cycles per call, with Pinocchio's inverse
+   dynamics and with mj_inverse: old = milp (solver "lp") beside new = the sweep, and the largest
+   difference of their cycle times.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 
@@ -52,8 +55,9 @@ def cycles() -> list:
     ]
 
 
-def planning_time(robot, plant, q, repeats: int) -> dict:
-    """Best wall and CPU time [s] of plan_topp over `repeats`, and the part spent in inverse dynamics."""
+def planning_time(robot, plant, q, repeats: int, solver: str = "sweep") -> dict:
+    """Best wall and CPU time [s] of plan_topp with `solver` over `repeats`, and the part spent in inverse
+    dynamics."""
     spent = {"wall": 0.0, "cpu": 0.0}
     inverse = plant.inverse_dynamics
 
@@ -70,7 +74,7 @@ def planning_time(robot, plant, q, repeats: int) -> dict:
         for _ in range(repeats):
             spent.update(wall=0.0, cpu=0.0)
             w, c = time.perf_counter(), time.process_time()
-            plan_topp(plant, q)
+            plan_topp(plant, q, solver=solver)
             run = {
                 "wall_s": time.perf_counter() - w,
                 "cpu_s": time.process_time() - c,
@@ -146,10 +150,11 @@ def ranking(robot, points_m, around_rad, n: int, seed: int, resamples: int = 100
     return time_study(robot, points_m, groups, BatchSimulator(robot), rng, resamples=resamples)
 
 
-def batch_planning(robot, points_m, n: int, seed: int) -> list[dict]:
+def batch_planning(robot, points_m, n: int, seed: int, per_lp=(1, 10)) -> list[dict]:
     """Wall and CPU time [s] per cycle of `motion.torque_limited.plan_topp_durations` on n random
-    feasible cycles: one cycle per LP and ten, with Pinocchio's batched inverse dynamics (the
-    report's candidates) and with mj_inverse."""
+    feasible cycles, `per_lp` cycles per call, with Pinocchio's batched inverse dynamics (the
+    report's candidates) and with mj_inverse: the sweep (wall_s, cpu_s) and the LP (lp_wall_s,
+    lp_cpu_s), and the largest difference of their cycle times [s]."""
     from gaik_sim.kinematics.inverse import nearest_reachable
     from gaik_sim.report import random_feasible_cycles
 
@@ -163,24 +168,26 @@ def batch_planning(robot, points_m, n: int, seed: int) -> list[dict]:
         "torque_limit_Nm": batch.plant.limit_Nm,
         "damping_Nms_per_rad": batch.plant.model.dof_damping,
     }
-    rows, ref = [], None
+    rows = []
     for name, dynamics in (
         ("pinocchio", batch.dynamics.torque),
         ("mj_inverse", batch.plant.inverse_dynamics),
     ):
-        for per_lp in (1, 10):
-            w, c = time.perf_counter(), time.process_time()
-            out = plan_topp_durations(cand, inverse_dynamics=dynamics, per_lp=per_lp, **limits)
-            rows.append(
-                {
-                    "dynamics": name,
-                    "per_lp": per_lp,
-                    "wall_s": (time.perf_counter() - w) / n,
-                    "cpu_s": (time.process_time() - c) / n,
-                    "max_diff_s": 0.0 if ref is None else float(np.nanmax(np.abs(out - ref))),
-                }
+        for per in per_lp:
+            row, out = {"dynamics": name, "per_lp": per}, {}
+            for solver, key in (("lp", "lp_"), ("sweep", "")):
+                w, c = time.perf_counter(), time.process_time()
+                out[solver] = plan_topp_durations(
+                    cand, inverse_dynamics=dynamics, per_lp=per, solver=solver, **limits
+                )
+                row[f"{key}wall_s"] = (time.perf_counter() - w) / n
+                row[f"{key}cpu_s"] = (time.process_time() - c) / n
+            same = np.array_equal(np.isnan(out["lp"]), np.isnan(out["sweep"]))
+            row["max_diff_s"] = (
+                float(np.nanmax(np.abs(out["sweep"] - out["lp"]))) if same else np.inf
             )
-            ref = out if ref is None else ref
+            row["max_rel_diff"] = float(np.nanmax(np.abs(out["sweep"] / out["lp"] - 1)))
+            rows.append(row)
     return rows
 
 
@@ -213,13 +220,17 @@ def main(argv=None) -> int:
     plant = Plant(robot, 0.001, True)
     q_energy = load_solution(SOLUTIONS / "paper-energy.json", robot).joints_clipped(robot)
 
-    t = planning_time(robot, plant, q_energy, max(1, args.repeats))
     print(
-        f"planning the paper energy cycle (10 segments, {GRID_INTERVALS} pieces each), best of {args.repeats}: "
-        f"{t['wall_s'] * 1e3:.1f} ms wall, {t['cpu_s'] * 1e3:.1f} ms CPU (target <= 50 ms); "
-        f"inverse dynamics {t['id_cpu_s'] * 1e3:.1f} ms CPU, "
-        f"LP and the rest {(t['cpu_s'] - t['id_cpu_s']) * 1e3:.1f} ms CPU"
+        f"planning the paper energy cycle (10 segments, {GRID_INTERVALS} pieces each), best of {args.repeats} "
+        "(target <= 50 ms):"
     )
+    for solver, label in (("lp", "old = milp"), ("sweep", "new = sweep")):
+        t = planning_time(robot, plant, q_energy, max(1, args.repeats), solver)
+        print(
+            f"  {label:<12} {t['wall_s'] * 1e3:5.1f} ms wall, {t['cpu_s'] * 1e3:5.1f} ms CPU; "
+            f"inverse dynamics {t['id_cpu_s'] * 1e3:.1f} ms CPU, "
+            f"{solver} and the rest {(t['cpu_s'] - t['id_cpu_s']) * 1e3:.1f} ms CPU"
+        )
 
     names = robot.joint_names
     print(
@@ -254,12 +265,17 @@ def main(argv=None) -> int:
             print(f"{name:<22} {cols}")
 
     if args.batch > 0:
-        print(f"\nplan_topp_durations on {args.batch} random feasible cycles, per cycle:")
+        print(
+            f"\nplan_topp_durations on {args.batch} random feasible cycles, per cycle "
+            f"(load {os.getloadavg()[0]:.1f}):"
+        )
         points = load_solution(SOLUTIONS / "paper-energy.json", robot).points_m
-        for r in batch_planning(robot, points, args.batch, args.seed):
+        for r in batch_planning(robot, points, args.batch, args.seed, per_lp=(1, 10, 50)):
             print(
-                f"  {r['dynamics']:<10} {r['per_lp']:>2} per LP: {r['wall_s'] * 1e3:6.1f} ms wall, "
-                f"{r['cpu_s'] * 1e3:6.1f} ms CPU  (largest difference to the first row {r['max_diff_s']:.1e} s)"
+                f"  {r['dynamics']:<10} {r['per_lp']:>2} per call: old = milp {r['lp_wall_s'] * 1e3:6.2f} ms wall "
+                f"{r['lp_cpu_s'] * 1e3:6.2f} ms CPU, new = sweep {r['wall_s'] * 1e3:6.2f} ms wall "
+                f"{r['cpu_s'] * 1e3:6.2f} ms CPU; largest difference {r['max_diff_s']:.1e} s "
+                f"({r['max_rel_diff']:.1e} relative)"
             )
 
     if args.ranking > 0:

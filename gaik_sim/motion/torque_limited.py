@@ -1,4 +1,4 @@
-"""Torque-limited time-optimal motions along each segment's straight joint-space line (TOPP as one LP).
+"""Torque-limited time-optimal motions along each segment's straight joint-space line (TOPP, an LP swept).
 
 Segment j moves on q(s) = q_j + s dq, dq = q_{j+1} - q_j, s in [0, 1], rest to rest. Along it the motor
 torque is affine in the path acceleration s'' and the squared path speed x = s'^2, plus the viscous term:
@@ -13,12 +13,17 @@ torque limits |tau_j| <= tau_max_j are imposed at both ends of every piece with 
 velocity limits |dq_j| s' <= v_j bound x from above (x <= r^2). s' = sqrt(x) is concave, so the viscous
 term is replaced by d x / 2r, which lies within |d| r / 2 of it on [0, r^2]; each limit is tightened by
 the side that matters (one two-sided row per limit, joint and knot). Every row couples two neighbouring
-x (with opposite signs when the grid is fine), so the feasible profiles have a pointwise maximum:
-maximising sum x (one HiGHS LP for all segments of a cycle, scipy's milp) gives the time-optimal profile
-on the grid.
+knots, y_i and y_{i+1} of y = x / r^2 in [0, 1] (`speed_rows`). Maximising sum y is an LP, which
+`motion.reachability.largest_profile` solves for all segments at once by a reachability sweep (TOPP-RA's
+backward controllable intervals and forward greedy pass, O(K)). Where every row couples its knots with
+opposite signs (or one), the feasible profiles have a pointwise maximum, which the sweep reaches: the
+LP's optimum and the time-optimal profile on the grid. A row whose signs agree (|a_j| < 2 ds |b_j| at
+a knot: FANUC and UR10e, not the paper's arm) has none; where the sweep's profile breaks such a row the
+segment is solved by the LP (HiGHS, scipy's milp). solver="lp" solves every segment that way (the
+reference: the same durations to 4.4e-16 relative, tests/motion/test_reachability.py).
 
 Between knots the torque follows a(s), b(s), c(s) of the path; the planned motion's inverse dynamics
-on a 10 x finer grid stays within TORQUE_TOLERANCE of the limits (tests/test_topp.py, every committed
+on a 10 x finer grid stays within TORQUE_TOLERANCE of the limits (tests/motion/test_torque_limited.py, every committed
 cycle; measured: never above them). The time is conservative: on a single joint it lies within 2e-3
 of the analytic optimum on the default grid (the piece in which a phase ends cannot switch inside).
 Why not toppra (0.6.10): its JointTorqueConstraint takes inv_dyn(q, qs, qss) - c as the coefficient of
@@ -33,19 +38,20 @@ from collections.abc import Callable, Sequence
 
 import mujoco
 import numpy as np
-from scipy import sparse
-from scipy.optimize import Bounds, LinearConstraint, milp
 
 from ..errors import MotionError
 from .jerk_limited import PathMotion, Phase, segment_label
+from .reachability import SOLVERS, largest_profile
 
 __all__ = [
     "GRID_INTERVALS",
     "TORQUE_TOLERANCE",
+    "path_coefficients",
     "path_torque",
     "plan_topp",
     "plan_topp_cycle",
     "plan_topp_durations",
+    "speed_rows",
 ]
 
 GRID_INTERVALS = (
@@ -58,14 +64,14 @@ _STILL_RAD = 1e-9  # a segment whose joints all move less than this takes no tim
 _MIN_SPEED = (
     1e-9  # of the velocity-limited speed: an interior knot slower than this cannot be passed
 )
-# A limit binds in a piece when within this fraction of it: the LP's rows are tightened by up to half the
+# A limit binds in a piece when within this fraction of it: the rows are tightened by up to half the
 # damping torque at the velocity limit (under 1 % of a torque limit here).
 _BINDING_SLACK = 0.02
 
 InverseDynamics = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
-def _coefficients(
+def path_coefficients(
     inverse_dynamics: InverseDynamics,
     q0: np.ndarray,
     dq: np.ndarray,
@@ -103,19 +109,21 @@ def plan_topp_cycle(
     damping_Nms_per_rad: np.ndarray,
     joint_names: Sequence[str],
     intervals: int = GRID_INTERVALS,
+    solver: str = "sweep",
 ) -> PathMotion:
     """Torque- and velocity-limited time-optimal rest-to-rest motions of the closed cycle through
     `joints_rad` [rad], (N, n), each segment on its straight joint-space line.
 
     inverse_dynamics(q, qd, qdd) -> motor torque [N*m], all (T, n); velocity_rad_s, torque_limit_Nm,
     damping_Nms_per_rad: (n,) limits and the joints' viscous damping (the part of the inverse dynamics
-    linear in qd); intervals: pieces per segment. Raises MotionError naming the segment when no motion
-    within the torque limits exists (or the planner cannot find one)."""
+    linear in qd); intervals: pieces per segment; solver: "sweep" or "lp" (`motion.reachability`, the
+    same profile). Raises MotionError naming the segment when no motion within the torque limits exists."""
     q_cycle = np.asarray(joints_rad, dtype=float)
     if q_cycle.ndim != 2 or q_cycle.shape[0] < 2:
         raise ValueError(f"joints_rad.shape={q_cycle.shape}, expected (N >= 2, n)")
     n_seg, n = q_cycle.shape
     vmax, tmax, damping = _limits(velocity_rad_s, torque_limit_Nm, damping_Nms_per_rad, n)
+    _check_solver(solver)
     if len(joint_names) != n:
         raise ValueError(f"joint_names has {len(joint_names)} names, expected {n}")
     finite = np.isfinite(q_cycle).all(axis=1)
@@ -133,17 +141,12 @@ def plan_topp_cycle(
     phases: list[Phase] = []
     if moving.size:
         dq = dq_all[moving]
-        a, b, c, d, x = _profiles(
-            inverse_dynamics,
-            q_cycle[moving],
-            dq,
-            s,
-            damping,
-            vmax,
-            tmax,
-            [segment_label(int(j), n_seg) for j in moving],
-            joint_names,
+        a, b, c, d, x, failures = _profiles(
+            inverse_dynamics, q_cycle[moving], dq, s, damping, vmax, tmax, joint_names, solver
         )
+        if failures:
+            m, why = failures[0]
+            raise MotionError(f"segment {segment_label(int(moving[m]), n_seg)}: {why}")
         sd_m = np.sqrt(x)
         knot_sd[moving] = sd_m
         sdd[moving] = np.diff(x, axis=1) / (2 * ds)
@@ -173,34 +176,27 @@ def plan_topp_durations(
     torque_limit_Nm: np.ndarray,
     damping_Nms_per_rad: np.ndarray,
     intervals: int = GRID_INTERVALS,
-    per_lp: int = 10,
+    per_lp: int = 50,
+    solver: str = "sweep",
 ) -> np.ndarray:
     """Torque-limited cycle times [s], (P,), of P closed cycles `joints_rad` [rad], (P, N, n): the
     `duration_s` of `plan_topp_cycle` for each, NaN where it would raise (no motion within the limits,
     a configuration not finite). Never raises for a bad cycle.
 
-    The segments of `per_lp` cycles share one inverse-dynamics call and one LP (the LP is separable, so
-    each cycle's optimum is the one it has alone, to 1e-14 s measured; scipy's HiGHS wrapper costs about as
-    much per call as the solve: ten per LP took 13.5 against 20 ms CPU per cycle with Pinocchio's dynamics,
-    scripts/22_topp_cycle_time.py --batch); a group whose LP fails is solved cycle by cycle."""
+    The segments of `per_lp` cycles share one inverse-dynamics call and one sweep (one LP with
+    solver="lp"); a segment's profile is the one it has alone."""
     q = np.asarray(joints_rad, dtype=float)
     if q.ndim != 3 or q.shape[1] < 2:
         raise ValueError(f"joints_rad.shape={q.shape}, expected (P, N >= 2, n)")
     limits = _limits(velocity_rad_s, torque_limit_Nm, damping_Nms_per_rad, q.shape[2])
+    _check_solver(solver)
     s = np.linspace(0.0, 1.0, int(intervals) + 1)
     out = np.full(q.shape[0], np.nan)
     ok = np.flatnonzero(np.isfinite(q).all(axis=(1, 2)))
     per = max(1, int(per_lp))
     for lo in range(0, ok.size, per):
         group = ok[lo : lo + per]
-        try:
-            out[group] = _cycle_durations(q[group], inverse_dynamics, s, *limits)
-        except MotionError:  # a cycle without a motion fails its group's LP: the cycles alone
-            for p in group if group.size > 1 else ():
-                try:
-                    out[p] = _cycle_durations(q[p : p + 1], inverse_dynamics, s, *limits)[0]
-                except MotionError:
-                    pass
+        out[group] = _cycle_durations(q[group], inverse_dynamics, s, *limits, solver)
     return out
 
 
@@ -211,15 +207,16 @@ def _cycle_durations(
     vmax: np.ndarray,
     tmax: np.ndarray,
     damping: np.ndarray,
+    solver: str,
 ) -> np.ndarray:
-    """Cycle times [s], (G,), of G cycles (G, N, n) from one LP over all their moving segments."""
+    """Cycle times [s], (G,), of G cycles (G, N, n), NaN where a segment has no motion."""
     G, N, n = q.shape
     dq = (np.roll(q, -1, axis=1) - q).reshape(G * N, n)
     moving = np.flatnonzero(np.abs(dq).max(axis=1) > _STILL_RAD)
     seg_t = np.zeros(G * N)
     if moving.size:
         names = [f"q{i}" for i in range(n)]
-        _, _, _, _, x = _profiles(
+        *_, x, failures = _profiles(
             inverse_dynamics,
             q.reshape(G * N, n)[moving],
             dq[moving],
@@ -227,11 +224,19 @@ def _cycle_durations(
             damping,
             vmax,
             tmax,
-            [f"{j}" for j in moving],
             names,
+            solver,
         )
-        seg_t[moving] = _knot_times(np.sqrt(x))[:, -1]
+        bad = np.zeros(moving.size, dtype=bool)
+        bad[[m for m, _ in failures]] = True
+        seg_t[moving[~bad]] = _knot_times(np.sqrt(x[~bad]))[:, -1]
+        seg_t[moving[bad]] = np.nan
     return seg_t.reshape(G, N).sum(axis=1)
+
+
+def _check_solver(solver: str) -> None:
+    if solver not in SOLVERS:
+        raise ValueError(f"solver={solver!r}, expected one of {', '.join(SOLVERS)}")
 
 
 def _limits(
@@ -256,22 +261,34 @@ def _limits(
     return vmax, tmax, damping
 
 
-def _profiles(inverse_dynamics, q0, dq, s, damping, vmax, tmax, labels, names):
+def _profiles(inverse_dynamics, q0, dq, s, damping, vmax, tmax, names, solver):
     """Path coefficients a, b, c, d and the maximal squared path speed x (M, K+1) [1/s^2] of M moving
-    segments from q0 (M, n) by dq (M, n); MotionError naming the segment (`labels`) that has none."""
-    a, b, c, d = _coefficients(inverse_dynamics, q0, dq, s, damping)
-    _check_rest(c, tmax, labels, s, names)
+    segments from q0 (M, n) by dq (M, n), and why segments have none: (segment, reason), in the order
+    they are reported (a pose the drives cannot hold, no profile, a knot too slow to pass)."""
+    a, b, c, d = path_coefficients(inverse_dynamics, q0, dq, s, damping)
     # velocity-limited path speed [1/s], (M,)
     r = np.min(vmax / np.maximum(np.abs(dq), 1e-300), axis=1)
-    x = _solve(a, b, c, d, r, tmax, 1.0 / (s.size - 1))
-    slow = np.sqrt(x[:, 1:-1]) < _MIN_SPEED * r[:, None]
-    if slow.any():
-        m_bad, k_bad = np.argwhere(slow)[0]
-        raise MotionError(
-            f"segment {labels[m_bad]}: no motion within the torque limits passes s = {s[k_bad + 1]:.3f} "
-            "of the path"
+    failures = _held_beyond(c, tmax, s, names)
+    held = np.ones(len(dq), dtype=bool)
+    held[[m for m, _ in failures]] = False
+    fine = held.copy()
+    x = np.zeros((len(dq), s.size))
+    if held.any():
+        rows = speed_rows(a[held], b[held], c[held], d[held], r[held], tmax)
+        y, ok = largest_profile(*rows, solver=solver)
+        x[held] = y * (r[held] ** 2)[:, None]
+        none = np.flatnonzero(held)[~ok]
+        fine[none] = False
+        failures += [(int(m), "no speed profile keeps every torque within its limit") for m in none]
+    slow = (np.sqrt(x[:, 1:-1]) < _MIN_SPEED * r[:, None]) & fine[:, None]
+    failures += [
+        (
+            int(m),
+            f"no motion within the torque limits passes s = {s[np.argmax(slow[m]) + 1]:.3f} of the path",
         )
-    return a, b, c, d, x
+        for m in np.flatnonzero(slow.any(axis=1))
+    ]
+    return a, b, c, d, x, failures
 
 
 def _knot_times(sd: np.ndarray) -> np.ndarray:
@@ -279,69 +296,46 @@ def _knot_times(sd: np.ndarray) -> np.ndarray:
     return np.cumsum(2 * (1.0 / (sd.shape[1] - 1)) / (sd[:, 1:] + sd[:, :-1]), axis=1)
 
 
-def _check_rest(
-    c: np.ndarray, tmax: np.ndarray, labels: Sequence[str], s: np.ndarray, names: Sequence[str]
-) -> None:
-    """MotionError if holding some pose of the path at rest already needs more than a joint's limit."""
+def _held_beyond(c: np.ndarray, tmax: np.ndarray, s: np.ndarray, names: Sequence[str]) -> list:
+    """(segment, reason) of each segment with a pose of its path that needs more than a joint's limit at rest."""
     over = np.abs(c) > tmax
-    if over.any():
-        m, k, j = np.argwhere(over)[0]
-        raise MotionError(
-            f"segment {labels[m]}: {names[j]} needs {abs(c[m, k, j]):.0f} N*m "
-            f"at rest at s = {s[k]:.3f} of the path, above its limit {tmax[j]:.0f} N*m"
+    out = []
+    for m in np.flatnonzero(over.any(axis=(1, 2))):
+        k, j = np.argwhere(over[m])[0]
+        out.append(
+            (
+                int(m),
+                f"{names[j]} needs {abs(c[m, k, j]):.0f} N*m at rest at s = {s[k]:.3f} of the path, "
+                f"above its limit {tmax[j]:.0f} N*m",
+            )
         )
+    return out
 
 
-def _solve(a, b, c, d, r, tmax, ds) -> np.ndarray:
-    """The maximal squared path speed x (M, K+1) [1/s^2] satisfying every torque and velocity limit."""
+def speed_rows(a, b, c, d, r, tmax) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The rows lower <= left y_i + right y_{i+1} <= upper of each piece i, (K, 2n, M) each (piece,
+    row, segment), on y = x / r^2 in [0, 1]: the torque of joint j at the piece's left (row j) and
+    right knot (row n + j) over its limit tmax [N*m] (n,), from the coefficients (M, K+1, n) of
+    `path_coefficients` and the velocity-limited path speeds r [1/s] (M,)."""
     M, K1, n = a.shape
     K = K1 - 1
-    R = r**2  # x = R y, y in [0, 1] (velocity limit)
+    ds = 1.0 / K
     rr = r[:, None, None]
     # On 0 <= s' <= r: x / 2r <= s' <= x / 2r + r / 2 (x = s'^2), so d s' lies between d x / 2r and
     # d x / 2r + d r / 2. One linear row per limit, its upper and lower bound tightened by that band.
     b_lin = b + d / (2 * rr)
-    up = tmax - c - np.maximum(d, 0.0) * rr / 2
-    lo = -tmax - c - np.minimum(d, 0.0) * rr / 2
-    # Row (end, segment, piece, joint): coefficients on y_i and y_{i+1} of piece i, the torque taken at the
-    # piece's left (end 0) or right (end 1) knot, divided by the limit.
-    scale = R[:, None, None] / tmax
-    left, right, upper, lower = [], [], [], []
-    for end in (0, 1):
-        k = np.arange(K) + end
-        ak = a[:, k] / (2 * ds)
-        left.append((-ak + (end == 0) * b_lin[:, k]) * scale)
-        right.append((ak + (end == 1) * b_lin[:, k]) * scale)
-        upper.append(up[:, k] / tmax)
-        lower.append(lo[:, k] / tmax)
-    left, right, upper, lower = (np.stack(v).ravel() for v in (left, right, upper, lower))
-    var = np.broadcast_to(
-        (np.arange(M)[:, None] * K1 + np.arange(K))[None, :, :, None], (2, M, K, n)
-    ).ravel()
-    # A row that holds everywhere in the box 0 <= y <= 1 cannot bind: leave it out.
-    keep = np.flatnonzero(
-        (np.maximum(left, 0.0) + np.maximum(right, 0.0) > upper)
-        | (np.minimum(left, 0.0) + np.minimum(right, 0.0) < lower)
-    )
-    ids = np.arange(keep.size)
-    A = sparse.csr_matrix(
-        (
-            np.concatenate([left[keep], right[keep]]),
-            (np.concatenate([ids, ids]), np.concatenate([var[keep], var[keep] + 1])),
-        ),
-        shape=(keep.size, M * K1),
-    )
-    ub = np.zeros((M, K1))
-    ub[:, 1:-1] = 1.0
-    res = milp(
-        -np.ones(M * K1),
-        constraints=LinearConstraint(A, lower[keep], upper[keep]),
-        bounds=Bounds(0.0, ub.ravel()),
-        options={"presolve": False},
-    )
-    if res.status != 0:
-        raise MotionError(f"cycle: the time-optimal planner's LP failed ({res.message})")
-    return np.clip(res.x.reshape(M, K1), 0.0, 1.0) * R[:, None]
+    up = (tmax - c - np.maximum(d, 0.0) * rr / 2) / tmax
+    lo = (-tmax - c - np.minimum(d, 0.0) * rr / 2) / tmax
+    scale = (r**2)[:, None, None] / tmax  # x = r^2 y, y in [0, 1] (velocity limit)
+    A, B = a * (scale / (2 * ds)), b_lin * scale
+    left, right, lower, upper = (np.empty((K, 2 * n, M)) for _ in range(4))
+    for end, k in ((0, slice(0, K)), (1, slice(1, K1))):
+        rows = slice(end * n, (end + 1) * n)
+        left[:, rows] = (B[:, k] - A[:, k] if end == 0 else -A[:, k]).transpose(1, 2, 0)
+        right[:, rows] = (A[:, k] if end == 0 else A[:, k] + B[:, k]).transpose(1, 2, 0)
+        lower[:, rows] = lo[:, k].transpose(1, 2, 0)
+        upper[:, rows] = up[:, k].transpose(1, 2, 0)
+    return left, right, lower, upper
 
 
 def _phases(a, b, c, d, x, dq, vmax, tmax, knot_t_cycle, moving, names) -> list[Phase]:
@@ -390,7 +384,9 @@ def _phases(a, b, c, d, x, dq, vmax, tmax, knot_t_cycle, moving, names) -> list[
     return out
 
 
-def plan_topp(plant, joints_rad: np.ndarray, intervals: int = GRID_INTERVALS) -> PathMotion:
+def plan_topp(
+    plant, joints_rad: np.ndarray, intervals: int = GRID_INTERVALS, solver: str = "sweep"
+) -> PathMotion:
     """`plan_topp_cycle` on a `sim.plant.Plant`: its inverse dynamics (mj_inverse; sensors off while
     planning, the torque needs none), torque limits and joint damping, the robot's velocity limits."""
     model = plant.model
@@ -405,6 +401,7 @@ def plan_topp(plant, joints_rad: np.ndarray, intervals: int = GRID_INTERVALS) ->
             damping_Nms_per_rad=model.dof_damping.copy(),
             joint_names=plant.robot.joint_names,
             intervals=intervals,
+            solver=solver,
         )
     finally:
         model.opt.disableflags = flags
