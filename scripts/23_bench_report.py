@@ -154,10 +154,11 @@ def compare(kind: str, trees: list[Path], results: dict) -> bool:
                 print(
                     f"  {kind}: {res['out'].name} differs from {tree}'s first run in {', '.join(diff)}"
                 )
-    n = sum(len(results[(kind, str(t))]) for t in trees)
-    if ok and n > len(trees):
+    n = len(results[(kind, str(trees[0]))])
+    if ok and n > 1:
+        each = " of each tree" if len(trees) > 1 else ""
         print(
-            f"  {kind}: the same report.json, report.md, report.html and figures in all {n} runs of each tree"
+            f"  {kind}: the same report.json, report.md, report.html and figures in all {n} runs{each}"
         )
     for tree, other in zip(trees[1:], firsts[1:], strict=True):
         diff = _differing(firsts[0], other)
