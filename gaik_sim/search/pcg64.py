@@ -18,6 +18,11 @@ in the same order, so the numbers and the state afterwards are the same (tests/s
 PCG64: state <- state * M + increment (mod 2^128), output the XSL-RR of the new state. `fill_uniform`
 runs four interleaved lanes, each jumping four steps (state <- state * M^4 + c4): the same sequence
 of states, 1.8 ns a double here against 2.5 ns for one chain of 128-bit multiplies.
+
+Why not numpy's own generator through its ctypes interface (numpy's documented route from numba,
+`bit_generator.ctypes.next_double`): measured from a numba loop, 6.75 ns a draw, so 0.15 against 0.04 ms
+of a generation's 22,300 draws, a third of the whole generation. numpy stays the reference: the tests
+compare every draw and the state afterwards with it.
 """
 
 from __future__ import annotations
