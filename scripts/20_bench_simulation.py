@@ -417,10 +417,11 @@ def main(argv=None) -> int:
         f"  {'interval [s]':>12} {'candidates/s':>13} {'ms CPU each':>12} {'vs reference':>13} "
         f"{'vs 1 ms forward':>16} {'vs forward limit':>17}"
     )
-    for g in grids["rows"]:
+    for row in grids["rows"]:
         print(
-            f"  {g['interval_s']:>12.3f} {g['per_s']:>13.1f} {g['cpu_ms']:>12.3f} {100 * g['vs_reference']:>12.4f}% "
-            f"{100 * g['vs_forward_1ms']:>15.3f}% {100 * g['vs_forward_limit']:>16.4f}%"
+            f"  {row['interval_s']:>12.3f} {row['per_s']:>13.1f} {row['cpu_ms']:>12.3f} "
+            f"{100 * row['vs_reference']:>12.4f}% {100 * row['vs_forward_1ms']:>15.3f}% "
+            f"{100 * row['vs_forward_limit']:>16.4f}%"
         )
     forward = next(m for m in modes if m["mode"] == "forward")
     print(
@@ -434,9 +435,15 @@ def main(argv=None) -> int:
         f"  per-sample mj_inverse loop:  {r['loop_per_s']:8.1f} candidates/s wall, {r['loop_cpu_ms']:.3f} ms CPU each"
     )
     print(
-        f"  ratio:                       {r['ratio']:8.1f} x by wall time (target: >= 8 x), "
+        f"  ratio:                       {r['ratio']:8.1f} x by wall time (target: >= 12 x), "
         f"{r['ratio_cpu']:.1f} x by CPU time"
     )
+    for row in grids["rows"]:
+        print(
+            f"  inverse, {1e3 * row['interval_s']:g} ms energy grid:  {row['per_s']:8.1f} candidates/s wall "
+            f"({row['per_s'] / r['loop_per_s']:.1f} x the loop), {100 * row['vs_forward_limit']:.3f} % from the "
+            "forward limit"
+        )
     print(
         f"  forward mode (2 ms):         {forward['candidates_per_s']:8.1f} candidates/s wall, "
         f"{forward['cpu_ms']:.2f} ms CPU each"

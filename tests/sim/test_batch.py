@@ -237,3 +237,5 @@ def test_benchmark_script_runs_with_tiny_budgets(robot):
     assert grids["reference_vs_forward_limit"] < 1e-4 < grids["reference_vs_forward_1ms"]
     ga = bench.ga_speed(robot, points, generations=1)
     assert ga["per_s"] > 0
+    tiny = "--candidates 2 --repeats 1 --ga-generations 1 --skip-cycles --forward-candidates 1"
+    assert bench.main([*tiny.split(), "--intervals", "0.04", "--convergence-candidates", "1"]) == 0
