@@ -3,6 +3,7 @@
     python scripts/23_bench_report.py [--solution models/solutions/paper-energy.json] [--candidates 300]
         [--uncertainty 64] [--repeats 1] [--old PATH ...]
     python scripts/23_bench_report.py --figures REPORT_DIR [--repeats 3]
+    python scripts/23_bench_report.py --profile [--old PATH ...]
 
 Runs `energy-report --solution S --out TMP` and the same with `--uncertainty N`, `--repeats` times each, in
 subprocesses of this tree (PYTHONPATH set to it), and, with `--old PATH`, of another checkout side by side
@@ -175,6 +176,48 @@ def compare(kind: str, trees: list[Path], results: dict) -> bool:
     return ok
 
 
+# The nominal report's parts, by cProfile's cumulative time in one process of a tree (module, function).
+PROFILED_PARTS = {
+    "the figures, drawn and written": None,  # every plot_* function of report/render
+    "the time study": ("report/studies/timing.py", "time_study"),
+    "the solutions and the run simulated (simulate_cycle)": ("sim/cycle.py", "simulate_cycle"),
+    "the run simulated with its MCAP (--solution)": ("cli/report.py", "_simulated"),
+    "the run read back from its MCAP": ("report/inputs.py", "load_run"),
+    "the ranking candidates drawn": ("report/studies/ranking.py", "candidate_groups"),
+    "the ranking study": ("report/studies/ranking.py", "candidate_study"),
+    "importing the CLI": ("cli/report.py", "<module>"),
+}
+_PROFILE = """
+import cProfile, pstats, sys, json
+pr = cProfile.Profile(); pr.enable()
+from gaik_sim.cli.report import main
+main(sys.argv[1:])
+pr.disable()
+st = pstats.Stats(pr).stats
+print(json.dumps([[f, fn, v[3]] for (f, _, fn), v in st.items()]))
+"""
+
+
+def profile_parts(tree: Path, solution: str, out: Path) -> dict[str, float]:
+    """PROFILED_PARTS of one nominal report in a fresh process of `tree` [s under cProfile], and "all"."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    cmd = [sys.executable, "-c", _PROFILE, "--solution", solution, "--out", str(out)]
+    proc = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True, check=True)
+    rows = json.loads(proc.stdout.strip().splitlines()[-1])
+    parts = {}
+    for name, key in PROFILED_PARTS.items():
+        if key is None:
+            parts[name] = sum(
+                c for f, fn, c in rows if "report/render" in f and fn.startswith("plot_")
+            )
+        else:
+            parts[name] = max(
+                (c for f, fn, c in rows if f.endswith(key[0]) and fn == key[1]), default=0.0
+            )
+    parts["all"] = max(c for f, fn, c in rows if f.endswith("cli/report.py") and fn == "main")
+    return parts
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--solution", default="models/solutions/paper-energy.json")
@@ -187,7 +230,22 @@ def main(argv=None) -> int:
     p.add_argument(
         "--figures", metavar="REPORT_DIR", help="only redraw this report's figures, timed"
     )
+    p.add_argument(
+        "--profile",
+        action="store_true",
+        help="only profile one nominal report per tree: seconds per part under cProfile",
+    )
     args = p.parse_args(argv)
+    if args.profile:
+        trees = [HERE] + [Path(t).resolve() for t in args.old]
+        solution = str((HERE / args.solution).resolve())
+        with tempfile.TemporaryDirectory(prefix="bench-report-") as tmp:
+            found = [profile_parts(t, solution, Path(tmp) / f"r{k}") for k, t in enumerate(trees)]
+        print(f"the nominal report under cProfile [s], load average {os.getloadavg()[0]:.2f}")
+        print(f"  {'part':55s}" + "".join(f" {str(t)[-14:]:>14s}" for t in trees))
+        for name in [*PROFILED_PARTS, "all"]:
+            print(f"  {name:55s}" + "".join(f" {f[name]:14.2f}" for f in found))
+        return 0
     if args.figures:
         print_figures(Path(args.figures), args.repeats)
         return 0
