@@ -124,9 +124,15 @@ def test_optimize_paper_on_a_full_disk_keeps_the_best_so_far(small_disk):
     one_line_error(
         proc, "best.checkpoint.json: cannot write (No space left on device)", "best.json written"
     )
-    doc = json.loads(out.read_text())  # the search itself ran to its end: a complete solution
-    assert doc["optimizer"]["stop"] == "generations" and doc["optimizer"]["complete"] is True
-    assert doc["optimizer"]["generations"] == 60
+    opt = json.loads(out.read_text())["optimizer"]
+    if opt["stop"] == "failed":
+        # the periodic checkpoint (every 5 s) fell inside the run: a cold numba cache compiles the GA's
+        # kernels in its first generation; the run stopped there with its best so far
+        assert "best.checkpoint.json: cannot write" in opt["failure"] and opt["complete"] is False
+        assert 1 <= opt["generations"] < 60
+    else:  # the search ran to its end: a complete solution
+        assert opt["stop"] == "generations" and opt["complete"] is True
+        assert opt["generations"] == 60
     load_solution(out, load_robot())
     assert not out.with_name("best.checkpoint.json").exists() and leftovers(disk) == []
 
