@@ -39,35 +39,8 @@ _BGA_SCALE = 32768.0  # 2^15: a 16-bit word of Bernoulli(1/16) bits / 2^15 = sum
 @numba.njit(cache=True, nogil=True)
 def stable_order(keys):
     """np.argsort(keys, kind="stable"): indices by increasing key, equal keys (-0.0 == 0.0) by increasing
-    index; no NaN in keys. An LSD radix sort on the keys' bits made monotone, bytes that all keys share
-    skipped."""
-    n = keys.size
-    bits = np.empty(n)
-    for i in range(n):
-        bits[i] = keys[i] + 0.0  # -0.0 -> 0.0
-    u = bits.view(np.uint64)
-    top = np.uint64(1) << np.uint64(63)
-    for i in range(n):
-        u[i] = ~u[i] if u[i] & top else u[i] | top  # unsigned order = numeric order
-    counts = np.zeros((8, 257), dtype=np.int64)
-    for i in range(n):
-        for d in range(8):
-            counts[d, ((u[i] >> np.uint64(8 * d)) & np.uint64(255)) + 1] += 1
-    a, b = np.arange(n), np.empty(n, dtype=np.int64)
-    for d in range(8):
-        shift = np.uint64(8 * d)
-        if n == 0 or counts[d, ((u[0] >> shift) & np.uint64(255)) + 1] == n:
-            continue  # one value of this byte: the pass would keep the order
-        start = counts[d]
-        for v in range(256):
-            start[v + 1] += start[v]
-        for i in range(n):
-            j = a[i]
-            v = (u[j] >> shift) & np.uint64(255)
-            b[start[v]] = j
-            start[v] += 1
-        a, b = b, a
-    return a
+    index; no NaN in keys (numba's merge sort, the same indices)."""
+    return np.argsort(keys, kind="mergesort")
 
 
 @numba.njit(cache=True, nogil=True)
