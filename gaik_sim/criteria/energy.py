@@ -14,9 +14,20 @@ from .paper import WS_PER_WH
 DEFAULT_ENERGY_INTERVAL_S = 0.01
 MAX_ENERGY_INTERVAL_S = 0.05
 
+
+def energy_interval_ok(interval_s) -> bool:
+    """Whether `interval_s` is a number [s] in (0, MAX_ENERGY_INTERVAL_S] (not a bool)."""
+    return (
+        isinstance(interval_s, (int, float))
+        and not isinstance(interval_s, bool)
+        and 0 < interval_s <= MAX_ENERGY_INTERVAL_S
+    )
+
+
 __all__ = [
     "DEFAULT_ENERGY_INTERVAL_S",
     "MAX_ENERGY_INTERVAL_S",
+    "energy_interval_ok",
     "energy_totals",
     "grid_weights",
     "running_energy_Ws",

@@ -6,7 +6,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..criteria.energy import DEFAULT_ENERGY_INTERVAL_S, MAX_ENERGY_INTERVAL_S
+from ..criteria.energy import (
+    DEFAULT_ENERGY_INTERVAL_S,
+    MAX_ENERGY_INTERVAL_S,
+    energy_interval_ok,
+)
 from ..criteria.paper import OBJECTIVES, Weights
 from ..errors import InputError
 from ..model.robot import Robot
@@ -106,11 +110,7 @@ class RunSettings:
                 f"--uncertainty must be an integer in [0, {MAX_UNCERTAINTY_SETS}], found {u!r}"
             )
         h = self.energy_interval_s
-        if (
-            isinstance(h, bool)
-            or not isinstance(h, (int, float))
-            or not 0 < h <= MAX_ENERGY_INTERVAL_S
-        ):
+        if not energy_interval_ok(h):
             raise InputError(
                 f"--energy-interval-s must be a number in (0, {MAX_ENERGY_INTERVAL_S:g}] s, found {h!r}"
             )

@@ -28,7 +28,7 @@ import numpy as np
 from scipy import sparse
 from scipy.optimize import Bounds, LinearConstraint, milp
 
-__all__ = ["SOLVERS", "largest_profile"]
+__all__ = ["SOLVERS", "check_solver", "largest_profile"]
 
 # "lp": every chain by the LP, the reference the sweep is checked against
 SOLVERS = ("sweep", "lp")
@@ -36,6 +36,12 @@ SOLVERS = ("sweep", "lp")
 # shorter by less than this is a point.
 _SLACK = 1e-12
 _BLOCK_SIDES = 65536  # sides of the pieces prepared together (their arrays stay in the cache)
+
+
+def check_solver(solver: str) -> None:
+    """ValueError unless `solver` is one of SOLVERS."""
+    if solver not in SOLVERS:
+        raise ValueError(f"solver={solver!r}, expected one of {', '.join(SOLVERS)}")
 
 
 def largest_profile(
@@ -47,8 +53,7 @@ def largest_profile(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The profile y (M, K+1) maximising sum y under the rows (K, m, M) (piece, row, chain), and
     which of the M chains have one (M,) (y is 0 where not)."""
-    if solver not in SOLVERS:
-        raise ValueError(f"solver={solver!r}, expected one of {', '.join(SOLVERS)}")
+    check_solver(solver)
     rows = (left, right, lower, upper)
     if solver == "lp":
         return _lp(*rows)

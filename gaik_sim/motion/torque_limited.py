@@ -41,7 +41,7 @@ import numpy as np
 
 from ..errors import MotionError
 from .jerk_limited import PathMotion, Phase, segment_label
-from .reachability import SOLVERS, largest_profile
+from .reachability import check_solver, largest_profile
 
 __all__ = [
     "GRID_INTERVALS",
@@ -123,7 +123,7 @@ def plan_topp_cycle(
         raise ValueError(f"joints_rad.shape={q_cycle.shape}, expected (N >= 2, n)")
     n_seg, n = q_cycle.shape
     vmax, tmax, damping = _limits(velocity_rad_s, torque_limit_Nm, damping_Nms_per_rad, n)
-    _check_solver(solver)
+    check_solver(solver)
     if len(joint_names) != n:
         raise ValueError(f"joint_names has {len(joint_names)} names, expected {n}")
     finite = np.isfinite(q_cycle).all(axis=1)
@@ -189,7 +189,7 @@ def plan_topp_durations(
     if q.ndim != 3 or q.shape[1] < 2:
         raise ValueError(f"joints_rad.shape={q.shape}, expected (P, N >= 2, n)")
     limits = _limits(velocity_rad_s, torque_limit_Nm, damping_Nms_per_rad, q.shape[2])
-    _check_solver(solver)
+    check_solver(solver)
     s = np.linspace(0.0, 1.0, int(intervals) + 1)
     out = np.full(q.shape[0], np.nan)
     ok = np.flatnonzero(np.isfinite(q).all(axis=(1, 2)))
@@ -232,11 +232,6 @@ def _cycle_durations(
         seg_t[moving[~bad]] = _knot_times(np.sqrt(x[~bad]))[:, -1]
         seg_t[moving[bad]] = np.nan
     return seg_t.reshape(G, N).sum(axis=1)
-
-
-def _check_solver(solver: str) -> None:
-    if solver not in SOLVERS:
-        raise ValueError(f"solver={solver!r}, expected one of {', '.join(SOLVERS)}")
 
 
 def _limits(

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..criteria.energy import MAX_ENERGY_INTERVAL_S, sample_energy
+from ..criteria.energy import MAX_ENERGY_INTERVAL_S, energy_interval_ok, sample_energy
 from ..errors import InputError
 from ..model.robot import Robot
 from ..motion.jerk_limited import MotionBatch, plan_cycles
@@ -107,11 +107,7 @@ class BatchSimulator:
     ):
         if mode not in self.MODES:
             raise InputError(f"mode={mode!r}, expected one of {', '.join(self.MODES)}")
-        if not (
-            isinstance(energy_interval_s, (int, float))
-            and not isinstance(energy_interval_s, bool)
-            and 0 < energy_interval_s <= MAX_ENERGY_INTERVAL_S
-        ):
+        if not energy_interval_ok(energy_interval_s):
             raise InputError(
                 f"energy_interval_s={energy_interval_s!r}, expected a number in "
                 f"(0, {MAX_ENERGY_INTERVAL_S:g}] s"
