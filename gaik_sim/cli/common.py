@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import atexit
+import gc
 import signal
 import sys
 from collections.abc import Callable, Sequence
@@ -10,6 +12,10 @@ from collections.abc import Callable, Sequence
 from ..errors import GaikError
 from ..fileio import os_reason
 from ..stopping import exit_code, signal_name, sigterm_interrupts
+
+# At exit the interpreter's last collections walk the whole heap (numba, MuJoCo, matplotlib: 0.5 s after an
+# energy report, measured) only to free what the process's end frees anyway.
+atexit.register(gc.freeze)
 
 __all__ = [
     "add_robot_arguments",

@@ -34,6 +34,13 @@ from .common import (
 PROG = "energy-report"
 DEFAULT_CANDIDATES = 300
 MAX_PARAMETER_SETS = 4096
+# What the report's workers run (report.document's solution_figures and draw_figure, the batch): the
+# fork server imports it once, while this process imports the same.
+WORKER_MODULES = (
+    "gaik_sim.report.document",
+    "matplotlib.backends.backend_agg",
+    "matplotlib.figure",
+)
 
 
 def build_parser() -> ArgumentParser:
@@ -171,8 +178,13 @@ def _simulated(args, robot, folder: Path) -> Path:
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
     started = time.perf_counter()
+    from ..parallel.pool import start_workers, usable_cpus
+
+    if usable_cpus() > 1:
+        start_workers(usable_cpus(), wait=False, preload=WORKER_MODULES)
     from ..report import build_report, load_run
     from ..report.inputs import run_robot
+    from ..report.render.canvas import gc_frozen
 
     if args.run and (args.timestep is not None or args.no_balancing):
         raise InputError(
@@ -199,8 +211,9 @@ def _main(argv: Sequence[str] | None) -> int:
     else:
         out = Path(args.out) if args.out else Path(args.run)
     # One staged folder for the whole output (fileio.staged_folder): with --solution the run folder
-    # and its report appear together or not at all, and the page lands last.
-    with staged_folder(out, last=("summary.json", "report.html")) as stage:
+    # and its report appear together or not at all, and the page lands last. The heap of the imports is
+    # kept out of the collector's full passes (gc_frozen: 0.25 s of them, measured).
+    with gc_frozen(), staged_folder(out, last=("summary.json", "report.html")) as stage:
         run_dir = _simulated(args, robot, stage) if args.solution else Path(args.run)
         run_input = load_run(run_dir, robot)
         if explicit is not None and explicit.shape[1] != run_input.joints_rad.shape[0]:

@@ -1,7 +1,11 @@
 """This process's pool of worker processes, shared by every batch simulator in it.
 
-Spawned, not forked (the parent may hold OpenMP and MuJoCo threads, which a fork does not copy); a worker
-ignores SIGINT, since Ctrl-C is the parent's: it saves and stops the run.
+Not forked from this process (it may hold OpenMP and MuJoCo threads, which a fork does not copy): forked
+from multiprocessing's fork server, a fresh process that imports the workers' modules once
+(`WORKER_MODULES` and what `start_workers` adds) before any thread of those libraries runs, so a
+worker starts in milliseconds with nothing to import (spawned workers each imported them again:
+about 0.9 s of CPU each, measured in docs/simulation.md); spawned where there is no fork server
+(Windows). A worker ignores SIGINT, since Ctrl-C is the parent's: it saves and stops the run.
 Workers keep their own state (a simulator per robot and settings), so what a caller submits must be
 a module-level function."""
 
@@ -10,9 +14,14 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any
 
 __all__ = [
+    "WORKER_MODULES",
+    "deferred",
     "pool_size",
     "start_workers",
     "stop_workers",
@@ -22,6 +31,7 @@ __all__ = [
     "workers_ready",
 ]
 
+WORKER_MODULES = ("gaik_sim.sim.batch",)  # what every worker runs
 _POOL: ProcessPoolExecutor | None = None
 _STARTED: list[Future] = []  # one start-up future per worker: its pid
 
@@ -42,12 +52,22 @@ def _start_worker() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def start_workers(processes: int, wait: bool = True) -> None:
-    """Start `processes` workers if none run yet; `wait` until they are ready."""
+def _context(preload: tuple[str, ...]):
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    # Read when the server starts, the first time this process starts workers: later pools reuse it.
+    ctx.set_forkserver_preload(list(dict.fromkeys([*WORKER_MODULES, *preload])))
+    return ctx
+
+
+def start_workers(processes: int, wait: bool = True, preload: tuple[str, ...] = ()) -> None:
+    """Start `processes` workers if none run yet; `wait` until they are ready. `preload`: modules, beside
+    WORKER_MODULES, the fork server imports for the workers (only before this process's first workers)."""
     global _POOL, _STARTED
     if _POOL is None:
         _POOL = ProcessPoolExecutor(
-            processes, mp_context=multiprocessing.get_context("spawn"), initializer=_start_worker
+            processes, mp_context=_context(tuple(preload)), initializer=_start_worker
         )
         _STARTED = [_POOL.submit(os.getpid) for _ in range(processes)]
     if wait:
@@ -83,3 +103,27 @@ def stop_workers(wait: bool = True) -> None:
     if _POOL is not None:
         _POOL.shutdown(wait=wait, cancel_futures=True)
         _POOL, _STARTED = None, []
+
+
+def deferred(fn, *args, workers: bool = True) -> Callable[[], Any]:
+    """fn(*args) (a module-level function) started on a worker, the workers started if none run
+    (`usable_cpus()` of them), and the function that waits for its result; with one CPU, `workers`
+    false or a pool that breaks, fn runs here when that function is called. The same result either way."""
+    here = lambda: fn(*args)  # noqa: E731
+    if not workers or usable_cpus() < 2:
+        return here
+    try:
+        start_workers(usable_cpus(), wait=False)
+        future = submit(fn, *args)
+    except BrokenProcessPool:
+        stop_workers(wait=False)
+        return here
+
+    def result():
+        try:
+            return future.result()
+        except BrokenProcessPool:
+            stop_workers(wait=False)
+            return here()
+
+    return result

@@ -3,6 +3,8 @@ page and the figures."""
 
 from __future__ import annotations
 
+import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +14,7 @@ from ..fileio import atomic_write_text, write_json
 from ..model.parameters import DEFAULT_SET_CANDIDATES
 from ..model.robot import MODELS_DIR, Robot
 from ..motion.torque_limited import plan_topp
+from ..parallel.pool import deferred
 from ..sim.batch import BatchSimulator
 from ..sim.cycle import simulate_cycle
 from ..solution import load_solution
@@ -180,29 +183,22 @@ def build_report(
             topp_error = str(exc)
     timing = {"cycle": cycle_times(summary, topp_motion, topp_error), "study": None}
 
-    solutions, named = [], {}
+    parallel = batch.processes > 1  # the committed solutions and the figures on the batch's workers
+    pending, named = [], {}
     for path in solution_files(solutions_dir or MODELS_DIR / "solutions", robot.name):
         sol = load_solution(path, robot)
         qs = sol.joints_clipped(robot)
-        res = simulate_cycle(
+        figures = deferred(
+            solution_figures,
             robot,
             qs,
             sol.points_m,
-            timestep_s=settings["timestep_s"],
-            sample_rate_hz=settings["sample_rate_hz"],
-            balancing=balancing,
+            settings["timestep_s"],
+            settings["sample_rate_hz"],
+            balancing,
+            workers=parallel,
         )
-        solutions.append(
-            {
-                "label": path.stem,
-                "file": path.name,
-                "objective": sol.objective,
-                "formulation": sol.formulation,
-                "energy_model": energy_model_of(sol.document),
-                "uncertainty": uncertainty_of(sol.document),
-                **cycle_figures(res.summary),
-            }
-        )
+        pending.append((path, sol, figures))
         if np.allclose(sol.points_m, points):
             named[path.stem] = qs
     named.setdefault(label, q)
@@ -216,6 +212,18 @@ def build_report(
         )
         timing["study"] = time_study(robot, points, groups, batch, rng, named=named)
     timing["verdict"] = time_verdict(timing)
+    solutions = [
+        {
+            "label": path.stem,
+            "file": path.name,
+            "objective": sol.objective,
+            "formulation": sol.formulation,
+            "energy_model": energy_model_of(sol.document),
+            "uncertainty": uncertainty_of(sol.document),
+            **figures(),
+        }
+        for path, sol, figures in pending
+    ]
     energy_models = energy_model_winners(solutions, settings["timestep_s"])
     bands = None
     if uncertainty > 0:
@@ -275,62 +283,80 @@ def build_report(
     doc["figures"] = {k: v for k, v in FIGURE_FILES.items() if not absent.get(k)}
     doc["verdict"] = verdict(doc) + robustness_verdict(doc)
 
-    write_figures(out_dir, doc, trace)
+    drawn = write_figures(out_dir, doc, trace, workers=parallel, wait=False)
     blocks = page_blocks(doc) + uncertainty_blocks(doc)
     write_json(out_dir / "report.json", doc)
     atomic_write_text(out_dir / "report.md", render_markdown(blocks))
     atomic_write_text(out_dir / "report.html", render_html(blocks))
+    drawn()
     return doc
 
 
-def write_figures(out_dir, doc: dict, trace) -> None:
-    """The PNG figures that `doc["figures"]` names, drawn from the document and the cycle's trace."""
+def solution_figures(
+    robot: Robot,
+    joints_rad: np.ndarray,
+    points_m: np.ndarray,
+    timestep_s: float,
+    sample_rate_hz: float,
+    balancing: bool,
+) -> dict:
+    """`cycle_figures` of a cycle (N, 6) [rad] simulated as simulate-cycle simulates it."""
+    res = simulate_cycle(
+        robot,
+        joints_rad,
+        points_m,
+        timestep_s=timestep_s,
+        sample_rate_hz=sample_rate_hz,
+        balancing=balancing,
+    )
+    return cycle_figures(res.summary)
+
+
+def draw_figure(plot, path, *args, **kwargs) -> tuple[str, float, float]:
+    """plot(path, *args, **kwargs): (the file name, its wall and CPU time [s])."""
+    t, c = time.perf_counter(), time.process_time()
     with gc_frozen():
-        _draw_figures(Path(out_dir), doc, trace)
+        plot(path, *args, **kwargs)
+    return Path(path).name, time.perf_counter() - t, time.process_time() - c
 
 
-def _draw_figures(out_dir: Path, doc: dict, trace) -> None:
+def write_figures(out_dir, doc: dict, trace, workers: bool = False, wait: bool = True):
+    """The PNG figures that `doc["figures"]` names, drawn from the document and the cycle's trace, here or
+    (`workers`) on the worker processes (`parallel.pool.deferred`): {file: (wall, CPU) [s]} of each, or
+    without `wait` the function that waits for them and returns that."""
+    pending = [deferred(job, workers=workers) for job in figure_jobs(Path(out_dir), doc, trace)]
+    done = lambda: {name: (w, c) for name, w, c in (f() for f in pending)}  # noqa: E731
+    return done() if wait else done
+
+
+def figure_jobs(out_dir: Path, doc: dict, trace) -> list[partial]:
+    """The figures of `doc` as calls of `draw_figure` (plot, path, ...), the costliest first."""
     e, timing, study, solutions, bands = (
         doc[k] for k in ("energy", "time", "candidates", "solutions", "uncertainty")
     )
-    plot_energy(
-        out_dir / FIGURE_FILES["energy"],
-        e["segment_labels"],
-        e["joint_names"],
-        e["analytic_Ws"],
-        e["drawn_Ws"],
-        e["net_Ws"],
+    jobs = []
+    add = lambda plot, name, *a, **kw: jobs.append(  # noqa: E731
+        partial(draw_figure, plot, out_dir / FIGURE_FILES[name], *a, **kw)
     )
-    plot_energy_cells(
-        out_dir / FIGURE_FILES["energy_cells"],
-        e["segment_labels"],
-        e["joint_names"],
-        e["analytic_Ws"],
-        e["drawn_Ws"],
-    )
-    if doc["electrical"]:
-        plot_electrical(
-            out_dir / FIGURE_FILES["electrical"],
-            e["segment_labels"],
-            doc["electrical"]["segments"],
-            doc["electrical"]["total"],
+    add(plot_time_series, "time_series", trace, e["joint_names"])
+    if solutions:
+        cols = {
+            k: [s[k] for s in solutions]
+            for k in ("E_analytic_Ws", "E_drawn_Ws", "E_net_Ws", "T_analytic_s", "T_ruckig_s")
+        }
+        meter = [s["E_electrical_Ws"] for s in solutions]
+        add(
+            plot_solutions,
+            "solutions",
+            [s["label"] for s in solutions],
+            *cols.values(),
+            meter_Ws=meter if all(m is not None for m in meter) else None,
         )
-    plot_time_series(out_dir / FIGURE_FILES["time_series"], trace, e["joint_names"])
-    rows = timing["cycle"]["segments"]
-    plot_durations(
-        out_dir / FIGURE_FILES["durations"],
-        e["segment_labels"],
-        [r["T_p2p_s"] for r in rows],
-        [r["ruckig_s"] for r in rows],
-        [r["topp_s"] for r in rows],
-    )
     if study:
-        groups = {k: (g["analytic_Ws"], g["drawn_Ws"]) for k, g in study["groups"].items()}
-        marks = {k: (m["analytic_Ws"], m["drawn_Ws"]) for k, m in study["marks"].items()}
-        plot_candidates(out_dir / FIGURE_FILES["candidates"], groups, marks)
         ts = timing["study"]
-        plot_candidates(
-            out_dir / FIGURE_FILES["time_candidates"],
+        add(
+            plot_candidates,
+            "time_candidates",
             {k: (g["eq5_s"], g["topp_s"]) for k, g in ts["groups"].items()},
             {k: (m["eq5_s"], m["topp_s"]) for k, m in ts["marks"].items()},
             xlabel="cycle time by eq. (5) [s]",
@@ -338,25 +364,36 @@ def _draw_figures(out_dir: Path, doc: dict, trace) -> None:
             scale=1.0,
             zoom=NEAR_GROUP if NEAR_GROUP in ts["groups"] else None,
         )
-    if solutions:
-        cols = {
-            k: [s[k] for s in solutions]
-            for k in ("E_analytic_Ws", "E_drawn_Ws", "E_net_Ws", "T_analytic_s", "T_ruckig_s")
-        }
-        meter = [s["E_electrical_Ws"] for s in solutions]
-        plot_solutions(
-            out_dir / FIGURE_FILES["solutions"],
-            [s["label"] for s in solutions],
-            *cols.values(),
-            meter_Ws=meter if all(m is not None for m in meter) else None,
+        groups = {k: (g["analytic_Ws"], g["drawn_Ws"]) for k, g in study["groups"].items()}
+        marks = {k: (m["analytic_Ws"], m["drawn_Ws"]) for k, m in study["marks"].items()}
+        add(plot_candidates, "candidates", groups, marks)
+    cells = (e["segment_labels"], e["joint_names"], e["analytic_Ws"], e["drawn_Ws"])
+    add(plot_energy_cells, "energy_cells", *cells)
+    if doc["electrical"]:
+        add(
+            plot_electrical,
+            "electrical",
+            e["segment_labels"],
+            doc["electrical"]["segments"],
+            doc["electrical"]["total"],
         )
+    add(plot_energy, "energy", *cells, e["net_Ws"])
+    rows = timing["cycle"]["segments"]
+    add(
+        plot_durations,
+        "durations",
+        e["segment_labels"],
+        *([r[k] for r in rows] for k in ("T_p2p_s", "ruckig_s", "topp_s")),
+    )
     if bands:
         shown = shown_parameters(bands)
         keys = list(bands["figures"])
-        plot_sensitivity(
-            out_dir / FIGURE_FILES["sensitivity"],
+        add(
+            plot_sensitivity,
+            "sensitivity",
             [SHORT_LABELS[k] for k in keys],
             shown,
             [[bands["sensitivity"][k][p] for k in keys] for p in shown],
             [[p in bands["influential"][k] for k in keys] for p in shown],
         )
+    return jobs
