@@ -9,7 +9,7 @@ import signal
 from gaik_sim.parallel import pool
 
 # Builtins only: a worker can unpickle them without importing this test module.
-_MODULES_IMPORTED = "[m in __import__('sys').modules for m in {!r}]".format(pool.WORKER_MODULES)
+_MODULES_IMPORTED = f"[m in __import__('sys').modules for m in {pool.WORKER_MODULES!r}]"
 _SLEEP_THEN_PID = "__import__('time').sleep(2) or __import__('os').getpid()"
 
 
