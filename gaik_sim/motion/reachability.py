@@ -25,8 +25,6 @@ kept (TOPP-RA's greedy profile) was up to 1.8e-3 slower than the LP's.
 from __future__ import annotations
 
 import numpy as np
-from scipy import sparse
-from scipy.optimize import Bounds, LinearConstraint, milp
 
 __all__ = ["SOLVERS", "check_solver", "largest_profile"]
 
@@ -205,6 +203,10 @@ def _lp(left, right, lower, upper) -> tuple[np.ndarray, np.ndarray]:
 
 def _lp_solve(left, right, lower, upper) -> np.ndarray | None:
     """The LP's profiles (M, K+1) under the rows (M, K, m), None if HiGHS finds none."""
+    # here: scipy.optimize takes 0.25 to 0.5 s to import, and most arms' segments never need the LP
+    from scipy import sparse
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
     M, K, m = left.shape
     K1 = K + 1
     # A row that holds everywhere in the box 0 <= y <= 1 cannot bind: leave it out.
