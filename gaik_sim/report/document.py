@@ -42,6 +42,7 @@ from .studies.ranking import (
     candidate_study,
     energy_model_of,
     energy_model_winners,
+    nearest_configurations,
     robust_pair,
     solution_files,
     uncertainty_of,
@@ -184,6 +185,7 @@ def build_report(
     timing = {"cycle": cycle_times(summary, topp_motion, topp_error), "study": None}
 
     parallel = batch.processes > 1  # the committed solutions and the figures on the batch's workers
+    nearest = deferred(nearest_configurations, robot, points, workers=parallel and candidates > 0)
     pending, named = [], {}
     for path in solution_files(solutions_dir or MODELS_DIR / "solutions", robot.name):
         sol = load_solution(path, robot)
@@ -206,7 +208,9 @@ def build_report(
     study, groups = None, {}
     if candidates > 0:
         rng = np.random.default_rng(seed)
-        groups = candidate_groups(robot, points, q, candidates, rng, population_rad)
+        groups = candidate_groups(
+            robot, points, q, candidates, rng, population_rad, nearest_rad=nearest()
+        )
         study = candidate_study(
             robot, points, q, candidates, rng, batch, named=named, groups=groups
         )
