@@ -22,6 +22,7 @@ from typing import Any
 __all__ = [
     "WORKER_MODULES",
     "deferred",
+    "gather",
     "pool_size",
     "start_workers",
     "stop_workers",
@@ -127,3 +128,18 @@ def deferred(fn, *args, workers: bool = True) -> Callable[[], Any]:
             return here()
 
     return result
+
+
+def gather(waiters: list[Callable[[], Any]]) -> list:
+    """The results of `waiters` (functions `deferred` returned), in order. Each is waited for even after one
+    raised, so that no work still runs elsewhere when the caller goes on (for instance to remove the
+    folder it writes into); then the first exception is raised."""
+    results, first = [], None
+    for wait in waiters:
+        try:
+            results.append(wait())
+        except BaseException as exc:  # noqa: BLE001 - Ctrl-C too: the others still write
+            first = first or exc
+    if first is not None:
+        raise first
+    return results

@@ -3,7 +3,9 @@ page and the figures."""
 
 from __future__ import annotations
 
+import contextlib
 import time
+from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
@@ -14,7 +16,7 @@ from ..fileio import atomic_write_text, write_json
 from ..model.parameters import DEFAULT_SET_CANDIDATES
 from ..model.robot import MODELS_DIR, Robot
 from ..motion.torque_limited import plan_topp
-from ..parallel.pool import deferred
+from ..parallel.pool import deferred, gather
 from ..sim.batch import BatchSimulator
 from ..sim.cycle import simulate_cycle
 from ..solution import load_solution
@@ -127,6 +129,7 @@ def build_report(
     uncertainty_seed: int = 0,
     uncertainty_candidates: int = DEFAULT_SET_CANDIDATES,
     progress=None,
+    solution_runs: SolutionRuns | None = None,
 ) -> dict:
     """Write report.json, report.md, report.html and the PNG figures for one simulated cycle into `out_dir`.
 
@@ -136,7 +139,8 @@ def build_report(
     population (P, N, 6), best first, to include (population_source: its file name, for the page); batch: a
     BatchSimulator (default: one in its default mode); uncertainty: how many parameter sets (0: no uncertainty
     study), seeded by uncertainty_seed, each simulating uncertainty_candidates of the study's candidates
-    (bands.uncertainty_study; progress(done, n, elapsed_s) after every set).
+    (bands.uncertainty_study; progress(done, n, elapsed_s) after every set); solution_runs: the solution
+    files already started (`start_solutions`; started here if None or with other settings).
     Returns the report document. Same inputs and seed give byte-identical files.
     """
 
@@ -186,23 +190,14 @@ def build_report(
 
     parallel = batch.processes > 1  # the committed solutions and the figures on the batch's workers
     nearest = deferred(nearest_configurations, robot, points, workers=parallel and candidates > 0)
-    pending, named = [], {}
-    for path in solution_files(solutions_dir or MODELS_DIR / "solutions", robot.name):
-        sol = load_solution(path, robot)
-        qs = sol.joints_clipped(robot)
-        figures = deferred(
-            solution_figures,
-            robot,
-            qs,
-            sol.points_m,
-            settings["timestep_s"],
-            settings["sample_rate_hz"],
-            balancing,
-            workers=parallel,
-        )
-        pending.append((path, sol, figures))
-        if np.allclose(sol.points_m, points):
-            named[path.stem] = qs
+    run_settings = (settings["timestep_s"], settings["sample_rate_hz"], balancing)
+    if solution_runs is None or solution_runs.settings != (solutions_dir, *run_settings):
+        solution_runs = start_solutions(robot, solutions_dir, *run_settings, workers=parallel)
+    named = {
+        path.stem: qs
+        for path, sol, qs, _ in solution_runs.runs
+        if np.allclose(sol.points_m, points)
+    }
     named.setdefault(label, q)
 
     study, groups = None, {}
@@ -226,7 +221,7 @@ def build_report(
             "uncertainty": uncertainty_of(sol.document),
             **figures(),
         }
-        for path, sol, figures in pending
+        for path, sol, _, figures in solution_runs.runs
     ]
     energy_models = energy_model_winners(solutions, settings["timestep_s"])
     bands = None
@@ -288,12 +283,55 @@ def build_report(
     doc["verdict"] = verdict(doc) + robustness_verdict(doc)
 
     drawn = write_figures(out_dir, doc, trace, workers=parallel, wait=False)
-    blocks = page_blocks(doc) + uncertainty_blocks(doc)
-    write_json(out_dir / "report.json", doc)
-    atomic_write_text(out_dir / "report.md", render_markdown(blocks))
-    atomic_write_text(out_dir / "report.html", render_html(blocks))
+    try:
+        blocks = page_blocks(doc) + uncertainty_blocks(doc)
+        write_json(out_dir / "report.json", doc)
+        atomic_write_text(out_dir / "report.md", render_markdown(blocks))
+        atomic_write_text(out_dir / "report.html", render_html(blocks))
+    except BaseException:
+        with contextlib.suppress(BaseException):  # the page's error is the one to report
+            drawn()  # the figures still being drawn into out_dir finish before the caller cleans it
+        raise
     drawn()
     return doc
+
+
+@dataclass(frozen=True)
+class SolutionRuns:
+    """The solution files of `start_solutions`: settings (solutions_dir, timestep_s, sample_rate_hz,
+    balancing) and per file (path, Solution, its joints clipped (N, 6) [rad], the function that returns
+    its `cycle_figures`)."""
+
+    settings: tuple
+    runs: list
+
+
+def start_solutions(
+    robot: Robot,
+    solutions_dir,
+    timestep_s: float,
+    sample_rate_hz: float,
+    balancing: bool,
+    workers: bool = True,
+) -> SolutionRuns:
+    """The robot's solution files in `solutions_dir` (None: models/solutions) simulated as simulate-cycle
+    simulates them, on the worker processes (`workers`, `parallel.pool.deferred`) or here when asked."""
+    runs = []
+    for path in solution_files(solutions_dir or MODELS_DIR / "solutions", robot.name):
+        sol = load_solution(path, robot)
+        qs = sol.joints_clipped(robot)
+        figures = deferred(
+            solution_figures,
+            robot,
+            qs,
+            sol.points_m,
+            timestep_s,
+            sample_rate_hz,
+            balancing,
+            workers=workers,
+        )
+        runs.append((path, sol, qs, figures))
+    return SolutionRuns((solutions_dir, timestep_s, sample_rate_hz, balancing), runs)
 
 
 def solution_figures(
@@ -329,7 +367,7 @@ def write_figures(out_dir, doc: dict, trace, workers: bool = False, wait: bool =
     (`workers`) on the worker processes (`parallel.pool.deferred`): {file: (wall, CPU) [s]} of each, or
     without `wait` the function that waits for them and returns that."""
     pending = [deferred(job, workers=workers) for job in figure_jobs(Path(out_dir), doc, trace)]
-    done = lambda: {name: (w, c) for name, w, c in (f() for f in pending)}  # noqa: E731
+    done = lambda: {name: (w, c) for name, w, c in gather(pending)}  # noqa: E731
     return done() if wait else done
 
 
