@@ -6,6 +6,8 @@ from __future__ import annotations
 import os
 import signal
 
+import pytest
+
 from gaik_sim.parallel import pool
 
 # Builtins only: a worker can unpickle them without importing this test module.
@@ -37,3 +39,26 @@ def test_a_deferred_call_whose_worker_dies_runs_here():
         assert pool.deferred(eval, "6 * 7")() == 42  # the workers start again
     finally:
         pool.stop_workers()
+
+
+def test_gather_waits_for_every_call_before_it_raises_the_first_error():
+    calls = []
+
+    def ok(v):
+        calls.append(v)
+        return v
+
+    def bad(exc):
+        calls.append(type(exc).__name__)
+        raise exc
+
+    waiters = [
+        lambda: bad(ValueError("first")),
+        lambda: ok(1),
+        lambda: bad(KeyError("x")),
+        lambda: ok(2),
+    ]
+    with pytest.raises(ValueError, match="first"):
+        pool.gather(waiters)
+    assert calls == ["ValueError", 1, "KeyError", 2]
+    assert pool.gather([lambda: ok(3), lambda: ok(4)]) == [3, 4]
