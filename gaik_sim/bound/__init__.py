@@ -1,4 +1,4 @@
-"""Certified lower bounds on the exact formulation's optimum of T, A or E (`bound-cycle`).
+"""Certified lower bounds on the exact formulation's optimum of T, A, E or FF_combined (`bound-cycle`).
 
 The feasible set is `problems.analytic.ExactProblem`'s: configurations inside the joint ranges whose tool point
 lies within limit_m[j] of point j (1e-6 m for a reachable point, the nearest distance plus the shared
@@ -20,6 +20,12 @@ slack for a point out of reach). Why every step under-estimates:
    the sum for A and E with the wrist's true cost replaced by its least cost of turning v, and for T
    because |d q_i| <= vel_i T_seg for every joint (`search.relaxation.relaxed_weights` uses the same wrist weights:
    for E, rho's 5.0 W*s/deg, not epsilon's 2.6, since epsilon turns v only by s per rad).
+   FF_combined = D_scale sum_j D_j + sum over segments of (w_E E_seg + w_T T_seg + w_A A_seg), in the
+   paper's mixed units (`criteria.paper.Weights`: D in mm, w_E = 5 per W*h, w_T = 10 per s, w_A = 5
+   per rad). Its segment part is w_E E_seg + w_A A_seg = sum_i (w_E e_i + w_A) |d q_i|, bounded as A and
+   E (the wrist's least cost of turning v: min_k (w_E e_k + w_A) / s_k, s_k = 1, 1, s: a sum of
+   c_k |d q_k| with sum_k s_k |d q_k| >= angle is at least min_k (c_k / s_k) angle), plus w_T T_seg,
+   bounded as T: the sum of two lower bounds of its two parts.
 3. Cells. The sphere of v is cut into (lat, lon) cells (pole along y); each cell of each point gives a
    state per arm branch and omega piece: intervals of omega, theta, psi containing the joints of every
    configuration with v in the cell and p in the ball (`enclose.arm_enclosure`, interval arithmetic
@@ -30,6 +36,17 @@ slack for a point out of reach). Why every step under-estimates:
 4. Segments. For two states the least |d q_i| is the gap between their intervals and the least angle is
    |c_a - c_b| - R_a - R_b (chord <= angle); `ring.pair_cost` combines them as in 2: never above the
    relaxed cost of any two configurations the states hold.
+   Nodes (FF_combined). Every configuration of a state has its tool point p in one of the boxes the
+   state's hull was taken over: the boxes tile the ball's cube, and the ones dropped miss the ball (p
+   is in it) or hold no configuration of any branch for a part of the cell (the enclosure is rigorous,
+   so p's box, with the part holding v, is kept in p's branch and omega piece). So
+   D_j = |p - P_j| >= min over those boxes of the distance from P_j to the box
+   (`search.box_distance_m`, rounded down), and D_scale D_j >= that times D_scale (1 - 1e-12): about
+   zero at a reachable point (a 2e-6 m ball), close to the nearest distance at P9 once its cells and
+   boxes are small. Each segment carries half of both its states' node costs, so a ring counts every
+   point's exactly once (and stays symmetric for the backward pass); a ring closed within a group of
+   start states (5) may start and end at two of them, then it counts half of each: the relaxed rings
+   include every true ring at its true cost, so their least is still a lower bound.
 5. Ring. Every feasible cycle picks one state per point (its cell, branch and piece), so its cost is at
    least the sum of the pair costs around that ring of states; the cheapest ring (`ring.ring_bounds`,
    exact min-plus dynamic programming; the closure at the start point is exact or, with many states
@@ -38,7 +55,8 @@ slack for a point out of reach). Why every step under-estimates:
    min(ring, limit), maximised over iterations.
 6. Rounding. Interval ends are widened by at least 1 ulp after each correctly rounded operation and 4 ulp +
    1e-15 after each libm function (enclose.py), weights rounded down by 1e-12 relative, radii up; the
-   DP's sums of non-negative terms carry a relative error below (N + 8) 2^-53, and the ring is
+   DP's sums of non-negative terms carry a relative error below (N + 8) 2^-53 (FF_combined: about 6
+   roundings per segment, (7 N + 1) 2^-53), and the ring is
    reported as ring (1 - 1e-12) - 1e-12. The DP prunes at limit (1 + 1e-12) + 1e-12, above the limit
    despite the comparisons' rounding; where it stops early it keeps a partial sum of a segment cost
    (the arm's gaps without the wrist term), which is never above the full cost.

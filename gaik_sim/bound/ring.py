@@ -5,9 +5,11 @@ A state is an enclosure of the arm joints (lo, hi (3,) [rad]) and a set of reach
 cost of any two configurations they hold (`pair_cost`):
   mode 0 (A, E):  sum_i w_i gap_i + w_wrist * max(0, |c_a - c_b| - R_a - R_b)
   mode 1 (T):     max(max_i w_i gap_i, w_wrist * max(0, |c_a - c_b| - R_a - R_b))
+  mode 2 (FF_combined): (n_a + n_b) / 2 + the sum of mode 0 (w[:3], ww[0]) + the max of mode 1 (w[3:], ww[1])
 with gap_i = max(0, lo_b,i - hi_a,i, lo_a,i - hi_b,i) the least |d q_i| between the two intervals,
 the angle bounded below by the chord |c_a - c_b| (cheaper than atan2, short of it by angle^3 / 24), and
-w the objective's weights per rad (for T: 1 / velocity). `ring_bounds` returns the cheapest ring and,
+w the objective's weights per rad (for T: 1 / velocity) and n a state's node cost (a lower bound of its
+weighted D; half on each segment, so a ring counts each point's once). `ring_bounds` returns the cheapest ring and,
 per state, the cheapest ring through it (forward and backward passes from every state of the point
 with the fewest states). Partial costs whose ring would reach cut = limit (1 + 1e-12) + 1e-12 are
 dropped (treated as inf): a ring through them costs more than `limit` (the margin covers the rounding of
@@ -29,6 +31,8 @@ __all__ = ["pair_cost", "ring_bounds"]
 def _cost(X, a, Y, b, w, ww, mode, budget):
     """The segment cost (the module docstring's) of packed states X[a] and Y[b] (`_pack`), or any value >= budget
     once it is known to reach it (the arm's gaps first: the chord's square root only where they leave room)."""
+    if mode == 2:
+        return _cost_combined(X, a, Y, b, w, ww, budget)
     out = 0.0
     for i in range(3):
         g = max(Y[b, i] - X[a, 3 + i], X[a, i] - Y[b, 3 + i])
@@ -39,23 +43,52 @@ def _cost(X, a, Y, b, w, ww, mode, budget):
     dx, dy, dz = X[a, 6] - Y[b, 6], X[a, 7] - Y[b, 7], X[a, 8] - Y[b, 8]
     ang = np.sqrt(dx * dx + dy * dy + dz * dz) - X[a, 9] - Y[b, 9]
     if ang > 0.0:
-        out = max(out, ww * ang) if mode == 1 else out + ww * ang
+        out = max(out, ww[0] * ang) if mode == 1 else out + ww[0] * ang
     return out
 
 
-def _pack(st):
-    """A point's states (lo, hi, c, R) as one contiguous (K, 10) array: the kernels read a state's row at once."""
-    lo, hi, c, R = st
-    return np.ascontiguousarray(np.column_stack([lo, hi, c, R]), dtype=float)
+@numba.njit(cache=True, inline="always")
+def _cost_combined(X, a, Y, b, w, ww, budget):
+    """Mode 2: half of each state's node cost (column 10), the sum part (w[:3], ww[0]) and the max part
+    (w[3:], ww[1]); stops early as `_cost`, the partial sum never above the full one."""
+    total = 0.5 * X[a, 10] + 0.5 * Y[b, 10]
+    t = 0.0
+    for i in range(3):
+        g = max(Y[b, i] - X[a, 3 + i], X[a, i] - Y[b, 3 + i])
+        if g > 0.0:
+            total += w[i] * g
+            t = max(t, w[3 + i] * g)
+    if total + t >= budget:
+        return total + t
+    dx, dy, dz = X[a, 6] - Y[b, 6], X[a, 7] - Y[b, 7], X[a, 8] - Y[b, 8]
+    ang = np.sqrt(dx * dx + dy * dy + dz * dz) - X[a, 9] - Y[b, 9]
+    if ang > 0.0:
+        total += ww[0] * ang
+        t = max(t, ww[1] * ang)
+    return total + t
 
 
-def pair_cost(la, ha, ca, Ra, lb, hb, cb, Rb, w, ww, mode):
-    """The lower bound of one segment between two states (lo (3,), hi (3,), c (3,), R), see the module docstring."""
-    X, Y = (
-        _pack((np.atleast_2d(lo), np.atleast_2d(hi), np.atleast_2d(c), np.atleast_1d(R)))
-        for lo, hi, c, R in ((la, ha, ca, Ra), (lb, hb, cb, Rb))
-    )
-    return float(_cost_of(X, Y, np.ascontiguousarray(w, dtype=float), float(ww), int(mode)))
+def _pack(st, mode):
+    """A point's states (lo, hi, c, R[, node cost: mode 2]) as one contiguous (K, 10 or 11) array: the kernels
+    read a state's row at once."""
+    X = np.ascontiguousarray(np.column_stack(st), dtype=float)
+    if X.shape[1] != (11 if mode == 2 else 10):
+        raise ValueError(
+            f"states with {X.shape[1]} columns for mode {mode}: node costs are mode 2's"
+        )
+    return X
+
+
+def _weights(w, ww):
+    as_array = np.ascontiguousarray
+    return as_array(w, dtype=float), as_array(np.atleast_1d(ww), dtype=float)
+
+
+def pair_cost(a, b, w, ww, mode):
+    """The lower bound of one segment between two states a and b, each (lo (3,), hi (3,), c (3,), R[, node
+    cost]) (node cost: mode 2 only), see the module docstring."""
+    X, Y = (_pack([np.atleast_1d(x)[None] for x in st], mode) for st in (a, b))
+    return float(_cost_of(X, Y, *_weights(w, ww), int(mode)))
 
 
 @numba.njit(cache=True)
@@ -132,7 +165,8 @@ def _subset(st, keep):
 
 def ring_bounds(states, w, w_wrist, mode, limit=np.inf, max_starts=64):
     """(cheapest ring, [per point: cheapest ring through each state (K_j,)]) for states per point
-    (lists of (lo (K,3), hi (K,3), c (K,3), R (K,))); inf where no ring is at most `limit`.
+    (lists of (lo (K,3), hi (K,3), c (K,3), R (K,)[, node cost (K,): mode 2])); w_wrist a number, or
+    (2,) in mode 2; inf where no ring is at most `limit`.
 
     First the open chain (closure dropped: a lower bound of every ring) gives, per state, a lower bound of
     the rings through it; states above the limit are dropped and the bound of the rest of the ring prunes
@@ -144,12 +178,12 @@ def ring_bounds(states, w, w_wrist, mode, limit=np.inf, max_starts=64):
         return np.inf, [np.full(len(s[0]), np.inf) for s in states]
     start = int(np.argmin([len(s[0]) for s in states]))
     order = [(start + k) % N for k in range(N)]
-    w = np.ascontiguousarray(w, dtype=float)
-    ww, limit = float(w_wrist), float(limit)
+    w, ww = _weights(w, w_wrist)
+    limit = float(limit)
     # pruning at cut (not limit) keeps every ring below limit despite rounding
     cut = limit * (1 + 1e-12) + 1e-12
     st = [states[order[k]] for k in range(N)] + [states[start]]
-    P = [_pack(x) for x in st]
+    P = [_pack(x, mode) for x in st]
     # Open chain: f[k] from any start state to k, g[k] from k to any end state.
     f = [np.zeros(len(st[0][0]))]
     for k in range(N):

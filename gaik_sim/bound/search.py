@@ -20,30 +20,46 @@ from ..search.relaxation import cap_rad, wrist_turn_factor
 from .enclose import arm_enclosure, cell_directions, direction_box, omega_pieces
 from .ring import ring_bounds
 
-__all__ = ["BOUND_OBJECTIVES", "BoundSearch", "BoundSettings", "bound_weights", "point_states"]
+__all__ = [
+    "BOUND_OBJECTIVES",
+    "BoundSearch",
+    "BoundSettings",
+    "bound_weights",
+    "box_distance_m",
+    "default_settings",
+    "node_costs",
+    "point_states",
+]
 
-BOUND_OBJECTIVES = ("time", "angle", "energy")
+BOUND_OBJECTIVES = ("time", "angle", "energy", "combined")
 BALL_MARGIN_M = (
     1e-9  # the feasibility test allows D <= limit + 1e-12 (and rounds); the balls take 1e-9 more
 )
 
 
-def bound_weights(problem: ExactProblem) -> tuple[np.ndarray, float, int]:
-    """(arm weights (3,), wrist weight, DP mode) of the objective: A and E are sums (mode 0) of w_i |d q_i|
-    [per rad] plus w_wrist * angle(v_a, v_b); T (mode 1) a max of |d q_i| / velocity_i and angle / v_wrist."""
+def bound_weights(problem: ExactProblem) -> tuple[np.ndarray, float | np.ndarray, int]:
+    """(arm weights, wrist weight(s), DP mode) of the objective: A and E are sums (mode 0) of w_i |d q_i|
+    [per rad] plus w_wrist * angle(v_a, v_b); T (mode 1) a max of |d q_i| / velocity_i and angle / v_wrist;
+    FF_combined's segment part (mode 2) both: arm weights (6,) and wrist weights (2,), the sum's
+    (w_E e_i + w_A, the wrist's least per rad of v, min_k (w_E e_k + w_A) / s_k) then the max's
+    (w_T / velocity_i, w_T / v_wrist), in the paper's mixed units per rad (`criteria.paper.Weights`)."""
     robot, s = problem.robot, wrist_turn_factor(problem.robot)
+    vel = np.radians(robot.velocity_deg_s)
+    v_wrist = vel[3] + vel[4] + s * vel[5]  # v turns at most this fast [rad/s]
+    if problem.objective == "combined":
+        wt = problem.weights
+        per_rad = wt.combined_E * wt.E_scale * robot.energy_Ws_per_deg * (180.0 / np.pi)
+        per_rad = per_rad + wt.combined_A
+        turn = min(per_rad[3], per_rad[4], per_rad[5] / s)
+        arm = np.concatenate([per_rad[:3], wt.combined_T / vel[:3]])
+        return arm * (1 - 1e-12), np.array([turn, wt.combined_T / v_wrist]) * (1 - 1e-12), 2
     if problem.objective == "angle":
         return np.ones(3), min(1.0, 1.0 / s) * (1 - 1e-12), 0
     if problem.objective == "energy":
         e = robot.energy_Ws_per_deg * (180.0 / np.pi)
         return e[:3] * (1 - 1e-12), min(e[3], e[4], e[5] / s) * (1 - 1e-12), 0
     if problem.objective == "time":
-        vel = np.radians(robot.velocity_deg_s)
-        return (
-            (1.0 / vel[:3]) * (1 - 1e-12),
-            (1.0 / (vel[3] + vel[4] + s * vel[5])) * (1 - 1e-12),
-            1,
-        )
+        return (1.0 / vel[:3]) * (1 - 1e-12), (1.0 / v_wrist) * (1 - 1e-12), 1
     raise ValueError(
         f"objective={problem.objective!r}, expected one of {', '.join(BOUND_OBJECTIVES)}"
     )
@@ -82,10 +98,17 @@ class BoundSettings:
         return asdict(self)
 
 
-def _states_from_boxes(robot, lat, lon, lo, hi, ok, cells):
-    """States from per-row enclosures (rows of cells `cells`): hull per (cell, branch, omega piece)."""
+def default_settings(objective: str) -> BoundSettings:
+    """The settings `bound-cycle` runs with: FF_combined weighs P9's distance, which its boxes bound (about
+    their diagonal below the true one), so it cuts P9's ball 10 x finer (p_side_factor 0.1)."""
+    return BoundSettings(p_side_factor=0.1) if objective == "combined" else BoundSettings()
+
+
+def _states_from_boxes(robot, lat, lon, lo, hi, ok, cells, dist):
+    """States from per-row enclosures (rows of cells `cells`, their boxes `dist` [m] from the point): hull
+    per (cell, branch, omega piece), and the least distance of its rows' boxes."""
     n_cells = lat[0].shape[0]
-    out_lo, out_hi, out_cell = [], [], []
+    out_lo, out_hi, out_cell, out_dist = [], [], [], []
     for b in range(4):
         for plo, phi, pok in omega_pieces(
             (lo[:, b, 0], hi[:, b, 0]), robot.lower_rad[0], robot.upper_rad[0]
@@ -98,17 +121,39 @@ def _states_from_boxes(robot, lat, lon, lo, hi, ok, cells):
             hhi = np.full((n_cells, 3), -np.inf)
             row_lo = np.column_stack([plo[rows], lo[rows, b, 1], lo[rows, b, 2]])
             row_hi = np.column_stack([phi[rows], hi[rows, b, 1], hi[rows, b, 2]])
+            hd = np.full(n_cells, np.inf)
             np.minimum.at(hlo, cell, row_lo)
             np.maximum.at(hhi, cell, row_hi)
+            np.minimum.at(hd, cell, dist[rows])
             hit = np.unique(cell)
             out_lo.append(hlo[hit])
             out_hi.append(hhi[hit])
             out_cell.append(hit)
+            out_dist.append(hd[hit])
     if not out_cell:
-        return np.empty((0, 3)), np.empty((0, 3)), np.empty(0, dtype=np.int64)
+        return np.empty((0, 3)), np.empty((0, 3)), np.empty(0, dtype=np.int64), np.empty(0)
     cell = np.concatenate(out_cell)
     order = np.argsort(cell, kind="stable")
-    return np.concatenate(out_lo)[order], np.concatenate(out_hi)[order], cell[order]
+    return (
+        np.concatenate(out_lo)[order],
+        np.concatenate(out_hi)[order],
+        cell[order],
+        np.concatenate(out_dist)[order],
+    )
+
+
+def box_distance_m(centre_m: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray) -> np.ndarray:
+    """A lower bound (M,) [m] of the distance from centre_m (3,) to every point of the boxes lo_m..hi_m (M, 3):
+    each gap, square, sum and the root are rounded once (at most 6 roundings, each within 2^-53
+    relative), so the factor 1 - 1e-12 (and 1e-300 for underflow) keeps it below."""
+    gap = np.maximum(np.maximum(lo_m - centre_m, centre_m - hi_m), 0.0)
+    return np.maximum(np.sqrt(np.sum(gap * gap, axis=1)) * (1 - 1e-12) - 1e-300, 0.0)
+
+
+def node_costs(problem: ExactProblem, distance_m: np.ndarray) -> np.ndarray:
+    """FF_combined's node cost of states (S,): their distance bound [m] in the unit D is weighted in,
+    rounded down (one rounding, within 2^-53 relative)."""
+    return distance_m * problem.weights.D_scale * (1 - 1e-12)
 
 
 def point_states(
@@ -116,7 +161,8 @@ def point_states(
 ):
     """States of one point: cells (K, 4) [lat_lo, lat_hi, lon_lo, lon_hi] [rad], the tolerance ball
     (centre_m (3,), radius_m). Returns (lo (S, 3), hi (S, 3), centre directions (S, 3), radii (S,),
-    cell index (S,)): one state per cell, arm branch and omega piece that holds a configuration.
+    cell index (S,), distance [m] (S,)): one state per cell, arm branch and omega piece that holds a
+    configuration; the distance is a lower bound of the tool point's from centre_m over the state.
     The ball's bounding cube is cut into 8 boxes, recursively, until a box is no wider than the cell's
     p-side; boxes outside the ball or with no configuration in any branch are dropped on the way."""
     lat_all, lon_all = (cells[:, 0], cells[:, 1]), (cells[:, 2], cells[:, 3])
@@ -141,16 +187,12 @@ def point_states(
     cell = np.arange(len(parts))
     side = 2.0 * radius_m
     box_lo = np.broadcast_to(np.asarray(centre_m, float) - radius_m, (cell.size, 3)).copy()
-    rows_lo, rows_hi, rows_ok, rows_cell = [], [], [], []
+    rows_lo, rows_hi, rows_ok, rows_cell, rows_dist = [], [], [], [], []
     offsets = np.array([[(k >> i) & 1 for i in range(3)] for k in range(8)], dtype=float)
     while cell.size:
-        # no rounding gap between boxes
+        p_lo, p_hi = box_lo - 1e-12, box_lo + side + 1e-12  # no rounding gap between boxes
         lo, hi, ok = arm_enclosure(
-            robot,
-            (parts[cell, 0], parts[cell, 1]),
-            (parts[cell, 2], parts[cell, 3]),
-            box_lo - 1e-12,
-            box_lo + side + 1e-12,
+            robot, (parts[cell, 0], parts[cell, 1]), (parts[cell, 2], parts[cell, 3]), p_lo, p_hi
         )
         alive = ok.any(axis=1)
         done = alive & (side <= target[part_of[cell]])
@@ -158,6 +200,7 @@ def point_states(
         rows_hi.append(hi[done])
         rows_ok.append(ok[done])
         rows_cell.append(part_of[cell[done]])
+        rows_dist.append(box_distance_m(centre_m, p_lo[done], p_hi[done]))
         more = alive & ~done
         if not more.any():
             break
@@ -175,17 +218,15 @@ def point_states(
             np.empty((0, 3)),
             np.empty(0),
             np.empty(0, dtype=np.int64),
+            np.empty(0),
         )
-    lo, hi, cell_of = _states_from_boxes(
+    lo, hi, cell_of, dist = _states_from_boxes(
         robot,
         lat_all,
         lon_all,
-        np.concatenate(rows_lo),
-        np.concatenate(rows_hi),
-        np.concatenate(rows_ok),
-        np.concatenate(rows_cell),
+        *(np.concatenate(x) for x in (rows_lo, rows_hi, rows_ok, rows_cell, rows_dist)),
     )
-    return lo, hi, v[cell_of], radius[cell_of], cell_of
+    return lo, hi, v[cell_of], radius[cell_of], cell_of, dist
 
 
 def initial_cells(settings: BoundSettings) -> np.ndarray:
@@ -240,27 +281,31 @@ class BoundSearch:
         self._cached = [None] * problem.n_points
 
     def _point_states(self, j: int):
-        """point_states of point j's cells, computing only those not cached (a cell's states depend on it alone)."""
+        """point_states of point j's cells, computing only those not cached (a cell's states depend on it alone):
+        ((lo, hi, v, r, distance), cell index)."""
         prob = self.problem
         cached = self._cached[j]
-        n0 = 0 if cached is None else int(cached[5])
-        lo, hi, v, r, c = point_states(
+        n0 = 0 if cached is None else int(cached[6])
+        lo, hi, v, r, c, dist = point_states(
             prob.robot, self.cells[j][n0:], self.centre_m[j], self.radius_m[j], self.settings
         )
         if cached is None:
-            return lo, hi, v, r, c
+            return (lo, hi, v, r, dist), c
+        new = (lo, hi, v, r, dist)
         return (
-            *(np.concatenate([a, b]) for a, b in zip(cached[:4], (lo, hi, v, r), strict=False)),
-            np.concatenate([cached[4], c + n0]),
+            tuple(np.concatenate([a, b]) for a, b in zip(cached[:5], new, strict=True)),
+            np.concatenate([cached[5], c + n0]),
         )
 
     def step(self) -> None:
         """One iteration: states, ring bound, close cells above the limit, split the lowest open cells."""
         prob, s = self.problem, self.settings
-        states, cell_of = [], []
+        found, states, cell_of = [], [], []
         for j in range(prob.n_points):
-            lo, hi, v, r, c = self._point_states(j)
-            states.append((lo, hi, v, r))
+            st, c = self._point_states(j)
+            found.append(st)
+            node = (node_costs(prob, st[4]),) if self.mode == 2 else ()
+            states.append((*st[:4], *node))
             cell_of.append(c)
         ring, through = ring_bounds(states, self.w, self.w_wrist, self.mode, self.limit)
         # Rounding of the DP's sums: at most N + 8 roundings of non-negative terms, far below 1e-12 relative.
@@ -289,7 +334,7 @@ class BoundSearch:
             self.cells[j] = np.concatenate([self.cells[j][stay], split_cells(self.cells[j][split])])
             rows = stay[cell_of[j]]  # the states of the cells that stay, renumbered
             self._cached[j] = (
-                *(x[rows] for x in states[j]),
+                *(x[rows] for x in found[j]),
                 (np.cumsum(stay) - 1)[cell_of[j][rows]],
                 int(stay.sum()),
             )

@@ -35,7 +35,7 @@ def build_parser() -> ArgumentParser:
         "--objective",
         required=True,
         choices=BOUND_OBJECTIVES,
-        help="criterion: time, angle or energy",
+        help="criterion: time, angle, energy or combined (FF_combined, in the paper's units: D mm, E W*h)",
     )
     add_robot_arguments(p, points=True)
     p.add_argument(

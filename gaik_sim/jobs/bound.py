@@ -1,7 +1,7 @@
 """The run driver of `bound-cycle`: best known cycle, iterations, progress line, bound.json, resume, Ctrl-C.
 
 bound.json (`gaik-sim/bound@1`, written atomically after every iteration and on exit):
-  objective, criterion (T_s / A_rad / E_Ws), bound (a certified lower bound of the exact formulation's
+  objective, criterion (T_s / A_rad / E_Ws / FF_combined), bound (a certified lower bound of the exact formulation's
   optimum), best_known {value, solution}, gap = (best - bound) / best, open_cells (count) and cells (the
   open cells per point, [lat_lo, lat_hi, lon_lo, lon_hi] [rad]: the whole search state), closed_cells,
   iterations, time {wall_s, cpu_s} (summed over resumed runs), stop (iterations / time-limit /
@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import signal
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
 import numpy as np
 
-from ..bound.search import BOUND_OBJECTIVES, BoundSearch, BoundSettings
+from ..bound.search import BOUND_OBJECTIVES, BoundSearch, BoundSettings, default_settings
 from ..errors import InputError, OutputError
 from ..fileio import atomic_write_text, dumps_json, read_json
 from ..kinematics.inverse import paper_lengths
@@ -33,7 +33,8 @@ __all__ = ["BOUNDS_DIR", "BOUND_FORMAT", "BoundRun", "best_known", "bound_cycle"
 
 BOUND_FORMAT = "gaik-sim/bound@1"
 DEFAULT_TIME_LIMIT_S = 600.0
-UNITS = {"time": "s", "angle": "rad", "energy": "W*s"}
+# FF_combined is in the paper's mixed units: D [mm] + 5 E [W*h] + 10 T [s] + 5 A [rad] (criteria.paper.Weights)
+UNITS = {"time": "s", "angle": "rad", "energy": "W*s", "combined": "(paper units)"}
 # the committed bounds (<objective>.json, cells dropped: `scripts/14_bound.py --commit`)
 BOUNDS_DIR = MODELS_DIR / "bounds"
 # A bound file holds every open cell (about 130 bytes each): a long run's outgrows the 32 MiB of other
@@ -50,13 +51,15 @@ class BoundRun:
     time_limit_s: float | None = None
     iterations: int | None = None
     slack_m: float = 0.9e-3
-    settings: BoundSettings = field(default_factory=BoundSettings)
+    settings: BoundSettings | None = None  # None: `default_settings(objective)`
 
     def __post_init__(self):
         if self.objective not in BOUND_OBJECTIVES:
             raise InputError(
                 f"objective {self.objective!r}: bounds exist for {', '.join(BOUND_OBJECTIVES)}"
             )
+        if self.settings is None:
+            object.__setattr__(self, "settings", default_settings(self.objective))
         if self.time_limit_s is not None and not self.time_limit_s > 0:
             raise InputError(f"time limit must be positive, found {self.time_limit_s}")
         if self.iterations is not None and self.iterations <= 0:

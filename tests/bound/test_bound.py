@@ -18,6 +18,7 @@ from gaik_sim.bound.enclose import (
 )
 from gaik_sim.bound.ring import pair_cost, ring_bounds
 from gaik_sim.bound.search import (
+    BOUND_OBJECTIVES,
     BoundSearch,
     BoundSettings,
     bound_weights,
@@ -178,7 +179,7 @@ def test_pair_cost_never_exceeds_a_segment_of_two_configurations_it_holds(
     for _ in range(300):
         pick = []
         for j in (0, 1):
-            lo, hi, _, _, cell = st[j]
+            lo, hi, _, _, cell, _ = st[j]
             k = rng.integers(len(lo))
             # A configuration in state k: a direction of its cell, then its wrist and the arm branch it fits.
             for _ in range(50):
@@ -205,19 +206,7 @@ def test_pair_cost_never_exceeds_a_segment_of_two_configurations_it_holds(
         if len(pick) < 2:
             continue
         (ka, arm_a, va), (kb, arm_b, vb) = pick
-        lb = pair_cost(
-            st[0][0][ka],
-            st[0][1][ka],
-            st[0][2][ka],
-            st[0][3][ka],
-            st[1][0][kb],
-            st[1][1][kb],
-            st[1][2][kb],
-            st[1][3][kb],
-            w,
-            ww,
-            mode,
-        )
+        lb = pair_cost([x[ka] for x in st[0][:4]], [x[kb] for x in st[1][:4]], w, ww, mode)
         ang = np.arccos(np.clip(va @ vb, -1, 1))
         d = np.abs(arm_a - arm_b)
         relaxed = max((d * w).max(), ang * ww) if mode == 1 else d @ w + ww * ang
@@ -225,19 +214,14 @@ def test_pair_cost_never_exceeds_a_segment_of_two_configurations_it_holds(
 
 
 def _brute_ring(states, w, ww, mode):
+    """Every ring: its segments' pair costs (node costs zeroed) plus each chosen state's node cost once."""
     N = len(states)
     best, through = np.inf, [np.full(len(s[0]), np.inf) for s in states]
     for combo in itertools.product(*[range(len(s[0])) for s in states]):
-        cost = sum(
-            pair_cost(
-                *(x[combo[j]] for x in states[j]),
-                *(x[combo[(j + 1) % N]] for x in states[(j + 1) % N]),
-                w,
-                ww,
-                mode,
-            )
-            for j in range(N)
-        )
+        pick = [[x[combo[j]] for x in states[j][:4]] + [0.0] * (mode == 2) for j in range(N)]
+        cost = sum(pair_cost(pick[j], pick[(j + 1) % N], w, ww, mode) for j in range(N))
+        if mode == 2:
+            cost += sum(states[j][4][combo[j]] for j in range(N))
         best = min(best, cost)
         for j in range(N):
             through[j][combo[j]] = min(through[j][combo[j]], cost)
@@ -245,19 +229,24 @@ def _brute_ring(states, w, ww, mode):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("mode", [0, 1])
+@pytest.mark.parametrize("mode", [0, 1, 2])
 def test_ring_bounds_are_exact_against_brute_force(rng, mode):
+    """Mode 2 (FF_combined) with node costs: the ring counts each point's once, also closed by groups."""
+
     def random_states(k):
         lo = rng.uniform(-1, 1, (k, 3))
         c = rng.normal(size=(k, 3))
-        return (
+        st = (
             lo,
             lo + rng.uniform(0, 0.3, (k, 3)),
             c / np.linalg.norm(c, axis=1, keepdims=True),
             rng.uniform(0, 0.2, k),
         )
+        return (*st, rng.uniform(0, 1, k)) if mode == 2 else st
 
     w, ww = np.array([1.0, 2.0, 0.5]), 0.7
+    if mode == 2:
+        w, ww = np.array([1.0, 2.0, 0.5, 0.3, 1.5, 0.2]), np.array([0.7, 0.4])
     for sizes in ((3, 4, 2), (4, 3, 5, 2)):
         states = [random_states(k) for k in sizes]
         best, through = _brute_ring(states, w, ww, mode)
@@ -326,7 +315,7 @@ def test_bound_on_a_reduced_instance_is_below_its_optima_and_close(robot, points
 def bounds(robot, points):
     """A few iterations of the bound on the paper's points, per objective."""
     out = {}
-    for objective in OBJECTIVES:
+    for objective in BOUND_OBJECTIVES:
         prob = ExactProblem(robot, points, objective)
         best = float(
             prob.evaluate(
@@ -379,7 +368,7 @@ def _exit_code(argv):
 def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
     out = tmp_path / "b.json"
     cases = [
-        ["--objective", "combined", "--out", str(out)],
+        ["--objective", "distance", "--out", str(out)],
         ["--objective", "angle", "--time-limit", "-1", "--out", str(out)],
         ["--objective", "angle", "--solution", str(tmp_path / "missing.json"), "--out", str(out)],
         [

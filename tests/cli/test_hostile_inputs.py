@@ -867,7 +867,7 @@ def test_a_damaged_bound_file_is_refused_on_resume(variant, sandbox, capfd, boun
 @pytest.mark.parametrize(
     "argv",
     [
-        ["--objective", "combined"],
+        ["--objective", "distance"],
         ["--objective", "Angle"],
         ["--time-limit", "-1"],
         ["--time-limit", "0"],
