@@ -1,6 +1,6 @@
 """Certified lower bounds per objective, and how far known cycles are from them.
 
-    python scripts/14_bound.py [--time-limit 600] [--objectives angle energy time] [--out runs/bound] [--resume]
+    python scripts/14_bound.py [--time-limit 600] [--objectives angle energy time [combined]] [--out runs/bound] [--resume]
         [--compare S.json ...] [--existing] [--commit | --committed]
 
 1. `bound-cycle`'s search (gaik_sim.jobs.bound.bound_cycle) per objective for --time-limit seconds of wall time
@@ -25,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gaik_sim.criteria.paper import evaluate_cycle
+from gaik_sim.bound.search import BOUND_OBJECTIVES
+from gaik_sim.criteria.paper import evaluate_cycle, objective_value
 from gaik_sim.fileio import write_json
 from gaik_sim.jobs.bound import BOUNDS_DIR, UNITS, BoundRun, bound_cycle, load_bound
 from gaik_sim.model.points import load_points
@@ -69,9 +70,14 @@ def distances(robot, points, docs: dict, compare: list[str]) -> list[dict]:
     ]
     for path in files + [Path(c) for c in compare]:
         sol = load_solution(path, robot)
-        crit = evaluate_cycle(robot, sol.joints_rad, points).totals()
+        cycle = evaluate_cycle(robot, sol.joints_rad, points)
+        crit = cycle.totals()
         for objective, d in docs.items():
-            value = float(crit[CRITERION_KEYS[objective]])
+            value = float(
+                objective_value(cycle, objective)  # FF_combined: the paper's units
+                if objective == "combined"
+                else crit[CRITERION_KEYS[objective]]
+            )
             feasible = bool(
                 np.isfinite(
                     ExactProblem(robot, points, objective).evaluate(sol.joints_rad.reshape(1, -1))[
@@ -104,7 +110,7 @@ def main(argv=None) -> dict:
         "--objectives",
         nargs="+",
         default=["angle", "energy", "time"],
-        choices=["time", "angle", "energy"],
+        choices=list(BOUND_OBJECTIVES),
     )
     p.add_argument("--out", default="runs/bound")
     p.add_argument("--resume", action="store_true")
