@@ -1,7 +1,7 @@
 """Certified lower bounds per objective, and how far known cycles are from them.
 
-    python scripts/14_bound.py [--time-limit 600] [--objectives angle energy time [combined]] [--out runs/bound] [--resume]
-        [--compare S.json ...] [--existing] [--commit | --committed]
+    python scripts/14_bound.py [--time-limit 600] [--objectives angle energy time combined] [--out runs/bound]
+        [--resume] [--compare S.json ...] [--existing] [--commit | --committed]
 
 1. `bound-cycle`'s search (gaik_sim.jobs.bound.bound_cycle) per objective for --time-limit seconds of wall time
    into OUT/<objective>.json (--resume continues those files): bound, best known (the committed
