@@ -13,6 +13,7 @@ from gaik_sim.bound.search import (
     BoundSearch,
     BoundSettings,
     bound_weights,
+    default_settings,
     node_costs,
     point_states,
 )
@@ -20,6 +21,7 @@ from gaik_sim.cli.bound import main as bound_main
 from gaik_sim.criteria.paper import evaluate_cycle, objective_value
 from gaik_sim.kinematics.inverse import arm_ik
 from gaik_sim.problems.analytic import ExactProblem
+from gaik_sim.search.exact import CycleSearch, SearchSettings
 from gaik_sim.search.relaxation import feasible_samples, wrist_direction, wrist_turn_factor
 
 
@@ -153,6 +155,53 @@ def test_pair_and_node_costs_never_exceed_the_true_costs_of_configurations_they_
     assert checked >= 2500
     # sharp somewhere: P9's node bound leaves little room (about 2 % of the smallest true costs)
     assert np.min(slack) < 0.03
+
+
+@pytest.mark.slow
+def test_bound_on_a_reduced_instance_with_p9_is_below_its_optima(robot, points):
+    """P8, P9 (out of reach), P10: the exhaustive optimum of FF_combined over a wrist grid at P8 and P10 (every
+    arm branch) and 64 configurations within P9's limit, and a short exact search, are feasible cycles:
+    the bound stays below both at every iteration, and within 8 % of the better after six (7.1 %
+    measured: 98.84 against 106.39)."""
+    prob = ExactProblem(robot, points[7:], "combined")
+    g = np.linspace(-np.pi, np.pi, 13)[:-1]
+    wrists = np.array([(a, b, 0.0) for a in g for b in np.linspace(-2.0, 2.0, 9)])
+    banks = []
+    for j in range(3):
+        if prob.reachable[j]:
+            sol, valid = arm_ik(robot, prob.points_m[j], wrists)
+            banks.append(sol[valid])
+        else:
+            banks.append(feasible_samples(prob, j, 64))
+    wt = prob.weights
+
+    def seg(a, b):
+        d = np.degrees(np.abs(a[:, None] - b[None]))
+        T, A = (d / robot.velocity_deg_s).max(-1), np.radians(d).sum(-1)
+        return (
+            wt.combined_E * wt.E_scale * (d * robot.energy_Ws_per_deg).sum(-1)
+            + wt.combined_T * T
+            + wt.combined_A * A
+        )
+
+    node = [prob.node_cost(j, banks[j]) for j in range(3)]
+    ring = (
+        node[0][:, None, None]
+        + seg(banks[0], banks[1])[:, :, None]
+        + node[1][None, :, None]
+        + seg(banks[1], banks[2])[None]
+        + node[2][None, None, :]
+        + seg(banks[2], banks[0]).T[:, None, :]
+    )
+    search = CycleSearch(prob, SearchSettings(relaxed_directions=0), seed=0)
+    for _ in range(10):
+        search.step()
+    best = min(float(ring.min()), search.best_fitness)
+    bound = BoundSearch(prob, best, default_settings("combined"))
+    for _ in range(6):
+        bound.step()
+        assert bound.bound <= best
+    assert (best - bound.bound) / best <= 0.08
 
 
 @pytest.mark.slow
