@@ -40,6 +40,8 @@ from .settings import RunSettings, build_search
 
 __all__ = ["optimize"]
 
+_NO_LIMIT = 2**62
+
 
 def _progress_line(problem, search, elapsed: float) -> str:
     if search.best_x is None:
@@ -142,7 +144,8 @@ def _optimize_locked(
                 if t_max is not None and elapsed() >= t_max:
                     stop = "time-limit"
                     break
-                search.step()
+                # a search may run several generations a step: at most those left
+                search.step(n_max - search.generation if n_max is not None else _NO_LIMIT)
                 now = time.perf_counter()
                 if progress is not None and now - last_print >= interval:
                     progress.write(

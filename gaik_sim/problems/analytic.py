@@ -18,6 +18,7 @@ from ..criteria.paper import (
 )
 from ..errors import InputError
 from ..kinematics.compiled import (
+    PAIRWISE_MAX,
     cycle_criteria,
     cycle_objective,
     objective_weights,
@@ -61,6 +62,14 @@ class PaperProblem:
         """FF values (P,) of a population (P, N*6): `objective_value` of its criteria, bit for bit."""
         q = np.asarray(population, dtype=float).reshape(-1, self.n_points, 6)
         return cycle_objective(self._constants, q, self.points_m, self._weights)
+
+    @property
+    def compiled(self) -> tuple | None:
+        """(constants, points, weights) for `kinematics.compiled.objective_rows`, whose values are
+        `evaluate`'s bit for bit; None past PAIRWISE_MAX points."""
+        if self.n_points > PAIRWISE_MAX:
+            return None
+        return self._constants, self.points_m, self._weights
 
     def joints(self, x: np.ndarray) -> np.ndarray:
         """Joint cycle (N, 6) [rad] of one individual."""

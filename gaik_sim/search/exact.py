@@ -361,8 +361,9 @@ class CycleSearch:
         return bank[np.arange(N), path[a]].reshape(-1)
 
     # -- one iteration ----------------------------------------------------------------------------
-    def step(self) -> None:
-        """One iteration: a DP around the incumbent; SLP refinement on a stall; a restart when that is exhausted."""
+    def step(self, limit: int = 1) -> None:
+        """One iteration (whatever `limit`, the driver's most): a DP around the incumbent; SLP refinement
+        on a stall; a restart when that is exhausted."""
         prob, s = self.problem, self.settings
         inc = None if self._cur_x is None else self._cur_x.reshape(prob.n_points, 6)
         relaxed = (

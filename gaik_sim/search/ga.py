@@ -21,11 +21,14 @@ for bit (only the gaussian mutation's normal steps are still drawn by numpy). Us
 
 from __future__ import annotations
 
+import time
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..kinematics.compiled import ThreadChoice
 from .checkpoint import count, restore_rng, vector
+from .ga_batch import run_generations
 from .ga_kernels import (
     CROSSOVER_CODES,
     clean_fitness,
@@ -328,6 +331,18 @@ class GeneticAlgorithm:
         self._pending = None
 
 
+BATCH_S = 0.02  # [s] a batch of generations: progress, checkpoints and Ctrl-C stay prompt
+BATCH_MIN = 8  # fewer generations go one by one (a batch first computes its population's sines)
+
+
+def _serial(*args):
+    run_generations(*args, False)
+
+
+def _threads(*args):
+    run_generations(*args[:-1], True)  # the last: ThreadChoice's number of threads
+
+
 class GASearch:
     """The paper's GA on a problem, behind the driver's interface (`step`, `best_x`, `state_dict`, ...)."""
 
@@ -339,11 +354,55 @@ class GASearch:
     def __init__(self, problem, settings: GASettings, seed: int):
         self.problem = problem
         self.ga = GeneticAlgorithm(problem.lower, problem.upper, settings, seed)
+        self._batch = BATCH_MIN  # generations a batch, sized to take about BATCH_S
+        self._threads = ThreadChoice()
 
-    def step(self) -> None:
-        if self.ga.population is None:
-            self.ga.tell(self.problem.evaluate(self.ga.ask()))
-        self.ga.tell(self.problem.evaluate(self.ga.ask()))
+    def step(self, limit: int = 1) -> None:
+        """At least one generation and at most `limit`: with breeder-GA mutation on a compiled objective
+        (the problem's `compiled`), as many as take about BATCH_S (`search.ga_batch`) if that is
+        BATCH_MIN or more, else one; the same results either way."""
+        ga = self.ga
+        if ga.population is None:
+            ga.tell(self.problem.evaluate(ga.ask()))
+        compiled = getattr(self.problem, "compiled", None)
+        k = min(limit, self._batch)
+        if compiled is None or not ga._bga or k < BATCH_MIN:
+            ga.tell(self.problem.evaluate(ga.ask()))
+            return
+        population, fitness, order, s = (
+            ga.population.copy(),
+            ga.fitness.copy(),
+            ga._order.copy(),
+            ga._stream.copy(),
+        )
+        best = np.array([ga.best_fitness])
+        best_x = np.zeros(ga.n_genes) if ga.best_x is None else ga.best_x.copy()
+        args = (population, fitness, order, ga._cum, s, ga._rates, ga._scale, ga.lower, ga.upper)
+        args += (ga._code, ga._elitist, ga.n_children, k, *compiled, best, best_x)
+        t0 = time.perf_counter()
+        self._threads.run(_serial, _threads, k * ga.n_children, *args)
+        self._batch = max(BATCH_MIN, int(k * BATCH_S / max(time.perf_counter() - t0, 1e-6)))
+        improved = best[0] < ga.best_fitness
+        # one statement: a second Ctrl-C cannot leave the state half updated
+        (
+            ga.population,
+            ga.fitness,
+            ga._order,
+            ga._stream,
+            ga.generation,
+            ga.evaluations,
+            ga.best_fitness,
+            ga.best_x,
+        ) = (
+            population,
+            fitness,
+            order,
+            s,
+            ga.generation + k,
+            ga.evaluations + k * ga.n_children,
+            float(best[0]) if improved else ga.best_fitness,
+            best_x if improved else ga.best_x,
+        )
 
     generation = property(lambda self: self.ga.generation)
     evaluations = property(lambda self: self.ga.evaluations)

@@ -23,12 +23,17 @@ from .pcg64 import choice, fill_uniform, next_double, permutation, uint16_words
 __all__ = [
     "CROSSOVER_CODES",
     "blend_children",
+    "build_children",
     "clean_fitness",
+    "draw_children",
     "mutate",
     "offspring",
     "reinsert",
+    "reinsert_kept",
     "select_parents",
     "stable_order",
+    "stack_rows",
+    "sus_parents",
     "worst_first",
 ]
 
@@ -62,13 +67,12 @@ def worst_first(order, keys):
 
 
 @numba.njit(cache=True, nogil=True)
-def select_parents(fitness, order, cum, n, s):
-    """Stochastic universal sampling of n parents on the linear-rank cumulative sums `cum` (worst first),
-    shuffled: population indices (n,). order = stable_order(fitness). Draws random(), then permutation(n)."""
-    size = fitness.size
+def sus_parents(fitness, order, cum, r, perm):
+    """Stochastic universal sampling of perm.size parents on the linear-rank cumulative sums `cum` (worst
+    first) at offset r in [0, 1), in the order `perm`: population indices. order = stable_order(fitness)."""
+    size, n = fitness.size, perm.size
     worst = worst_first(order, fitness)
     step = cum[size - 1] / n
-    r = next_double(s)
     picked = np.empty(n, dtype=np.int64)
     j = 0
     for i in range(n):
@@ -76,11 +80,17 @@ def select_parents(fitness, order, cum, n, s):
         while j < size and cum[j] <= pointer:  # np.searchsorted(cum, pointer, side="right")
             j += 1
         picked[i] = worst[min(j, size - 1)]
-    perm = permutation(s, n)
     out = np.empty(n, dtype=np.int64)
     for t in range(n):
         out[t] = picked[perm[t]]
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def select_parents(fitness, order, cum, n, s):
+    """`sus_parents` of n parents, drawing random() (the offset), then permutation(n) from stream s."""
+    r = next_double(s)
+    return sus_parents(fitness, order, cum, r, permutation(s, n))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -144,6 +154,88 @@ def _bga_steps(s, n, mutation_range):
 
 
 @numba.njit(cache=True, nogil=True)
+def draw_children(s, rates, code, perm, cross, alpha, uniforms, mask, where, step):
+    """The draws of one generation's children from stream s, in the module's order, none depending on
+    fitness: the parents' order into perm (n_children,), which pairs cross into cross (n_pairs,), the
+    crossover factors into alpha (alpha1 then alpha2: 2 n_pairs columns; uniform: alpha1 only), the
+    mutation mask into mask (n_children, g) and the flat indices of its Trues into where; with bga
+    (code >= 4) their steps / domain into step. uniforms: n_children g floats of scratch. rates, code:
+    as `offspring`. Returns (the SUS offset, the number of genes to mutate)."""
+    n_children, g = mask.shape
+    crossover, bga = code % 4, code >= 4
+    r = next_double(s)
+    order = permutation(s, n_children)
+    for i in range(n_children):
+        perm[i] = order[i]
+    n_pairs = n_children // 2
+    u = np.empty(n_pairs)
+    fill_uniform(s, u, 0.0, 1.0)
+    for i in range(n_pairs):
+        cross[i] = u[i] < rates[0]
+    size = n_pairs * (1 if crossover == 1 else g)
+    if crossover == 2:
+        fill_uniform(s, alpha[:size], 0.0, 1.0)
+    else:
+        fill_uniform(s, alpha[:size], rates[1], rates[2])
+        fill_uniform(s, alpha[size : 2 * size], rates[1], rates[2])
+    fill_uniform(s, uniforms, 0.0, 1.0)
+    flat = mask.reshape(-1)
+    n = 0
+    for i in range(uniforms.size):  # branch-free: the mask is random
+        hit = uniforms[i] < rates[3]
+        flat[i] = hit
+        where[n] = i
+        n += hit
+    if bga:
+        steps = _bga_steps(s, n, rates[4])
+        for m in range(n):
+            step[m] = steps[m]
+    return r, n
+
+
+@numba.njit(cache=True, nogil=True)
+def build_children(
+    population,
+    fitness,
+    order,
+    cum,
+    r,
+    perm,
+    cross,
+    alpha,
+    code,
+    where,
+    n,
+    step,
+    scale,
+    lower,
+    upper,
+    children,
+):
+    """The children of `draw_children`'s draws (r, perm, cross, alpha, where, n, step) into children
+    (n_children, g): selected on fitness (order = stable_order(fitness)), crossed; with bga mutated and
+    clipped into [lower, upper]. Returns the parents (n_children,): pair i is rows 2i, 2i + 1."""
+    n_children, g = children.shape
+    crossover, bga = code % 4, code >= 4
+    parents = sus_parents(fitness, order, cum, r, perm)
+    n_pairs = n_children // 2
+    columns = 1 if crossover == 1 else g
+    size = n_pairs * columns
+    alpha1 = alpha[:size].reshape(n_pairs, columns)
+    alpha2 = alpha1 if crossover == 2 else alpha[size : 2 * size].reshape(n_pairs, columns)
+    blend_children(population, parents, cross, alpha1, alpha2, crossover == 2, children)
+    if bga:
+        x = children.reshape(-1)
+        for m in range(n):  # `mutate`, in two passes
+            x[where[m]] = x[where[m]] + step[m] * scale[where[m] % g]
+        for i in range(n_children):
+            child = children[i]
+            for k in range(g):
+                child[k] = min(max(child[k], lower[k]), upper[k])
+    return parents
+
+
+@numba.njit(cache=True, nogil=True)
 def offspring(
     population, fitness, order, cum, s, rates, scale, lower, upper, code, work, children, mask
 ):
@@ -153,41 +245,32 @@ def offspring(
     CROSSOVER_CODES[crossover] + 4 bga. With bga the children are mutated and clipped into [lower,
     upper]; otherwise only crossed (the caller draws the gaussian steps and calls `mutate`). work: a
     buffer of n_children g floats. Returns the number of genes to mutate."""
-    n_children, g = children.shape
-    crossover, bga = code % 4, code >= 4
-    parents = select_parents(fitness, order, cum, n_children, s)
-    n_pairs = n_children // 2
-    u = np.empty(n_pairs)
-    fill_uniform(s, u, 0.0, 1.0)
-    cross = u < rates[0]
-    columns = 1 if crossover == 1 else g
-    alpha1 = work[: n_pairs * columns].reshape(n_pairs, columns)
-    alpha2 = work[n_pairs * columns : 2 * n_pairs * columns].reshape(n_pairs, columns)
-    if crossover == 2:
-        fill_uniform(s, alpha1.reshape(-1), 0.0, 1.0)
-        alpha2 = alpha1
-    else:
-        fill_uniform(s, alpha1.reshape(-1), rates[1], rates[2])
-        fill_uniform(s, alpha2.reshape(-1), rates[1], rates[2])
-    blend_children(population, parents, cross, alpha1, alpha2, crossover == 2, children)
-    draws = work[: n_children * g]  # the alphas are used
-    fill_uniform(s, draws, 0.0, 1.0)
-    flat, where = mask.reshape(-1), np.empty(draws.size, dtype=np.int64)
-    n = 0
-    for i in range(draws.size):  # branch-free: the mask is random
-        hit = draws[i] < rates[3]
-        flat[i] = hit
-        where[n] = i
-        n += hit
-    if bga:
-        step = _bga_steps(s, n, rates[4])
-        x = children.reshape(-1)
-        for m in range(n):  # `mutate`, in two passes
-            x[where[m]] = x[where[m]] + step[m] * scale[where[m] % g]
-        for r in range(n_children):
-            child = children[r]
-            for k in range(g):
-                child[k] = min(max(child[k], lower[k]), upper[k])
+    n_children = children.shape[0]
+    perm, cross = np.empty(n_children, dtype=np.int64), np.empty(n_children // 2, dtype=np.bool_)
+    uniforms, where, step = (
+        np.empty(work.size),
+        np.empty(work.size, dtype=np.int64),
+        np.empty(work.size),
+    )
+    r, n = draw_children(s, rates, code, perm, cross, work, uniforms, mask, where, step)
+    build_children(
+        population,
+        fitness,
+        order,
+        cum,
+        r,
+        perm,
+        cross,
+        work,
+        code,
+        where,
+        n,
+        step,
+        scale,
+        lower,
+        upper,
+        children,
+    )
     return n
 
 
@@ -212,6 +295,31 @@ def clean_fitness(f):
 
 
 @numba.njit(cache=True, nogil=True)
+def stack_rows(a, kept, b, out):
+    """out = [a[kept]; b] (rows)."""
+    keep, g = kept.size, a.shape[1]
+    for i in range(keep):
+        for j in range(g):
+            out[i, j] = a[kept[i], j]
+    for i in range(b.shape[0]):
+        for j in range(g):
+            out[keep + i, j] = b[i, j]
+
+
+@numba.njit(cache=True, nogil=True)
+def reinsert_kept(population, fitness, kept, x, f, new_pop, new_fit):
+    """The next population [population[kept]; x] and its fitness [fitness[kept]; f with non-finite
+    values as inf], into new_pop and new_fit. Returns (the index in x of the children's first best,
+    stable_order(new_fit))."""
+    keep = kept.size
+    stack_rows(population, kept, x, new_pop)
+    for i in range(keep):
+        new_fit[i] = fitness[kept[i]]
+    best = _clean(f, new_fit[keep:])
+    return best, stable_order(new_fit)
+
+
+@numba.njit(cache=True, nogil=True)
 def reinsert(population, fitness, order, x, f, s, elitist, new_pop, new_fit):
     """The next population and its fitness, into new_pop and new_fit: `population.shape[0] - x.shape[0]`
     old individuals, then the children x with fitness f (non-finite as inf). elitist: the best old ones
@@ -220,13 +328,4 @@ def reinsert(population, fitness, order, x, f, s, elitist, new_pop, new_fit):
     size, k = population.shape[0], x.shape[0]
     keep = size - k
     kept = order[:keep] if elitist else choice(s, size, keep)
-    g = population.shape[1]
-    for i in range(keep):
-        for j in range(g):
-            new_pop[i, j] = population[kept[i], j]
-        new_fit[i] = fitness[kept[i]]
-    for i in range(k):
-        for j in range(g):
-            new_pop[keep + i, j] = x[i, j]
-    best = _clean(f, new_fit[keep:])
-    return best, stable_order(new_fit)
+    return reinsert_kept(population, fitness, kept, x, f, new_pop, new_fit)

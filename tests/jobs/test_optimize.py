@@ -614,10 +614,10 @@ def test_failure_mid_run_saves_best_and_resumable_checkpoint(tmp_path, capsys, m
     args = ("--objective", "time", "--formulation", "exact", "--out", str(out))
     real_step = CycleSearch.step
 
-    def failing_step(self):
+    def failing_step(self, limit=1):
         if self.generation == 6:
             raise RuntimeError("injected failure\nsecond line")
-        real_step(self)
+        real_step(self, limit)
 
     monkeypatch.setattr(CycleSearch, "step", failing_step)
     assert run_cli(*args, "--generations", "20") == 1
@@ -657,6 +657,7 @@ def test_failure_in_the_evaluator_of_the_ga(tmp_path, capsys, monkeypatch):
             raise FloatingPointError("injected")
         return real(self, population)
 
+    monkeypatch.setattr(PaperProblem, "compiled", None)  # every generation through `evaluate`
     monkeypatch.setattr(PaperProblem, "evaluate", evaluate)
     assert run_cli("--objective", "angle", "--generations", "100", "--out", str(out)) == 1
     err = capsys.readouterr().err.strip()
@@ -666,6 +667,33 @@ def test_failure_in_the_evaluator_of_the_ga(tmp_path, capsys, monkeypatch):
     assert (
         run_cli("--objective", "angle", "--generations", "100", "--resume", "--out", str(out)) == 0
     )
+
+
+def test_failure_in_a_batch_of_generations(tmp_path, capsys, monkeypatch):
+    import gaik_sim.search.ga as ga_module
+
+    out = tmp_path / "best.json"
+    real = ga_module.run_generations
+    calls = []
+
+    def run_generations(*args):
+        calls.append(1)
+        if len(calls) == 3:
+            raise FloatingPointError("injected")
+        real(*args)
+
+    monkeypatch.setattr(ga_module, "run_generations", run_generations)
+    assert run_cli("--objective", "time", "--generations", "300", "--out", str(out)) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "FloatingPointError" in err
+    doc = json.loads(out.read_text())
+    assert doc["optimizer"]["stop"] == "failed"
+    monkeypatch.setattr(ga_module, "run_generations", real)
+    assert run_cli("--objective", "time", "--generations", "300", "--resume", "--out", str(out)) == 0
+    resumed = out.read_bytes()
+    straight = tmp_path / "straight" / "best.json"
+    assert run_cli("--objective", "time", "--generations", "300", "--out", str(straight)) == 0
+    assert resumed == straight.read_bytes()
 
 
 @pytest.mark.slow
