@@ -332,7 +332,7 @@ class GeneticAlgorithm:
 
 
 BATCH_S = 0.02  # [s] a batch of generations: progress, checkpoints and Ctrl-C stay prompt
-BATCH_MIN = 8  # fewer generations go one by one (a batch first computes its population's sines)
+BATCH_MIN = 8  # a batch first computes its population's sines: not for a few generations
 
 
 def _serial(*args):
@@ -356,17 +356,19 @@ class GASearch:
         self.ga = GeneticAlgorithm(problem.lower, problem.upper, settings, seed)
         self._batch = BATCH_MIN  # generations a batch, sized to take about BATCH_S
         self._threads = ThreadChoice()
+        # the children the first thread evaluates; the second draws too (search.ga_batch)
+        self._split = np.array([self.ga.n_children * 3 // 4])
 
     def step(self, limit: int = 1) -> None:
         """At least one generation and at most `limit`: with breeder-GA mutation on a compiled objective
-        (the problem's `compiled`), as many as take about BATCH_S (`search.ga_batch`) if that is
-        BATCH_MIN or more, else one; the same results either way."""
+        (the problem's `compiled`), a batch of as many as take about BATCH_S (`search.ga_batch`; at
+        least BATCH_MIN, or all of `limit`), else one; the same results either way."""
         ga = self.ga
         if ga.population is None:
             ga.tell(self.problem.evaluate(ga.ask()))
         compiled = getattr(self.problem, "compiled", None)
-        k = min(limit, self._batch)
-        if compiled is None or not ga._bga or k < BATCH_MIN:
+        k = limit if limit < self._batch + BATCH_MIN else self._batch  # no short batch left over
+        if compiled is None or not ga._bga or k < 2:
             ga.tell(self.problem.evaluate(ga.ask()))
             return
         population, fitness, order, s = (
@@ -378,7 +380,7 @@ class GASearch:
         best = np.array([ga.best_fitness])
         best_x = np.zeros(ga.n_genes) if ga.best_x is None else ga.best_x.copy()
         args = (population, fitness, order, ga._cum, s, ga._rates, ga._scale, ga.lower, ga.upper)
-        args += (ga._code, ga._elitist, ga.n_children, k, *compiled, best, best_x)
+        args += (ga._code, ga._elitist, ga.n_children, k, *compiled, best, best_x, self._split)
         t0 = time.perf_counter()
         self._threads.run(_serial, _threads, k * ga.n_children, *args)
         self._batch = max(BATCH_MIN, int(k * BATCH_S / max(time.perf_counter() - t0, 1e-6)))

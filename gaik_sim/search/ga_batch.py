@@ -16,32 +16,40 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from ..kinematics.compiled import joint_trig, objective_rows
-from .ga_kernels import (
-    build_children,
-    draw_children,
-    reinsert_kept,
-    stack_rows,
-)
+from .ga_kernels import build_children, clean_into, draw_buffers, draw_children, stable_order
 from .pcg64 import choice
 
-__all__ = ["DRAW_SHARE", "run_generations", "sources"]
+__all__ = ["run_generations", "sources"]
 
-# The children the drawing thread does not evaluate: drawing a generation (about 21,000 doubles and
-# 1,000 mutation steps for 168 x 60 genes) takes about as long as evaluating that share of its children.
-DRAW_SHARE = 0.22
+
+@intrinsic
+def _cycles(typingctx):
+    """The CPU's cycle counter (llvm.readcyclecounter): what each thread's share took."""
+
+    def codegen(context, builder, sig, args):
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.IntType(64), []), "llvm.readcyclecounter"
+        )
+        return builder.call(fn, [])
+
+    return types.int64(), codegen
 
 
 @numba.njit(cache=True, nogil=True)
-def sources(population, parents, children, src):
+def sources(population, parents, children, src, r0=0, r1=-1):
     """src[i, k] = the row of population whose gene k has the bits of children[i, k]: its first parent
     (pair i for i < n_pairs: rows parents[2i], parents[2i + 1]; its twin: the other way round), else
-    its second, else -1."""
+    its second, else -1. Only children r0 to r1 - 1 (r1 = -1: to the last)."""
     n_children, g = children.shape
     n_pairs = n_children // 2
     bits, child = population.view(np.int64), children.view(np.int64)
-    for r in range(n_children):
+    for r in range(r0, n_children if r1 < 0 else r1):
         i = r if r < n_pairs else r - n_pairs
         a, b = parents[2 * i], parents[2 * i + 1]
         p, q = (a, b) if r < n_pairs else (b, a)
@@ -51,30 +59,61 @@ def sources(population, parents, children, src):
 
 
 @numba.njit(cache=True, nogil=True)
-def _part(t, split, q, points, c, w, src, pop_cos, pop_sin, cos_, sin_, f, s, draws, drawn):
-    """Thread t's share of a generation: t = 0 evaluates children 0 to split - 1; t = 1 the others,
-    then draws (drawn[2] > 0: the reinsertion's `choice`, drawn[3] > 0: the next generation's
-    `draw_children`, its offset and count into drawn[0], drawn[1])."""
-    n = q.shape[0]
+def _keep(old, new, kept):
+    """The rows `kept` of the old population, its fitness and sines into the first rows of the new."""
+    (pop, fit, pop_cos, pop_sin), (new_pop, new_fit, new_cos, new_sin) = old, new
+    g = pop.shape[1]
+    for i in range(kept.size):
+        r = kept[i]
+        new_fit[i] = fit[r]
+        for j in range(g):
+            new_pop[i, j], new_cos[i, j], new_sin[i, j] = pop[r, j], pop_cos[r, j], pop_sin[r, j]
+
+
+@numba.njit(cache=True, nogil=True)
+def _part(t, ga, objective, old, new, order, s, drawn, following, control, spent):
+    """Thread t's share of a generation: t = 0 builds and evaluates children 0 to control[0] - 1,
+    t = 1 the others, each into the new population (its rows past the kept ones), from the draws
+    `drawn`; t = 0 with elitist reinsertion (control[1] = 0) keeps the best old rows, t = 1 otherwise
+    draws the reinsertion's `choice` and keeps those; then t = 1 draws the next generation into
+    `following` (control[2] > 0). The cycles it took into spent[t]."""
+    start = _cycles()
+    rates, cum, scale, lower, upper, code, kept = ga  # flat: numba's threads take no nested tuple
+    q, c, points, w, src, f = objective
+    pop, fit, pop_cos, pop_sin = old
+    new_pop, new_cos, new_sin = new[0], new[2], new[3]
+    children = q.reshape(f.size, -1)
+    n, g, keep = children.shape[0], children.shape[1], kept.size
+    split = np.int64(control[0])
     p0, p1 = (0, split) if t == 0 else (split, n)
-    objective_rows(q, p0, p1, points, c, w, src, pop_cos, pop_sin, cos_, sin_, f)
+    parents = build_children(
+        pop, fit, order, cum, drawn, code, (scale, lower, upper), children, p0, p1
+    )
+    sources(pop, parents, children, src, p0, p1)
+    objective_rows(
+        q, p0, p1, points, c, w, src, pop_cos, pop_sin, new_cos[keep:], new_sin[keep:], f
+    )
+    for p in range(p0, p1):
+        for j in range(g):
+            new_pop[keep + p, j] = children[p, j]
+    if t == 0 and control[1] == 0:
+        _keep(old, new, order[:keep])
     if t == 1:
-        rates, code, perm, cross, alpha, uniforms, mask, where, step, kept, size = draws
-        if drawn[2] > 0:
-            picked = choice(s, size, kept.size)
-            for i in range(kept.size):
+        if control[1] > 0:
+            picked = choice(s, order.size, keep)
+            for i in range(keep):
                 kept[i] = picked[i]
-        if drawn[3] > 0:
-            drawn[0], drawn[1] = draw_children(
-                s, rates, code, perm, cross, alpha, uniforms, mask, where, step
-            )
+            _keep(old, new, kept)
+        if control[2] > 0:
+            draw_children(s, rates, code, following)
+    spent[t] = _cycles() - start
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
-def _both(split, q, points, c, w, src, pop_cos, pop_sin, cos_, sin_, f, s, draws, drawn):
+def _both(ga, objective, old, new, order, s, drawn, following, control, spent):
     """`_part` 0 and 1 on two threads (a function of its own: `parallel` slows the code around it)."""
     for t in numba.prange(2):
-        _part(t, split, q, points, c, w, src, pop_cos, pop_sin, cos_, sin_, f, s, draws, drawn)
+        _part(t, ga, objective, old, new, order, s, drawn, following, control, spent)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -97,89 +136,48 @@ def run_generations(
     w,
     best,
     best_x,
+    split,
     threads,
 ):
     """k generations from `population` (P, N 6) [rad] with its `fitness` (finite or inf) and `order`
     (stable_order(fitness)), all three updated in place, drawing from stream s; arguments as
     `ga_kernels.offspring` (code >= 4: bga) and `reinsert`, the objective's as
     `kinematics.compiled.objective_rows`. best (1,), best_x (N 6): the best so far, updated as `tell`
-    does. threads: each generation's evaluation split over two threads (otherwise the same work in
-    turn, the same results)."""
+    does. threads: each generation on two threads, the first taking children 0 to split[0] - 1, the
+    second the others and the draws (otherwise the same work in turn, the same results); split[0]
+    moves by a child a generation towards the shares that take as long."""
     size, g = population.shape
     keep, n_points = size - n_children, g // 6
-    split = n_children - int(DRAW_SHARE * n_children)
-    pop, fit, new_pop, new_fit = (
-        population.copy(),
-        fitness.copy(),
-        np.empty_like(population),
-        np.empty(size),
-    )
-    pop_cos, pop_sin = np.empty((size, g)), np.empty((size, g))
-    joint_trig(pop.reshape(size, n_points, 6), c, pop_cos, pop_sin)
-    new_cos, new_sin = np.empty((size, g)), np.empty((size, g))
-    cos_, sin_ = np.empty((n_children, g)), np.empty((n_children, g))
-    children, src, f = (
-        np.empty((n_children, g)),
-        np.empty((n_children, g), dtype=np.int64),
-        np.empty(n_children),
-    )
-    perm, cross = np.empty(n_children, dtype=np.int64), np.empty(n_children // 2, dtype=np.bool_)
-    alpha, uniforms = np.empty(n_children * g), np.empty(n_children * g)
-    mask, where, step = (
-        np.empty((n_children, g), dtype=np.bool_),
-        np.empty(n_children * g, dtype=np.int64),
-        np.empty(n_children * g),
-    )
-    kept = np.empty(keep, dtype=np.int64)
-    draws = (rates, code, perm, cross, alpha, uniforms, mask, where, step, kept, size)
-    drawn = np.zeros(4)
-    drawn[0], drawn[1] = draw_children(
-        s, rates, code, perm, cross, alpha, uniforms, mask, where, step
-    )
-    q = children.reshape(n_children, n_points, 6)
+    old = (population.copy(), fitness.copy(), np.empty((size, g)), np.empty((size, g)))
+    new = (np.empty((size, g)), np.empty(size), np.empty((size, g)), np.empty((size, g)))
+    joint_trig(old[0].reshape(size, n_points, 6), c, old[2], old[3])
+    f = np.empty(n_children)
+    q = np.empty((n_children, n_points, 6))
+    objective = (q, c, points, w, np.empty((n_children, g), dtype=np.int64), f)
+    ga = (rates, cum, scale, lower, upper, code, np.empty(keep, dtype=np.int64))
+    drawn, following = draw_buffers(n_children, g), draw_buffers(n_children, g)
+    draw_children(s, rates, code, drawn)
+    control, spent = np.empty(3), np.zeros(2, dtype=np.int64)
+    control[1] = 0.0 if elitist else 1.0
     ordered = order.copy()
     for gen in range(k):
-        parents = build_children(
-            pop,
-            fit,
-            ordered,
-            cum,
-            drawn[0],
-            perm,
-            cross,
-            alpha,
-            code,
-            where,
-            np.int64(drawn[1]),
-            step,
-            scale,
-            lower,
-            upper,
-            children,
-        )
-        sources(pop, parents, children, src)
-        drawn[2], drawn[3] = 0.0 if elitist else 1.0, 1.0 if gen + 1 < k else 0.0
+        control[0], control[2] = split[0], 1.0 if gen + 1 < k else 0.0
         if threads:
-            for t in numba.prange(2):
-                _part(
-                    t, split, q, points, c, w, src, pop_cos, pop_sin, cos_, sin_, f, s, draws, drawn
-                )
+            _both(ga, objective, old, new, ordered, s, drawn, following, control, spent)
+            split[0] = min(max(split[0] + (1 if spent[1] > spent[0] else -1), 0), n_children)
         else:
             for t in range(2):
-                _part(
-                    t, split, q, points, c, w, src, pop_cos, pop_sin, cos_, sin_, f, s, draws, drawn
-                )
-        rows = ordered[:keep] if elitist else kept
-        i, ordered = reinsert_kept(pop, fit, rows, children, f, new_pop, new_fit)
-        stack_rows(pop_cos, rows, cos_, new_cos)
-        stack_rows(pop_sin, rows, sin_, new_sin)
+                _part(t, ga, objective, old, new, ordered, s, drawn, following, control, spent)
+        new_fit = new[1]
+        i = clean_into(f, new_fit[keep:])
+        ordered = stable_order(new_fit)
         if new_fit[keep + i] < best[0]:
             best[0] = new_fit[keep + i]
             for j in range(g):
-                best_x[j] = children[i, j]
-        pop, new_pop, fit, new_fit = new_pop, pop, new_fit, fit
-        pop_cos, new_cos, pop_sin, new_sin = new_cos, pop_cos, new_sin, pop_sin
+                best_x[j] = q[i, j // 6, j % 6]
+        old, new = new, old
+        drawn, following = following, drawn
     for r in range(size):
         for j in range(g):
-            population[r, j] = pop[r, j]
-        fitness[r], order[r] = fit[r], ordered[r]
+            population[r, j] = old[0][r, j]
+        fitness[r], order[r] = old[1][r], ordered[r]

@@ -25,6 +25,8 @@ __all__ = [
     "blend_children",
     "build_children",
     "clean_fitness",
+    "clean_into",
+    "draw_buffers",
     "draw_children",
     "mutate",
     "offspring",
@@ -94,14 +96,15 @@ def select_parents(fitness, order, cum, n, s):
 
 
 @numba.njit(cache=True, nogil=True)
-def blend_children(population, parents, cross, alpha1, alpha2, uniform, out):
+def blend_children(population, parents, cross, alpha1, alpha2, uniform, out, r0=0, r1=-1):
     """Children (2 n_pairs, g), into `out`, of the consecutive pairs of rows `parents` (2 n_pairs,) of
     `population`: where cross[i] (a crossed pair) c1 = a + alpha1 (b - a), c2 = b + alpha2 (a - b), or
     with `uniform` gene-wise swaps where alpha1 < 0.5; otherwise the parents. alpha arrays are
-    (n_pairs, g) or (n_pairs, 1). Child i comes from pair i for i < n_pairs, child n_pairs + i is its twin."""
+    (n_pairs, g) or (n_pairs, 1). Child i comes from pair i for i < n_pairs, child n_pairs + i is its twin.
+    Only children r0 to r1 - 1 (r1 = -1: to the last)."""
     n_pairs, g = parents.size // 2, population.shape[1]
     per_gene = alpha1.shape[1] != 1
-    for r in range(2 * n_pairs):
+    for r in range(r0, 2 * n_pairs if r1 < 0 else r1):
         first = r < n_pairs
         i = r if first else r - n_pairs
         a, b = population[parents[2 * i]], population[parents[2 * i + 1]]
@@ -154,16 +157,33 @@ def _bga_steps(s, n, mutation_range):
 
 
 @numba.njit(cache=True, nogil=True)
-def draw_children(s, rates, code, perm, cross, alpha, uniforms, mask, where, step):
+def draw_buffers(n_children, g):
+    """Room for one generation's `draw_children` draws: (perm, cross, alpha, uniforms, mask, where,
+    step, offset and count)."""
+    return (
+        np.empty(n_children, dtype=np.int64),
+        np.empty(n_children // 2, dtype=np.bool_),
+        np.empty(n_children * g),
+        np.empty(n_children * g),
+        np.empty((n_children, g), dtype=np.bool_),
+        np.empty(n_children * g, dtype=np.int64),
+        np.empty(n_children * g),
+        np.empty(2),
+    )
+
+
+@numba.njit(cache=True, nogil=True)
+def draw_children(s, rates, code, drawn):
     """The draws of one generation's children from stream s, in the module's order, none depending on
-    fitness: the parents' order into perm (n_children,), which pairs cross into cross (n_pairs,), the
-    crossover factors into alpha (alpha1 then alpha2: 2 n_pairs columns; uniform: alpha1 only), the
-    mutation mask into mask (n_children, g) and the flat indices of its Trues into where; with bga
-    (code >= 4) their steps / domain into step. uniforms: n_children g floats of scratch. rates, code:
-    as `offspring`. Returns (the SUS offset, the number of genes to mutate)."""
+    fitness, into drawn (`draw_buffers`): the parents' order into perm (n_children,), which pairs
+    cross into cross (n_pairs,), the crossover factors into alpha (alpha1 then alpha2: 2 n_pairs
+    columns; uniform: alpha1 only), the mutation mask into mask (n_children, g) and the flat indices
+    of its Trues into where; with bga (code >= 4) their steps / domain into step; the SUS offset and
+    the number of genes to mutate last. uniforms: scratch. rates, code: as `offspring`."""
+    perm, cross, alpha, uniforms, mask, where, step, r_n = drawn
     n_children, g = mask.shape
     crossover, bga = code % 4, code >= 4
-    r = next_double(s)
+    r_n[0] = next_double(s)
     order = permutation(s, n_children)
     for i in range(n_children):
         perm[i] = order[i]
@@ -190,45 +210,33 @@ def draw_children(s, rates, code, perm, cross, alpha, uniforms, mask, where, ste
         steps = _bga_steps(s, n, rates[4])
         for m in range(n):
             step[m] = steps[m]
-    return r, n
+    r_n[1] = n
 
 
 @numba.njit(cache=True, nogil=True)
-def build_children(
-    population,
-    fitness,
-    order,
-    cum,
-    r,
-    perm,
-    cross,
-    alpha,
-    code,
-    where,
-    n,
-    step,
-    scale,
-    lower,
-    upper,
-    children,
-):
-    """The children of `draw_children`'s draws (r, perm, cross, alpha, where, n, step) into children
-    (n_children, g): selected on fitness (order = stable_order(fitness)), crossed; with bga mutated and
-    clipped into [lower, upper]. Returns the parents (n_children,): pair i is rows 2i, 2i + 1."""
+def build_children(population, fitness, order, cum, drawn, code, bounds, children, r0=0, r1=-1):
+    """The children of `draw_children`'s draws `drawn` into children (n_children, g): selected on
+    fitness (order = stable_order(fitness)), crossed; with bga mutated and clipped into bounds =
+    (scale, lower, upper). Only children r0 to r1 - 1 (r1 = -1: to the last). Returns the parents
+    (n_children,): pair i is rows 2i, 2i + 1."""
+    perm, cross, alpha, _, _, where, step, r_n = drawn
+    scale, lower, upper = bounds
     n_children, g = children.shape
-    crossover, bga = code % 4, code >= 4
-    parents = sus_parents(fitness, order, cum, r, perm)
+    r1 = n_children if r1 < 0 else r1
+    crossover, bga, n = code % 4, code >= 4, np.int64(r_n[1])
+    parents = sus_parents(fitness, order, cum, r_n[0], perm)
     n_pairs = n_children // 2
     columns = 1 if crossover == 1 else g
     size = n_pairs * columns
     alpha1 = alpha[:size].reshape(n_pairs, columns)
     alpha2 = alpha1 if crossover == 2 else alpha[size : 2 * size].reshape(n_pairs, columns)
-    blend_children(population, parents, cross, alpha1, alpha2, crossover == 2, children)
+    blend_children(population, parents, cross, alpha1, alpha2, crossover == 2, children, r0, r1)
     if bga:
         x = children.reshape(-1)
-        for m in range(n):  # `mutate`, in two passes
+        m0, m1 = np.searchsorted(where[:n], r0 * g), np.searchsorted(where[:n], r1 * g)
+        for m in range(m0, m1):  # `mutate`, in two passes
             x[where[m]] = x[where[m]] + step[m] * scale[where[m] % g]
-        for i in range(n_children):
+        for i in range(r0, r1):
             child = children[i]
             for k in range(g):
                 child[k] = min(max(child[k], lower[k]), upper[k])
@@ -245,37 +253,15 @@ def offspring(
     CROSSOVER_CODES[crossover] + 4 bga. With bga the children are mutated and clipped into [lower,
     upper]; otherwise only crossed (the caller draws the gaussian steps and calls `mutate`). work: a
     buffer of n_children g floats. Returns the number of genes to mutate."""
-    n_children = children.shape[0]
-    perm, cross = np.empty(n_children, dtype=np.int64), np.empty(n_children // 2, dtype=np.bool_)
-    uniforms, where, step = (
-        np.empty(work.size),
-        np.empty(work.size, dtype=np.int64),
-        np.empty(work.size),
-    )
-    r, n = draw_children(s, rates, code, perm, cross, work, uniforms, mask, where, step)
-    build_children(
-        population,
-        fitness,
-        order,
-        cum,
-        r,
-        perm,
-        cross,
-        work,
-        code,
-        where,
-        n,
-        step,
-        scale,
-        lower,
-        upper,
-        children,
-    )
-    return n
+    perm, cross, _, uniforms, _, where, step, r_n = draw_buffers(children.shape[0], mask.shape[1])
+    drawn = (perm, cross, work, uniforms, mask, where, step, r_n)
+    draw_children(s, rates, code, drawn)
+    build_children(population, fitness, order, cum, drawn, code, (scale, lower, upper), children)
+    return np.int64(r_n[1])
 
 
 @numba.njit(cache=True, nogil=True)
-def _clean(f, out):
+def clean_into(f, out):
     """out[:] = f with every non-finite value as inf; the index of its first minimum."""
     best = 0
     for i in range(f.size):
@@ -290,7 +276,7 @@ def _clean(f, out):
 def clean_fitness(f):
     """(f with every non-finite value as inf, the index of its first minimum, its stable_order)."""
     out = np.empty(f.size)
-    best = _clean(f, out)
+    best = clean_into(f, out)
     return out, best, stable_order(out)
 
 
@@ -315,7 +301,7 @@ def reinsert_kept(population, fitness, kept, x, f, new_pop, new_fit):
     stack_rows(population, kept, x, new_pop)
     for i in range(keep):
         new_fit[i] = fitness[kept[i]]
-    best = _clean(f, new_fit[keep:])
+    best = clean_into(f, new_fit[keep:])
     return best, stable_order(new_fit)
 
 

@@ -689,7 +689,9 @@ def test_failure_in_a_batch_of_generations(tmp_path, capsys, monkeypatch):
     doc = json.loads(out.read_text())
     assert doc["optimizer"]["stop"] == "failed"
     monkeypatch.setattr(ga_module, "run_generations", real)
-    assert run_cli("--objective", "time", "--generations", "300", "--resume", "--out", str(out)) == 0
+    assert (
+        run_cli("--objective", "time", "--generations", "300", "--resume", "--out", str(out)) == 0
+    )
     resumed = out.read_bytes()
     straight = tmp_path / "straight" / "best.json"
     assert run_cli("--objective", "time", "--generations", "300", "--out", str(straight)) == 0
