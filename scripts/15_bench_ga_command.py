@@ -12,8 +12,8 @@ tree once with an empty numba cache (NUMBA_CACHE_DIR in a temporary folder: ever
 apart. The last lines say whether every best.json (this tree's, --old's, every thread count) has the same
 bytes. --parts N: instead, where a generation of this tree goes, in this process (N generations after
 200 of warm-up): ask (selection, crossover, mutation and their draws), evaluate (the fitness kernel and
-FF), tell (reinsertion), the driver's whole step [ms per generation]. Nothing is written outside a
-temporary folder.
+FF), tell (reinsertion), a whole step of one generation, and the driver's steps of many (batches,
+`search.ga_batch`) [ms per generation]. Nothing is written outside a temporary folder.
 """
 
 from __future__ import annotations
@@ -81,6 +81,13 @@ def parts(generations: int, seed: int) -> dict:
     for _ in range(generations):
         search.step()
     spent["step"], spent["step_cpu"] = clock() - t0, time.process_time() - c0
+    for _ in range(8):  # warm-up: loading, the thread choice's first calls
+        search.step(25)
+    end = search.generation + generations
+    t0, c0 = clock(), time.process_time()
+    while search.generation < end:
+        search.step(end - search.generation)
+    spent["batch"], spent["batch_cpu"] = clock() - t0, time.process_time() - c0
     return {k: v / generations * 1e3 for k, v in spent.items()}
 
 
@@ -112,7 +119,8 @@ def main(argv=None) -> dict:
         print(
             f"ms per generation ({args.parts} generations, load average {load[0]:.2f}): "
             f"ask {row['ask']:.4f}, evaluate {row['evaluate']:.4f}, tell {row['tell']:.4f}; "
-            f"the driver's step {row['step']:.4f} (CPU {row['step_cpu']:.4f})"
+            f"a step of one generation {row['step']:.4f} (CPU {row['step_cpu']:.4f}); "
+            f"the driver's batched steps {row['batch']:.4f} (CPU {row['batch_cpu']:.4f})"
         )
         return row
     trees = {"this": HERE} | ({"old": args.old.resolve()} if args.old else {})

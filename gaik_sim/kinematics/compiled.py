@@ -29,7 +29,6 @@ __all__ = [
     "ThreadChoice",
     "cycle_criteria",
     "cycle_objective",
-    "joint_trig",
     "objective_rows",
     "objective_weights",
     "robot_constants",
@@ -66,39 +65,21 @@ PARALLEL_MIN_CANDIDATES = 64  # below this, starting the threads costs more than
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True)
-def _angles(q, p0, p1, c, src, known_cos, known_sin, Q, cos_, sin_, cos_out, sin_out):
-    """The joint angles of candidates p0 to p1 - 1 and their cosines and signed sines (sign of the
-    axis x libm's sine) into Q, cos_, sin_ (N, 6, B). With src (P, N 6) not empty, an angle whose
-    src[p, gene] = r >= 0 is the same angle, bit for bit, as gene of row r of known_cos / known_sin,
-    which it takes instead of libm's; every candidate's values then also go into its row of cos_out /
-    sin_out (P, N 6)."""
-    N = q.shape[1]
-    reuse = src.shape[0] > 0
-    for j in range(N):  # gene by gene: the writes contiguous, the rows read stay in cache
-        for i in range(6):
-            gene, sign = 6 * j + i, c[i * _PER_JOINT + 4]  # the axis sign
-            Qg, cos_g, sin_g = Q[j, i], cos_[j, i], sin_[j, i]
-            for b in range(p1 - p0):
-                p = p0 + b
-                v = q[p, j, i]
-                Qg[b] = v
-                r = src[p, gene] if reuse else -1
-                if r >= 0:
-                    co, si = known_cos[r, gene], known_sin[r, gene]
-                else:
-                    co, si = math.cos(v), sign * math.sin(v)
-                cos_g[b], sin_g[b] = co, si
-                if reuse:
-                    cos_out[p, gene], sin_out[p, gene] = co, si
-
-
-@numba.njit(cache=True, fastmath=False, nogil=True)
-def _chain(Q, cos_, sin_, p0, points, c, D, T, A, E):
-    """From `_angles`' arrays of B candidates, their rows p0 to p0 + B - 1 of D, T, A, E: each step of
-    the chain (the arithmetic of `forward.chain_points`) over all candidates at once, which the
-    compiler vectorises: per candidate the same operations in the same order as one by one."""
-    N, B = Q.shape[0], Q.shape[2]
+def _block(q, p0, p1, points, c, D, T, A, E):
+    """Tool-point error per point and segment criteria of candidates p0 to p1 - 1, into those rows of
+    D, T, A, E. The sines and cosines of all their joint angles first (libm's sincos, the kernel's cost),
+    then each step of the chain (the arithmetic of `forward.chain_points`) over all candidates at once,
+    which the compiler vectorises: per candidate the same operations in the same order as one by one."""
+    B, N = p1 - p0, q.shape[1]
     deg = 180.0 / math.pi
+    Q, cos_, sin_ = np.empty((N, 6, B)), np.empty((N, 6, B)), np.empty((N, 6, B))
+    for b in range(B):
+        for j in range(N):
+            for i in range(6):
+                v = q[p0 + b, j, i]
+                Q[j, i, b] = v
+                cos_[j, i, b] = math.cos(v)
+                sin_[j, i, b] = c[i * _PER_JOINT + 4] * math.sin(v)  # the axis sign
     X, Y, Z = np.empty(B), np.empty(B), np.empty(B)
     Dj, Tj, Aj, Ej = np.empty((N, B)), np.empty((N, B)), np.empty((N, B)), np.empty((N, B))
     for j in range(N):
@@ -163,17 +144,6 @@ def _chain(Q, cos_, sin_, p0, points, c, D, T, A, E):
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True)
-def _block(q, p0, p1, points, c, D, T, A, E):
-    """Tool-point error per point and segment criteria of candidates p0 to p1 - 1, into those rows of
-    D, T, A, E: `_angles` (libm's sincos, the kernel's cost), then `_chain`."""
-    B, N = p1 - p0, q.shape[1]
-    Q, cos_, sin_ = np.empty((N, 6, B)), np.empty((N, 6, B)), np.empty((N, 6, B))
-    none, empty = np.empty((0, 0), dtype=np.int64), np.empty((0, 0))
-    _angles(q, p0, p1, c, none, empty, empty, Q, cos_, sin_, empty, empty)
-    _chain(Q, cos_, sin_, p0, points, c, D, T, A, E)
-
-
-@numba.njit(cache=True, fastmath=False, nogil=True)
 def _kernel(q, points, c, D, T, A, E):
     _block(q, np.int64(0), np.int64(q.shape[0]), points, c, D, T, A, E)
 
@@ -233,48 +203,26 @@ def _fitness(w, D, T, A, E, r):
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True)
-def _objective(q, points, c, w, out):
-    P, N = q.shape[0], q.shape[1]
-    D, T, A, E = np.empty((P, N)), np.empty((P, N)), np.empty((P, N)), np.empty((P, N))
-    _block(q, np.int64(0), np.int64(P), points, c, D, T, A, E)
-    for p in range(P):
-        out[p] = _fitness(w, D, T, A, E, p)
-
-
-@numba.njit(cache=True, fastmath=False, nogil=True)
-def objective_rows(q, p0, p1, points, c, w, src, known_cos, known_sin, cos_out, sin_out, out):
-    """`cycle_objective` of candidates p0 to p1 - 1 of q (P, N, 6) [rad] into those entries of out,
-    w = objective_weights(...); an angle with src[p, gene] = r >= 0 takes its cosine and signed sine
-    from row r of known_cos / known_sin (P', N 6: `joint_trig` of the same angles), the others libm's;
-    every candidate's go into its row of cos_out / sin_out (P, N 6)."""
-    B, N = p1 - p0, q.shape[1]
-    Q, cos_, sin_ = np.empty((N, 6, B)), np.empty((N, 6, B)), np.empty((N, 6, B))
-    _angles(q, p0, p1, c, src, known_cos, known_sin, Q, cos_, sin_, cos_out, sin_out)
+def objective_rows(q, p0, p1, points, c, w, out):
+    """`cycle_objective` of candidates p0 to p1 - 1 of q (P, N, 6) [rad] into those entries of out;
+    w = objective_weights(...)."""
+    N = q.shape[1]
     D, T, A, E = np.empty((p1, N)), np.empty((p1, N)), np.empty((p1, N)), np.empty((p1, N))
-    _chain(Q, cos_, sin_, p0, points, c, D, T, A, E)
+    _block(q, p0, p1, points, c, D, T, A, E)
     for p in range(p0, p1):
         out[p] = _fitness(w, D, T, A, E, p)
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True)
-def joint_trig(q, c, cos_out, sin_out):
-    """The cosine and signed sine (`_angles`) of every angle of q (P, N, 6) [rad] into cos_out /
-    sin_out (P, N 6), for `objective_rows`."""
-    P, N = q.shape[0], q.shape[1]
-    Q, cos_, sin_ = np.empty((N, 6, P)), np.empty((N, 6, P)), np.empty((N, 6, P))
-    src = np.full((P, 6 * N), -1)
-    _angles(q, 0, P, c, src, cos_out, sin_out, Q, cos_, sin_, cos_out, sin_out)  # every value new
+def _objective(q, points, c, w, out):
+    objective_rows(q, np.int64(0), np.int64(q.shape[0]), points, c, w, out)
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True, parallel=True)
 def _objective_threads(q, points, c, w, out, n):
-    P, N = q.shape[0], q.shape[1]
-    D, T, A, E = np.empty((P, N)), np.empty((P, N)), np.empty((P, N)), np.empty((P, N))
+    P = q.shape[0]
     for t in numba.prange(n):
-        p0, p1 = np.int64(t * P // n), np.int64((t + 1) * P // n)
-        _block(q, p0, p1, points, c, D, T, A, E)
-        for p in range(p0, p1):
-            out[p] = _fitness(w, D, T, A, E, p)
+        objective_rows(q, np.int64(t * P // n), np.int64((t + 1) * P // n), points, c, w, out)
 
 
 class ThreadChoice:

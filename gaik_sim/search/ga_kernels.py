@@ -217,8 +217,7 @@ def draw_children(s, rates, code, drawn):
 def build_children(population, fitness, order, cum, drawn, code, bounds, children, r0=0, r1=-1):
     """The children of `draw_children`'s draws `drawn` into children (n_children, g): selected on
     fitness (order = stable_order(fitness)), crossed; with bga mutated and clipped into bounds =
-    (scale, lower, upper). Only children r0 to r1 - 1 (r1 = -1: to the last). Returns the parents
-    (n_children,): pair i is rows 2i, 2i + 1."""
+    (scale, lower, upper). Only children r0 to r1 - 1 (r1 = -1: to the last)."""
     perm, cross, alpha, _, _, where, step, r_n = drawn
     scale, lower, upper = bounds
     n_children, g = children.shape
@@ -240,7 +239,6 @@ def build_children(population, fitness, order, cum, drawn, code, bounds, childre
             child = children[i]
             for k in range(g):
                 child[k] = min(max(child[k], lower[k]), upper[k])
-    return parents
 
 
 @numba.njit(cache=True, nogil=True)

@@ -429,7 +429,7 @@ def test_ga_command_benchmark_script(capsys):
     assert res["same_bytes"] and "the same bytes in every run of both trees" in text
     assert all(r["rate"] > 0 for key in (("this", None), ("old", None)) for r in res[key])
     parts = bench.main(["--parts", "5"])
-    assert all(parts[k] > 0 for k in ("ask", "evaluate", "tell", "step"))
+    assert all(parts[k] > 0 for k in ("ask", "evaluate", "tell", "step", "batch"))
 
 
 def _files(folder):

@@ -194,29 +194,12 @@ def test_vectorised_kernel_equals_the_scalar_one_bit_for_bit(name):
             assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True)), kernel
 
 
-def test_objective_rows_reusing_sines_equals_cycle_objective_bit_for_bit(robot, points):
-    """Angles taken over from known rows (`src`) give the values libm gives them, in any row range."""
-    from gaik_sim.kinematics.compiled import (
-        cycle_objective,
-        joint_trig,
-        objective_rows,
-        objective_weights,
-    )
+def test_objective_rows_in_any_ranges_equal_cycle_objective_bit_for_bit(robot, points):
+    from gaik_sim.kinematics.compiled import cycle_objective, objective_rows, objective_weights
 
-    rng = np.random.default_rng(4)
     c, w = robot_constants(robot), objective_weights("combined")
-    known = rng.uniform(robot.lower_rad, robot.upper_rad, size=(30, 10, 6))
-    known_cos, known_sin = np.empty((30, 60)), np.empty((30, 60))
-    joint_trig(known, c, known_cos, known_sin)
-    q = rng.uniform(robot.lower_rad, robot.upper_rad, size=(20, 10, 6))
-    src = np.where(rng.random((20, 60)) < 0.4, rng.integers(0, 30, (20, 60)), -1)
-    flat = q.reshape(20, 60)
-    rows, genes = np.nonzero(src >= 0)
-    flat[rows, genes] = known.reshape(30, 60)[src[rows, genes], genes]
-    out, cos_out, sin_out = np.empty(20), np.empty((20, 60)), np.empty((20, 60))
+    q = np.random.default_rng(4).uniform(robot.lower_rad, robot.upper_rad, size=(20, 10, 6))
+    out = np.empty(20)
     for p0, p1 in ((0, 7), (7, 7), (7, 20)):
-        objective_rows(q, p0, p1, points, c, w, src, known_cos, known_sin, cos_out, sin_out, out)
+        objective_rows(q, p0, p1, points, c, w, out)
     assert out.tobytes() == cycle_objective(c, q, points, w).tobytes()
-    fresh_cos, fresh_sin = np.empty((20, 60)), np.empty((20, 60))
-    joint_trig(q, c, fresh_cos, fresh_sin)
-    assert cos_out.tobytes() == fresh_cos.tobytes() and sin_out.tobytes() == fresh_sin.tobytes()

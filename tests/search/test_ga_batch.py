@@ -8,7 +8,7 @@ import pytest
 
 from gaik_sim.jobs.settings import RunSettings, build_search
 from gaik_sim.search.ga import CROSSOVERS, REINSERTIONS, GASettings
-from gaik_sim.search.ga_batch import run_generations, sources
+from gaik_sim.search.ga_batch import run_generations
 
 
 def searches(robot, points, **ga):
@@ -91,21 +91,3 @@ def test_gaussian_mutation_and_single_steps_go_one_by_one(robot, points):
     assert a.generation == 10
     one_by_one(problem, ref, 10)
     assert_same(a, ref)
-
-
-def test_sources_name_rows_with_the_same_bits():
-    rng = np.random.default_rng(1)
-    population = rng.normal(size=(12, 5))
-    parents = rng.integers(0, 12, 8)
-    children = rng.normal(size=(8, 5))
-    children[0, :3] = population[parents[0], :3]  # child 0: pair 0, first parent
-    children[4, 1] = population[parents[0], 1]  # child 4, its twin: pair 0, second parent
-    children[4, 2] = population[parents[1], 2]  # and its first
-    children[1, 4] = population[parents[3], 4]  # child 1: pair 1, second parent
-    src = np.empty((8, 5), dtype=np.int64)
-    sources(population, parents, children, src)
-    assert src[0, :3].tolist() == [parents[0]] * 3
-    assert src[4, 1] == parents[0] and src[4, 2] == parents[1] and src[1, 4] == parents[3]
-    for r, k in zip(*np.nonzero(src >= 0), strict=True):
-        assert children[r, k].tobytes() == population[src[r, k], k].tobytes()
-    assert (src >= 0).sum() == 6
