@@ -238,16 +238,22 @@ class ThreadChoice:
         self.timed = [False, False]
         self.mode, self.calls = 1, 0
 
+    def upcoming(self, n: int) -> int:
+        """The mode of the next `run` for n candidates: 0 serial, 1 threaded."""
+        if n < PARALLEL_MIN_CANDIDATES or self.threads < 2:
+            return 0
+        if self.cost[1 - self.mode] == np.inf or (self.calls + 1) % self.probe == 0:
+            return 1 - self.mode
+        return self.mode
+
     def run(self, serial, threads, n: int, *args) -> None:
         """serial(*args) or threads(*args, blocks) for n candidates (blocks: one a thread), serial below
         PARALLEL_MIN_CANDIDATES or with one thread (NUMBA_NUM_THREADS=1)."""
+        mode = self.upcoming(n)
         if n < PARALLEL_MIN_CANDIDATES or self.threads < 2:
             serial(*args)
             return
         self.calls += 1
-        mode = self.mode
-        if self.cost[1 - mode] == np.inf or self.calls % self.probe == 0:
-            mode = 1 - mode
         t0 = self.clock()
         if mode:
             threads(*args, self.threads)

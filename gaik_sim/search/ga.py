@@ -354,7 +354,8 @@ class GASearch:
     def __init__(self, problem, settings: GASettings, seed: int):
         self.problem = problem
         self.ga = GeneticAlgorithm(problem.lower, problem.upper, settings, seed)
-        self._batch = BATCH_MIN  # generations a batch, sized to take about BATCH_S
+        # generations a batch, serial and threaded, sized to take about BATCH_S
+        self._batch = [BATCH_MIN, BATCH_MIN]
         self._threads = ThreadChoice()
         # the children the first thread evaluates; the second draws too (search.ga_batch)
         self._split = np.array([self.ga.n_children * 3 // 4])
@@ -367,7 +368,9 @@ class GASearch:
         if ga.population is None:
             ga.tell(self.problem.evaluate(ga.ask()))
         compiled = getattr(self.problem, "compiled", None)
-        k = limit if limit < self._batch + BATCH_MIN else self._batch  # no short batch left over
+        mode = self._threads.upcoming(BATCH_MIN * ga.n_children)
+        batch = self._batch[mode]
+        k = limit if limit < batch + BATCH_MIN else batch  # no short batch left over
         if compiled is None or not ga._bga or k < 2:
             ga.tell(self.problem.evaluate(ga.ask()))
             return
@@ -383,7 +386,8 @@ class GASearch:
         args += (ga._code, ga._elitist, ga.n_children, k, *compiled, best, best_x, self._split)
         t0 = time.perf_counter()
         self._threads.run(_serial, _threads, k * ga.n_children, *args)
-        self._batch = max(BATCH_MIN, int(k * BATCH_S / max(time.perf_counter() - t0, 1e-6)))
+        spent = max(time.perf_counter() - t0, 1e-6)
+        self._batch[mode] = max(BATCH_MIN, int(k * BATCH_S / spent))
         improved = best[0] < ga.best_fitness
         # one statement: a second Ctrl-C cannot leave the state half updated
         (

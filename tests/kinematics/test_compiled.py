@@ -100,7 +100,9 @@ def test_thread_choice_takes_the_faster_kernel():
     choice = ThreadChoice(probe=10, clock=lambda: now[0])
     choice.threads = 2
     for _ in range(30):
+        upcoming = ("serial", "threads")[choice.upcoming(100)]
         choice.run(kernel("serial"), kernel("threads"), 100)
+        assert calls[-1] == upcoming
     assert calls[:4] == ["serial", "serial", "threads", "threads"]
     assert choice.mode == 0 and calls[4:].count("threads") == 3  # probes at calls 10, 20, 30
     cost["threads"] = 0.5  # the cores got free: the next probe switches
