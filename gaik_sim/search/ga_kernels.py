@@ -201,11 +201,12 @@ def draw_children(s, rates, code, drawn):
     fill_uniform(s, uniforms, 0.0, 1.0)
     flat = mask.reshape(-1)
     n = 0
-    for i in range(uniforms.size):  # branch-free: the mask is random
+    for i in range(uniforms.size):  # a branch: few genes mutate, it is predicted (3 x branch-free)
         hit = uniforms[i] < rates[3]
         flat[i] = hit
-        where[n] = i
-        n += hit
+        if hit:
+            where[n] = i
+            n += 1
     if bga:
         steps = _bga_steps(s, n, rates[4])
         for m in range(n):
