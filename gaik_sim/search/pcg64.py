@@ -136,14 +136,22 @@ def next_uint32(s):
 
 @numba.njit(cache=True, nogil=True)
 def uint16_words(s, n):
-    """Generator.integers(0, 2**16, n, dtype=np.uint16): 32-bit draws, low half first; a half left over
-    is dropped at the end of the call (unlike has_uint32's)."""
+    """Generator.integers(0, 2**16, n, dtype=np.uint16): 32-bit draws (`next_uint32`, its buffered half
+    included), low half first; a half left over is dropped at the end of the call (unlike
+    has_uint32's). The state stays in registers for the call."""
     out = np.empty(n, dtype=np.uint16)
-    for i in range(0, n - 1, 2):
-        w = next_uint32(s)
-        out[i], out[i + 1] = w & _LOW16, w >> _U16
-    if n % 2:
-        out[n - 1] = next_uint32(s) & _LOW16
+    hi, lo, has, buffered = s[0], s[1], s[4], s[5]
+    for i in range(0, n, 2):
+        if has != _U0:
+            w, has = buffered, _U0
+        else:
+            hi, lo = _mul_add128(hi, lo, _MULT_HI, _MULT_LO, s[2], s[3])
+            v = _output(hi, lo)
+            w, has, buffered = v & _LOW32, _U1, v >> _U32
+        out[i] = w & _LOW16
+        if i + 1 < n:
+            out[i + 1] = w >> _U16
+    s[0], s[1], s[4], s[5] = hi, lo, has, buffered
     return out
 
 
