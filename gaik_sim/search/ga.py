@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
+from inspect import getattr_static
 
 import numpy as np
 
@@ -354,6 +355,10 @@ class GASearch:
     def __init__(self, problem, settings: GASettings, seed: int):
         self.problem = problem
         self.ga = GeneticAlgorithm(problem.lower, problem.upper, settings, seed)
+        # the problem's own class must declare it: wrappers that pass every attribute on to the problem
+        # they wrap (an objective in the loop, an executor) evaluate otherwise
+        declared = getattr_static(problem, "compiled", None) is not None
+        self._compiled = problem.compiled if declared else None
         # generations a batch, serial and threaded, sized to take about BATCH_S
         self._batch = [BATCH_MIN, BATCH_MIN]
         self._threads = ThreadChoice()
@@ -362,12 +367,12 @@ class GASearch:
 
     def step(self, limit: int = 1) -> None:
         """At least one generation and at most `limit`: with breeder-GA mutation on a compiled objective
-        (the problem's `compiled`), a batch of as many as take about BATCH_S (`search.ga_batch`; at
+        (`compiled`, declared by the problem's class), a batch of as many as take about BATCH_S (`search.ga_batch`; at
         least BATCH_MIN, or all of `limit`), else one; the same results either way."""
         ga = self.ga
         if ga.population is None:
             ga.tell(self.problem.evaluate(ga.ask()))
-        compiled = getattr(self.problem, "compiled", None)
+        compiled = self._compiled
         mode = self._threads.upcoming(BATCH_MIN * ga.n_children)
         batch = self._batch[mode]
         k = limit if limit < batch + BATCH_MIN else batch  # no short batch left over

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gaik_sim.jobs.settings import RunSettings, build_search
-from gaik_sim.search.ga import CROSSOVERS, REINSERTIONS, GASettings
+from gaik_sim.search.ga import CROSSOVERS, REINSERTIONS, GASearch, GASettings
 from gaik_sim.search.ga_batch import run_generations
 
 
@@ -91,3 +91,23 @@ def test_gaussian_mutation_and_single_steps_go_one_by_one(robot, points):
     assert a.generation == 10
     one_by_one(problem, ref, 10)
     assert_same(a, ref)
+
+
+def test_problems_that_wrap_another_are_evaluated_as_they_say(robot, points):
+    """An objective in the loop or an executor passes `compiled` on from the problem it wraps: no batch."""
+    from gaik_sim.parallel.executors import ExecutorProblem
+
+    run = RunSettings("time", "paper", seed=2, time_model="ruckig")
+    problem, search = build_search(robot, points, run)
+    assert search._compiled is None and problem.compiled is not None  # passed on from PaperProblem
+    search.step()
+    search.step(20)
+    assert search.generation == 2
+    _, plain = build_search(robot, points, RunSettings("time", "paper", seed=2))
+
+    class Local:
+        def evaluate(self, population):
+            return plain.problem.evaluate(population)
+
+    wrapped = GASearch(ExecutorProblem(plain.problem, Local()), GASettings(), seed=2)
+    assert wrapped._compiled is None and plain._compiled is not None
