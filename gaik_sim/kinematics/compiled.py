@@ -29,6 +29,7 @@ __all__ = [
     "ThreadChoice",
     "cycle_criteria",
     "cycle_objective",
+    "objective_rows",
     "objective_weights",
     "robot_constants",
 ]
@@ -202,23 +203,26 @@ def _fitness(w, D, T, A, E, r):
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True)
-def _objective(q, points, c, w, out):
-    P, N = q.shape[0], q.shape[1]
-    D, T, A, E = np.empty((P, N)), np.empty((P, N)), np.empty((P, N)), np.empty((P, N))
-    _block(q, np.int64(0), np.int64(P), points, c, D, T, A, E)
-    for p in range(P):
+def objective_rows(q, p0, p1, points, c, w, out):
+    """`cycle_objective` of candidates p0 to p1 - 1 of q (P, N, 6) [rad] into those entries of out;
+    w = objective_weights(...)."""
+    N = q.shape[1]
+    D, T, A, E = np.empty((p1, N)), np.empty((p1, N)), np.empty((p1, N)), np.empty((p1, N))
+    _block(q, p0, p1, points, c, D, T, A, E)
+    for p in range(p0, p1):
         out[p] = _fitness(w, D, T, A, E, p)
+
+
+@numba.njit(cache=True, fastmath=False, nogil=True)
+def _objective(q, points, c, w, out):
+    objective_rows(q, np.int64(0), np.int64(q.shape[0]), points, c, w, out)
 
 
 @numba.njit(cache=True, fastmath=False, nogil=True, parallel=True)
 def _objective_threads(q, points, c, w, out, n):
-    P, N = q.shape[0], q.shape[1]
-    D, T, A, E = np.empty((P, N)), np.empty((P, N)), np.empty((P, N)), np.empty((P, N))
+    P = q.shape[0]
     for t in numba.prange(n):
-        p0, p1 = np.int64(t * P // n), np.int64((t + 1) * P // n)
-        _block(q, p0, p1, points, c, D, T, A, E)
-        for p in range(p0, p1):
-            out[p] = _fitness(w, D, T, A, E, p)
+        objective_rows(q, np.int64(t * P // n), np.int64((t + 1) * P // n), points, c, w, out)
 
 
 class ThreadChoice:
@@ -234,16 +238,22 @@ class ThreadChoice:
         self.timed = [False, False]
         self.mode, self.calls = 1, 0
 
+    def upcoming(self, n: int) -> int:
+        """The mode of the next `run` for n candidates: 0 serial, 1 threaded."""
+        if n < PARALLEL_MIN_CANDIDATES or self.threads < 2:
+            return 0
+        if self.cost[1 - self.mode] == np.inf or (self.calls + 1) % self.probe == 0:
+            return 1 - self.mode
+        return self.mode
+
     def run(self, serial, threads, n: int, *args) -> None:
         """serial(*args) or threads(*args, blocks) for n candidates (blocks: one a thread), serial below
         PARALLEL_MIN_CANDIDATES or with one thread (NUMBA_NUM_THREADS=1)."""
+        mode = self.upcoming(n)
         if n < PARALLEL_MIN_CANDIDATES or self.threads < 2:
             serial(*args)
             return
         self.calls += 1
-        mode = self.mode
-        if self.cost[1 - mode] == np.inf or self.calls % self.probe == 0:
-            mode = 1 - mode
         t0 = self.clock()
         if mode:
             threads(*args, self.threads)

@@ -100,7 +100,9 @@ def test_thread_choice_takes_the_faster_kernel():
     choice = ThreadChoice(probe=10, clock=lambda: now[0])
     choice.threads = 2
     for _ in range(30):
+        upcoming = ("serial", "threads")[choice.upcoming(100)]
         choice.run(kernel("serial"), kernel("threads"), 100)
+        assert calls[-1] == upcoming
     assert calls[:4] == ["serial", "serial", "threads", "threads"]
     assert choice.mode == 0 and calls[4:].count("threads") == 3  # probes at calls 10, 20, 30
     cost["threads"] = 0.5  # the cores got free: the next probe switches
@@ -192,3 +194,14 @@ def test_vectorised_kernel_equals_the_scalar_one_bit_for_bit(name):
             got = [np.empty((P, N)) for _ in range(4)]
             kernel(q, points, c, *got, *blocks)
             assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True)), kernel
+
+
+def test_objective_rows_in_any_ranges_equal_cycle_objective_bit_for_bit(robot, points):
+    from gaik_sim.kinematics.compiled import cycle_objective, objective_rows, objective_weights
+
+    c, w = robot_constants(robot), objective_weights("combined")
+    q = np.random.default_rng(4).uniform(robot.lower_rad, robot.upper_rad, size=(20, 10, 6))
+    out = np.empty(20)
+    for p0, p1 in ((0, 7), (7, 7), (7, 20)):
+        objective_rows(q, p0, p1, points, c, w, out)
+    assert out.tobytes() == cycle_objective(c, q, points, w).tobytes()
