@@ -10,8 +10,8 @@ subprocesses of this tree (PYTHONPATH set to it), and, with `--old PATH`, of ano
 (e.g. a `git worktree` of the commit before a change): the runs alternate between the trees so that both see
 the same load. Prints per run the wall time, the CPU time of the command and its worker processes
 (resource.getrusage of the children) and the 1-minute load average before it; then per tree the best wall
-and CPU figures, the wall and CPU time of each figure (timed where it was drawn, on a worker process or
-here), the cost of a parameter set (the uncertainty run less the nominal run, over N), whether each tree wrote
+and CPU figures, the wall and CPU time of each figure (every `plot_*` call of `report.document` timed in the
+run), the cost of a parameter set (the uncertainty run less the nominal run, over N), whether each tree wrote
 the same files in all its runs and whether the trees wrote the same report.json, report.md and report.html
 (byte for byte; figures that a change draws differently are named, not counted as a failure). Other jobs on the machine
 slow every wall figure down: the load average says how much, the CPU figures what the report itself costs.
@@ -24,7 +24,6 @@ temporary folder, and prints the ms per figure (the first round pays for importi
 from __future__ import annotations
 
 import argparse
-import inspect
 import json
 import os
 import resource
@@ -39,6 +38,22 @@ HERE = SCRIPT.parents[1]
 TIMED_RUN = "--timed-run"  # the subprocess's first argument: run timed_report
 
 
+def timed_plots(module, times: dict) -> None:
+    """Wrap every plot_* of `module` so that each call adds its wall and CPU time [s] to times[file name]."""
+
+    def timed(plot):
+        def call(path, *args, **kwargs):
+            t, c = time.perf_counter(), time.process_time()
+            plot(path, *args, **kwargs)
+            w, u = times.get(Path(path).name, (0.0, 0.0))
+            times[Path(path).name] = (w + time.perf_counter() - t, u + time.process_time() - c)
+
+        return call
+
+    for name in [n for n in vars(module) if n.startswith("plot_")]:
+        setattr(module, name, timed(getattr(module, name)))
+
+
 def figure_rounds(folder: Path, repeats: int) -> list[dict]:
     """Redraw the figures of the report in `folder` `repeats` times: per round {file: (wall, CPU) [s]}."""
     import gaik_sim.report.document as document
@@ -49,7 +64,15 @@ def figure_rounds(folder: Path, repeats: int) -> list[dict]:
     rounds = []
     with tempfile.TemporaryDirectory(prefix="bench-figures-") as tmp:
         for _ in range(repeats):
-            rounds.append(document.write_figures(Path(tmp), doc, trace))
+            times: dict = {}
+            plots = {n: getattr(document, n) for n in vars(document) if n.startswith("plot_")}
+            timed_plots(document, times)
+            try:
+                document.write_figures(Path(tmp), doc, trace)
+            finally:
+                for n, f in plots.items():
+                    setattr(document, n, f)
+            rounds.append(times)
     return rounds
 
 
@@ -68,47 +91,13 @@ def print_figures(folder: Path, repeats: int) -> None:
         print(f"  {name:20s} {text}   best {1e3 * best[0]:5.0f} / {1e3 * best[1]:5.0f}")
 
 
-def timed_plots(module, times: dict) -> None:
-    """Wrap every plot_* of `module` so that each call adds its wall and CPU time [s] to times[file name]
-    (for a tree whose `write_figures` does not return the times: drawn in this process)."""
-
-    def timed(plot):
-        def call(path, *args, **kwargs):
-            t, c = time.perf_counter(), time.process_time()
-            plot(path, *args, **kwargs)
-            w, u = times.get(Path(path).name, (0.0, 0.0))
-            times[Path(path).name] = (w + time.perf_counter() - t, u + time.process_time() - c)
-
-        return call
-
-    for name in [n for n in vars(module) if n.startswith("plot_")]:
-        setattr(module, name, timed(getattr(module, name)))
-
-
 def timed_report(times_file: str, argv: list[str]) -> int:
-    """energy-report `argv` in this process, the wall and CPU time of each figure (where it was drawn, as
-    `document.write_figures` returns them) written to `times_file`."""
+    """energy-report `argv` in this process with its figures timed, the times written to `times_file`."""
     import gaik_sim.report.document as document
     from gaik_sim.cli.report import main as report_main
 
     times: dict = {}
-    write = document.write_figures
-    if "wait" not in inspect.signature(write).parameters:
-        timed_plots(document, times)
-        rc = report_main(argv)
-        Path(times_file).write_text(json.dumps(times))
-        return rc
-
-    def timed(*args, wait: bool = True, **kwargs):
-        done = write(*args, wait=False, **kwargs)
-
-        def finish():
-            times.update(done())
-            return times
-
-        return finish() if wait else finish
-
-    document.write_figures = timed
+    timed_plots(document, times)
     rc = report_main(argv)
     Path(times_file).write_text(json.dumps(times))
     return rc
@@ -210,9 +199,8 @@ print(json.dumps([[f, fn, v[3]] for (f, _, fn), v in st.items()]))
 
 
 def profile_parts(tree: Path, solution: str, out: Path) -> dict[str, float]:
-    """PROFILED_PARTS of one nominal report in a fresh process of `tree` [s under cProfile], and "all"; with
-    OMP_NUM_THREADS=1 (one usable CPU: no worker processes), so that every part runs where it is profiled."""
-    env = dict(os.environ, PYTHONPATH=str(tree), OMP_NUM_THREADS="1")
+    """PROFILED_PARTS of one nominal report in a fresh process of `tree` [s under cProfile], and "all"."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
     cmd = [sys.executable, "-c", _PROFILE, "--solution", solution, "--out", str(out)]
     proc = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True, check=True)
     rows = json.loads(proc.stdout.strip().splitlines()[-1])

@@ -34,14 +34,6 @@ from .common import (
 PROG = "energy-report"
 DEFAULT_CANDIDATES = 300
 MAX_PARAMETER_SETS = 4096
-# What the report's workers run (report.document's solution_figures and draw_figure, the batch): the
-# fork server imports it once, while this process imports the same.
-WORKER_MODULES = (
-    "gaik_sim.report.document",
-    "matplotlib.backends.backend_agg",
-    "matplotlib.figure",
-)
-RUN_SAMPLE_RATE_HZ = 100.0  # --solution: the run's trace, as simulate-cycle samples it by default
 
 
 def build_parser() -> ArgumentParser:
@@ -170,26 +162,16 @@ def _simulated(args, robot, folder: Path) -> Path:
         solution,
         args.solution,
         folder,
-        timestep_s=_timestep_s(args),
-        sample_rate_hz=RUN_SAMPLE_RATE_HZ,
+        timestep_s=args.timestep or 0.001,
         balancing=not args.no_balancing,
     )
     return folder
 
 
-def _timestep_s(args) -> float:
-    return args.timestep or 0.001
-
-
 def _main(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
     started = time.perf_counter()
-    from ..parallel.pool import start_workers, usable_cpus
-
-    if usable_cpus() > 1:
-        start_workers(usable_cpus(), wait=False, preload=WORKER_MODULES)
     from ..report import build_report, load_run
-    from ..report.document import start_solutions
     from ..report.inputs import run_robot
     from ..report.render.canvas import gc_frozen
 
@@ -221,18 +203,6 @@ def _main(argv: Sequence[str] | None) -> int:
     # and its report appear together or not at all, and the page lands last. The heap of the imports is
     # kept out of the collector's full passes (gc_frozen: 0.25 s of them, measured).
     with gc_frozen(), staged_folder(out, last=("summary.json", "report.html")) as stage:
-        solution_runs = None
-        if (
-            args.solution
-        ):  # the solution files simulated on the workers while this process simulates the run
-            solution_runs = start_solutions(
-                robot,
-                args.solutions_dir,
-                _timestep_s(args),
-                RUN_SAMPLE_RATE_HZ,
-                not args.no_balancing,
-                workers=usable_cpus() > 1,
-            )
         run_dir = _simulated(args, robot, stage) if args.solution else Path(args.run)
         run_input = load_run(run_dir, robot)
         if explicit is not None and explicit.shape[1] != run_input.joints_rad.shape[0]:
@@ -256,7 +226,6 @@ def _main(argv: Sequence[str] | None) -> int:
             uncertainty_seed=args.uncertainty_seed,
             uncertainty_candidates=args.uncertainty_candidates,
             progress=_progress if args.uncertainty else None,
-            solution_runs=solution_runs,
         )
     for line in doc["verdict"]:
         print(f"- {line}")

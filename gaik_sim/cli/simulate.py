@@ -10,7 +10,6 @@ from ..fileio import staged_folder
 from ..jobs.simulate import fresh_run_dir, simulate_run
 from ..model.generated import check_shipped
 from ..model.robot import MODELS_DIR
-from ..parallel.pool import start_workers, usable_cpus
 from ..sim.cycle import MOTIONS
 from ..solution import load_solution, solution_robot
 from .common import (
@@ -23,7 +22,6 @@ from .common import (
     int_between,
     run,
 )
-from .report import WORKER_MODULES as REPORT_WORKER_MODULES
 
 PROG = "simulate-cycle"
 MODEL_DIR = MODELS_DIR  # where the committed MJCF is checked for staleness
@@ -167,10 +165,6 @@ def _main(argv: Sequence[str] | None) -> int:
         check_shipped(robot, MODEL_DIR)
     solution = load_solution(args.solution, robot)
     run_dir = Path(args.out) if args.out else fresh_run_dir(Path(args.solution))
-    if (
-        args.report and usable_cpus() > 1
-    ):  # the report's workers import while this process simulates
-        start_workers(usable_cpus(), wait=False, preload=REPORT_WORKER_MODULES)
     # Written into a hidden staging folder that becomes the run folder at the end (fileio.staged_folder):
     # a run that fails or is killed leaves no partial run folder and no temporary files in one.
     with staged_folder(run_dir, last=("summary.json",)) as stage:

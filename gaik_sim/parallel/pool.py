@@ -2,7 +2,7 @@
 
 Not forked from this process (it may hold OpenMP and MuJoCo threads, which a fork does not copy): forked
 from multiprocessing's fork server, a fresh process that imports the workers' modules once
-(`WORKER_MODULES` and what `start_workers` adds) before any thread of those libraries runs, so a
+(`WORKER_MODULES`) before any thread of those libraries runs, so a
 worker starts in milliseconds with nothing to import (spawned workers each imported them again:
 about 0.9 s of CPU each, measured in docs/simulation.md); spawned where there is no fork server
 (Windows). A worker ignores SIGINT, since Ctrl-C is the parent's: it saves and stops the run.
@@ -14,15 +14,10 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
-from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
-from typing import Any
 
 __all__ = [
     "WORKER_MODULES",
-    "deferred",
-    "gather",
     "pool_size",
     "start_workers",
     "stop_workers",
@@ -53,23 +48,20 @@ def _start_worker() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _context(preload: tuple[str, ...]):
+def _context():
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
     ctx = multiprocessing.get_context("forkserver")
     # Read when the server starts, the first time this process starts workers: later pools reuse it.
-    ctx.set_forkserver_preload(list(dict.fromkeys([*WORKER_MODULES, *preload])))
+    ctx.set_forkserver_preload(list(WORKER_MODULES))
     return ctx
 
 
-def start_workers(processes: int, wait: bool = True, preload: tuple[str, ...] = ()) -> None:
-    """Start `processes` workers if none run yet; `wait` until they are ready. `preload`: modules, beside
-    WORKER_MODULES, the fork server imports for the workers (only before this process's first workers)."""
+def start_workers(processes: int, wait: bool = True) -> None:
+    """Start `processes` workers if none run yet; `wait` until they are ready."""
     global _POOL, _STARTED
     if _POOL is None:
-        _POOL = ProcessPoolExecutor(
-            processes, mp_context=_context(tuple(preload)), initializer=_start_worker
-        )
+        _POOL = ProcessPoolExecutor(processes, mp_context=_context(), initializer=_start_worker)
         _STARTED = [_POOL.submit(os.getpid) for _ in range(processes)]
     if wait:
         for f in _STARTED:
@@ -104,42 +96,3 @@ def stop_workers(wait: bool = True) -> None:
     if _POOL is not None:
         _POOL.shutdown(wait=wait, cancel_futures=True)
         _POOL, _STARTED = None, []
-
-
-def deferred(fn, *args, workers: bool = True) -> Callable[[], Any]:
-    """fn(*args) (a module-level function) started on a worker, the workers started if none run
-    (`usable_cpus()` of them), and the function that waits for its result; with one CPU, `workers`
-    false or a pool that breaks, fn runs here when that function is called. The same result either way."""
-    here = lambda: fn(*args)  # noqa: E731
-    if not workers or usable_cpus() < 2:
-        return here
-    try:
-        start_workers(usable_cpus(), wait=False)
-        future = submit(fn, *args)
-    except BrokenProcessPool:
-        stop_workers(wait=False)
-        return here
-
-    def result():
-        try:
-            return future.result()
-        except BrokenProcessPool:
-            stop_workers(wait=False)
-            return here()
-
-    return result
-
-
-def gather(waiters: list[Callable[[], Any]]) -> list:
-    """The results of `waiters` (functions `deferred` returned), in order. Each is waited for even after one
-    raised, so that no work still runs elsewhere when the caller goes on (for instance to remove the
-    folder it writes into); then the first exception is raised."""
-    results, first = [], None
-    for wait in waiters:
-        try:
-            results.append(wait())
-        except BaseException as exc:  # noqa: BLE001 - Ctrl-C too: the others still write
-            first = first or exc
-    if first is not None:
-        raise first
-    return results

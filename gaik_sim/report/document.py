@@ -3,10 +3,6 @@ page and the figures."""
 
 from __future__ import annotations
 
-import contextlib
-import time
-from dataclasses import dataclass
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +12,6 @@ from ..fileio import atomic_write_text, write_json
 from ..model.parameters import DEFAULT_SET_CANDIDATES
 from ..model.robot import MODELS_DIR, Robot
 from ..motion.torque_limited import plan_topp
-from ..parallel.pool import deferred, gather
 from ..sim.batch import BatchSimulator
 from ..sim.cycle import simulate_cycle
 from ..solution import load_solution
@@ -44,7 +39,6 @@ from .studies.ranking import (
     candidate_study,
     energy_model_of,
     energy_model_winners,
-    nearest_configurations,
     robust_pair,
     solution_files,
     uncertainty_of,
@@ -129,7 +123,6 @@ def build_report(
     uncertainty_seed: int = 0,
     uncertainty_candidates: int = DEFAULT_SET_CANDIDATES,
     progress=None,
-    solution_runs: SolutionRuns | None = None,
 ) -> dict:
     """Write report.json, report.md, report.html and the PNG figures for one simulated cycle into `out_dir`.
 
@@ -139,8 +132,7 @@ def build_report(
     population (P, N, 6), best first, to include (population_source: its file name, for the page); batch: a
     BatchSimulator (default: one in its default mode); uncertainty: how many parameter sets (0: no uncertainty
     study), seeded by uncertainty_seed, each simulating uncertainty_candidates of the study's candidates
-    (bands.uncertainty_study; progress(done, n, elapsed_s) after every set); solution_runs: the solution
-    files already started (`start_solutions`; started here if None or with other settings).
+    (bands.uncertainty_study; progress(done, n, elapsed_s) after every set).
     Returns the report document. Same inputs and seed give byte-identical files.
     """
 
@@ -188,41 +180,42 @@ def build_report(
             topp_error = str(exc)
     timing = {"cycle": cycle_times(summary, topp_motion, topp_error), "study": None}
 
-    parallel = batch.processes > 1  # the committed solutions and the figures on the batch's workers
-    nearest = deferred(nearest_configurations, robot, points, workers=parallel and candidates > 0)
-    run_settings = (settings["timestep_s"], settings["sample_rate_hz"], balancing)
-    if solution_runs is None or solution_runs.settings != (solutions_dir, *run_settings):
-        solution_runs = start_solutions(robot, solutions_dir, *run_settings, workers=parallel)
-    named = {
-        path.stem: qs
-        for path, sol, qs, _ in solution_runs.runs
-        if np.allclose(sol.points_m, points)
-    }
+    solutions, named = [], {}
+    for path in solution_files(solutions_dir or MODELS_DIR / "solutions", robot.name):
+        sol = load_solution(path, robot)
+        qs = sol.joints_clipped(robot)
+        res = simulate_cycle(
+            robot,
+            qs,
+            sol.points_m,
+            timestep_s=settings["timestep_s"],
+            sample_rate_hz=settings["sample_rate_hz"],
+            balancing=balancing,
+        )
+        solutions.append(
+            {
+                "label": path.stem,
+                "file": path.name,
+                "objective": sol.objective,
+                "formulation": sol.formulation,
+                "energy_model": energy_model_of(sol.document),
+                "uncertainty": uncertainty_of(sol.document),
+                **cycle_figures(res.summary),
+            }
+        )
+        if np.allclose(sol.points_m, points):
+            named[path.stem] = qs
     named.setdefault(label, q)
 
     study, groups = None, {}
     if candidates > 0:
         rng = np.random.default_rng(seed)
-        groups = candidate_groups(
-            robot, points, q, candidates, rng, population_rad, nearest_rad=nearest()
-        )
+        groups = candidate_groups(robot, points, q, candidates, rng, population_rad)
         study = candidate_study(
             robot, points, q, candidates, rng, batch, named=named, groups=groups
         )
         timing["study"] = time_study(robot, points, groups, batch, rng, named=named)
     timing["verdict"] = time_verdict(timing)
-    solutions = [
-        {
-            "label": path.stem,
-            "file": path.name,
-            "objective": sol.objective,
-            "formulation": sol.formulation,
-            "energy_model": energy_model_of(sol.document),
-            "uncertainty": uncertainty_of(sol.document),
-            **figures(),
-        }
-        for path, sol, _, figures in solution_runs.runs
-    ]
     energy_models = energy_model_winners(solutions, settings["timestep_s"])
     bands = None
     if uncertainty > 0:
@@ -282,123 +275,62 @@ def build_report(
     doc["figures"] = {k: v for k, v in FIGURE_FILES.items() if not absent.get(k)}
     doc["verdict"] = verdict(doc) + robustness_verdict(doc)
 
-    drawn = write_figures(out_dir, doc, trace, workers=parallel, wait=False)
-    try:
-        blocks = page_blocks(doc) + uncertainty_blocks(doc)
-        write_json(out_dir / "report.json", doc)
-        atomic_write_text(out_dir / "report.md", render_markdown(blocks))
-        atomic_write_text(out_dir / "report.html", render_html(blocks))
-    except BaseException:
-        with contextlib.suppress(BaseException):  # the page's error is the one to report
-            drawn()  # the figures still being drawn into out_dir finish before the caller cleans it
-        raise
-    drawn()
+    write_figures(out_dir, doc, trace)
+    blocks = page_blocks(doc) + uncertainty_blocks(doc)
+    write_json(out_dir / "report.json", doc)
+    atomic_write_text(out_dir / "report.md", render_markdown(blocks))
+    atomic_write_text(out_dir / "report.html", render_html(blocks))
     return doc
 
 
-@dataclass(frozen=True)
-class SolutionRuns:
-    """The solution files of `start_solutions`: settings (solutions_dir, timestep_s, sample_rate_hz,
-    balancing) and per file (path, Solution, its joints clipped (N, 6) [rad], the function that returns
-    its `cycle_figures`)."""
-
-    settings: tuple
-    runs: list
-
-
-def start_solutions(
-    robot: Robot,
-    solutions_dir,
-    timestep_s: float,
-    sample_rate_hz: float,
-    balancing: bool,
-    workers: bool = True,
-) -> SolutionRuns:
-    """The robot's solution files in `solutions_dir` (None: models/solutions) simulated as simulate-cycle
-    simulates them, on the worker processes (`workers`, `parallel.pool.deferred`) or here when asked."""
-    runs = []
-    for path in solution_files(solutions_dir or MODELS_DIR / "solutions", robot.name):
-        sol = load_solution(path, robot)
-        qs = sol.joints_clipped(robot)
-        figures = deferred(
-            solution_figures,
-            robot,
-            qs,
-            sol.points_m,
-            timestep_s,
-            sample_rate_hz,
-            balancing,
-            workers=workers,
-        )
-        runs.append((path, sol, qs, figures))
-    return SolutionRuns((solutions_dir, timestep_s, sample_rate_hz, balancing), runs)
-
-
-def solution_figures(
-    robot: Robot,
-    joints_rad: np.ndarray,
-    points_m: np.ndarray,
-    timestep_s: float,
-    sample_rate_hz: float,
-    balancing: bool,
-) -> dict:
-    """`cycle_figures` of a cycle (N, 6) [rad] simulated as simulate-cycle simulates it."""
-    res = simulate_cycle(
-        robot,
-        joints_rad,
-        points_m,
-        timestep_s=timestep_s,
-        sample_rate_hz=sample_rate_hz,
-        balancing=balancing,
-    )
-    return cycle_figures(res.summary)
-
-
-def draw_figure(plot, path, *args, **kwargs) -> tuple[str, float, float]:
-    """plot(path, *args, **kwargs): (the file name, its wall and CPU time [s])."""
-    t, c = time.perf_counter(), time.process_time()
+def write_figures(out_dir, doc: dict, trace) -> None:
+    """The PNG figures that `doc["figures"]` names, drawn from the document and the cycle's trace."""
     with gc_frozen():
-        plot(path, *args, **kwargs)
-    return Path(path).name, time.perf_counter() - t, time.process_time() - c
+        _draw_figures(Path(out_dir), doc, trace)
 
 
-def write_figures(out_dir, doc: dict, trace, workers: bool = False, wait: bool = True):
-    """The PNG figures that `doc["figures"]` names, drawn from the document and the cycle's trace, here or
-    (`workers`) on the worker processes (`parallel.pool.deferred`): {file: (wall, CPU) [s]} of each, or
-    without `wait` the function that waits for them and returns that."""
-    pending = [deferred(job, workers=workers) for job in figure_jobs(Path(out_dir), doc, trace)]
-    done = lambda: {name: (w, c) for name, w, c in gather(pending)}  # noqa: E731
-    return done() if wait else done
-
-
-def figure_jobs(out_dir: Path, doc: dict, trace) -> list[partial]:
-    """The figures of `doc` as calls of `draw_figure` (plot, path, ...), the costliest first."""
+def _draw_figures(out_dir: Path, doc: dict, trace) -> None:
     e, timing, study, solutions, bands = (
         doc[k] for k in ("energy", "time", "candidates", "solutions", "uncertainty")
     )
-    jobs = []
-    add = lambda plot, name, *a, **kw: jobs.append(  # noqa: E731
-        partial(draw_figure, plot, out_dir / FIGURE_FILES[name], *a, **kw)
+    plot_energy(
+        out_dir / FIGURE_FILES["energy"],
+        e["segment_labels"],
+        e["joint_names"],
+        e["analytic_Ws"],
+        e["drawn_Ws"],
+        e["net_Ws"],
     )
-    add(plot_time_series, "time_series", trace, e["joint_names"])
-    if solutions:
-        cols = {
-            k: [s[k] for s in solutions]
-            for k in ("E_analytic_Ws", "E_drawn_Ws", "E_net_Ws", "T_analytic_s", "T_ruckig_s")
-        }
-        meter = [s["E_electrical_Ws"] for s in solutions]
-        add(
-            plot_solutions,
-            "solutions",
-            [s["label"] for s in solutions],
-            *cols.values(),
-            meter_Ws=meter if all(m is not None for m in meter) else None,
+    plot_energy_cells(
+        out_dir / FIGURE_FILES["energy_cells"],
+        e["segment_labels"],
+        e["joint_names"],
+        e["analytic_Ws"],
+        e["drawn_Ws"],
+    )
+    if doc["electrical"]:
+        plot_electrical(
+            out_dir / FIGURE_FILES["electrical"],
+            e["segment_labels"],
+            doc["electrical"]["segments"],
+            doc["electrical"]["total"],
         )
+    plot_time_series(out_dir / FIGURE_FILES["time_series"], trace, e["joint_names"])
+    rows = timing["cycle"]["segments"]
+    plot_durations(
+        out_dir / FIGURE_FILES["durations"],
+        e["segment_labels"],
+        [r["T_p2p_s"] for r in rows],
+        [r["ruckig_s"] for r in rows],
+        [r["topp_s"] for r in rows],
+    )
     if study:
+        groups = {k: (g["analytic_Ws"], g["drawn_Ws"]) for k, g in study["groups"].items()}
+        marks = {k: (m["analytic_Ws"], m["drawn_Ws"]) for k, m in study["marks"].items()}
+        plot_candidates(out_dir / FIGURE_FILES["candidates"], groups, marks)
         ts = timing["study"]
-        add(
-            plot_candidates,
-            "time_candidates",
+        plot_candidates(
+            out_dir / FIGURE_FILES["time_candidates"],
             {k: (g["eq5_s"], g["topp_s"]) for k, g in ts["groups"].items()},
             {k: (m["eq5_s"], m["topp_s"]) for k, m in ts["marks"].items()},
             xlabel="cycle time by eq. (5) [s]",
@@ -406,36 +338,25 @@ def figure_jobs(out_dir: Path, doc: dict, trace) -> list[partial]:
             scale=1.0,
             zoom=NEAR_GROUP if NEAR_GROUP in ts["groups"] else None,
         )
-        groups = {k: (g["analytic_Ws"], g["drawn_Ws"]) for k, g in study["groups"].items()}
-        marks = {k: (m["analytic_Ws"], m["drawn_Ws"]) for k, m in study["marks"].items()}
-        add(plot_candidates, "candidates", groups, marks)
-    cells = (e["segment_labels"], e["joint_names"], e["analytic_Ws"], e["drawn_Ws"])
-    add(plot_energy_cells, "energy_cells", *cells)
-    if doc["electrical"]:
-        add(
-            plot_electrical,
-            "electrical",
-            e["segment_labels"],
-            doc["electrical"]["segments"],
-            doc["electrical"]["total"],
+    if solutions:
+        cols = {
+            k: [s[k] for s in solutions]
+            for k in ("E_analytic_Ws", "E_drawn_Ws", "E_net_Ws", "T_analytic_s", "T_ruckig_s")
+        }
+        meter = [s["E_electrical_Ws"] for s in solutions]
+        plot_solutions(
+            out_dir / FIGURE_FILES["solutions"],
+            [s["label"] for s in solutions],
+            *cols.values(),
+            meter_Ws=meter if all(m is not None for m in meter) else None,
         )
-    add(plot_energy, "energy", *cells, e["net_Ws"])
-    rows = timing["cycle"]["segments"]
-    add(
-        plot_durations,
-        "durations",
-        e["segment_labels"],
-        *([r[k] for r in rows] for k in ("T_p2p_s", "ruckig_s", "topp_s")),
-    )
     if bands:
         shown = shown_parameters(bands)
         keys = list(bands["figures"])
-        add(
-            plot_sensitivity,
-            "sensitivity",
+        plot_sensitivity(
+            out_dir / FIGURE_FILES["sensitivity"],
             [SHORT_LABELS[k] for k in keys],
             shown,
             [[bands["sensitivity"][k][p] for k in keys] for p in shown],
             [[p in bands["influential"][k] for k in keys] for p in shown],
         )
-    return jobs

@@ -23,7 +23,6 @@ from ..criteria.energy import MAX_ENERGY_INTERVAL_S, energy_interval_ok, sample_
 from ..errors import InputError
 from ..model.robot import Robot
 from ..motion.jerk_limited import MotionBatch, plan_cycles
-from ..motion.torque_limited import plan_topp_durations
 from ..parallel import pool
 from ..parallel.executors import chunk_slices, concat_results
 from ..parallel.pool import usable_cpus
@@ -177,46 +176,6 @@ class BatchSimulator:
             return lambda: self._inverse(q)
         return lambda: self._forward_all(q)
 
-    def submit_topp_durations(self, joints_rad: np.ndarray) -> Callable[[], np.ndarray]:
-        """`motion.torque_limited.plan_topp_durations` [s], (P,), of P cycles (P, N, 6) [rad] with this
-        simulator's velocity and torque limits, damping and inverse dynamics (Pinocchio in inverse mode,
-        MuJoCo's mj_inverse in forward mode), started now on the worker processes when they are ready
-        (inverse mode, at least PARALLEL_MIN cycles: pieces of PIECE), else here when the returned
-        function is called. Every cycle is planned alone: the same numbers either way."""
-        q = self._joints(joints_rad)
-        if self.mode == "inverse" and q.shape[0] >= self.PARALLEL_MIN and pool.workers_ready():
-            pieces = chunk_slices(q.shape[0], math.ceil(q.shape[0] / self.PIECE))
-            try:
-                futures = [
-                    pool.submit(_topp_in_worker, self._worker_key, self._worker_args, q[s])
-                    for s in pieces
-                ]
-            except BrokenProcessPool as exc:
-                self._worker_died(exc)
-            else:
-                return lambda: self._gather_topp(futures, q)
-        return lambda: self.topp_durations(q)
-
-    def topp_durations(self, joints_rad: np.ndarray) -> np.ndarray:
-        """`submit_topp_durations`, here."""
-        dynamics = (
-            self.dynamics.torque if self.dynamics is not None else self.plant.inverse_dynamics
-        )
-        return plan_topp_durations(
-            self._joints(joints_rad),
-            inverse_dynamics=dynamics,
-            velocity_rad_s=self.robot.velocity_rad_s,
-            torque_limit_Nm=self.plant.limit_Nm,
-            damping_Nms_per_rad=self.plant.model.dof_damping,
-        )
-
-    def _gather_topp(self, futures: list, q: np.ndarray) -> np.ndarray:
-        try:
-            return np.concatenate([f.result() for f in futures])
-        except BrokenProcessPool as exc:
-            self._worker_died(exc)
-            return self.topp_durations(q)
-
     def _forward_all(self, q: np.ndarray) -> dict[str, np.ndarray]:
         out = self._empty(q.shape[0])
         motions = plan_cycles(self.robot, q)
@@ -358,8 +317,7 @@ _WORKER_SIMULATORS_MAX = (
 )
 
 
-def _worker_simulator(key: str, args: tuple) -> BatchSimulator:
-    """This worker's simulator for (robot, timestep, balancing, energy interval), built on first use."""
+def _evaluate_in_worker(key: str, args: tuple, q: np.ndarray) -> dict[str, np.ndarray]:
     sim = _WORKER_SIMULATORS.pop(key, None)
     if sim is None:
         robot, timestep_s, balancing, interval_s = args
@@ -374,12 +332,4 @@ def _worker_simulator(key: str, args: tuple) -> BatchSimulator:
         if len(_WORKER_SIMULATORS) >= _WORKER_SIMULATORS_MAX:
             _WORKER_SIMULATORS.popitem(last=False)
     _WORKER_SIMULATORS[key] = sim  # most recently used last
-    return sim
-
-
-def _evaluate_in_worker(key: str, args: tuple, q: np.ndarray) -> dict[str, np.ndarray]:
-    return _worker_simulator(key, args)._inverse(q)
-
-
-def _topp_in_worker(key: str, args: tuple, q: np.ndarray) -> np.ndarray:
-    return _worker_simulator(key, args).topp_durations(q)
+    return sim._inverse(q)

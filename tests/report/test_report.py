@@ -204,10 +204,10 @@ def test_cycles_near_a_solution_stay_near_its_wrist(robot, points, paper_joints)
 
 @pytest.fixture(scope="module")
 def report_dirs(robot, energy_cycle, small_solutions, tmp_path_factory):
-    """The same report twice: its solutions, figures and batch on the worker processes, then all here."""
     q, res = energy_cycle
+    batch = BatchSimulator(robot)
     out = []
-    for k, batch in enumerate((BatchSimulator(robot), BatchSimulator(robot, processes=1))):
+    for k in range(2):
         d = tmp_path_factory.mktemp(f"report{k}")
         doc = build_report(
             robot,
@@ -262,7 +262,7 @@ def test_report_numbers_come_from_the_simulation(report_dirs, energy_cycle):
     assert "Absent" in doc["energy_models"]["note"]
 
 
-def test_report_is_byte_identical_for_the_same_seed_on_workers_or_here(report_dirs):
+def test_report_is_byte_identical_for_the_same_seed(report_dirs):
     (a, _), (b, _) = report_dirs
     names = sorted(p.name for p in a.iterdir())
     assert names == sorted(p.name for p in b.iterdir())

@@ -239,28 +239,3 @@ def test_benchmark_script_runs_with_tiny_budgets(robot):
     assert ga["per_s"] > 0
     tiny = "--candidates 2 --repeats 1 --ga-generations 1 --skip-cycles --forward-candidates 1"
     assert bench.main([*tiny.split(), "--intervals", "0.04", "--convergence-candidates", "1"]) == 0
-
-
-@pytest.mark.slow
-def test_torque_limited_durations_are_the_same_on_the_workers_and_here(robot, paper_joints):
-    """submit_topp_durations on two workers against plan_topp_durations in this process, bit for bit, a
-    non-finite cycle included; with a killed worker the call still returns them."""
-    rng = np.random.default_rng(5)
-    printed = np.clip(np.stack(list(paper_joints.values())), robot.lower_rad, robot.upper_rad)
-    n = BatchSimulator.PARALLEL_MIN + 3
-    cycles = np.clip(
-        printed[rng.integers(0, 4, n)] + rng.normal(0, 0.05, (n, 10, 6)),
-        robot.lower_rad,
-        robot.upper_rad,
-    )
-    cycles[4, 1, 2] = np.nan
-    here = BatchSimulator(robot, processes=1)
-    expected = here.topp_durations(cycles)
-    assert np.isnan(expected[4]) and np.isfinite(np.delete(expected, 4)).all()
-    np.testing.assert_array_equal(here.submit_topp_durations(cycles)(), expected)
-    with BatchSimulator(robot, processes=2) as batch:
-        batch.start_workers()
-        np.testing.assert_array_equal(batch.submit_topp_durations(cycles)(), expected)
-        pending = batch.submit_topp_durations(cycles)
-        os.kill(pool.worker_pids()[0], signal.SIGKILL)
-        np.testing.assert_array_equal(pending(), expected)

@@ -67,12 +67,6 @@ def random_feasible_cycles(
     return cycles
 
 
-def nearest_configurations(robot: Robot, points_m: np.ndarray) -> np.ndarray:
-    """The configurations (N, 6) [rad] nearest the points (`kinematics.inverse.nearest_reachable`, 48
-    seeds, seeded): a random cycle's fallback at a point no drawn wrist reaches."""
-    return nearest_reachable(robot, points_m, seeds=48, rng=0)[0]
-
-
 def candidate_groups(
     robot: Robot,
     points_m: np.ndarray,
@@ -80,16 +74,15 @@ def candidate_groups(
     n: int,
     rng: np.random.Generator,
     population_rad: np.ndarray | None = None,
-    nearest_rad: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """The ranking studies' n candidate cycles (., N, 6) [rad] by group: `population_rad` (P, N, 6) if given (up
     to n // 3 of it), then random feasible cycles (wrist uniform) and cycles near `joints_rad` (wrist
-    +-NEAR_SPREAD_RAD), half of the rest each. nearest_rad (N, 6): `nearest_configurations`, if had."""
+    +-NEAR_SPREAD_RAD), half of the rest each."""
     groups: dict[str, np.ndarray] = {}
     if population_rad is not None and len(population_rad):
         groups[POPULATION_GROUP] = np.asarray(population_rad, dtype=float)[: max(1, n // 3)]
     rest = max(0, n - sum(len(g) for g in groups.values()))
-    nearest_q = nearest_configurations(robot, points_m) if nearest_rad is None else nearest_rad
+    nearest_q, _, _ = nearest_reachable(robot, points_m, seeds=48, rng=0)
     groups[RANDOM_GROUP] = random_feasible_cycles(
         robot, points_m, rest // 2, rng, fallback_rad=nearest_q
     )

@@ -120,15 +120,18 @@ def time_study(
         "torque_limit_Nm": batch.plant.limit_Nm,
         "damping_Nms_per_rad": batch.plant.model.dof_damping,
     }
-    candidates_topp = batch.submit_topp_durations(cand)  # on the workers while this process plans
-    marked_topp = plan_topp_durations(
-        marked, inverse_dynamics=batch.plant.inverse_dynamics, **limits
+    dynamics = batch.dynamics.torque if batch.dynamics is not None else batch.plant.inverse_dynamics
+    topp = np.concatenate(
+        [
+            plan_topp_durations(cand, inverse_dynamics=dynamics, **limits),
+            plan_topp_durations(marked, inverse_dynamics=batch.plant.inverse_dynamics, **limits),
+        ]
     )
     ruckig_batch = plan_cycles(robot, stack)
     times = {
         "eq5": evaluate_cycle(robot, stack, points_m).T_s,
         "ruckig": np.where(ruckig_batch.ok, ruckig_batch.duration_s, np.nan),
-        "topp": np.concatenate([candidates_topp(), marked_topp]),
+        "topp": topp,
     }
     ok = np.isfinite(times["topp"]) & np.isfinite(times["ruckig"])
     out_groups, start = {}, 0
