@@ -59,7 +59,13 @@ slack for a point out of reach). Why every step under-estimates:
    roundings per segment, (7 N + 1) 2^-53), and the ring is
    reported as ring (1 - 1e-12) - 1e-12. The DP prunes at limit (1 + 1e-12) + 1e-12, above the limit
    despite the comparisons' rounding; where it stops early it keeps a partial sum of a segment cost
-   (the arm's gaps without the wrist term), which is never above the full cost.
+   (the arm's gaps without the wrist term), which is never above the full cost. Skipping states does
+   not change the DP's values: the partial-cost order skips a state only once its partial cost alone
+   reaches every entry it could lower, the sweep (`ring._step`) only once a linear lower bound of
+   partial cost plus pair cost (the signed weighted differences of interval ends, each at most the
+   weighted gap; for a sum, plus the wrist weight times the direction centres' difference along a unit
+   vector minus both radii, at most the chord's term) reaches the entry plus 1e-12 of the terms' size,
+   far above that bound's few roundings (tests: bit for bit against the dense min-plus).
 7. States cached. A cell's states depend on that cell alone, so those of a cell that stays open are
    kept from one iteration to the next (`BoundSearch`); a resumed run recomputes them, equal.
 Refinement splits the open cells with the lowest rings in two (`search.BoundSearch`); the bound rises

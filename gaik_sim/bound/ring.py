@@ -13,8 +13,12 @@ weighted D; half on each segment, so a ring counts each point's once). `ring_bou
 per state, the cheapest ring through it (forward and backward passes from every state of the point
 with the fewest states). Partial costs whose ring would reach cut = limit (1 + 1e-12) + 1e-12 are
 dropped (treated as inf): a ring through them costs more than `limit` (the margin covers the rounding of
-the comparisons), so `min(ring, limit)` is unchanged. Both passes visit the states of the earlier point
-in increasing partial cost and stop once no later one can improve (pair costs are >= 0).
+the comparisons), so `min(ring, limit)` is unchanged. Each step is out[b, s] = min_a F[a, s] + cost(a, b),
+computed exactly, visiting only the a that might improve an entry: the open chain and T's exact passes
+sweep the a in increasing value of a linear lower bound of F + cost (`_step`: the move along the
+joints from one point's states to the next dominates: 4 to 5 x faster on T's iteration-10 state), the exact
+passes of the sums (A, E, FF_combined), whose states spread wider than their move, in increasing
+partial cost (`_scan`); both stop once no later a can improve (pair costs are >= 0).
 Single-threaded: on the shared 2 cores two numba threads ran 10 x slower in wall time than one
 (3-point instance, load average 8).
 """
@@ -97,30 +101,78 @@ def _cost_of(X, Y, w, ww, mode):
 
 
 @numba.njit(cache=True)
-def _chain(f, X, Y, w, ww, mode, cut):
-    """One step of the open chain (the ring without its closure): out[b] = min_a f[a] + cost(X[a], Y[b]), inf
-    where that is at least cut (the cost is symmetric, so the backward pass swaps X and Y). The a are
-    visited in increasing f, so the first f at or above the best so far ends the search (costs >= 0)."""
-    order = np.argsort(f)
-    Xs, fs = X[order], f[order]
-    out = np.full(Y.shape[0], np.inf)
-    for b in range(Y.shape[0]):
-        best = cut
-        for a in range(Xs.shape[0]):
-            if fs[a] >= best:
-                break
-            best = min(best, fs[a] + _cost(Xs, a, Y, b, w, ww, mode, best - fs[a]))
-        if best < cut:
-            out[b] = best
+def _step(F, X, Y, w, ww, mode, cut, rest_b, mu):
+    """One step of the DP: out[b, s] = min_a F[a, s] + cost(X[a], Y[b]) (F: inf where no partial ring), inf
+    where that reaches thr_b = cut - rest_b[b] (rest_b: a lower bound of the rest of the ring from b), so a
+    ring through it costs at least cut. The slope mu (7,) (`_slope`) gives a linear lower bound of the cost,
+    sum_i mu_i (q_b,i - q_a,i) + mu_6 (u . (c_b - c_a) - R_a - R_b), u = mu[3:6], with q = (lo_b, hi_a)
+    where mu_i > 0 and (hi_b, lo_a) where mu_i < 0; it splits into a part of a and one of b, so
+    F[a, s] + cost >= key[a, s] + off[b] with key = F - (a's part). Per s the a are visited in increasing
+    key and the scan stops once key + off reaches the entry plus 1e-12 of the terms' size (far above the
+    rounding of those few sums). Each pair's cost is computed once per b, in full. The cost is symmetric,
+    so the backward pass swaps X and Y."""
+    na, S = F.shape
+    nb = Y.shape[0]
+    out = np.full((nb, S), np.inf)
+    if na == 0:
+        return out
+    qa = np.zeros(na)  # a's part of the linear bound (subtracted)
+    qb = np.zeros(nb)  # b's part (added)
+    size = 0.0
+    for i in range(3):
+        if mu[i] != 0.0:
+            qa += mu[i] * (X[:, 3 + i] if mu[i] > 0 else X[:, i])
+            qb += mu[i] * (Y[:, i] if mu[i] > 0 else Y[:, 3 + i])
+            size += abs(mu[i]) * max(
+                np.abs(X[:, i : i + 4 : 3]).max(), np.abs(Y[:, i : i + 4 : 3]).max()
+            )
+    if mu[6] != 0.0:
+        qa += mu[6] * (X[:, 6] * mu[3] + X[:, 7] * mu[4] + X[:, 8] * mu[5] + X[:, 9])
+        qb += mu[6] * (Y[:, 6] * mu[3] + Y[:, 7] * mu[4] + Y[:, 8] * mu[5] - Y[:, 9])
+        size += mu[6] * (2.0 + max(X[:, 9].max(), Y[:, 9].max()))
+    order = np.empty((S, na), dtype=np.int64)
+    keys = np.empty((S, na))
+    Fo = np.empty((S, na))
+    for s in range(S):
+        key = F[:, s] - qa
+        order[s] = np.argsort(key)
+        keys[s] = key[order[s]]
+        Fo[s] = F[order[s], s]
+        for a in range(na):
+            if Fo[s, a] < np.inf:
+                size = max(size, Fo[s, a])
+    cost = np.empty(na)
+    seen = np.full(na, -1, dtype=np.int64)
+    row = np.empty(S)
+    for b in range(nb):
+        thr = cut - rest_b[b]
+        if not thr > 0.0:
+            continue
+        row[:] = thr
+        for s in range(S):
+            stop = row[s] + 1e-12 * max(size, abs(row[s])) - qb[b]
+            for r in range(na):
+                if keys[s, r] >= stop:
+                    break
+                a = order[s, r]
+                if seen[a] != b:
+                    cost[a] = _cost(X, a, Y, b, w, ww, mode, np.inf)
+                    seen[a] = b
+                x = Fo[s, r] + cost[a]
+                if x < row[s]:
+                    row[s] = x
+                    stop = row[s] + 1e-12 * max(size, abs(row[s])) - qb[b]
+        for s in range(S):
+            if row[s] < thr:
+                out[b, s] = row[s]
     return out
 
 
 @numba.njit(cache=True)
-def _forward(F, X, Y, w, ww, mode, cut, first, rest_b, group):
-    """out[b, s] = min_a F[a, s] + cost(X[a], Y[b]); first: F[a, s] = 0 iff group[a] == s, else inf.
-    Entries whose cheapest completion (rest_b: a lower bound of the rest of the ring from b) reaches cut
-    are inf: a ring through them costs at least cut. The a are visited in increasing min_s F[a, s], so
-    once that reaches the row's largest entry no later a improves the row (costs >= 0)."""
+def _scan(F, X, Y, w, ww, mode, cut, rest_b):
+    """The same step as `_step`, with the a visited in increasing min_s F[a, s] and one row for all s: once
+    that reaches the row's largest entry no later a improves it (costs >= 0). Where the states of a
+    point spread wide (A, E, FF_combined), the sweep's linear bound is loose and this order prunes more."""
     na, S = F.shape
     nb = Y.shape[0]
     out = np.full((nb, S), np.inf)
@@ -128,7 +180,7 @@ def _forward(F, X, Y, w, ww, mode, cut, first, rest_b, group):
     for a in range(na):
         fmin[a] = F[a].min()
     order = np.argsort(fmin)
-    Xs, Fs, fs, gs = X[order], F[order], fmin[order], group[order]
+    Xs, Fs, fs = X[order], F[order], fmin[order]
     row = np.empty(S)
     for b in range(nb):
         thr = cut - rest_b[b]
@@ -142,21 +194,53 @@ def _forward(F, X, Y, w, ww, mode, cut, first, rest_b, group):
             c = _cost(Xs, a, Y, b, w, ww, mode, top - fs[a])
             if fs[a] + c >= top:
                 continue
-            if first:
-                g = gs[a]
-                if c < row[g]:
-                    row[g] = c
-                    top = row.max()
-            else:
-                top = 0.0
-                for s in range(S):
-                    x = Fs[a, s] + c
-                    row[s] = min(row[s], x)
-                    top = max(top, row[s])
+            top = 0.0
+            for s in range(S):
+                row[s] = min(row[s], Fs[a, s] + c)
+                top = max(top, row[s])
         for s in range(S):
             if row[s] < thr:
                 out[b, s] = row[s]
     return out
+
+
+def _slope(X, Y, w, ww, mode):
+    """The slope mu (7,) of `_step`'s bound, from the median move of X's states to Y's (speed only: any
+    valid slope gives the same result). T (a max): the arm joint of the largest weighted move, its weight
+    signed by the move. A sum: every arm joint's weight signed by its move, and the wrist's along the unit
+    u of the move of the direction centres; FF_combined adds its max part's weight to the largest joint."""
+    mu = np.zeros(7)
+    if len(X) == 0 or len(Y) == 0:
+        return mu
+    move = np.median(Y[:, :3] + Y[:, 3:6], axis=0) - np.median(X[:, :3] + X[:, 3:6], axis=0)
+    sign = np.where(move >= 0, 1.0, -1.0)
+    lw = w[:3] + w[3:] if mode == 2 else w
+    j = int(np.argmax(lw * np.abs(move)))
+    if mode == 1:
+        mu[j] = sign[j] * w[j]
+        return mu
+    mu[:3] = sign * w[:3]
+    if mode == 2:
+        mu[j] += sign[j] * w[3 + j]
+    u = np.median(Y[:, 6:9], axis=0) - np.median(X[:, 6:9], axis=0)
+    if np.linalg.norm(u) > 0:
+        mu[3:6], mu[6] = u / np.linalg.norm(u), ww[0]
+    return mu
+
+
+def _chain(f, X, Y, w, ww, mode, cut):
+    """One step of the open chain (the ring without its closure): out[b] = min_a f[a] + cost(X[a], Y[b]), inf
+    where that is at least cut."""
+    out = _step(f[:, None], X, Y, w, ww, mode, cut, np.zeros(len(Y)), _slope(X, Y, w, ww, mode))
+    return out[:, 0]
+
+
+def _exact_step(F, X, Y, w, ww, mode, cut, rest_b):
+    """A step of the exact passes: the sweep for T (mode 1: a move along one joint dominates, its bound is
+    tight), the shared scan for the sums (measured, see docs/bounds.md)."""
+    if mode == 1:
+        return _step(F, X, Y, w, ww, mode, cut, rest_b, _slope(X, Y, w, ww, mode))
+    return _scan(F, X, Y, w, ww, mode, cut, rest_b)
 
 
 def _subset(st, keep):
@@ -202,18 +286,17 @@ def ring_bounds(states, w, w_wrist, mode, limit=np.inf, max_starts=64):
     if min(len(i) for i in idx) == 0:
         return np.inf, through
     group, S = start_groups(_subset(st[0], keep[0]), max_starts)
-    F = [np.zeros((len(group), S))]
+    # F[a, s]: the cheapest partial ring from start group s to state a (0 at the start states of group s).
+    F = [np.where(group[:, None] == np.arange(S)[None], 0.0, np.inf)]
     for k in range(N):
-        F.append(
-            _forward(F[-1], Q[k], Q[k + 1], w, ww, mode, cut, k == 0, g[k + 1][idx[k + 1]], group)
-        )
+        F.append(_exact_step(F[-1], Q[k], Q[k + 1], w, ww, mode, cut, g[k + 1][idx[k + 1]]))
     closing = F[N][np.arange(len(group)), group]
     ring = float(np.min(closing))
     B = [None] * (N + 1)
-    B[N] = np.zeros((len(group), S))
+    B[N] = F[0]
     for k in range(N - 1, -1, -1):
         # The backward step is the forward one with the sides swapped: the pair cost is symmetric.
-        B[k] = _forward(B[k + 1], Q[k + 1], Q[k], w, ww, mode, cut, k == N - 1, f[k][idx[k]], group)
+        B[k] = _exact_step(B[k + 1], Q[k + 1], Q[k], w, ww, mode, cut, f[k][idx[k]])
     through[start][idx[0]] = B[0][np.arange(len(group)), group]
     for k in range(1, N):
         through[order[k]][idx[k]] = np.min(F[k] + B[k], axis=1)

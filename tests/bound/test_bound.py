@@ -16,7 +16,7 @@ from gaik_sim.bound.enclose import (
     cell_directions,
     omega_pieces,
 )
-from gaik_sim.bound.ring import pair_cost, ring_bounds
+from gaik_sim.bound.ring import _cost_of, _slope, _step, pair_cost, ring_bounds
 from gaik_sim.bound.search import (
     BOUND_OBJECTIVES,
     BoundSearch,
@@ -265,6 +265,66 @@ def test_ring_bounds_are_exact_against_brute_force(rng, mode):
         assert grouped <= best + 1e-12 and all(
             np.all(g <= t + 1e-12) for g, t in zip(got_grp, through, strict=False)
         )
+
+
+@pytest.mark.parametrize("mode", [0, 1, 2])
+def test_dp_step_equals_the_dense_min_plus_bit_for_bit(rng, mode):
+    """`_step` (sorted sweeps with early stops, any sweep axis) against the dense min-plus of the same pair
+    costs: out[b, s] = min_a F[a, s] + cost(a, b), inf where that reaches cut - rest_b[b]; F with inf
+    entries (unreachable start groups), limits that prune, clustered and wide intervals."""
+    w, ww = np.array([1.0, 2.0, 0.5]), np.array([0.7])
+    if mode == 2:
+        w, ww = np.array([1.0, 2.0, 0.5, 0.3, 1.5, 0.2]), np.array([0.7, 0.4])
+
+    def packed(k, shift):
+        lo = rng.uniform(-1, 1, (k, 3)) * rng.choice([0.05, 1.0], (k, 1)) + shift
+        c = rng.normal(size=(k, 3))
+        cols = [
+            lo,
+            lo + rng.uniform(0, 0.3, (k, 3)) ** 2,
+            c / np.linalg.norm(c, axis=1, keepdims=True),
+        ]
+        cols += [rng.uniform(0, 0.2, (k, 1))] + [rng.uniform(0, 1, (k, 1))] * (mode == 2)
+        return np.ascontiguousarray(np.column_stack(cols))
+
+    # valid slopes (arm part, u, wrist weight): a sum bounds by each joint's weight and the wrist's,
+    # a max by one joint's only, FF_combined by its sum's and one joint's max weight
+    signs = [np.array(x, dtype=float) for x in itertools.product((-1, 0, 1), repeat=3)]
+    one = [x for x in signs if np.abs(x).sum() == 1]
+    u = rng.normal(size=3)
+    u /= np.linalg.norm(u)
+    if mode == 1:
+        arms = [x * w for x in one]
+    else:
+        arms = (
+            [x * w[:3] + np.abs(e) * x * w[3:] for x in signs for e in one]
+            if mode == 2
+            else [x * w for x in signs]
+        )
+    slopes = [
+        np.concatenate([m, u, [ww[0] * k]]) for m in arms for k in (0, 1) if mode != 1 or k == 0
+    ]
+    slopes.append(_slope(*(packed(50, 0.0) for _ in range(2)), w, ww, mode))
+    for na, nb, S in ((1, 1, 1), (40, 30, 1), (120, 90, 5), (60, 200, 3)):
+        X, Y = packed(na, 0.0), packed(nb, rng.uniform(-0.5, 0.5, 3))
+        F = rng.uniform(0, 2, (na, S))
+        F[rng.random((na, S)) < 0.3] = np.inf
+        cost = np.array(
+            [
+                [_cost_of(X[a : a + 1], Y[b : b + 1], w, ww, mode) for b in range(nb)]
+                for a in range(na)
+            ]
+        )
+        for cut, rest in (
+            (np.inf, np.zeros(nb)),
+            (2.5, rng.uniform(0, 1.5, nb)),
+            (1.0, np.zeros(nb)),
+        ):
+            dense = np.min(F[:, None, :] + cost[:, :, None], axis=0)  # (nb, S)
+            dense[dense >= (cut - rest)[:, None]] = np.inf
+            for mu in slopes:
+                got = _step(F, X, Y, w, ww, mode, cut, rest, mu)
+                assert np.array_equal(got, dense), (na, nb, S, cut, mu)
 
 
 def _exhaustive_grid_optimum(robot, prob, wrists):
