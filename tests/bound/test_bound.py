@@ -16,7 +16,7 @@ from gaik_sim.bound.enclose import (
     cell_directions,
     omega_pieces,
 )
-from gaik_sim.bound.ring import _cost_of, _slope, _step, pair_cost, ring_bounds
+from gaik_sim.bound.ring import _cost_of, _scan, _slope, _step, pair_cost, ring_bounds
 from gaik_sim.bound.search import (
     BOUND_OBJECTIVES,
     BoundSearch,
@@ -269,7 +269,7 @@ def test_ring_bounds_are_exact_against_brute_force(rng, mode):
 
 @pytest.mark.parametrize("mode", [0, 1, 2])
 def test_dp_step_equals_the_dense_min_plus_bit_for_bit(rng, mode):
-    """`_step` (sorted sweeps with early stops, any sweep axis) against the dense min-plus of the same pair
+    """`_step` (sorted sweeps with early stops, any valid slope) and `_scan` against the dense min-plus of the same pair
     costs: out[b, s] = min_a F[a, s] + cost(a, b), inf where that reaches cut - rest_b[b]; F with inf
     entries (unreachable start groups), limits that prune, clustered and wide intervals."""
     w, ww = np.array([1.0, 2.0, 0.5]), np.array([0.7])
@@ -325,6 +325,9 @@ def test_dp_step_equals_the_dense_min_plus_bit_for_bit(rng, mode):
             for mu in slopes:
                 got = _step(F, X, Y, w, ww, mode, cut, rest, mu)
                 assert np.array_equal(got, dense), (na, nb, S, cut, mu)
+            # the partial-cost scan of the sums' exact passes: equal here (a partial sum it keeps at a
+            # rounding tie could only be lower)
+            assert np.array_equal(_scan(F, X, Y, w, ww, mode, cut, rest), dense), (na, nb, S, cut)
 
 
 def _exhaustive_grid_optimum(robot, prob, wrists):
