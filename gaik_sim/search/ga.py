@@ -333,7 +333,7 @@ class GeneticAlgorithm:
 
 
 BATCH_S = 0.02  # [s] a batch of generations: progress, checkpoints and Ctrl-C stay prompt
-BATCH_MIN = 8  # a batch first computes its population's sines: not for a few generations
+BATCH_MIN = 8  # the fewest generations a batch runs: its copies of the state and its start are paid once a call
 
 
 def _serial(*args):

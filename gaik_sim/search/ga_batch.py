@@ -19,7 +19,14 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from ..kinematics.compiled import objective_rows
-from .ga_kernels import build_children, clean_into, draw_buffers, draw_children, stable_order
+from .ga_kernels import (
+    build_children,
+    clean_into,
+    draw_buffers,
+    draw_children,
+    keep_rows,
+    stable_order,
+)
 from .pcg64 import choice
 
 __all__ = ["run_generations"]
@@ -36,17 +43,6 @@ def _cycles(typingctx):
         return builder.call(fn, [])
 
     return types.int64(), codegen
-
-
-@numba.njit(cache=True, nogil=True)
-def _keep(old, new, kept):
-    """The rows `kept` of the old population and its fitness into the first rows of the new."""
-    (pop, fit), (new_pop, new_fit) = old, new
-    for i in range(kept.size):
-        r = kept[i]
-        new_fit[i] = fit[r]
-        for j in range(pop.shape[1]):
-            new_pop[i, j] = pop[r, j]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -67,13 +63,13 @@ def _part(t, ga, objective, old, new, order, s, drawn, following, control, spent
     build_children(pop, fit, order, cum, drawn, code, (scale, lower, upper), children, p0, p1)
     objective_rows(children.reshape(n, -1, 6), p0, p1, points, c, w, f)
     if t == 0 and control[1] == 0:
-        _keep(old, new, order[:keep])
+        keep_rows(*old, order[:keep], *new)
     if t == 1:
         if control[1] > 0:
             picked = choice(s, order.size, keep)
             for i in range(keep):
                 kept[i] = picked[i]
-            _keep(old, new, kept)
+            keep_rows(*old, kept, *new)
         if control[2] > 0:
             draw_children(s, rates, code, following)
     spent[t] = _cycles() - start

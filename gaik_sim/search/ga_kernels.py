@@ -28,13 +28,12 @@ __all__ = [
     "clean_into",
     "draw_buffers",
     "draw_children",
+    "keep_rows",
     "mutate",
     "offspring",
     "reinsert",
-    "reinsert_kept",
     "select_parents",
     "stable_order",
-    "stack_rows",
     "sus_parents",
     "worst_first",
 ]
@@ -280,28 +279,13 @@ def clean_fitness(f):
 
 
 @numba.njit(cache=True, nogil=True)
-def stack_rows(a, kept, b, out):
-    """out = [a[kept]; b] (rows)."""
-    keep, g = kept.size, a.shape[1]
-    for i in range(keep):
-        for j in range(g):
-            out[i, j] = a[kept[i], j]
-    for i in range(b.shape[0]):
-        for j in range(g):
-            out[keep + i, j] = b[i, j]
-
-
-@numba.njit(cache=True, nogil=True)
-def reinsert_kept(population, fitness, kept, x, f, new_pop, new_fit):
-    """The next population [population[kept]; x] and its fitness [fitness[kept]; f with non-finite
-    values as inf], into new_pop and new_fit. Returns (the index in x of the children's first best,
-    stable_order(new_fit))."""
-    keep = kept.size
-    stack_rows(population, kept, x, new_pop)
-    for i in range(keep):
-        new_fit[i] = fitness[kept[i]]
-    best = clean_into(f, new_fit[keep:])
-    return best, stable_order(new_fit)
+def keep_rows(population, fitness, kept, new_pop, new_fit):
+    """The rows `kept` of population and fitness into the first kept.size rows of new_pop and new_fit."""
+    for i in range(kept.size):
+        r = kept[i]
+        new_fit[i] = fitness[r]
+        for j in range(population.shape[1]):
+            new_pop[i, j] = population[r, j]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -313,4 +297,9 @@ def reinsert(population, fitness, order, x, f, s, elitist, new_pop, new_fit):
     size, k = population.shape[0], x.shape[0]
     keep = size - k
     kept = order[:keep] if elitist else choice(s, size, keep)
-    return reinsert_kept(population, fitness, kept, x, f, new_pop, new_fit)
+    keep_rows(population, fitness, kept, new_pop, new_fit)
+    for i in range(k):
+        for j in range(population.shape[1]):
+            new_pop[keep + i, j] = x[i, j]
+    best = clean_into(f, new_fit[keep:])
+    return best, stable_order(new_fit)
