@@ -149,15 +149,18 @@ def _progress(done: int, n: int, elapsed_s: float) -> None:
         print(f"uncertainty: {done}/{n} parameter sets simulated in {elapsed_s:.1f} s", flush=True)
 
 
-def _simulated(args, robot, folder: Path) -> Path:
-    """The run of --solution simulated into `folder` (empty), as simulate-cycle writes it."""
+def _simulated(args, robot, folder: Path):
+    """The run of --solution simulated into `folder` (empty), as simulate-cycle writes it, and in memory
+    (report.RunInput): the report takes the simulated trace itself, as `simulate-cycle --report` does,
+    not the recording's float32 copy read back (0.6 to 0.9 s of decoding and re-planning)."""
     from ..jobs.simulate import simulate_run
     from ..model.generated import check_shipped
+    from ..report import RunInput
 
     if args.robot is None:
         check_shipped(robot)
     solution = load_solution(args.solution, robot)
-    simulate_run(
+    result, _ = simulate_run(
         robot,
         solution,
         args.solution,
@@ -165,7 +168,8 @@ def _simulated(args, robot, folder: Path) -> Path:
         timestep_s=args.timestep or 0.001,
         balancing=not args.no_balancing,
     )
-    return folder
+    joints = solution.joints_clipped(robot)
+    return RunInput(result.summary, result.trace, joints, Path(args.solution).stem)
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -203,8 +207,7 @@ def _main(argv: Sequence[str] | None) -> int:
     # and its report appear together or not at all, and the page lands last. The heap of the imports is
     # kept out of the collector's full passes (gc_frozen: 0.25 s of them, measured).
     with gc_frozen(), staged_folder(out, last=("summary.json", "report.html")) as stage:
-        run_dir = _simulated(args, robot, stage) if args.solution else Path(args.run)
-        run_input = load_run(run_dir, robot)
+        run_input = _simulated(args, robot, stage) if args.solution else load_run(args.run, robot)
         if explicit is not None and explicit.shape[1] != run_input.joints_rad.shape[0]:
             raise InputError(
                 f"{args.population}: population cycles have {explicit.shape[1]} points, the run has "

@@ -602,6 +602,42 @@ def test_simulate_cycle_report_option_writes_the_page(tmp_path, capsys):
     assert doc["label"] == "paper-energy" and doc["candidates"]["all"]["n"] == 4
 
 
+def _numbers(doc):
+    """Every number of a report.json, in document order."""
+    if isinstance(doc, dict):
+        return [x for v in doc.values() for x in _numbers(v)]
+    if isinstance(doc, list):
+        return [x for v in doc for x in _numbers(v)]
+    return [float(doc)] if isinstance(doc, (int, float)) and not isinstance(doc, bool) else []
+
+
+@pytest.mark.slow
+def test_a_report_on_a_solution_is_the_simulate_cycle_report_and_the_recording_is_float32(
+    tmp_path, capsys
+):
+    """energy-report --solution reports on the simulated trace, as simulate-cycle --report does (the same
+    bytes); a report on the run folder reads the recording's float32 traces back: every number within
+    float32's precision of the trace's, not all equal."""
+    sim, rep, back = tmp_path / "sim", tmp_path / "rep", tmp_path / "back"
+    code, out = _exit(
+        simulate_main,
+        ["--solution", PAPER_ENERGY, "--out", sim, "--report", "--report-candidates", 4],
+        capsys,
+    )
+    assert code == 0, out.err
+    for argv in (["--solution", PAPER_ENERGY, "--out", rep], ["--run", sim, "--out", back]):
+        code, out = _exit(report_main, [*argv, "--candidates", 4], capsys)
+        assert code == 0, out.err
+    for name in ("report.json", "report.md", "summary.json"):
+        assert (rep / name).read_bytes() == (sim / name).read_bytes(), name
+    a = np.array(_numbers(json.loads((sim / "report.json").read_text())))
+    b = np.array(_numbers(json.loads((back / "report.json").read_text())))
+    assert a.shape == b.shape
+    scale = np.maximum(np.abs(a), 1e-3 * np.abs(a).max())
+    assert np.max(np.abs(a - b) / scale) < 1e-6
+    assert not np.array_equal(a, b)
+
+
 @pytest.mark.slow
 def test_cli_takes_the_final_ga_population_beside_the_solution(tmp_path, small_solutions, capsys):
     from gaik_sim.cli.optimize import main as optimize_main
