@@ -9,6 +9,7 @@ A sweep file (TOML, `gaik-sim/sweep@1`; every key but `objectives` optional):
     generations = 200                        # GA generations per entry (default: the optimiser's)
     time_limit_s = 60.0                      # wall-time limit per entry (default: none)
     energy_model = "analytic"                # or "simulated" / "electrical" (MuJoCo in the loop)
+    energy_interval_s = 0.01                 # with those two: their energy grid [s] (default 0.01, <= 0.05)
     points = "points.toml"                   # operating points, relative to the sweep file (default: the paper's)
     [ga]                                     # GASettings fields, e.g. population_size = 60
     [weights.paper]                          # named weight sets (criteria.Weights fields); default: one
@@ -34,6 +35,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..criteria.energy import DEFAULT_ENERGY_INTERVAL_S
 from ..criteria.paper import Weights
 from ..errors import ExecutorError, InputError
 from ..fileio import (
@@ -92,6 +94,7 @@ def run_entry(entry: dict, folder: str) -> dict:
         ga=GASettings(**entry["ga"]),
         weights=Weights(**entry["weights"]),
         energy_model=entry["energy_model"],
+        energy_interval_s=entry.get("energy_interval_s", DEFAULT_ENERGY_INTERVAL_S),
     )
     result = optimize(load_robot(), points, run, Path(folder) / "best.json", progress=None)
     crit, opt = result.document["criteria"], result.document["optimizer"]

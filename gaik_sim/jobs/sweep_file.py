@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass, field, fields
 from itertools import product
 from pathlib import Path
 
+from ..criteria.energy import DEFAULT_ENERGY_INTERVAL_S, MAX_ENERGY_INTERVAL_S
 from ..criteria.paper import OBJECTIVES, Weights
 from ..errors import InputError, shown
 from ..fileio import (
@@ -46,6 +47,7 @@ _TOP_KEYS = (
     "generations",
     "time_limit_s",
     "energy_model",
+    "energy_interval_s",
     "points",
     "ga",
     "weights",
@@ -89,13 +91,18 @@ class SweepEntry:
     energy_model: str = "analytic"
     points_m: list | None = None
     ga: dict = field(default_factory=dict)
+    energy_interval_s: float = DEFAULT_ENERGY_INTERVAL_S
 
     @property
     def name(self) -> str:
         return f"{self.objective}-{self.formulation}-{self.weights_name}-seed{self.seed}"
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        out = asdict(self)
+        # at its default left out, so that the result.json of a sweep run before the key existed still matches
+        if out["energy_interval_s"] == DEFAULT_ENERGY_INTERVAL_S:
+            del out["energy_interval_s"]
+        return out
 
 
 @dataclass(frozen=True)
@@ -170,6 +177,12 @@ def parse_sweep(data: dict, source: str = "sweep", base: Path | None = None) -> 
         raise InputError(
             f'{source}: energy_model = {energy_model!r} needs objectives = ["energy"], found {objectives!r}'
         )
+    interval_s = positive(source, data, "energy_interval_s", float, MAX_ENERGY_INTERVAL_S)
+    if interval_s is not None and energy_model == "analytic":
+        raise InputError(
+            f'{source}: energy_interval_s needs energy_model = "simulated" or "electrical" '
+            "(eq. (4) samples nothing)"
+        )
     seeds = data.get("seeds", [0])
     if (
         not isinstance(seeds, list)
@@ -187,6 +200,7 @@ def parse_sweep(data: dict, source: str = "sweep", base: Path | None = None) -> 
         "generations": positive(source, data, "generations", int, GENERATIONS_MAX),
         "time_limit_s": positive(source, data, "time_limit_s", float, TIME_LIMIT_MAX_S),
         "energy_model": energy_model,
+        "energy_interval_s": DEFAULT_ENERGY_INTERVAL_S if interval_s is None else interval_s,
         "points_m": _points(source, data, base),
         "ga": _ga_settings(source, data),
     }

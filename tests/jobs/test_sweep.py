@@ -107,6 +107,14 @@ def test_the_example_sweep_expands_to_every_combination():
         ),
         # values that used to pass validation and fail only when the entry ran
         (
+            {"objectives": ["energy"], "energy_interval_s": 0.04},
+            r"energy_interval_s needs energy_model = .simulated. or .electrical.",
+        ),
+        (
+            {"objectives": ["energy"], "energy_model": "simulated", "energy_interval_s": 0.2},
+            r"energy_interval_s = 0.2, expected a positive finite number up to 0.05",
+        ),
+        (
             {"objectives": ["time"], "ga": {"population_size": 4.5}},
             r"\[ga\] population_size = 4.5, expected an integer from 4",
         ),
@@ -308,3 +316,15 @@ def test_a_simulated_energy_sweep_entry_runs_on_ray(ray_local, tmp_path):
     doc = read_json(tmp_path / sweep.entries[0].name / "best.json")
     assert outcome.status == "done" and doc["optimizer"]["settings"]["energy_model"] == "simulated"
     assert outcome.result["evaluations"] == doc["optimizer"]["evaluations"] > 8
+
+
+def test_a_sweep_entry_takes_the_energy_grid_and_records_it_only_off_its_default(tmp_path):
+    base = {"objectives": ["energy"], "energy_model": "simulated", "generations": 1}
+    (default,) = parse_sweep({**base}).entries
+    assert "energy_interval_s" not in default.as_dict()  # a sweep run before the key still matches
+    sweep = parse_sweep({**base, "energy_interval_s": 0.04, "ga": {"population_size": 8}})
+    assert sweep.entries[0].as_dict()["energy_interval_s"] == 0.04
+    (outcome,) = run_sweep(sweep, tmp_path, executor="serial")
+    doc = read_json(tmp_path / sweep.entries[0].name / "best.json")
+    assert outcome.status == "done", outcome.error
+    assert doc["optimizer"]["settings"]["energy_interval_s"] == 0.04
