@@ -20,6 +20,14 @@ slack for a point out of reach). Why every step under-estimates:
    the sum for A and E with the wrist's true cost replaced by its least cost of turning v, and for T
    because |d q_i| <= vel_i T_seg for every joint (`search.relaxation.relaxed_weights` uses the same wrist weights:
    for E, rho's 5.0 W*s/deg, not epsilon's 2.6, since epsilon turns v only by s per rad).
+   For E the wrist term is the larger of that and a bound from v's polar angle theta and azimuth
+   alpha about the forearm axis x (`polar`, the whole argument in its docstring): v . Rx(phi) y = s
+   cos(epsilon + gamma) ties phi to alpha -+ pi / 2 within delta = asin(s / sin theta) and rho to
+   theta, so E_wrist >= e_phi (|d alpha| - the part of delta that epsilon's change buys)+ + e_rho
+   |d zeta| (zeta: v's angle from x in the plane rho turns it in, within [zd(theta), theta]), taken
+   over both sides (phi +- pi); it charges a sideways turn of v at phi's rate where the turn bound
+   charges rho's in every direction (grid optimum 0.97 % below the best known cycle against 3.70 %,
+   scripts/16_energy_relaxations.py).
    FF_combined = D_scale sum_j D_j + sum over segments of (w_E E_seg + w_T T_seg + w_A A_seg), in the
    paper's mixed units (`criteria.paper.Weights`: D in mm, w_E = 5 per W*h, w_T = 10 per s, w_A = 5
    per rad). Its segment part is w_E E_seg + w_A A_seg = sum_i (w_E e_i + w_A) |d q_i|, bounded as A and
@@ -35,7 +43,10 @@ slack for a point out of reach). Why every step under-estimates:
    empty intervals hold no feasible configuration and are dropped.
 4. Segments. For two states the least |d q_i| is the gap between their intervals and the least angle is
    |c_a - c_b| - R_a - R_b (chord <= angle); `ring.pair_cost` combines them as in 2: never above the
-   relaxed cost of any two configurations the states hold.
+   relaxed cost of any two configurations the states hold. E's polar term over two states takes the
+   worst ends of theta (within R of the centre's), alpha (within asin(sin R / sin theta_c) of the
+   centre's, any where a pole is within R), delta and sin theta: each term is monotone in them
+   (`polar.polar_columns`, widened by 1e-7 rad for libm's rounding; `polar.polar_cost`).
    Nodes (FF_combined). Every configuration of a state has its tool point p in one of the boxes the
    state's hull was taken over: the boxes tile the ball's cube, and the ones dropped miss the ball (p
    is in it) or hold no configuration of any branch for a part of the cell (the enclosure is rigorous,

@@ -6,6 +6,8 @@ cost of any two configurations they hold (`pair_cost`):
   mode 0 (A, E):  sum_i w_i gap_i + w_wrist * max(0, |c_a - c_b| - R_a - R_b)
   mode 1 (T):     max(max_i w_i gap_i, w_wrist * max(0, |c_a - c_b| - R_a - R_b))
   mode 2 (FF_combined): (n_a + n_b) / 2 + the sum of mode 0 (w[:3], ww[0]) + the max of mode 1 (w[3:], ww[1])
+  mode 3 (E):     sum_i w_i gap_i + max(ww[0] * max(0, |c_a - c_b| - R_a - R_b), `polar.polar_cost`
+                  (ww[1:5])): the wrist's turn or its polar bound, whichever is larger
 with gap_i = max(0, lo_b,i - hi_a,i, lo_a,i - hi_b,i) the least |d q_i| between the two intervals,
 the angle bounded below by the chord |c_a - c_b| (cheaper than atan2, short of it by angle^3 / 24), and
 w the objective's weights per rad (for T: 1 / velocity) and n a state's node cost (a lower bound of its
@@ -28,6 +30,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .polar import polar_columns, polar_cost
+
 __all__ = ["pair_cost", "ring_bounds"]
 
 
@@ -46,8 +50,13 @@ def _cost(X, a, Y, b, w, ww, mode, budget):
         return out
     dx, dy, dz = X[a, 6] - Y[b, 6], X[a, 7] - Y[b, 7], X[a, 8] - Y[b, 8]
     ang = np.sqrt(dx * dx + dy * dy + dz * dz) - X[a, 9] - Y[b, 9]
+    turn = ww[0] * ang if ang > 0.0 else 0.0
+    if mode == 3:
+        if out + turn >= budget:
+            return out + turn
+        return out + max(turn, polar_cost(X, a, Y, b, 10, ww[1:5]))
     if ang > 0.0:
-        out = max(out, ww[0] * ang) if mode == 1 else out + ww[0] * ang
+        out = max(out, turn) if mode == 1 else out + turn
     return out
 
 
@@ -72,14 +81,16 @@ def _cost_combined(X, a, Y, b, w, ww, budget):
     return total + t
 
 
-def _pack(st, mode):
-    """A point's states (lo, hi, c, R[, node cost: mode 2]) as one contiguous (K, 10 or 11) array: the kernels
-    read a state's row at once."""
+def _pack(st, mode, ww):
+    """A point's states (lo, hi, c, R[, node cost: mode 2]) as one contiguous (K, 10 or 11) array, in mode 3
+    with their `polar.polar_columns` (s = ww[4]) after column 9: the kernels read a state's row at once."""
     X = np.ascontiguousarray(np.column_stack(st), dtype=float)
     if X.shape[1] != (11 if mode == 2 else 10):
         raise ValueError(
             f"states with {X.shape[1]} columns for mode {mode}: node costs are mode 2's"
         )
+    if mode == 3:
+        X = np.ascontiguousarray(np.column_stack([X, polar_columns(X[:, 6:9], X[:, 9], ww[4])]))
     return X
 
 
@@ -91,8 +102,9 @@ def _weights(w, ww):
 def pair_cost(a, b, w, ww, mode):
     """The lower bound of one segment between two states a and b, each (lo (3,), hi (3,), c (3,), R[, node
     cost]) (node cost: mode 2 only), see the module docstring."""
-    X, Y = (_pack([np.atleast_1d(x)[None] for x in st], mode) for st in (a, b))
-    return float(_cost_of(X, Y, *_weights(w, ww), int(mode)))
+    w, ww = _weights(w, ww)
+    X, Y = (_pack([np.atleast_1d(x)[None] for x in st], mode, ww) for st in (a, b))
+    return float(_cost_of(X, Y, w, ww, int(mode)))
 
 
 @numba.njit(cache=True)
@@ -250,7 +262,7 @@ def _subset(st, keep):
 def ring_bounds(states, w, w_wrist, mode, limit=np.inf, max_starts=64):
     """(cheapest ring, [per point: cheapest ring through each state (K_j,)]) for states per point
     (lists of (lo (K,3), hi (K,3), c (K,3), R (K,)[, node cost (K,): mode 2])); w_wrist a number, or
-    (2,) in mode 2; inf where no ring is at most `limit`.
+    (2,) in mode 2, (5,) in mode 3; inf where no ring is at most `limit`.
 
     First the open chain (closure dropped: a lower bound of every ring) gives, per state, a lower bound of
     the rings through it; states above the limit are dropped and the bound of the rest of the ring prunes
@@ -267,7 +279,7 @@ def ring_bounds(states, w, w_wrist, mode, limit=np.inf, max_starts=64):
     # pruning at cut (not limit) keeps every ring below limit despite rounding
     cut = limit * (1 + 1e-12) + 1e-12
     st = [states[order[k]] for k in range(N)] + [states[start]]
-    P = [_pack(x, mode) for x in st]
+    P = [_pack(x, mode, ww) for x in st]
     # Open chain: f[k] from any start state to k, g[k] from k to any end state.
     f = [np.zeros(len(st[0][0]))]
     for k in range(N):

@@ -18,6 +18,7 @@ from ..kinematics.inverse import reach_length_m
 from ..problems.analytic import ExactProblem
 from ..search.relaxation import cap_rad, wrist_turn_factor
 from .enclose import arm_enclosure, cell_directions, direction_box, omega_pieces
+from .polar import polar_weights
 from .ring import ring_bounds
 
 __all__ = [
@@ -38,11 +39,13 @@ BALL_MARGIN_M = (
 
 
 def bound_weights(problem: ExactProblem) -> tuple[np.ndarray, float | np.ndarray, int]:
-    """(arm weights, wrist weight(s), DP mode) of the objective: A and E are sums (mode 0) of w_i |d q_i|
-    [per rad] plus w_wrist * angle(v_a, v_b); T (mode 1) a max of |d q_i| / velocity_i and angle / v_wrist;
-    FF_combined's segment part (mode 2) both: arm weights (6,) and wrist weights (2,), the sum's
-    (w_E e_i + w_A, the wrist's least per rad of v, min_k (w_E e_k + w_A) / s_k) then the max's
-    (w_T / velocity_i, w_T / v_wrist), in the paper's mixed units per rad (`criteria.paper.Weights`)."""
+    """(arm weights, wrist weight(s), DP mode) of the objective: A is a sum (mode 0) of w_i |d q_i|
+    [per rad] plus w_wrist * angle(v_a, v_b); E (mode 3) the same sum with the larger of that wrist term
+    (w_wrist[0]) and the polar bound (`polar.polar_cost`, weights w_wrist[1:5]); T (mode 1) a max of
+    |d q_i| / velocity_i and angle / v_wrist; FF_combined's segment part (mode 2) both: arm weights (6,)
+    and wrist weights (2,), the sum's (w_E e_i + w_A, the wrist's least per rad of v, min_k (w_E e_k +
+    w_A) / s_k) then the max's (w_T / velocity_i, w_T / v_wrist), in the paper's mixed units per rad
+    (`criteria.paper.Weights`)."""
     robot, s = problem.robot, wrist_turn_factor(problem.robot)
     vel = np.radians(robot.velocity_deg_s)
     v_wrist = vel[3] + vel[4] + s * vel[5]  # v turns at most this fast [rad/s]
@@ -57,7 +60,11 @@ def bound_weights(problem: ExactProblem) -> tuple[np.ndarray, float | np.ndarray
         return np.ones(3), min(1.0, 1.0 / s) * (1 - 1e-12), 0
     if problem.objective == "energy":
         e = robot.energy_Ws_per_deg * (180.0 / np.pi)
-        return e[:3] * (1 - 1e-12), min(e[3], e[4], e[5] / s) * (1 - 1e-12), 0
+        turn = min(e[3], e[4], e[5] / s) * (1 - 1e-12)
+        rho_max = max(abs(robot.lower_rad[4]), abs(robot.upper_rad[4]))
+        if rho_max + np.arcsin(s) >= np.pi * (1 - 1e-9):  # rho = zeta0 - zeta could wrap: turn only
+            return e[:3] * (1 - 1e-12), turn, 0
+        return e[:3] * (1 - 1e-12), np.concatenate([[turn], polar_weights(e[3:], s)]), 3
     if problem.objective == "time":
         return (1.0 / vel[:3]) * (1 - 1e-12), (1.0 / v_wrist) * (1 - 1e-12), 1
     raise ValueError(

@@ -38,6 +38,8 @@ __all__ = [
     "solve_ik",
     "wrap_angle",
     "wrist_family",
+    "wrist_fibre",
+    "wrist_fibre_points",
     "wrist_for_direction",
 ]
 
@@ -305,6 +307,44 @@ def arm_ik(
     lo, hi = robot.lower_rad, robot.upper_rad
     valid = np.all((out >= lo) & (out <= hi), axis=-1)  # NaN compares False
     return out, valid
+
+
+def wrist_fibre(robot: Robot, v: np.ndarray, eps_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """phi, rho [rad] (..., 2), one per rho branch (phi in [-pi, pi), rho wrapped, ranges not checked; NaN
+    where no wrist at that epsilon reaches v), turning the reach onto the unit vector v (..., 3) (psi
+    frame) at epsilon eps_rad (...):
+    v = Rx(phi) Ry(rho) n, n = (R4 x + Rx(epsilon) t) / |R4 x + t| (`search.relaxation.wrist_direction`'s v)."""
+    tx, ty, tz = robot.tool_m
+    L = reach_length_m(robot)
+    c0 = (paper_lengths(robot, "the wrist fibre")[3] + tx) / L
+    u = np.asarray(eps_rad, dtype=float) + np.arctan2(tz, ty)
+    s = np.hypot(ty, tz) / L
+    ny, nz = s * np.cos(u), s * np.sin(u)
+    v = np.asarray(v, dtype=float)
+    # x of Ry(rho) n equals v_x: no solution at this epsilon where |v_x| > |(c0, n_z)| (NaN there)
+    ratio = v[..., 0] / np.hypot(c0, nz)
+    with np.errstate(invalid="ignore"):
+        ac = np.arccos(np.where(np.abs(ratio) <= 1.0 + 1e-12, np.clip(ratio, -1.0, 1.0), np.nan))
+    rho = wrap_angle(np.stack([np.arctan2(nz, c0) + ac, np.arctan2(nz, c0) - ac], axis=-1))
+    b = -c0 * np.sin(rho) + nz[..., None] * np.cos(rho)
+    phi = np.arctan2(v[..., 2], v[..., 1])[..., None] - np.arctan2(b, ny[..., None])
+    return wrap_angle(phi), rho
+
+
+def wrist_fibre_points(robot: Robot, v: np.ndarray, eps_rad: np.ndarray) -> np.ndarray:
+    """The wrists (phi, rho, epsilon) [rad] (P, 3) inside the ranges whose reach points along the unit
+    vector v (3,), at each epsilon of eps_rad (M,): both rho branches, every turn of phi."""
+    eps = np.asarray(eps_rad, dtype=float)
+    phi, rho = wrist_fibre(robot, np.asarray(v, dtype=float)[None], eps)
+    w = np.stack(
+        [
+            np.stack([phi[:, b] + 2 * np.pi * t, rho[:, b], eps], -1)
+            for b in range(2)
+            for t in (-1, 0, 1)
+        ]
+    ).reshape(-1, 3)
+    lo, hi = robot.lower_rad[3:], robot.upper_rad[3:]
+    return w[np.all((w >= lo) & (w <= hi), axis=1)]
 
 
 def wrist_family(

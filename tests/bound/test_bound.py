@@ -16,6 +16,7 @@ from gaik_sim.bound.enclose import (
     cell_directions,
     omega_pieces,
 )
+from gaik_sim.bound.polar import polar_columns
 from gaik_sim.bound.ring import _cost_of, _scan, _slope, _step, pair_cost, ring_bounds
 from gaik_sim.bound.search import (
     BOUND_OBJECTIVES,
@@ -26,7 +27,7 @@ from gaik_sim.bound.search import (
     split_cells,
 )
 from gaik_sim.cli.bound import main as bound_main
-from gaik_sim.kinematics.inverse import arm_from_reach, arm_ik, reach_length_m
+from gaik_sim.kinematics.inverse import arm_from_reach, arm_ik, reach_length_m, wrist_fibre_points
 from gaik_sim.model.robot import MODELS_DIR
 from gaik_sim.problems.analytic import ExactProblem
 from gaik_sim.report import random_feasible_cycles
@@ -36,6 +37,7 @@ from gaik_sim.solution import load_solution
 
 OBJECTIVES = ("time", "angle", "energy")
 KEYS = {"time": "T_s", "angle": "A_rad", "energy": "E_Ws"}
+MODE3_WW = np.array([0.7, 1.6, 1.0, 0.3, 0.196])  # E's turn weight, then (e_phi, e_rho, k, s)
 
 
 def _random_cells(rng, n, max_width):
@@ -209,7 +211,16 @@ def test_pair_cost_never_exceeds_a_segment_of_two_configurations_it_holds(
         lb = pair_cost([x[ka] for x in st[0][:4]], [x[kb] for x in st[1][:4]], w, ww, mode)
         ang = np.arccos(np.clip(va @ vb, -1, 1))
         d = np.abs(arm_a - arm_b)
-        relaxed = max((d * w).max(), ang * ww) if mode == 1 else d @ w + ww * ang
+        if mode == 3:
+            # E: the arm's plus the least wrist energy over both fibres (epsilon every 1 deg)
+            eps = np.radians(np.arange(-300.0, 300.0, 1.0))
+            wa, wb = (wrist_fibre_points(robot, v, eps) for v in (va, vb))
+            if not (len(wa) and len(wb)):  # v at the cap's rim: no wrist on this epsilon grid
+                continue
+            e = robot.energy_Ws_per_deg[3:] * (180.0 / np.pi)
+            relaxed = d @ w + (np.abs(wa[:, None] - wb[None]) @ e).min()
+        else:
+            relaxed = max((d * w).max(), ang * ww) if mode == 1 else d @ w + ww * ang
         assert lb <= relaxed + 1e-9
 
 
@@ -229,7 +240,7 @@ def _brute_ring(states, w, ww, mode):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("mode", [0, 1, 2])
+@pytest.mark.parametrize("mode", [0, 1, 2, 3])
 def test_ring_bounds_are_exact_against_brute_force(rng, mode):
     """Mode 2 (FF_combined) with node costs: the ring counts each point's once, also closed by groups."""
 
@@ -247,6 +258,8 @@ def test_ring_bounds_are_exact_against_brute_force(rng, mode):
     w, ww = np.array([1.0, 2.0, 0.5]), 0.7
     if mode == 2:
         w, ww = np.array([1.0, 2.0, 0.5, 0.3, 1.5, 0.2]), np.array([0.7, 0.4])
+    if mode == 3:
+        ww = MODE3_WW
     for sizes in ((3, 4, 2), (4, 3, 5, 2)):
         states = [random_states(k) for k in sizes]
         best, through = _brute_ring(states, w, ww, mode)
@@ -267,7 +280,7 @@ def test_ring_bounds_are_exact_against_brute_force(rng, mode):
         )
 
 
-@pytest.mark.parametrize("mode", [0, 1, 2])
+@pytest.mark.parametrize("mode", [0, 1, 2, 3])
 def test_dp_step_equals_the_dense_min_plus_bit_for_bit(rng, mode):
     """`_step` (sorted sweeps with early stops, any valid slope) and `_scan` against the dense min-plus of the same pair
     costs: out[b, s] = min_a F[a, s] + cost(a, b), inf where that reaches cut - rest_b[b]; F with inf
@@ -275,6 +288,8 @@ def test_dp_step_equals_the_dense_min_plus_bit_for_bit(rng, mode):
     w, ww = np.array([1.0, 2.0, 0.5]), np.array([0.7])
     if mode == 2:
         w, ww = np.array([1.0, 2.0, 0.5, 0.3, 1.5, 0.2]), np.array([0.7, 0.4])
+    if mode == 3:
+        ww = MODE3_WW
 
     def packed(k, shift):
         lo = rng.uniform(-1, 1, (k, 3)) * rng.choice([0.05, 1.0], (k, 1)) + shift
@@ -285,6 +300,8 @@ def test_dp_step_equals_the_dense_min_plus_bit_for_bit(rng, mode):
             c / np.linalg.norm(c, axis=1, keepdims=True),
         ]
         cols += [rng.uniform(0, 0.2, (k, 1))] + [rng.uniform(0, 1, (k, 1))] * (mode == 2)
+        if mode == 3:
+            cols.append(polar_columns(cols[2], cols[3][:, 0], ww[4]))
         return np.ascontiguousarray(np.column_stack(cols))
 
     # valid slopes (arm part, u, wrist weight): a sum bounds by each joint's weight and the wrist's,
