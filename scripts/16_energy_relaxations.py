@@ -52,6 +52,7 @@ from gaik_sim.search.relaxation import (
     cap_rad,
     feasible_samples,
     fibonacci_directions,
+    lower_row,
     relaxed_weights,
     wrist_direction,
     wrist_turn_factor,
@@ -181,19 +182,13 @@ def _wrist_matrix(P, start, w):
 
 
 @numba.njit(cache=True)
-def _forward(F, limit, arm_a, x_a, arm_b, x_b, w_arm, w_wrist, w_turn, W, first):
-    """out[b, s] = min_a F[a, s] + cost(a, b); the wrist's cost W[x_a, x_b] (x: direction indices, one
-    column) or the larger of the weighted gap of x's wrist intervals (columns 0-5) and w_turn times the
-    angle between its directions (columns 6-8); first: F is the identity."""
-    na, S = F.shape
-    nb = arm_b.shape[0]
-    out = np.full((nb, S), np.inf)
-    fmin = np.empty(na)
-    for a in range(na):
-        fmin[a] = F[a].min()
-    for b in range(nb):
-        row = out[b]
-        for a in range(na):
+def _forward(F, fmin, limit, arm_a, x_a, arm_b, x_b, w_arm, w_wrist, w_turn, W, first):
+    """out[b, s] = min_a F[a, s] + cost(a, b) (fmin: F's row minima); the wrist's cost W[x_a, x_b] (x:
+    direction indices, one column) or the larger of the weighted gap of x's wrist intervals (columns
+    0-5) and w_turn times the angle between its directions (columns 6-8); first: F is the identity."""
+    out = np.full((arm_b.shape[0], F.shape[1]), np.inf)
+    for b in range(arm_b.shape[0]):
+        for a in range(arm_a.shape[0]):
             if fmin[a] > limit:
                 continue
             c = 0.0
@@ -209,16 +204,8 @@ def _forward(F, limit, arm_a, x_a, arm_b, x_b, w_arm, w_wrist, w_turn, W, first)
                 cz = xa[6] * xb[7] - xa[7] * xb[6]
                 turn = w_turn * np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), dot)
                 c += max(_gap_cost(xa, xb, w_wrist), turn)
-            if fmin[a] + c > limit:
-                continue
-            if first:
-                row[a] = min(row[a], c)
-            else:
-                fa = F[a]
-                for s in range(S):
-                    x = fa[s] + c
-                    if x < row[s]:
-                        row[s] = x
+            if fmin[a] + c <= limit:
+                lower_row(out[b], F[a], c, a, first)
     return out
 
 
@@ -231,9 +218,8 @@ def ring_optimum(states, w_arm, w_wrist, w_turn, W, limit) -> tuple[float, list[
     Fs = [np.zeros((len(states[start][0]),) * 2)]
     for k in range(N):
         a, b = states[order[k]], states[order[(k + 1) % N]]
-        Fs.append(
-            _forward(Fs[-1], limit, a[0], a[1], b[0], b[1], w_arm, w_wrist, w_turn, W, k == 0)
-        )
+        F = Fs[-1]
+        Fs.append(_forward(F, F.min(axis=1), limit, *a, *b, w_arm, w_wrist, w_turn, W, k == 0))
     total = np.diag(Fs[N])
     s0 = int(np.argmin(total))
     if states[0][1].shape[1] != 1 or not np.isfinite(total[s0]):

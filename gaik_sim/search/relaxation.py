@@ -36,6 +36,7 @@ __all__ = [
     "cap_rad",
     "feasible_samples",
     "fibonacci_directions",
+    "lower_row",
     "relaxed_cost",
     "relaxed_search",
     "relaxed_weights",
@@ -139,6 +140,19 @@ def feasible_samples(
     return np.concatenate(found)[:n]
 
 
+@numba.njit(cache=True)
+def lower_row(row, fa, c, a, first):
+    """One predecessor a of a min-plus step: row[s] = min(row[s], fa[s] + c) for every start s, or, where
+    F is the identity (first), row[a] = min(row[a], c)."""
+    if first:
+        row[a] = min(row[a], c)
+    else:
+        for s in range(row.shape[0]):
+            x = fa[s] + c
+            if x < row[s]:
+                row[s] = x
+
+
 @numba.njit(cache=True, parallel=True)
 def _forward(F, limit, arm_a, v_a, arm_b, v_b, w_arm, w_wrist, first):
     """out[b, s] = min_a F[a, s] + cost(a, b); entries above limit may stay inf; first: F is the identity."""
@@ -162,14 +176,7 @@ def _forward(F, limit, arm_a, v_a, arm_b, v_b, w_arm, w_wrist, first):
                 c += w_arm[j] * abs(arm_a[a, j] - arm_b[b, j])
             if fmin[a] + c > limit:
                 continue
-            if first:
-                row[a] = min(row[a], c)
-            else:
-                fa = F[a]
-                for s in range(S):
-                    x = fa[s] + c
-                    if x < row[s]:
-                        row[s] = x
+            lower_row(row, F[a], c, a, first)
     return out
 
 
