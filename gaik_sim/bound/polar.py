@@ -34,6 +34,8 @@ asin, sin, sqrt are within a few ulp, asin and sqrt 1/2-Hoelder near their ends 
 are computed within 1e-6 of the exact ones (the same argument), so each is charged the least of the
 function over +-TAU_RAD = 1e-6 about it (psi at the right end, k t at the left); the result is rounded
 down by 1e-12 relative (a few roundings of non-negative terms).
+numba's cache of `ring` holds `polar_cost` compiled in and checks only ring.py's stamp: after editing
+this file, delete gaik_sim/bound/__pycache__/*.nbi (else ring runs the old code).
 """
 
 from __future__ import annotations
