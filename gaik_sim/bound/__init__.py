@@ -68,8 +68,10 @@ slack for a point out of reach). Why every step under-estimates:
    far above that bound's few roundings (tests: bit for bit against the dense min-plus).
 7. States cached. A cell's states depend on that cell alone, so those of a cell that stays open are
    kept from one iteration to the next (`BoundSearch`); a resumed run recomputes them, equal.
-Refinement splits the open cells with the lowest rings in two (`search.BoundSearch`); the bound rises
-as cells shrink, its slack about proportional to their size.
+Refinement splits the open cells with the lowest rings in two (`search.BoundSearch`; for T and A the
+ring less the cell's slack, `search.cell_slack`, so cells too small to gain go last): which cells are
+split changes no step above, only how fast the bound rises as cells shrink, its slack about
+proportional to their size.
 """
 
 from .search import BOUND_OBJECTIVES, BoundSearch, BoundSettings

@@ -26,6 +26,7 @@ __all__ = [
     "BoundSettings",
     "bound_weights",
     "box_distance_m",
+    "cell_slack",
     "default_settings",
     "node_costs",
     "point_states",
@@ -70,9 +71,13 @@ class BoundSettings:
     """lat_cells x lon_cells: the first grid of cells over the sphere; p_side_factor: a tolerance ball is
     cut into boxes no wider than p_side_factor * L * (cell radius) [m] (at least min_p_side_m) so its
     enclosure shrinks with the cell; split_fraction: each iteration splits the open cells whose ring is
-    below bound + split_fraction * (limit - bound), at most max_split of them (lowest first). subcells: a
+    below bound + split_fraction * (limit - bound), at most max_split of them (lowest first), a cell's ring
+    lowered by slack_weight times its slack (`cell_slack` [objective's unit]: a cell so small that splitting
+    it cannot raise its ring goes last; 0: by the ring alone). subcells: a
     cell's enclosure is the hull of those of subcells x subcells parts (interval arithmetic overestimates
-    psi = s c - beta about 3 x on a whole cell, c and beta moving together; the hull of parts less)."""
+    psi = s c - beta about 3 x on a whole cell, c and beta moving together; the hull of parts less), and
+    ball_subcells x ball_subcells at a point whose ball is cut into boxes (its width is then mostly the
+    boxes': the parts multiply their count)."""
 
     lat_cells: int = 12
     lon_cells: int = 24
@@ -81,17 +86,26 @@ class BoundSettings:
     split_fraction: float = 0.5
     max_split: int = 4000
     subcells: int = 4
+    ball_subcells: int = 4
+    slack_weight: float = 0.0
 
     def __post_init__(self):
-        if min(self.lat_cells, self.lon_cells, self.max_split, self.subcells) < 1:
-            raise ValueError(f"{self}: expected lat_cells, lon_cells, max_split, subcells >= 1")
+        if (
+            min(self.lat_cells, self.lon_cells, self.max_split, self.subcells, self.ball_subcells)
+            < 1
+        ):
+            raise ValueError(
+                f"{self}: expected lat_cells, lon_cells, max_split, subcells, ball_subcells >= 1"
+            )
         if (
             not 0 < self.split_fraction <= 1
             or not self.p_side_factor > 0
             or not self.min_p_side_m > 0
+            or not self.slack_weight >= 0
         ):
             raise ValueError(
-                f"{self}: expected 0 < split_fraction <= 1, p_side_factor > 0, min_p_side_m > 0"
+                f"{self}: expected 0 < split_fraction <= 1, p_side_factor > 0, min_p_side_m > 0, "
+                "slack_weight >= 0"
             )
 
     def as_dict(self) -> dict:
@@ -101,7 +115,11 @@ class BoundSettings:
 def default_settings(objective: str) -> BoundSettings:
     """The settings `bound-cycle` runs with: FF_combined weighs P9's distance, which its boxes bound (about
     their diagonal below the true one), so it cuts P9's ball 10 x finer (p_side_factor 0.1)."""
-    return BoundSettings(p_side_factor=0.1) if objective == "combined" else BoundSettings()
+    if objective == "combined":
+        return BoundSettings(p_side_factor=0.1)
+    if objective == "time":
+        return BoundSettings(p_side_factor=0.5, ball_subcells=2, slack_weight=1.0)
+    return BoundSettings()
 
 
 def _states_from_boxes(robot, lat, lon, lo, hi, ok, cells, dist):
@@ -150,6 +168,20 @@ def box_distance_m(centre_m: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray) -> 
     return np.maximum(np.sqrt(np.sum(gap * gap, axis=1)) * (1 - 1e-12) - 1e-300, 0.0)
 
 
+def cell_slack(lo, hi, radius, w, w_wrist, mode) -> np.ndarray:
+    """How much the pair costs of states (lo, hi (S, 3) [rad], radius (S,) [rad]) may lie below those of the
+    configurations they hold, per segment (S,) [objective's unit]: the weighted widths of the arm intervals
+    and the wrist's weight times the radius, summed (mode 0), their max (mode 1), or both parts (mode 2)."""
+    w, ww = np.asarray(w), np.atleast_1d(w_wrist)
+    width = (hi - lo) * w[:3]
+    if mode == 1:
+        return np.maximum(width.max(axis=1), ww[0] * radius)
+    slack = width.sum(axis=1) + ww[0] * radius
+    if mode == 2:
+        slack += np.maximum(((hi - lo) * w[3:]).max(axis=1), ww[1] * radius)
+    return slack
+
+
 def node_costs(problem: ExactProblem, distance_m: np.ndarray) -> np.ndarray:
     """FF_combined's node cost of states (S,): their distance bound [m] in the unit D is weighted in,
     rounded down (one rounding, within 2^-53 relative)."""
@@ -173,7 +205,7 @@ def point_states(
         settings.p_side_factor * reach_length_m(robot) * radius, settings.min_p_side_m
     )
     # Parts: n x n subcells of every cell in the cap (their rows keep the cell's index).
-    n = settings.subcells
+    n = settings.subcells if 2 * radius_m <= settings.min_p_side_m else settings.ball_subcells
     t = np.arange(n + 1) / n
     kept = np.flatnonzero(in_cap)
     i, k = np.divmod(np.arange(n * n), n)
@@ -313,23 +345,31 @@ class BoundSearch:
         self.last_ring = ring_valid
         self.bound = max(self.bound, min(ring_valid, self.limit))
         self.states_per_point = [len(st[0]) for st in states]
-        cell_lb = []
+        cell_lb, cell_key = [], []
         for j in range(prob.n_points):
             lb = np.full(self.cells[j].shape[0], np.inf)
             np.minimum.at(lb, cell_of[j], through[j])
             cell_lb.append(lb)
-        open_lb = np.concatenate(cell_lb)
-        open_lb = open_lb[open_lb <= self.limit]
-        if open_lb.size:
+            key = lb
+            if s.slack_weight > 0:
+                slack = np.zeros_like(lb)
+                lo, hi, _, r = found[j][:4]
+                np.maximum.at(
+                    slack, cell_of[j], cell_slack(lo, hi, r, self.w, self.w_wrist, self.mode)
+                )
+                key = lb - s.slack_weight * slack
+            cell_key.append(key)
+        open_key = np.concatenate(cell_key)[np.concatenate(cell_lb) <= self.limit]
+        if open_key.size:
             tau = ring + s.split_fraction * (self.limit - ring)
-            cand = np.sort(open_lb[open_lb <= tau])
+            cand = np.sort(open_key[open_key <= tau])
             if cand.size > s.max_split:
                 tau = cand[s.max_split - 1]
         for j in range(prob.n_points):
             lb = cell_lb[j]
             keep = lb <= self.limit
             self.closed += int((~keep).sum())
-            split = keep & (lb <= tau) if open_lb.size else np.zeros_like(keep)
+            split = keep & (cell_key[j] <= tau) if open_key.size else np.zeros_like(keep)
             stay = keep & ~split
             self.cells[j] = np.concatenate([self.cells[j][stay], split_cells(self.cells[j][split])])
             rows = stay[cell_of[j]]  # the states of the cells that stay, renumbered

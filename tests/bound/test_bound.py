@@ -22,7 +22,10 @@ from gaik_sim.bound.search import (
     BoundSearch,
     BoundSettings,
     bound_weights,
+    cell_slack,
+    default_settings,
     initial_cells,
+    point_states,
     split_cells,
 )
 from gaik_sim.cli.bound import main as bound_main
@@ -31,7 +34,7 @@ from gaik_sim.model.robot import MODELS_DIR
 from gaik_sim.problems.analytic import ExactProblem
 from gaik_sim.report import random_feasible_cycles
 from gaik_sim.search.exact import CycleSearch, SearchSettings
-from gaik_sim.search.relaxation import wrist_direction, wrist_turn_factor
+from gaik_sim.search.relaxation import feasible_samples, wrist_direction, wrist_turn_factor
 from gaik_sim.solution import load_solution
 
 OBJECTIVES = ("time", "angle", "energy")
@@ -161,9 +164,33 @@ def test_a_wrist_motion_turns_v_by_at_most_phi_rho_and_s_epsilon(robot, rng):
 
 
 def _states(robot, prob, j, cells):
-    from gaik_sim.bound.search import point_states
-
     return point_states(robot, cells, prob.points_m[j], prob.limit_m[j] + 1e-9, BoundSettings())
+
+
+@pytest.mark.slow
+def test_states_at_the_point_out_of_reach_hold_its_configurations_with_ball_subcells(
+    robot, points, rng
+):
+    """P9 (its ball cut into boxes) with time's settings (ball_subcells 2, boxes 2 x finer): the states of a
+    small cell about a feasible configuration's reach direction hold its arm joints; their slack
+    (`cell_slack`) bounds the widths."""
+    prob = ExactProblem(robot, points, "time")
+    settings = default_settings("time")
+    assert settings.ball_subcells != settings.subcells
+    q = feasible_samples(prob, 8, 40, sigma_rad=0.01, rng=int(rng.integers(1 << 30)))
+    assert np.all(prob.distances(8, q) <= prob.limit_m[8])
+    v = wrist_direction(robot, q)
+    lat, lon = np.arcsin(v[:, 1]), np.arctan2(v[:, 2], v[:, 0])
+    w, ww, mode = bound_weights(prob)
+    for k in range(len(q)):
+        size = 10 ** rng.uniform(-3, -2)
+        la0, lo0 = lat[k] - rng.uniform(0, size), lon[k] - rng.uniform(0, size)
+        cell = np.array([[max(la0, -np.pi / 2), la0 + size, lo0, lo0 + size]])
+        lo, hi, _, r, _, _ = point_states(
+            robot, cell, prob.points_m[8], prob.limit_m[8] + 1e-9, settings
+        )
+        assert np.any(np.all((lo <= q[k, :3]) & (q[k, :3] <= hi), axis=1)), k
+        assert np.all(cell_slack(lo, hi, r, w, ww, mode) >= ((hi - lo) * w).max(axis=1))
 
 
 @pytest.mark.slow
@@ -367,7 +394,7 @@ def test_bound_on_a_reduced_instance_is_below_its_optima_and_close(robot, points
     for _ in range(10):
         search.step()
     best = min(_exhaustive_grid_optimum(robot, prob, wrists), search.best_fitness)
-    bound = BoundSearch(prob, best, BoundSettings())
+    bound = BoundSearch(prob, best, default_settings(objective))
     for _ in range(6):
         bound.step()
         assert bound.bound <= best
@@ -387,7 +414,7 @@ def bounds(robot, points):
                 ).joints_rad.reshape(1, -1)
             )[0]
         )
-        search = BoundSearch(prob, best, BoundSettings())
+        search = BoundSearch(prob, best, default_settings(objective))
         for _ in range(2):
             search.step()
         out[objective] = (prob, search)
