@@ -33,6 +33,8 @@ __all__ = [
 ]
 
 BOUND_OBJECTIVES = ("time", "angle", "energy", "combined")
+# boxes enclosed at once (arm_enclosure holds about 0.8 kB a box at its peak)
+MAX_BOX_ROWS = 2**18
 BALL_MARGIN_M = (
     1e-9  # the feasibility test allows D <= limit + 1e-12 (and rounds); the balls take 1e-9 more
 )
@@ -122,10 +124,9 @@ def default_settings(objective: str) -> BoundSettings:
     return BoundSettings()
 
 
-def _states_from_boxes(robot, lat, lon, lo, hi, ok, cells, dist):
-    """States from per-row enclosures (rows of cells `cells`, their boxes `dist` [m] from the point): hull
-    per (cell, branch, omega piece), and the least distance of its rows' boxes."""
-    n_cells = lat[0].shape[0]
+def _states_from_boxes(robot, n_cells, lo, hi, ok, cells, dist):
+    """States from per-row enclosures (rows of cells `cells` of n_cells, their boxes `dist` [m] from the
+    point): hull per (cell, branch, omega piece), and the least distance of its rows' boxes."""
     out_lo, out_hi, out_cell, out_dist = [], [], [], []
     for b in range(4):
         for plo, phi, pok in omega_pieces(
@@ -196,7 +197,8 @@ def point_states(
     cell index (S,), distance [m] (S,)): one state per cell, arm branch and omega piece that holds a
     configuration; the distance is a lower bound of the tool point's from centre_m over the state.
     The ball's bounding cube is cut into 8 boxes, recursively, until a box is no wider than the cell's
-    p-side; boxes outside the ball or with no configuration in any branch are dropped on the way."""
+    p-side; boxes outside the ball or with no configuration in any branch are dropped on the way. The
+    cells are taken in chunks of about MAX_BOX_ROWS boxes (estimated), each hulled before the next."""
     lat_all, lon_all = (cells[:, 0], cells[:, 1]), (cells[:, 2], cells[:, 3])
     v, radius = cell_directions(lat_all, lon_all)
     vx = direction_box(lat_all, lon_all)[0]
@@ -204,10 +206,32 @@ def point_states(
     target = np.maximum(
         settings.p_side_factor * reach_length_m(robot) * radius, settings.min_p_side_m
     )
-    # Parts: n x n subcells of every cell in the cap (their rows keep the cell's index).
     n = settings.subcells if 2 * radius_m <= settings.min_p_side_m else settings.ball_subcells
-    t = np.arange(n + 1) / n
     kept = np.flatnonzero(in_cap)
+    # boxes of a part: about the ball's cross-section over the box side squared (they meet a thin shell)
+    boxes = n * n * np.maximum(1.0, (2.0 * radius_m / target[kept]) ** 2)
+    chunk = np.floor(np.cumsum(boxes) / MAX_BOX_ROWS)
+    found = [
+        _chunk_states(robot, cells, kept[chunk == c], centre_m, radius_m, target, n)
+        for c in np.unique(chunk)
+    ]
+    if not found:  # no cell in the cap
+        return (
+            np.empty((0, 3)),
+            np.empty((0, 3)),
+            np.empty((0, 3)),
+            np.empty(0),
+            np.empty(0, dtype=np.int64),
+            np.empty(0),
+        )
+    lo, hi, cell_of, dist = (np.concatenate(x) for x in zip(*found, strict=True))
+    return lo, hi, v[cell_of], radius[cell_of], cell_of, dist
+
+
+def _chunk_states(robot, cells, kept, centre_m, radius_m, target, n):
+    """`point_states`' (lo, hi, cell index, distance) of the cells `kept` (indices into cells)."""
+    # Parts: n x n subcells of every cell (their rows keep the cell's index).
+    t = np.arange(n + 1) / n
     i, k = np.divmod(np.arange(n * n), n)
     lat_p = cells[kept, 0:1] + (cells[kept, 1:2] - cells[kept, 0:1]) * t[None]
     lon_p = cells[kept, 2:3] + (cells[kept, 3:4] - cells[kept, 2:3]) * t[None]
@@ -243,22 +267,11 @@ def point_states(
         gap = np.maximum(np.maximum(box_lo - centre_m, centre_m - (box_lo + side)), 0.0)
         meet = np.sum(gap * gap, axis=1) * (1 - 1e-12) <= radius_m * radius_m
         cell, box_lo = cell[meet], box_lo[meet]
-    if not rows_lo:  # no cell in the cap
-        return (
-            np.empty((0, 3)),
-            np.empty((0, 3)),
-            np.empty((0, 3)),
-            np.empty(0),
-            np.empty(0, dtype=np.int64),
-            np.empty(0),
-        )
-    lo, hi, cell_of, dist = _states_from_boxes(
+    return _states_from_boxes(
         robot,
-        lat_all,
-        lon_all,
+        len(cells),
         *(np.concatenate(x) for x in (rows_lo, rows_hi, rows_ok, rows_cell, rows_dist)),
     )
-    return lo, hi, v[cell_of], radius[cell_of], cell_of, dist
 
 
 def initial_cells(settings: BoundSettings) -> np.ndarray:
