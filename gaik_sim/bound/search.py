@@ -27,12 +27,15 @@ __all__ = [
     "BoundSettings",
     "bound_weights",
     "box_distance_m",
+    "cell_slack",
     "default_settings",
     "node_costs",
     "point_states",
 ]
 
 BOUND_OBJECTIVES = ("time", "angle", "energy", "combined")
+# boxes enclosed at once (arm_enclosure holds about 0.8 kB a box at its peak)
+MAX_BOX_ROWS = 2**18
 BALL_MARGIN_M = (
     1e-9  # the feasibility test allows D <= limit + 1e-12 (and rounds); the balls take 1e-9 more
 )
@@ -77,9 +80,13 @@ class BoundSettings:
     """lat_cells x lon_cells: the first grid of cells over the sphere; p_side_factor: a tolerance ball is
     cut into boxes no wider than p_side_factor * L * (cell radius) [m] (at least min_p_side_m) so its
     enclosure shrinks with the cell; split_fraction: each iteration splits the open cells whose ring is
-    below bound + split_fraction * (limit - bound), at most max_split of them (lowest first). subcells: a
+    below bound + split_fraction * (limit - bound), at most max_split of them (lowest first), a cell's ring
+    lowered by slack_weight times its slack (`cell_slack` [objective's unit]: a cell so small that splitting
+    it cannot raise its ring goes last; 0: by the ring alone). subcells: a
     cell's enclosure is the hull of those of subcells x subcells parts (interval arithmetic overestimates
-    psi = s c - beta about 3 x on a whole cell, c and beta moving together; the hull of parts less)."""
+    psi = s c - beta about 3 x on a whole cell, c and beta moving together; the hull of parts less), and
+    ball_subcells x ball_subcells at a point whose ball is cut into boxes (its width is then mostly the
+    boxes': the parts multiply their count)."""
 
     lat_cells: int = 12
     lon_cells: int = 24
@@ -88,17 +95,26 @@ class BoundSettings:
     split_fraction: float = 0.5
     max_split: int = 4000
     subcells: int = 4
+    ball_subcells: int = 4
+    slack_weight: float = 0.0
 
     def __post_init__(self):
-        if min(self.lat_cells, self.lon_cells, self.max_split, self.subcells) < 1:
-            raise ValueError(f"{self}: expected lat_cells, lon_cells, max_split, subcells >= 1")
+        if (
+            min(self.lat_cells, self.lon_cells, self.max_split, self.subcells, self.ball_subcells)
+            < 1
+        ):
+            raise ValueError(
+                f"{self}: expected lat_cells, lon_cells, max_split, subcells, ball_subcells >= 1"
+            )
         if (
             not 0 < self.split_fraction <= 1
             or not self.p_side_factor > 0
             or not self.min_p_side_m > 0
+            or not self.slack_weight >= 0
         ):
             raise ValueError(
-                f"{self}: expected 0 < split_fraction <= 1, p_side_factor > 0, min_p_side_m > 0"
+                f"{self}: expected 0 < split_fraction <= 1, p_side_factor > 0, min_p_side_m > 0, "
+                "slack_weight >= 0"
             )
 
     def as_dict(self) -> dict:
@@ -108,13 +124,16 @@ class BoundSettings:
 def default_settings(objective: str) -> BoundSettings:
     """The settings `bound-cycle` runs with: FF_combined weighs P9's distance, which its boxes bound (about
     their diagonal below the true one), so it cuts P9's ball 10 x finer (p_side_factor 0.1)."""
-    return BoundSettings(p_side_factor=0.1) if objective == "combined" else BoundSettings()
+    if objective == "combined":
+        return BoundSettings(p_side_factor=0.1)
+    if objective == "time":
+        return BoundSettings(p_side_factor=0.5, ball_subcells=2, slack_weight=1.0)
+    return BoundSettings()
 
 
-def _states_from_boxes(robot, lat, lon, lo, hi, ok, cells, dist):
-    """States from per-row enclosures (rows of cells `cells`, their boxes `dist` [m] from the point): hull
-    per (cell, branch, omega piece), and the least distance of its rows' boxes."""
-    n_cells = lat[0].shape[0]
+def _states_from_boxes(robot, n_cells, lo, hi, ok, cells, dist):
+    """States from per-row enclosures (rows of cells `cells` of n_cells, their boxes `dist` [m] from the
+    point): hull per (cell, branch, omega piece), and the least distance of its rows' boxes."""
     out_lo, out_hi, out_cell, out_dist = [], [], [], []
     for b in range(4):
         for plo, phi, pok in omega_pieces(
@@ -157,6 +176,20 @@ def box_distance_m(centre_m: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray) -> 
     return np.maximum(np.sqrt(np.sum(gap * gap, axis=1)) * (1 - 1e-12) - 1e-300, 0.0)
 
 
+def cell_slack(lo, hi, radius, w, w_wrist, mode) -> np.ndarray:
+    """How much the pair costs of states (lo, hi (S, 3) [rad], radius (S,) [rad]) may lie below those of the
+    configurations they hold, per segment (S,) [objective's unit]: the weighted widths of the arm intervals
+    and the wrist's weight times the radius, summed (mode 0), their max (mode 1), or both parts (mode 2)."""
+    w, ww = np.asarray(w), np.atleast_1d(w_wrist)
+    width = (hi - lo) * w[:3]
+    if mode == 1:
+        return np.maximum(width.max(axis=1), ww[0] * radius)
+    slack = width.sum(axis=1) + ww[0] * radius
+    if mode == 2:
+        slack += np.maximum(((hi - lo) * w[3:]).max(axis=1), ww[1] * radius)
+    return slack
+
+
 def node_costs(problem: ExactProblem, distance_m: np.ndarray) -> np.ndarray:
     """FF_combined's node cost of states (S,): their distance bound [m] in the unit D is weighted in,
     rounded down (one rounding, within 2^-53 relative)."""
@@ -171,7 +204,8 @@ def point_states(
     cell index (S,), distance [m] (S,)): one state per cell, arm branch and omega piece that holds a
     configuration; the distance is a lower bound of the tool point's from centre_m over the state.
     The ball's bounding cube is cut into 8 boxes, recursively, until a box is no wider than the cell's
-    p-side; boxes outside the ball or with no configuration in any branch are dropped on the way."""
+    p-side; boxes outside the ball or with no configuration in any branch are dropped on the way. The
+    cells are taken in chunks of about MAX_BOX_ROWS boxes (estimated), each hulled before the next."""
     lat_all, lon_all = (cells[:, 0], cells[:, 1]), (cells[:, 2], cells[:, 3])
     v, radius = cell_directions(lat_all, lon_all)
     vx = direction_box(lat_all, lon_all)[0]
@@ -179,10 +213,32 @@ def point_states(
     target = np.maximum(
         settings.p_side_factor * reach_length_m(robot) * radius, settings.min_p_side_m
     )
-    # Parts: n x n subcells of every cell in the cap (their rows keep the cell's index).
-    n = settings.subcells
-    t = np.arange(n + 1) / n
+    n = settings.subcells if 2 * radius_m <= settings.min_p_side_m else settings.ball_subcells
     kept = np.flatnonzero(in_cap)
+    # boxes of a part: about the ball's cross-section over the box side squared (they meet a thin shell)
+    boxes = n * n * np.maximum(1.0, (2.0 * radius_m / target[kept]) ** 2)
+    chunk = np.floor(np.cumsum(boxes) / MAX_BOX_ROWS)
+    found = [
+        _chunk_states(robot, cells, kept[chunk == c], centre_m, radius_m, target, n)
+        for c in np.unique(chunk)
+    ]
+    if not found:  # no cell in the cap
+        return (
+            np.empty((0, 3)),
+            np.empty((0, 3)),
+            np.empty((0, 3)),
+            np.empty(0),
+            np.empty(0, dtype=np.int64),
+            np.empty(0),
+        )
+    lo, hi, cell_of, dist = (np.concatenate(x) for x in zip(*found, strict=True))
+    return lo, hi, v[cell_of], radius[cell_of], cell_of, dist
+
+
+def _chunk_states(robot, cells, kept, centre_m, radius_m, target, n):
+    """`point_states`' (lo, hi, cell index, distance) of the cells `kept` (indices into cells)."""
+    # Parts: n x n subcells of every cell (their rows keep the cell's index).
+    t = np.arange(n + 1) / n
     i, k = np.divmod(np.arange(n * n), n)
     lat_p = cells[kept, 0:1] + (cells[kept, 1:2] - cells[kept, 0:1]) * t[None]
     lon_p = cells[kept, 2:3] + (cells[kept, 3:4] - cells[kept, 2:3]) * t[None]
@@ -218,22 +274,11 @@ def point_states(
         gap = np.maximum(np.maximum(box_lo - centre_m, centre_m - (box_lo + side)), 0.0)
         meet = np.sum(gap * gap, axis=1) * (1 - 1e-12) <= radius_m * radius_m
         cell, box_lo = cell[meet], box_lo[meet]
-    if not rows_lo:  # no cell in the cap
-        return (
-            np.empty((0, 3)),
-            np.empty((0, 3)),
-            np.empty((0, 3)),
-            np.empty(0),
-            np.empty(0, dtype=np.int64),
-            np.empty(0),
-        )
-    lo, hi, cell_of, dist = _states_from_boxes(
+    return _states_from_boxes(
         robot,
-        lat_all,
-        lon_all,
+        len(cells),
         *(np.concatenate(x) for x in (rows_lo, rows_hi, rows_ok, rows_cell, rows_dist)),
     )
-    return lo, hi, v[cell_of], radius[cell_of], cell_of, dist
 
 
 def initial_cells(settings: BoundSettings) -> np.ndarray:
@@ -320,23 +365,31 @@ class BoundSearch:
         self.last_ring = ring_valid
         self.bound = max(self.bound, min(ring_valid, self.limit))
         self.states_per_point = [len(st[0]) for st in states]
-        cell_lb = []
+        cell_lb, cell_key = [], []
         for j in range(prob.n_points):
             lb = np.full(self.cells[j].shape[0], np.inf)
             np.minimum.at(lb, cell_of[j], through[j])
             cell_lb.append(lb)
-        open_lb = np.concatenate(cell_lb)
-        open_lb = open_lb[open_lb <= self.limit]
-        if open_lb.size:
+            key = lb
+            if s.slack_weight > 0:
+                slack = np.zeros_like(lb)
+                lo, hi, _, r = found[j][:4]
+                np.maximum.at(
+                    slack, cell_of[j], cell_slack(lo, hi, r, self.w, self.w_wrist, self.mode)
+                )
+                key = lb - s.slack_weight * slack
+            cell_key.append(key)
+        open_key = np.concatenate(cell_key)[np.concatenate(cell_lb) <= self.limit]
+        if open_key.size:
             tau = ring + s.split_fraction * (self.limit - ring)
-            cand = np.sort(open_lb[open_lb <= tau])
+            cand = np.sort(open_key[open_key <= tau])
             if cand.size > s.max_split:
                 tau = cand[s.max_split - 1]
         for j in range(prob.n_points):
             lb = cell_lb[j]
             keep = lb <= self.limit
             self.closed += int((~keep).sum())
-            split = keep & (lb <= tau) if open_lb.size else np.zeros_like(keep)
+            split = keep & (cell_key[j] <= tau) if open_key.size else np.zeros_like(keep)
             stay = keep & ~split
             self.cells[j] = np.concatenate([self.cells[j][stay], split_cells(self.cells[j][split])])
             rows = stay[cell_of[j]]  # the states of the cells that stay, renumbered
