@@ -108,3 +108,16 @@ def test_the_docs_name_only_files_that_exist():
         if not (root / m).is_file()
     }
     assert not missing, sorted(missing)
+
+
+def test_every_module_with_cached_kernels_imports_the_package_stamp():
+    """gaik_sim.kernel_cache must be imported before a module's kernels are decorated, or their cache
+    is stamped with their own file only (stale after a change to a callee's file)."""
+    missing = [
+        str(path.relative_to(PACKAGE))
+        for path in sorted(PACKAGE.rglob("*.py"))
+        if "cache=True" in path.read_text()
+        and path.name != "kernel_cache.py"
+        and "import kernel_cache" not in path.read_text()
+    ]
+    assert not missing

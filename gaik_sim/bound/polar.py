@@ -34,14 +34,16 @@ asin, sin, sqrt are within a few ulp, asin and sqrt 1/2-Hoelder near their ends 
 are computed within 1e-6 of the exact ones (the same argument), so each is charged the least of the
 function over +-TAU_RAD = 1e-6 about it (psi at the right end, k t at the left); the result is rounded
 down by 1e-12 relative (a few roundings of non-negative terms).
-numba's cache of `ring` holds `polar_cost` compiled in and checks only ring.py's stamp: after editing
-this file, delete gaik_sim/bound/__pycache__/*.nbi (else ring runs the old code).
+`ring`'s cached kernels hold `polar_cost` compiled in; `gaik_sim.kernel_cache` stamps them with the
+whole package's source, so an edit here recompiles them too.
 """
 
 from __future__ import annotations
 
 import numba
 import numpy as np
+
+from .. import kernel_cache  # noqa: F401 (stamps this module's cached kernels)
 
 __all__ = ["MARGIN_RAD", "polar_columns", "polar_cost", "polar_weights"]
 

@@ -30,6 +30,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .. import kernel_cache  # noqa: F401 (stamps this module's cached kernels)
 from .polar import polar_columns, polar_cost
 
 __all__ = ["pair_cost", "ring_bounds"]

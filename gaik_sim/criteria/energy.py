@@ -6,6 +6,7 @@ evaluator (`sample_energy`) and the recording's running series (`running_energy_
 import numba
 import numpy as np
 
+from .. import kernel_cache  # noqa: F401 (stamps this module's cached kernels)
 from .paper import WS_PER_WH
 
 # [s] Grid of the inverse-dynamics energy along a motion: simulate_cycle's feed-forward grid by default.

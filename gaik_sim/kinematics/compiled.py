@@ -20,6 +20,7 @@ import time
 import numba
 import numpy as np
 
+from .. import kernel_cache  # noqa: F401 (stamps this module's cached kernels)
 from ..criteria.paper import OBJECTIVES, CycleCriteria, Weights
 from ..model.robot import AXIS_INDEX, Robot
 

@@ -19,6 +19,7 @@ import numba
 import numpy as np
 from ruckig import InputParameter, Result, Ruckig, RuckigError, Trajectory
 
+from .. import kernel_cache  # noqa: F401 (stamps this module's cached kernels)
 from ..errors import MotionError
 from ..model.robot import Robot
 

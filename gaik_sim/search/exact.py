@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass
 import numba
 import numpy as np
 
+from .. import kernel_cache  # noqa: F401 (stamps this module's cached kernels)
 from ..kinematics.forward import tool_points
 from ..kinematics.inverse import N_ARM_BRANCHES, arm_ik, wrap_angle, wrist_family
 from ..problems.analytic import ExactProblem

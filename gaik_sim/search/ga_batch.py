@@ -18,6 +18,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from .. import kernel_cache  # noqa: F401 (stamps this module's cached kernels)
 from ..kinematics.compiled import objective_rows
 from .ga_kernels import (
     build_children,

@@ -18,6 +18,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .. import kernel_cache  # noqa: F401 (stamps this module's cached kernels)
 from .pcg64 import choice, fill_uniform, next_double, permutation, uint16_words
 
 __all__ = [

@@ -33,6 +33,8 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
+from .. import kernel_cache  # noqa: F401 (stamps this module's cached kernels)
+
 __all__ = [
     "bounded32",
     "choice",
