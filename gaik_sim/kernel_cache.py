@@ -15,12 +15,15 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-from numba.core.caching import (
-    CacheImpl,
-    InTreeCacheLocator,
-    UserProvidedCacheLocator,
-    UserWideCacheLocator,
-)
+from numba.core import caching
+
+
+def _numba(name: str):
+    """numba's caching class `name` (the locators are public in numba 0.68, underscored in 0.60)."""
+    return getattr(caching, name, None) or getattr(caching, "_" + name)
+
+
+CacheImpl = _numba("CacheImpl")
 
 __all__ = ["PACKAGE_DIR", "source_stamp", "stamp_kernels"]
 
@@ -60,7 +63,10 @@ def stamp_kernels(root: Path) -> None:
             },
         )
 
-    bases = (UserProvidedCacheLocator, InTreeCacheLocator, UserWideCacheLocator)
+    bases = tuple(
+        _numba(n)
+        for n in ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator")
+    )
     CacheImpl._locator_classes[:0] = [stamped(b) for b in bases]
 
 
