@@ -9,13 +9,8 @@ import json
 import numpy as np
 import pytest
 
-from gaik_sim.bound.enclose import (
-    _dn,
-    _up,
-    arm_enclosure,
-    cell_directions,
-    omega_pieces,
-)
+from gaik_sim.bound.enclose import arm_enclosure, cell_directions, omega_pieces
+from gaik_sim.bound.interval import down, up
 from gaik_sim.bound.polar import polar_columns
 from gaik_sim.bound.ring import _cost_of, _scan, _slope, _step, pair_cost, ring_bounds
 from gaik_sim.bound.search import (
@@ -107,7 +102,7 @@ def test_enclosures_contain_every_configuration_of_the_cell(robot, points, rng):
 
 
 def test_outward_rounding_moves_by_at_least_k_ulp(rng):
-    """_dn/_up move every double, subnormals, zero and powers of two included, by at least k units in the last place."""
+    """down/up move every double, subnormals, zero and powers of two included, by at least k units in the last place."""
     x = np.concatenate(
         [
             rng.standard_normal(20000) * 10.0 ** rng.integers(-300, 300, 20000),
@@ -120,7 +115,7 @@ def test_outward_rounding_moves_by_at_least_k_ulp(rng):
         lo, hi = x.copy(), x.copy()
         for _ in range(k):
             lo, hi = np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
-        assert np.all(_dn(x, k) <= lo) and np.all(_up(x, k) >= hi)
+        assert np.all(down(x, k) <= lo) and np.all(up(x, k) >= hi)
 
 
 def test_cell_radius_holds_every_direction_of_the_cell(rng):
