@@ -52,7 +52,7 @@ slack for a point out of reach). Why every step under-estimates:
    is in it) or hold no configuration of any branch for a part of the cell (the enclosure is rigorous,
    so p's box, with the part holding v, is kept in p's branch and omega piece). So
    D_j = |p - P_j| >= min over those boxes of the distance from P_j to the box
-   (`search.box_distance_m`, rounded down), and D_scale D_j >= that times D_scale (1 - 1e-12): about
+   (`ball.box_distance_m`, rounded down), and D_scale D_j >= that times D_scale (1 - 1e-12): about
    zero at a reachable point (a 2e-6 m ball), close to the nearest distance at P9 once its cells and
    boxes are small. Each segment carries half of both its states' node costs, so a ring counts every
    point's exactly once (and stays symmetric for the backward pass); a ring closed within a group of

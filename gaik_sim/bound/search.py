@@ -17,6 +17,7 @@ import numpy as np
 from ..kinematics.inverse import reach_length_m
 from ..problems.analytic import ExactProblem
 from ..search.relaxation import cap_rad, wrist_turn_factor
+from .ball import BALL_MARGIN_M, ball_rows
 from .enclose import arm_enclosure, cell_directions, direction_box, omega_pieces
 from .polar import polar_weights
 from .ring import ring_bounds
@@ -26,7 +27,6 @@ __all__ = [
     "BoundSearch",
     "BoundSettings",
     "bound_weights",
-    "box_distance_m",
     "cell_slack",
     "default_settings",
     "node_costs",
@@ -36,9 +36,6 @@ __all__ = [
 BOUND_OBJECTIVES = ("time", "angle", "energy", "combined")
 # boxes enclosed at once (arm_enclosure holds about 0.8 kB a box at its peak)
 MAX_BOX_ROWS = 2**18
-BALL_MARGIN_M = (
-    1e-9  # the feasibility test allows D <= limit + 1e-12 (and rounds); the balls take 1e-9 more
-)
 
 
 def bound_weights(problem: ExactProblem) -> tuple[np.ndarray, float | np.ndarray, int]:
@@ -168,14 +165,6 @@ def _states_from_boxes(robot, n_cells, lo, hi, ok, cells, dist):
     )
 
 
-def box_distance_m(centre_m: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray) -> np.ndarray:
-    """A lower bound (M,) [m] of the distance from centre_m (3,) to every point of the boxes lo_m..hi_m (M, 3):
-    each gap, square, sum and the root are rounded once (at most 6 roundings, each within 2^-53
-    relative), so the factor 1 - 1e-12 (and 1e-300 for underflow) keeps it below."""
-    gap = np.maximum(np.maximum(lo_m - centre_m, centre_m - hi_m), 0.0)
-    return np.maximum(np.sqrt(np.sum(gap * gap, axis=1)) * (1 - 1e-12) - 1e-300, 0.0)
-
-
 def cell_slack(lo, hi, radius, w, w_wrist, mode) -> np.ndarray:
     """How much the pair costs of states (lo, hi (S, 3) [rad], radius (S,) [rad]) may lie below those of the
     configurations they hold, per segment (S,) [objective's unit]: the weighted widths of the arm intervals
@@ -247,37 +236,14 @@ def _chunk_states(robot, cells, kept, centre_m, radius_m, target, n):
         -1, 4
     )
     part_of = np.repeat(kept, n * n)
-    cell = np.arange(len(parts))
-    side = 2.0 * radius_m
-    box_lo = np.broadcast_to(np.asarray(centre_m, float) - radius_m, (cell.size, 3)).copy()
-    rows_lo, rows_hi, rows_ok, rows_cell, rows_dist = [], [], [], [], []
-    offsets = np.array([[(k >> i) & 1 for i in range(3)] for k in range(8)], dtype=float)
-    while cell.size:
-        p_lo, p_hi = box_lo - 1e-12, box_lo + side + 1e-12  # no rounding gap between boxes
-        lo, hi, ok = arm_enclosure(
-            robot, (parts[cell, 0], parts[cell, 1]), (parts[cell, 2], parts[cell, 3]), p_lo, p_hi
+
+    def enclose(rows, p_lo, p_hi):
+        return arm_enclosure(
+            robot, (parts[rows, 0], parts[rows, 1]), (parts[rows, 2], parts[rows, 3]), p_lo, p_hi
         )
-        alive = ok.any(axis=1)
-        done = alive & (side <= target[part_of[cell]])
-        rows_lo.append(lo[done])
-        rows_hi.append(hi[done])
-        rows_ok.append(ok[done])
-        rows_cell.append(part_of[cell[done]])
-        rows_dist.append(box_distance_m(centre_m, p_lo[done], p_hi[done]))
-        more = alive & ~done
-        if not more.any():
-            break
-        side *= 0.5
-        cell = np.repeat(cell[more], 8)
-        box_lo = (box_lo[more][:, None, :] + side * offsets[None]).reshape(-1, 3)
-        # Keep the boxes that meet the ball (distance from the centre to the box, rounded outward).
-        gap = np.maximum(np.maximum(box_lo - centre_m, centre_m - (box_lo + side)), 0.0)
-        meet = np.sum(gap * gap, axis=1) * (1 - 1e-12) <= radius_m * radius_m
-        cell, box_lo = cell[meet], box_lo[meet]
+
     return _states_from_boxes(
-        robot,
-        len(cells),
-        *(np.concatenate(x) for x in (rows_lo, rows_hi, rows_ok, rows_cell, rows_dist)),
+        robot, len(cells), *ball_rows(enclose, part_of, centre_m, radius_m, target[part_of])
     )
 
 
