@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gaik_sim.bound.search import BOUND_OBJECTIVES
+from gaik_sim.bound.settings import BOUND_OBJECTIVES
 from gaik_sim.criteria.paper import evaluate_cycle, objective_value
 from gaik_sim.fileio import write_json
 from gaik_sim.jobs.bound import BOUNDS_DIR, UNITS, BoundRun, bound_cycle, load_bound

@@ -85,6 +85,7 @@ split changes no step above, only how fast the bound rises as cells shrink, its 
 proportional to their size.
 """
 
-from .search import BOUND_OBJECTIVES, BoundSearch, BoundSettings
+from .search import BoundSearch
+from .settings import BOUND_OBJECTIVES, BoundSettings
 
 __all__ = ["BOUND_OBJECTIVES", "BoundSearch", "BoundSettings"]

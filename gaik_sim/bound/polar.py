@@ -11,7 +11,7 @@ Rx(phi) y, z' = Rx(phi) z, u = epsilon + atan2(t_z, t_y), n(u) = (R4 x + Rx(epsi
   (|d zeta0| <= tan(asin s) |d u|), zeta = atan2(v . z', v_x) = sigma atan2(sin theta cos e, cos
   theta), so |zeta| lies between theta and zd(theta) = atan2(sqrt(sin^2 theta - s^2), cos theta)
   (both increase with theta). rho = zeta0 - zeta on the real line (no turn) while max |rho| + asin s
-  < pi (120 + 11.3 deg here; `search.bound_weights` keeps the turn bound alone otherwise).
+  < pi (120 + 11.3 deg here; `direction.bound_weights` keeps the turn bound alone otherwise).
 - The wrist's energy e_phi |d phi| + e_rho |d rho| + e_eps |d eps| >= e_phi |d phi| + e_rho |d zeta|
   + k |d w|, k = e_eps - e_rho tan(asin s) >= 0 (e_rho tan(asin s) |d u| pays for zeta0's change).
 - Same side: |d phi| >= C - |d e| (C = |d alpha| on the circle; phi's turns are free), with |d e| <=

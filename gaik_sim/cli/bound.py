@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from ..bound.search import BOUND_OBJECTIVES
+from ..bound.settings import BOUND_OBJECTIVES
 from ..jobs.bound import UNITS, BoundRun, bound_cycle
 from ..model.points import load_points, points_path_for
 from ..model.robot_file import load_robot

@@ -20,7 +20,8 @@ from typing import TextIO
 
 import numpy as np
 
-from ..bound.search import BOUND_OBJECTIVES, BoundSearch, BoundSettings, default_settings
+from ..bound.search import BoundSearch
+from ..bound.settings import BOUND_OBJECTIVES, BoundSettings, default_settings
 from ..errors import InputError, OutputError
 from ..fileio import atomic_write_text, dumps_json, read_json
 from ..kinematics.inverse import paper_lengths

@@ -9,21 +9,13 @@ import json
 import numpy as np
 import pytest
 
+from gaik_sim.bound.direction import bound_weights, initial_cells, point_states, split_cells
 from gaik_sim.bound.enclose import arm_enclosure, cell_directions, omega_pieces
 from gaik_sim.bound.interval import down, up
 from gaik_sim.bound.polar import polar_columns
 from gaik_sim.bound.ring import _cost_of, _scan, _slope, _step, pair_cost, ring_bounds
-from gaik_sim.bound.search import (
-    BOUND_OBJECTIVES,
-    BoundSearch,
-    BoundSettings,
-    bound_weights,
-    cell_slack,
-    default_settings,
-    initial_cells,
-    point_states,
-    split_cells,
-)
+from gaik_sim.bound.search import BoundSearch, cell_slack
+from gaik_sim.bound.settings import BOUND_OBJECTIVES, BoundSettings, default_settings
 from gaik_sim.cli.bound import main as bound_main
 from gaik_sim.kinematics.inverse import arm_from_reach, arm_ik, reach_length_m, wrist_fibre_points
 from gaik_sim.model.robot import MODELS_DIR

@@ -8,15 +8,10 @@ import json
 import numpy as np
 import pytest
 
+from gaik_sim.bound.direction import bound_weights, point_states
 from gaik_sim.bound.ring import pair_cost
-from gaik_sim.bound.search import (
-    BoundSearch,
-    BoundSettings,
-    bound_weights,
-    default_settings,
-    node_costs,
-    point_states,
-)
+from gaik_sim.bound.search import BoundSearch, node_costs
+from gaik_sim.bound.settings import BoundSettings, default_settings
 from gaik_sim.cli.bound import main as bound_main
 from gaik_sim.criteria.paper import evaluate_cycle, objective_value
 from gaik_sim.kinematics.inverse import arm_ik

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gaik_sim.bound.direction import bound_weights
 from gaik_sim.bound.ring import pair_cost
-from gaik_sim.bound.search import bound_weights
 from gaik_sim.kinematics.inverse import wrap_angle, wrist_fibre, wrist_fibre_points
 from gaik_sim.problems.analytic import ExactProblem
 from gaik_sim.search.relaxation import cap_rad, wrist_direction

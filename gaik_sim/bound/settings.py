@@ -1,0 +1,65 @@
+"""The branch and bound's settings (`BoundSettings`) and those `bound-cycle` runs with (`default_settings`)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+__all__ = ["BOUND_OBJECTIVES", "BoundSettings", "default_settings"]
+
+BOUND_OBJECTIVES = ("time", "angle", "energy", "combined")
+
+
+@dataclass(frozen=True)
+class BoundSettings:
+    """lat_cells x lon_cells: the first grid of cells over the sphere; p_side_factor: a tolerance ball is
+    cut into boxes no wider than p_side_factor * L * (cell radius) [m] (at least min_p_side_m) so its
+    enclosure shrinks with the cell; split_fraction: each iteration splits the open cells whose ring is
+    below bound + split_fraction * (limit - bound), at most max_split of them (lowest first), a cell's ring
+    lowered by slack_weight times its slack (`cell_slack` [objective's unit]: a cell so small that splitting
+    it cannot raise its ring goes last; 0: by the ring alone). subcells: a
+    cell's enclosure is the hull of those of subcells x subcells parts (interval arithmetic overestimates
+    psi = s c - beta about 3 x on a whole cell, c and beta moving together; the hull of parts less), and
+    ball_subcells x ball_subcells at a point whose ball is cut into boxes (its width is then mostly the
+    boxes': the parts multiply their count)."""
+
+    lat_cells: int = 12
+    lon_cells: int = 24
+    p_side_factor: float = 1.0
+    min_p_side_m: float = 2e-4
+    split_fraction: float = 0.5
+    max_split: int = 4000
+    subcells: int = 4
+    ball_subcells: int = 4
+    slack_weight: float = 0.0
+
+    def __post_init__(self):
+        if (
+            min(self.lat_cells, self.lon_cells, self.max_split, self.subcells, self.ball_subcells)
+            < 1
+        ):
+            raise ValueError(
+                f"{self}: expected lat_cells, lon_cells, max_split, subcells, ball_subcells >= 1"
+            )
+        if (
+            not 0 < self.split_fraction <= 1
+            or not self.p_side_factor > 0
+            or not self.min_p_side_m > 0
+            or not self.slack_weight >= 0
+        ):
+            raise ValueError(
+                f"{self}: expected 0 < split_fraction <= 1, p_side_factor > 0, min_p_side_m > 0, "
+                "slack_weight >= 0"
+            )
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def default_settings(objective: str) -> BoundSettings:
+    """The settings `bound-cycle` runs with: FF_combined weighs P9's distance, which its boxes bound (about
+    their diagonal below the true one), so it cuts P9's ball 10 x finer (p_side_factor 0.1)."""
+    if objective == "combined":
+        return BoundSettings(p_side_factor=0.1)
+    if objective == "time":
+        return BoundSettings(p_side_factor=0.5, ball_subcells=2, slack_weight=1.0)
+    return BoundSettings()
