@@ -1,11 +1,12 @@
 """The cheapest closed ring through per-point states under cell-pair lower bounds, exactly (min-plus DP).
 
-A state is an enclosure of the arm joints (lo, hi (3,) [rad]) and a set of reach directions (centre c
-(3,), angular radius R [rad]). The segment cost of two states is a lower bound of the relaxed segment
+A state is an enclosure of nj joints (lo, hi (nj,) [rad]: the arm's 3 with reach-direction cells, all 6
+with wrist cells, whose direction centres and radii are 0) and a set of reach directions (centre c (3,),
+angular radius R [rad]); nj is the length of w (half of it in mode 2). The segment cost of two states is a lower bound of the relaxed segment
 cost of any two configurations they hold (`pair_cost`):
   mode 0 (A, E):  sum_i w_i gap_i + w_wrist * max(0, |c_a - c_b| - R_a - R_b)
   mode 1 (T):     max(max_i w_i gap_i, w_wrist * max(0, |c_a - c_b| - R_a - R_b))
-  mode 2 (FF_combined): (n_a + n_b) / 2 + the sum of mode 0 (w[:3], ww[0]) + the max of mode 1 (w[3:], ww[1])
+  mode 2 (FF_combined): (n_a + n_b) / 2 + the sum of mode 0 (w[:nj], ww[0]) + the max of mode 1 (w[nj:], ww[1])
   mode 3 (E):     sum_i w_i gap_i + max(ww[0] * max(0, |c_a - c_b| - R_a - R_b), `polar.polar_cost`
                   (ww[1:5])): the wrist's turn or its polar bound, whichever is larger
 with gap_i = max(0, lo_b,i - hi_a,i, lo_a,i - hi_b,i) the least |d q_i| between the two intervals,
@@ -42,20 +43,22 @@ def _cost(X, a, Y, b, w, ww, mode, budget):
     once it is known to reach it (the arm's gaps first: the chord's square root only where they leave room)."""
     if mode == 2:
         return _cost_combined(X, a, Y, b, w, ww, budget)
+    nj = w.shape[0]
     out = 0.0
-    for i in range(3):
-        g = max(Y[b, i] - X[a, 3 + i], X[a, i] - Y[b, 3 + i])
+    for i in range(nj):
+        g = max(Y[b, i] - X[a, nj + i], X[a, i] - Y[b, nj + i])
         if g > 0.0:
             out = max(out, w[i] * g) if mode == 1 else out + w[i] * g
     if out >= budget:
         return out
-    dx, dy, dz = X[a, 6] - Y[b, 6], X[a, 7] - Y[b, 7], X[a, 8] - Y[b, 8]
-    ang = np.sqrt(dx * dx + dy * dy + dz * dz) - X[a, 9] - Y[b, 9]
+    c = 2 * nj
+    dx, dy, dz = X[a, c] - Y[b, c], X[a, c + 1] - Y[b, c + 1], X[a, c + 2] - Y[b, c + 2]
+    ang = np.sqrt(dx * dx + dy * dy + dz * dz) - X[a, c + 3] - Y[b, c + 3]
     turn = ww[0] * ang if ang > 0.0 else 0.0
     if mode == 3:
         if out + turn >= budget:
             return out + turn
-        return out + max(turn, polar_cost(X, a, Y, b, 10, ww[1:5]))
+        return out + max(turn, polar_cost(X, a, Y, b, c + 4, ww[1:5]))
     if ang > 0.0:
         out = max(out, turn) if mode == 1 else out + turn
     return out
@@ -63,19 +66,21 @@ def _cost(X, a, Y, b, w, ww, mode, budget):
 
 @numba.njit(cache=True, inline="always")
 def _cost_combined(X, a, Y, b, w, ww, budget):
-    """Mode 2: half of each state's node cost (column 10), the sum part (w[:3], ww[0]) and the max part
-    (w[3:], ww[1]); stops early as `_cost`, the partial sum never above the full one."""
-    total = 0.5 * X[a, 10] + 0.5 * Y[b, 10]
+    """Mode 2: half of each state's node cost (the column after R), the sum part (w[:nj], ww[0]) and the max
+    part (w[nj:], ww[1]); stops early as `_cost`, the partial sum never above the full one."""
+    nj = w.shape[0] // 2
+    c = 2 * nj
+    total = 0.5 * X[a, c + 4] + 0.5 * Y[b, c + 4]
     t = 0.0
-    for i in range(3):
-        g = max(Y[b, i] - X[a, 3 + i], X[a, i] - Y[b, 3 + i])
+    for i in range(nj):
+        g = max(Y[b, i] - X[a, nj + i], X[a, i] - Y[b, nj + i])
         if g > 0.0:
             total += w[i] * g
-            t = max(t, w[3 + i] * g)
+            t = max(t, w[nj + i] * g)
     if total + t >= budget:
         return total + t
-    dx, dy, dz = X[a, 6] - Y[b, 6], X[a, 7] - Y[b, 7], X[a, 8] - Y[b, 8]
-    ang = np.sqrt(dx * dx + dy * dy + dz * dz) - X[a, 9] - Y[b, 9]
+    dx, dy, dz = X[a, c] - Y[b, c], X[a, c + 1] - Y[b, c + 1], X[a, c + 2] - Y[b, c + 2]
+    ang = np.sqrt(dx * dx + dy * dy + dz * dz) - X[a, c + 3] - Y[b, c + 3]
     if ang > 0.0:
         total += ww[0] * ang
         t = max(t, ww[1] * ang)
@@ -83,15 +88,18 @@ def _cost_combined(X, a, Y, b, w, ww, budget):
 
 
 def _pack(st, mode, ww):
-    """A point's states (lo, hi, c, R[, node cost: mode 2]) as one contiguous (K, 10 or 11) array, in mode 3
-    with their `polar.polar_columns` (s = ww[4]) after column 9: the kernels read a state's row at once."""
+    """A point's states (lo, hi (K, nj), c, R[, node cost: mode 2]) as one contiguous (K, 2 nj + 4 or 5) array,
+    in mode 3 with their `polar.polar_columns` (s = ww[4]) after R: the kernels read a state's row at once."""
     X = np.ascontiguousarray(np.column_stack(st), dtype=float)
-    if X.shape[1] != (11 if mode == 2 else 10):
+    nj = np.shape(st[0])[1]
+    if X.shape[1] != 2 * nj + (5 if mode == 2 else 4):
         raise ValueError(
             f"states with {X.shape[1]} columns for mode {mode}: node costs are mode 2's"
         )
     if mode == 3:
-        X = np.ascontiguousarray(np.column_stack([X, polar_columns(X[:, 6:9], X[:, 9], ww[4])]))
+        X = np.ascontiguousarray(
+            np.column_stack([X, polar_columns(X[:, 2 * nj : 2 * nj + 3], X[:, 2 * nj + 3], ww[4])])
+        )
     return X
 
 
@@ -117,8 +125,8 @@ def _cost_of(X, Y, w, ww, mode):
 def _step(F, X, Y, w, ww, mode, cut, rest_b, mu):
     """One step of the DP: out[b, s] = min_a F[a, s] + cost(X[a], Y[b]) (F: inf where no partial ring), inf
     where that reaches thr_b = cut - rest_b[b] (rest_b: a lower bound of the rest of the ring from b), so a
-    ring through it costs at least cut. The slope mu (7,) (`_slope`) gives a linear lower bound of the cost,
-    sum_i mu_i (q_b,i - q_a,i) + mu_6 (u . (c_b - c_a) - R_a - R_b), u = mu[3:6], with q = (lo_b, hi_a)
+    ring through it costs at least cut. The slope mu (nj + 4,) (`_slope`) gives a linear lower bound of the cost,
+    sum_i mu_i (q_b,i - q_a,i) + mu_nj+3 (u . (c_b - c_a) - R_a - R_b), u = mu[nj:nj+3], with q = (lo_b, hi_a)
     where mu_i > 0 and (hi_b, lo_a) where mu_i < 0; it splits into a part of a and one of b, so
     F[a, s] + cost >= key[a, s] + off[b] with key = F - (a's part). Per s the a are visited in increasing
     key and the scan stops once key + off reaches the entry plus 1e-12 of the terms' size (far above the
@@ -129,20 +137,24 @@ def _step(F, X, Y, w, ww, mode, cut, rest_b, mu):
     out = np.full((nb, S), np.inf)
     if na == 0:
         return out
+    nj = mu.shape[0] - 4
+    c = 2 * nj
     qa = np.zeros(na)  # a's part of the linear bound (subtracted)
     qb = np.zeros(nb)  # b's part (added)
     size = 0.0
-    for i in range(3):
+    for i in range(nj):
         if mu[i] != 0.0:
-            qa += mu[i] * (X[:, 3 + i] if mu[i] > 0 else X[:, i])
-            qb += mu[i] * (Y[:, i] if mu[i] > 0 else Y[:, 3 + i])
+            qa += mu[i] * (X[:, nj + i] if mu[i] > 0 else X[:, i])
+            qb += mu[i] * (Y[:, i] if mu[i] > 0 else Y[:, nj + i])
             size += abs(mu[i]) * max(
-                np.abs(X[:, i : i + 4 : 3]).max(), np.abs(Y[:, i : i + 4 : 3]).max()
+                np.abs(X[:, i : i + nj + 1 : nj]).max(), np.abs(Y[:, i : i + nj + 1 : nj]).max()
             )
-    if mu[6] != 0.0:
-        qa += mu[6] * (X[:, 6] * mu[3] + X[:, 7] * mu[4] + X[:, 8] * mu[5] + X[:, 9])
-        qb += mu[6] * (Y[:, 6] * mu[3] + Y[:, 7] * mu[4] + Y[:, 8] * mu[5] - Y[:, 9])
-        size += mu[6] * (2.0 + max(X[:, 9].max(), Y[:, 9].max()))
+    m = mu[nj + 3]
+    if m != 0.0:
+        u0, u1, u2 = mu[nj], mu[nj + 1], mu[nj + 2]
+        qa += m * (X[:, c] * u0 + X[:, c + 1] * u1 + X[:, c + 2] * u2 + X[:, c + 3])
+        qb += m * (Y[:, c] * u0 + Y[:, c + 1] * u1 + Y[:, c + 2] * u2 - Y[:, c + 3])
+        size += m * (2.0 + max(X[:, c + 3].max(), Y[:, c + 3].max()))
     order = np.empty((S, na), dtype=np.int64)
     keys = np.empty((S, na))
     Fo = np.empty((S, na))
@@ -218,26 +230,28 @@ def _scan(F, X, Y, w, ww, mode, cut, rest_b):
 
 
 def _slope(X, Y, w, ww, mode):
-    """The slope mu (7,) of `_step`'s bound, from the median move of X's states to Y's (speed only: any
-    valid slope gives the same result). T (a max): the arm joint of the largest weighted move, its weight
-    signed by the move. A sum: every arm joint's weight signed by its move, and the wrist's along the unit
+    """The slope mu (nj + 4,) of `_step`'s bound, from the median move of X's states to Y's (speed only: any
+    valid slope gives the same result). T (a max): the joint of the largest weighted move, its weight
+    signed by the move. A sum: every joint's weight signed by its move, and the wrist's along the unit
     u of the move of the direction centres; FF_combined adds its max part's weight to the largest joint."""
-    mu = np.zeros(7)
+    nj = len(w) // 2 if mode == 2 else len(w)
+    c = 2 * nj
+    mu = np.zeros(nj + 4)
     if len(X) == 0 or len(Y) == 0:
         return mu
-    move = np.median(Y[:, :3] + Y[:, 3:6], axis=0) - np.median(X[:, :3] + X[:, 3:6], axis=0)
+    move = np.median(Y[:, :nj] + Y[:, nj:c], axis=0) - np.median(X[:, :nj] + X[:, nj:c], axis=0)
     sign = np.where(move >= 0, 1.0, -1.0)
-    lw = w[:3] + w[3:] if mode == 2 else w
+    lw = w[:nj] + w[nj:] if mode == 2 else w
     j = int(np.argmax(lw * np.abs(move)))
     if mode == 1:
         mu[j] = sign[j] * w[j]
         return mu
-    mu[:3] = sign * w[:3]
+    mu[:nj] = sign * w[:nj]
     if mode == 2:
-        mu[j] += sign[j] * w[3 + j]
-    u = np.median(Y[:, 6:9], axis=0) - np.median(X[:, 6:9], axis=0)
+        mu[j] += sign[j] * w[nj + j]
+    u = np.median(Y[:, c : c + 3], axis=0) - np.median(X[:, c : c + 3], axis=0)
     if np.linalg.norm(u) > 0:
-        mu[3:6], mu[6] = u / np.linalg.norm(u), ww[0]
+        mu[nj : nj + 3], mu[nj + 3] = u / np.linalg.norm(u), ww[0]
     return mu
 
 
