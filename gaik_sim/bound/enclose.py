@@ -93,8 +93,8 @@ def arm_enclosure(robot, lat, lon, p_lo, p_hi):
     px, py, pz = (p_lo[:, 0], p_hi[:, 0]), (p_lo[:, 1], p_hi[:, 1]), (p_lo[:, 2], p_hi[:, 2])
     rxy2 = iv.add(iv.sqr(px), iv.sqr(py))
     rxy_lo, rxy_hi, ok0 = iv.sqrt(rxy2, ok0)
-    ok0 &= rxy_lo > 0
-    rxy = np.maximum(rxy_lo, 1e-300), rxy_hi
+    # a box on joint 1's axis: uy / rxy is unbounded there, asin then spans its whole range
+    rxy = np.maximum(rxy_lo, 1e-300), np.maximum(rxy_hi, 1e-300)
     phi0 = iv.atan2_box(py, px)
     s_lo, s_hi, ok0 = iv.asin(iv.div_pos(uy, rxy), ok0)
     root_lo, root_hi, ok0 = iv.sqrt(iv.sub(rxy2, iv.sqr(uy)), ok0)

@@ -93,6 +93,28 @@ def test_enclosures_contain_every_configuration_of_the_cell(robot, points, rng):
     assert np.median(width) < 1e-5
 
 
+def test_enclosures_hold_configurations_whose_box_reaches_joint_1s_axis(robot, rng):
+    """A tool-point box that holds joint 1's axis (a user's point near the base's axis) is not dropped: the
+    configurations of every tool point in it stay inside their branch's intervals."""
+    q = rng.uniform(robot.lower_rad, robot.upper_rad, (3000, 6))
+    from gaik_sim.kinematics.forward import tool_points
+
+    p = tool_points(robot, q)
+    v = wrist_direction(robot, q)
+    la, lo_ = np.arcsin(np.clip(v[:, 1], -1, 1)), np.arctan2(v[:, 2], v[:, 0])
+    box_lo, box_hi = p.copy(), p.copy()
+    box_lo[:, :2], box_hi[:, :2] = np.minimum(p[:, :2], 0) - 1e-3, np.maximum(p[:, :2], 0) + 1e-3
+    lo, hi, ok = arm_enclosure(
+        robot, (la - 1e-6, la + 1e-6), (lo_ - 1e-6, lo_ + 1e-6), box_lo, box_hi
+    )
+    sol, valid = arm_ik(robot, p, q[:, 3:])
+    d = np.nan_to_num(np.abs(sol[..., :3] - q[:, None, :3]).sum(-1), nan=np.inf)
+    rows = np.flatnonzero(d.min(axis=1) < 1e-9)
+    hit = np.argmin(d[rows], axis=1)
+    assert len(rows) > 2000
+    assert np.all(_inside(robot, lo[rows, hit], hi[rows, hit], ok[rows, hit], q[rows, :3]))
+
+
 def test_outward_rounding_moves_by_at_least_k_ulp(rng):
     """down/up move every double, subnormals, zero and powers of two included, by at least k units in the last place."""
     x = np.concatenate(
