@@ -1,18 +1,21 @@
 """Certified lower bounds per objective, and how far known cycles are from them.
 
-    python scripts/14_bound.py [--time-limit 600] [--objectives angle energy time combined] [--out runs/bound]
-        [--resume] [--compare S.json ...] [--existing] [--commit | --committed]
+    python scripts/14_bound.py [--robot models/irb6400fhd.toml] [--time-limit 600]
+        [--objectives angle energy time combined] [--out runs/bound] [--resume] [--compare S.json ...]
+        [--existing] [--commit | --committed]
 
 1. `bound-cycle`'s search (gaik_sim.jobs.bound.bound_cycle) per objective for --time-limit seconds of wall time
    into OUT/<objective>.json (--resume continues those files): bound, best known (the committed
-   models/solutions/gaik-<objective>.json), gap, iterations, wall and CPU time (the machine is shared:
+   models/solutions/gaik-<objective>.json; models/solutions/<arm>/ for another shipped arm), gap,
+   iterations, wall and CPU time (the machine is shared:
    CPU time is the steadier figure).
-2. Per objective, the paper's printed cycles (models/solutions/paper-*.json), our exact search's
-   (gaik-*.json) and any --compare file: the criterion, (value - bound) / value, and whether the cycle
+2. Per objective, the paper's printed cycles (models/solutions/paper-*.json, the paper's arm only), our
+   exact search's (gaik-*.json) and any --compare file: the criterion, (value - bound) / value, and whether the cycle
    is feasible in the exact formulation (the paper's are not: they miss the points, so their criterion
    may even lie below the bound).
 --existing skips part 1's search and reads OUT/<objective>.json as it is (e.g. written by `bound-cycle --out`);
---commit copies each bound file without its cells (the search state: megabytes) to models/bounds/<objective>.json,
+--commit copies each bound file without its cells (the search state: megabytes) to models/bounds/<objective>.json
+(models/bounds/<arm>/<objective>.json for another arm),
 which the energy report and the README's results table quote; --committed skips part 1 and measures part 2
 against those committed bounds.
 """
@@ -28,9 +31,9 @@ import numpy as np
 from gaik_sim.bound.settings import BOUND_OBJECTIVES
 from gaik_sim.criteria.paper import evaluate_cycle, objective_value
 from gaik_sim.fileio import write_json
-from gaik_sim.jobs.bound import BOUNDS_DIR, UNITS, BoundRun, bound_cycle, load_bound
-from gaik_sim.model.points import load_points
-from gaik_sim.model.robot import MODELS_DIR
+from gaik_sim.jobs.bound import BOUNDS_DIR, UNITS, BoundRun, bound_cycle, load_bound, solution_file
+from gaik_sim.model.points import load_points, points_path_for
+from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, MODELS_DIR
 from gaik_sim.model.robot_file import load_robot
 from gaik_sim.problems.analytic import CRITERION_KEYS, ExactProblem
 from gaik_sim.solution import load_solution
@@ -63,11 +66,10 @@ def run_bounds(robot, points, objectives, time_limit_s, out: Path, resume: bool)
 
 def distances(robot, points, docs: dict, compare: list[str]) -> list[dict]:
     rows = []
-    files = [
-        MODELS_DIR / "solutions" / f"{k}-{o}.json"
-        for k in ("paper", "gaik")
-        for o in ("time", "angle", "energy", "combined")
-    ]
+    objectives = ("time", "angle", "energy", "combined")
+    files = [solution_file(robot, o, None) for o in objectives]
+    if files[0].parent == MODELS_DIR / "solutions":  # the paper's arm: its printed cycles first
+        files = [MODELS_DIR / "solutions" / f"paper-{o}.json" for o in objectives] + files
     for path in files + [Path(c) for c in compare]:
         sol = load_solution(path, robot)
         cycle = evaluate_cycle(robot, sol.joints_rad, points)
@@ -105,6 +107,7 @@ def distances(robot, points, docs: dict, compare: list[str]) -> list[dict]:
 
 def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--robot", default=str(DEFAULT_ROBOT_PATH))
     p.add_argument("--time-limit", type=float, default=600.0)
     p.add_argument(
         "--objectives",
@@ -120,9 +123,12 @@ def main(argv=None) -> dict:
     group.add_argument("--commit", action="store_true")
     group.add_argument("--committed", action="store_true")
     args = p.parse_args(argv)
-    robot, points = load_robot(), load_points()
+    robot, points = load_robot(args.robot), load_points(points_path_for(args.robot))
+    committed = BOUNDS_DIR
+    if Path(args.robot).resolve() != DEFAULT_ROBOT_PATH.resolve():
+        committed = BOUNDS_DIR / Path(args.robot).stem
     if args.committed or args.existing:
-        where = BOUNDS_DIR if args.committed else Path(args.out)
+        where = committed if args.committed else Path(args.out)
         docs = {o: load_bound(where / f"{o}.json", o) for o in args.objectives}
     else:
         docs = run_bounds(
@@ -130,8 +136,9 @@ def main(argv=None) -> dict:
         )
     if args.commit:
         for objective, d in docs.items():
+            committed.mkdir(exist_ok=True)
             write_json(
-                BOUNDS_DIR / f"{objective}.json", {k: v for k, v in d.items() if k != "cells"}
+                committed / f"{objective}.json", {k: v for k, v in d.items() if k != "cells"}
             )
     return {"bounds": docs, "distances": distances(robot, points, docs, args.compare)}
 

@@ -83,6 +83,21 @@ Refinement splits the open cells with the lowest rings in two (`search.BoundSear
 ring less the cell's slack, `search.cell_slack`, so cells too small to gain go last): which cells are
 split changes no step above, only how fast the bound rises as cells shrink, its slack about
 proportional to their size.
+
+Steps 1 to 4 are the reach-direction cells (`direction`), for arms with the paper's layout. Any arm whose
+joints 2 and 3 are parallel (`kinematics.inverse.arm_layout`: the OPW arms and the UR's) takes wrist cells
+(`wrist`, `search.CELL_FAMILIES`) instead, with nothing relaxed:
+1'. A configuration is (arm branch, joints 4-6, tool point p); given p and the wrist, joints 1-3 are one of
+   the four closed-form branches of `arm_from_reach` for the reach u(q4, q5, q6) (the tool point in joint
+   3's frame). A cell is a box of joints 4-6; `wrist.reach_box` encloses u over it (interval forward
+   kinematics of the wrist) and `wrist.wrist_arm_enclosure` joints 1-3 over u's box and p's box, cut into their
+   pieces inside the ranges (a range wider than 2 pi holds a configuration at more than one turn).
+2'. A state holds all six joints' intervals (the wrist's are its cell), so the pair cost is each
+   objective's own segment cost of the least |d q_i| (`wrist.wrist_weights`: A, E sums, T the max,
+   FF_combined both), without a wrist term (its direction centres and radii are 0). A wrist joint that
+   does not move the tool point (joint 6 with the tool on its axis) is left whole: its least cost is then
+   0, which holding it still attains.
+Steps 4 to 7 are shared: `ball.ball_rows` cuts the balls, `ring` closes the ring.
 """
 
 from .search import BoundSearch

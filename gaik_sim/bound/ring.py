@@ -2,8 +2,8 @@
 
 A state is an enclosure of nj joints (lo, hi (nj,) [rad]: the arm's 3 with reach-direction cells, all 6
 with wrist cells, whose direction centres and radii are 0) and a set of reach directions (centre c (3,),
-angular radius R [rad]); nj is the length of w (half of it in mode 2). The segment cost of two states is a lower bound of the relaxed segment
-cost of any two configurations they hold (`pair_cost`):
+angular radius R [rad]); nj is the length of w (half of it in mode 2). The segment cost of two states
+is a lower bound of the relaxed segment cost of any two configurations they hold (`pair_cost`):
   mode 0 (A, E):  sum_i w_i gap_i + w_wrist * max(0, |c_a - c_b| - R_a - R_b)
   mode 1 (T):     max(max_i w_i gap_i, w_wrist * max(0, |c_a - c_b| - R_a - R_b))
   mode 2 (FF_combined): (n_a + n_b) / 2 + the sum of mode 0 (w[:nj], ww[0]) + the max of mode 1 (w[nj:], ww[1])

@@ -10,28 +10,94 @@ limit), maximised over iterations (each is valid).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+
 import numpy as np
 
+from ..errors import ModelError
+from ..kinematics.inverse import arm_layout
 from ..problems.analytic import ExactProblem
 from .ball import BALL_MARGIN_M
 from .direction import bound_weights, initial_cells, point_states, split_cells
 from .ring import ring_bounds
 from .settings import BoundSettings
+from .wrist import (
+    initial_wrist_cells,
+    moving_wrist_joints,
+    split_wrist_cells,
+    wrist_point_states,
+    wrist_weights,
+)
 
-__all__ = ["BoundSearch", "cell_slack", "node_costs"]
+__all__ = ["CELL_FAMILIES", "BoundSearch", "CellFamily", "cell_slack", "node_costs"]
+
+
+@dataclass(frozen=True)
+class CellFamily:
+    """What the branch and bound needs of a family of cells: numbers per cell (width), the objective's
+    weights (problem -> (w, w_wrist, mode), `ring`), the first cells (robot, settings), their split (robot,
+    cells, w, mode) and a point's states (robot, cells, centre_m, radius_m, settings -> lo, hi, c, R, cell, distance);
+    `needs`: what the arm must have (robot -> None, or why not)."""
+
+    width: int
+    weights: Callable
+    initial: Callable
+    split: Callable
+    states: Callable
+    needs: Callable
+
+
+def _paper_layout(robot) -> str | None:
+    return None if robot.paper_lengths_m is not None else "the paper's chain layout"
+
+
+def _closed_form(robot) -> str | None:
+    return (
+        None
+        if arm_layout(robot) is not None
+        else "joints 2 and 3 parallel (the closed-form arm solution)"
+    )
+
+
+def _split_wrist(robot, cells, w, mode):
+    # the wrist joints' weights (the sum's and, for FF_combined, the max's too); a side left whole stays so
+    weights = w[3:6] + w[9:12] if mode == 2 else w[3:6]
+    return split_wrist_cells(cells, weights * moving_wrist_joints(robot))
+
+
+CELL_FAMILIES = {
+    "direction": CellFamily(
+        width=4,
+        weights=bound_weights,
+        initial=lambda robot, settings: initial_cells(settings),
+        split=lambda robot, cells, w, mode: split_cells(cells),
+        states=point_states,
+        needs=_paper_layout,
+    ),
+    "wrist": CellFamily(
+        width=6,
+        weights=wrist_weights,
+        initial=lambda robot, settings: initial_wrist_cells(robot, settings.wrist_width_rad),
+        split=_split_wrist,
+        states=wrist_point_states,
+        needs=_closed_form,
+    ),
+}
 
 
 def cell_slack(lo, hi, radius, w, w_wrist, mode) -> np.ndarray:
-    """How much the pair costs of states (lo, hi (S, 3) [rad], radius (S,) [rad]) may lie below those of the
-    configurations they hold, per segment (S,) [objective's unit]: the weighted widths of the arm intervals
+    """How much the pair costs of states (lo, hi (S, nj) [rad], radius (S,) [rad]) may lie below those of the
+    configurations they hold, per segment (S,) [objective's unit]: the weighted widths of the joint intervals
     and the wrist's weight times the radius, summed (mode 0), their max (mode 1), or both parts (mode 2)."""
     w, ww = np.asarray(w), np.atleast_1d(w_wrist)
-    width = (hi - lo) * w[:3]
+    nj = lo.shape[1]
+    width = (hi - lo) * w[:nj]
     if mode == 1:
         return np.maximum(width.max(axis=1), ww[0] * radius)
     slack = width.sum(axis=1) + ww[0] * radius
     if mode == 2:
-        slack += np.maximum(((hi - lo) * w[3:]).max(axis=1), ww[1] * radius)
+        slack += np.maximum(((hi - lo) * w[nj:]).max(axis=1), ww[1] * radius)
     return slack
 
 
@@ -42,15 +108,22 @@ def node_costs(problem: ExactProblem, distance_m: np.ndarray) -> np.ndarray:
 
 
 class BoundSearch:
-    """The branch and bound; `cells` (per point, (K, 4)) is its whole state besides the counters."""
+    """The branch and bound; `cells` (per point, (K, 4) or (K, 6): its family's) is its whole state besides the
+    counters. ModelError where the arm lacks what the family of cells needs."""
 
     def __init__(self, problem: ExactProblem, limit: float, settings: BoundSettings | None = None):
         settings = BoundSettings() if settings is None else settings
         self.problem, self.limit, self.settings = problem, float(limit), settings
-        self.w, self.w_wrist, self.mode = bound_weights(problem)
+        self.family = CELL_FAMILIES[settings.cells]
+        missing = self.family.needs(problem.robot)
+        if missing is not None:
+            raise ModelError(
+                f"{problem.robot.name}: the bound's {settings.cells} cells need {missing}; this arm lacks it"
+            )
+        self.w, self.w_wrist, self.mode = self.family.weights(problem)
         self.radius_m = problem.limit_m + BALL_MARGIN_M
         self.centre_m = problem.points_m
-        self.cells = [initial_cells(settings) for _ in range(problem.n_points)]
+        self.cells = [self.family.initial(problem.robot, settings) for _ in range(problem.n_points)]
         self.iteration = 0
         self.bound = -np.inf  # best valid bound so far
         self.last_ring = -np.inf
@@ -67,7 +140,7 @@ class BoundSearch:
         prob = self.problem
         cached = self._cached[j]
         n0 = 0 if cached is None else int(cached[6])
-        lo, hi, v, r, c, dist = point_states(
+        lo, hi, v, r, c, dist = self.family.states(
             prob.robot, self.cells[j][n0:], self.centre_m[j], self.radius_m[j], self.settings
         )
         if cached is None:
@@ -120,7 +193,8 @@ class BoundSearch:
             self.closed += int((~keep).sum())
             split = keep & (cell_key[j] <= tau) if open_key.size else np.zeros_like(keep)
             stay = keep & ~split
-            self.cells[j] = np.concatenate([self.cells[j][stay], split_cells(self.cells[j][split])])
+            kids = self.family.split(prob.robot, self.cells[j][split], self.w, self.mode)
+            self.cells[j] = np.concatenate([self.cells[j][stay], kids])
             rows = stay[cell_of[j]]  # the states of the cells that stay, renumbered
             self._cached[j] = (
                 *(x[rows] for x in found[j]),
@@ -143,12 +217,15 @@ class BoundSearch:
 
     def load_state_dict(self, state: dict) -> None:
         """Restore `state_dict()` output (ValueError/KeyError/TypeError on a malformed one)."""
-        cells = [np.asarray(c, dtype=float).reshape(-1, 4) for c in state["cells"]]
+        width = self.family.width
+        cells = [np.asarray(c, dtype=float).reshape(-1, width) for c in state["cells"]]
         if len(cells) != self.problem.n_points:
             raise ValueError(f"cells for {len(cells)} points, expected {self.problem.n_points}")
         for c in cells:
-            if not np.all(np.isfinite(c)) or np.any(c[:, 0] > c[:, 1]) or np.any(c[:, 2] > c[:, 3]):
-                raise ValueError("a cell is not a finite (lat_lo <= lat_hi, lon_lo <= lon_hi) box")
+            if not np.all(np.isfinite(c)) or np.any(c[:, 0::2] > c[:, 1::2]):
+                raise ValueError(
+                    "a cell is not a finite box (each lower end at most its upper end)"
+                )
         self.cells = cells
         self._cached = [None] * self.problem.n_points
         self.iteration, self.closed = int(state["iteration"]), int(state["closed"])

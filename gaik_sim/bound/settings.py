@@ -4,9 +4,18 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-__all__ = ["BOUND_OBJECTIVES", "BoundSettings", "default_settings"]
+__all__ = [
+    "BOUND_OBJECTIVES",
+    "CELL_FAMILY_NAMES",
+    "BoundSettings",
+    "default_settings",
+    "wrist_settings",
+]
 
 BOUND_OBJECTIVES = ("time", "angle", "energy", "combined")
+# reach directions (the paper's layout, the wrist relaxed) or boxes of joints 4-6 (any arm with the closed-form
+# arm solution, every joint exact): `search.CELL_FAMILIES`
+CELL_FAMILY_NAMES = ("direction", "wrist")
 
 
 @dataclass(frozen=True)
@@ -20,7 +29,8 @@ class BoundSettings:
     cell's enclosure is the hull of those of subcells x subcells parts (interval arithmetic overestimates
     psi = s c - beta about 3 x on a whole cell, c and beta moving together; the hull of parts less), and
     ball_subcells x ball_subcells at a point whose ball is cut into boxes (its width is then mostly the
-    boxes': the parts multiply their count)."""
+    boxes': the parts multiply their count). cells: the family of cells (`CELL_FAMILY_NAMES`); wrist cells
+    start as a grid of boxes no wider than wrist_width_rad and cut a cell into subcells^3 parts."""
 
     lat_cells: int = 12
     lon_cells: int = 24
@@ -31,8 +41,14 @@ class BoundSettings:
     subcells: int = 4
     ball_subcells: int = 4
     slack_weight: float = 0.0
+    cells: str = "direction"
+    wrist_width_rad: float = 1.0
 
     def __post_init__(self):
+        if self.cells not in CELL_FAMILY_NAMES or not self.wrist_width_rad > 0:
+            raise ValueError(
+                f"{self}: expected cells in {CELL_FAMILY_NAMES} and wrist_width_rad > 0"
+            )
         if (
             min(self.lat_cells, self.lon_cells, self.max_split, self.subcells, self.ball_subcells)
             < 1
@@ -52,14 +68,35 @@ class BoundSettings:
             )
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """The fields; the wrist cells' only with them (the records of direction runs stay as they were)."""
+        d = asdict(self)
+        if self.cells == "direction":
+            del d["cells"], d["wrist_width_rad"]
+        return d
 
 
-def default_settings(objective: str) -> BoundSettings:
-    """The settings `bound-cycle` runs with: FF_combined weighs P9's distance, which its boxes bound (about
-    their diagonal below the true one), so it cuts P9's ball 10 x finer (p_side_factor 0.1)."""
+def default_settings(objective: str, robot=None) -> BoundSettings:
+    """The settings `bound-cycle` runs with on `robot` (None: the paper's arm): reach-direction cells for an
+    arm with the paper's layout, wrist cells for any other. FF_combined weighs P9's distance, which its
+    boxes bound (about their diagonal below the true one), so it cuts P9's ball 10 x finer (p_side_factor
+    0.1)."""
+    if robot is not None and robot.paper_lengths_m is None:
+        return wrist_settings(objective)
     if objective == "combined":
         return BoundSettings(p_side_factor=0.1)
     if objective == "time":
         return BoundSettings(p_side_factor=0.5, ball_subcells=2, slack_weight=1.0)
     return BoundSettings()
+
+
+def wrist_settings(objective: str) -> BoundSettings:
+    """Wrist cells' settings: 2 x 2 x 2 parts (a third dimension multiplies their count), the ball's boxes
+    no wider than a tenth of the reach box's side for FF_combined, and the split order less the slack for
+    the max of T."""
+    return BoundSettings(
+        cells="wrist",
+        subcells=2,
+        ball_subcells=2,
+        p_side_factor=0.1 if objective == "combined" else 0.5,
+        slack_weight=1.0 if objective == "time" else 0.0,
+    )

@@ -27,7 +27,8 @@ def build_parser() -> ArgumentParser:
         prog=PROG,
         description=(
             "A certified lower bound on the optimum of optimize-cycle --formulation exact (same feasible set), by "
-            "branch and bound over cells of reach directions; printed beside the best known cycle as the gap "
+            "branch and bound over cells of reach directions (the paper's arm) or of wrist joints (any arm whose "
+            "joints 2 and 3 are parallel); printed beside the best known cycle as the gap "
             "(best - bound) / best. Writes OUT (gaik-sim/bound@1) after every iteration."
         ),
     )
@@ -42,7 +43,8 @@ def build_parser() -> ArgumentParser:
         "--solution",
         default=None,
         metavar="S.json",
-        help="best known cycle (default: models/solutions/gaik-<objective>.json); cells above it are closed",
+        help="best known cycle (default: models/solutions/gaik-<objective>.json, models/solutions/<arm>/ for "
+        "another shipped arm); cells above it are closed",
     )
     p.add_argument(
         "--time-limit",

@@ -3,7 +3,8 @@
 bound.json (`gaik-sim/bound@1`, written atomically after every iteration and on exit):
   objective, criterion (T_s / A_rad / E_Ws / FF_combined), bound (a certified lower bound of the exact formulation's
   optimum), best_known {value, solution}, gap = (best - bound) / best, open_cells (count) and cells (the
-  open cells per point, [lat_lo, lat_hi, lon_lo, lon_hi] [rad]: the whole search state), closed_cells,
+  open cells per point, [lat_lo, lat_hi, lon_lo, lon_hi] [rad], or with wrist cells [q4_lo, q4_hi, q5_lo,
+  q5_hi, q6_lo, q6_hi] [rad]: the whole search state), closed_cells,
   iterations, time {wall_s, cpu_s} (summed over resumed runs), stop (iterations / time-limit /
   interrupted / closed: no open cell is left, the best known cycle is optimal), settings (the bound's
   settings, points, slack, robot), history [[iteration, bound, wall_s], ...].
@@ -24,8 +25,7 @@ from ..bound.search import BoundSearch
 from ..bound.settings import BOUND_OBJECTIVES, BoundSettings, default_settings
 from ..errors import InputError, OutputError
 from ..fileio import atomic_write_text, dumps_json, read_json
-from ..kinematics.inverse import paper_lengths
-from ..model.robot import MODELS_DIR, Robot
+from ..model.robot import DEFAULT_ROBOT_PATH, MODELS_DIR, Robot
 from ..problems.analytic import CRITERION_KEYS, ExactProblem
 from ..solution import load_solution
 from ..stopping import graceful_stop
@@ -46,25 +46,27 @@ BOUND_FILE_MAX_BYTES = 4 * 2**30
 @dataclass(frozen=True)
 class BoundRun:
     """What a bound run is: objective, stopping rule (time_limit_s and/or iterations; neither: 600 s),
-    slack_m (the exact formulation's, `ExactProblem`) and the branch and bound's settings."""
+    slack_m (the exact formulation's, `ExactProblem`) and the branch and bound's settings (None: the robot's
+    `default_settings`, `settings_for`)."""
 
     objective: str
     time_limit_s: float | None = None
     iterations: int | None = None
     slack_m: float = 0.9e-3
-    settings: BoundSettings | None = None  # None: `default_settings(objective)`
+    settings: BoundSettings | None = None
 
     def __post_init__(self):
         if self.objective not in BOUND_OBJECTIVES:
             raise InputError(
                 f"objective {self.objective!r}: bounds exist for {', '.join(BOUND_OBJECTIVES)}"
             )
-        if self.settings is None:
-            object.__setattr__(self, "settings", default_settings(self.objective))
         if self.time_limit_s is not None and not self.time_limit_s > 0:
             raise InputError(f"time limit must be positive, found {self.time_limit_s}")
         if self.iterations is not None and self.iterations <= 0:
             raise InputError(f"iterations must be positive, found {self.iterations}")
+
+    def settings_for(self, robot: Robot) -> BoundSettings:
+        return default_settings(self.objective, robot) if self.settings is None else self.settings
 
     @property
     def stop_time_s(self) -> float | None:
@@ -81,7 +83,7 @@ def best_known(
     """(criterion value, path) of the best known cycle: `solution_path`, or the committed
     models/solutions/gaik-<objective>.json (sol: that file already loaded); it must be feasible in the exact
     formulation on these points."""
-    path = solution_file(problem.objective, solution_path)
+    path = solution_file(problem.robot, problem.objective, solution_path)
     sol = load_solution(path, problem.robot) if sol is None else sol
     if sol.points_m.shape != problem.points_m.shape or not np.allclose(
         sol.points_m, problem.points_m, atol=1e-12
@@ -102,17 +104,21 @@ def best_known(
     return value, shown
 
 
-def solution_file(objective: str, solution_path: str | Path | None) -> Path:
-    return (
-        Path(solution_path)
-        if solution_path is not None
-        else MODELS_DIR / "solutions" / f"gaik-{objective}.json"
-    )
+def solution_file(robot: Robot, objective: str, solution_path: str | Path | None) -> Path:
+    """`solution_path`, else the committed best known cycle: models/solutions/gaik-<objective>.json for the
+    default robot, models/solutions/<robot file's stem>/gaik-<objective>.json for another shipped one."""
+    if solution_path is not None:
+        return Path(solution_path)
+    folder = MODELS_DIR / "solutions"
+    source = Path(robot.source)
+    if source.resolve() != DEFAULT_ROBOT_PATH.resolve():
+        folder = folder / source.stem
+    return folder / f"gaik-{objective}.json"
 
 
 def _settings_record(robot: Robot, problem: ExactProblem, run: BoundRun) -> dict:
     return {
-        "bound": run.settings.as_dict(),
+        "bound": run.settings_for(robot).as_dict(),
         "slack_m": run.slack_m,
         "points_m": problem.points_m.tolist(),
         "robot": robot.name,
@@ -227,7 +233,6 @@ def bound_cycle(
     """Run (or continue) the bound; returns the document written to `out`. A first SIGINT or SIGTERM ends the
     run after the current iteration (a second at once, the iteration dropped) with stop "interrupted"; the
     caller's `stopping.graceful_stop()` block, if any, holds which signal it was."""
-    paper_lengths(robot, "bound-cycle's certified bound")  # the enclosures are the paper layout's
     out = Path(out)
     if out.exists() and out.is_dir():
         raise InputError(f"{out}: is a directory, expected a bound file name")
@@ -236,10 +241,10 @@ def bound_cycle(
     if resume and not out.exists():
         raise InputError(f"{out}: bound file not found, nothing to resume")
     # a bad file is refused before the setup
-    sol = load_solution(solution_file(run.objective, solution), robot)
+    sol = load_solution(solution_file(robot, run.objective, solution), robot)
     problem = ExactProblem(robot, points_m, run.objective, slack_m=run.slack_m)
     best = best_known(problem, solution, sol)
-    search = BoundSearch(problem, best[0], run.settings)
+    search = BoundSearch(problem, best[0], run.settings_for(robot))
     record = _settings_record(robot, problem, run)
     elapsed, history = {"wall_s": 0.0, "cpu_s": 0.0}, []
     if resume:
