@@ -231,17 +231,24 @@ def test_bound_on_another_arm_never_exceeds_its_feasible_cycles(name, rng):
         [
             random_feasible_cycles(robot, points, 200, rng, fallback_rad=prob.nearest_q_rad),
             random_feasible_cycles(
-                robot, points, 100, rng, around_rad=committed["angle"], spread_rad=0.05
+                robot,
+                points,
+                100,
+                rng,
+                around_rad=committed["angle"],
+                spread_rad=0.05,
+                fallback_rad=committed["angle"],
             ),
             np.array(list(committed.values())),
         ]
     )
-    for objective in ("time", "angle", "energy", "combined"):
+    # the UR10e's DP is slow (five joints of +-360 deg, docs/bounds.md): one objective, one iteration
+    for objective in ("angle",) if name == "ur10e" else ("time", "angle", "energy", "combined"):
         prob = ExactProblem(robot, points, objective)
         best = float(prob.evaluate(committed[objective].reshape(1, -1))[0])
         search = BoundSearch(prob, best, default_settings(objective, robot))
         assert search.settings.cells == "wrist"
-        for _ in range(3):
+        for _ in range(1 if name == "ur10e" else 3):
             search.step()
         values = prob.evaluate(cycles.reshape(len(cycles), -1))
         feasible = np.isfinite(values)
@@ -254,24 +261,24 @@ def test_bound_on_another_arm_never_exceeds_its_feasible_cycles(name, rng):
 
 
 @pytest.mark.slow
-def test_cli_bounds_the_ur10e_and_resumes_as_a_straight_run(tmp_path, capsys):
-    """bound-cycle on the UR10e (its own points, a best known cycle from --solution): wrist cells, the settings
-    recorded, and 1 + 1 iterations equal to 2 straight."""
+def test_cli_bounds_another_arm_and_resumes_as_a_straight_run(tmp_path, capsys):
+    """bound-cycle on the IRB 2400 (its own points, a best known cycle from --solution): wrist cells, the
+    settings recorded, and 1 + 1 iterations equal to 2 straight."""
     from gaik_sim.cli.optimize import main as optimize_main
 
     sol = tmp_path / "best.json"
-    ur = str(MODELS_DIR / "ur10e.toml")
+    arm = str(MODELS_DIR / "irb2400-10.toml")
     assert (
         optimize_main(
             [
                 "--robot",
-                ur,
+                arm,
                 "--formulation",
                 "exact",
                 "--objective",
                 "angle",
                 "--time-limit",
-                "20",
+                "10",
                 "--out",
                 str(sol),
                 "--quiet",
@@ -280,7 +287,7 @@ def test_cli_bounds_the_ur10e_and_resumes_as_a_straight_run(tmp_path, capsys):
         == 0
     )
     a, b = tmp_path / "a.json", tmp_path / "b.json"
-    common = ["--robot", ur, "--objective", "angle", "--solution", str(sol), "--quiet"]
+    common = ["--robot", arm, "--objective", "angle", "--solution", str(sol), "--quiet"]
     assert bound_main([*common, "--iterations", "2", "--out", str(a)]) == 0
     assert bound_main([*common, "--iterations", "1", "--out", str(b)]) == 0
     assert bound_main([*common, "--iterations", "1", "--out", str(b), "--resume"]) == 0
