@@ -31,7 +31,15 @@ import numpy as np
 from gaik_sim.bound.settings import BOUND_OBJECTIVES
 from gaik_sim.criteria.paper import evaluate_cycle, objective_value
 from gaik_sim.fileio import write_json
-from gaik_sim.jobs.bound import BOUNDS_DIR, UNITS, BoundRun, bound_cycle, load_bound, solution_file
+from gaik_sim.jobs.bound import (
+    BOUNDS_DIR,
+    UNITS,
+    BoundRun,
+    arm_folder,
+    bound_cycle,
+    load_bound,
+    solution_file,
+)
 from gaik_sim.model.points import load_points, points_path_for
 from gaik_sim.model.robot import DEFAULT_ROBOT_PATH, MODELS_DIR
 from gaik_sim.model.robot_file import load_robot
@@ -124,9 +132,7 @@ def main(argv=None) -> dict:
     group.add_argument("--committed", action="store_true")
     args = p.parse_args(argv)
     robot, points = load_robot(args.robot), load_points(points_path_for(args.robot))
-    committed = BOUNDS_DIR
-    if Path(args.robot).resolve() != DEFAULT_ROBOT_PATH.resolve():
-        committed = BOUNDS_DIR / Path(args.robot).stem
+    committed = arm_folder(robot, BOUNDS_DIR)
     if args.committed or args.existing:
         where = committed if args.committed else Path(args.out)
         docs = {o: load_bound(where / f"{o}.json", o) for o in args.objectives}

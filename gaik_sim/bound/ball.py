@@ -9,7 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["BALL_MARGIN_M", "ball_rows", "box_distance_m"]
+__all__ = ["BALL_MARGIN_M", "MAX_BOX_ROWS", "ball_rows", "box_distance_m"]
+
+# boxes a point's states are enclosed over at once (arm_enclosure holds about 0.8 kB a box at its peak)
+MAX_BOX_ROWS = 2**18
 
 BALL_MARGIN_M = (
     1e-9  # the feasibility test allows D <= limit + 1e-12 (and rounds); the balls take 1e-9 more

@@ -8,15 +8,12 @@ import numpy as np
 from ..kinematics.inverse import reach_length_m
 from ..problems.analytic import ExactProblem
 from ..search.relaxation import cap_rad, wrist_turn_factor
-from .ball import ball_rows
+from .ball import MAX_BOX_ROWS, ball_rows
 from .enclose import arm_enclosure, cell_directions, direction_box, omega_pieces
 from .polar import polar_weights
 from .settings import BOUND_OBJECTIVES, BoundSettings
 
-__all__ = ["MAX_BOX_ROWS", "bound_weights", "initial_cells", "point_states", "split_cells"]
-
-# boxes enclosed at once (arm_enclosure holds about 0.8 kB a box at its peak)
-MAX_BOX_ROWS = 2**18
+__all__ = ["bound_weights", "initial_cells", "point_states", "split_cells"]
 
 
 def bound_weights(problem: ExactProblem) -> tuple[np.ndarray, float | np.ndarray, int]:

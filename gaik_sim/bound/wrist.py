@@ -21,13 +21,14 @@ file's (the balls' 1e-9 m margin covers the floats' rounding of the chain itself
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from ..kinematics.inverse import arm_layout, reach_vector
 from ..problems.analytic import ExactProblem
 from . import interval as iv
-from .ball import ball_rows
-from .direction import MAX_BOX_ROWS
+from .ball import MAX_BOX_ROWS, ball_rows
 from .settings import BOUND_OBJECTIVES, BoundSettings
 
 __all__ = [
@@ -94,8 +95,9 @@ def reach_box(robot, q_lo, q_hi):
     return x
 
 
+@lru_cache(maxsize=16)
 def _frames(robot):
-    """The closed form's constants (module docstring), floats."""
+    """The closed form's constants (module docstring), floats; once per robot (every enclosure needs them)."""
     g = arm_layout(robot)
     ne = float(g.n @ g.e1)
     n_perp = g.n - ne * g.e1
@@ -206,6 +208,7 @@ def joint_pieces(lo, hi, lo_r, hi_r):
     return plo, phi, ok
 
 
+@lru_cache(maxsize=16)
 def moving_wrist_joints(robot, samples: int = 64) -> np.ndarray:
     """Which of joints 4-6 move the tool point (3,) bool: a joint that turns it by less than 1e-12 m between
     random wrists (joint 6 with the tool on its axis) is left whole in the cells (its cost is then least
@@ -220,6 +223,7 @@ def moving_wrist_joints(robot, samples: int = 64) -> np.ndarray:
         moved = q.copy()
         moved[:, j] = rng.uniform(lo[j], hi[j], samples)
         out[j] = np.max(np.abs(reach_vector(robot, moved) - u)) > 1e-12
+    out.flags.writeable = False  # cached: shared by every caller
     return out
 
 

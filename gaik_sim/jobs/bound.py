@@ -30,7 +30,16 @@ from ..problems.analytic import CRITERION_KEYS, ExactProblem
 from ..solution import load_solution
 from ..stopping import graceful_stop
 
-__all__ = ["BOUNDS_DIR", "BOUND_FORMAT", "BoundRun", "best_known", "bound_cycle", "load_bound"]
+__all__ = [
+    "BOUNDS_DIR",
+    "BOUND_FORMAT",
+    "BoundRun",
+    "arm_folder",
+    "best_known",
+    "bound_cycle",
+    "load_bound",
+    "solution_file",
+]
 
 BOUND_FORMAT = "gaik-sim/bound@1"
 DEFAULT_TIME_LIMIT_S = 600.0
@@ -104,16 +113,19 @@ def best_known(
     return value, shown
 
 
+def arm_folder(robot: Robot, folder: Path) -> Path:
+    """Where a committed file of `robot` lives under `folder` (models/solutions, models/bounds): the folder
+    itself for the default robot, its subfolder named by the robot file's stem for another."""
+    source = Path(robot.source)
+    return folder if source.resolve() == DEFAULT_ROBOT_PATH.resolve() else folder / source.stem
+
+
 def solution_file(robot: Robot, objective: str, solution_path: str | Path | None) -> Path:
     """`solution_path`, else the committed best known cycle: models/solutions/gaik-<objective>.json for the
     default robot, models/solutions/<robot file's stem>/gaik-<objective>.json for another shipped one."""
     if solution_path is not None:
         return Path(solution_path)
-    folder = MODELS_DIR / "solutions"
-    source = Path(robot.source)
-    if source.resolve() != DEFAULT_ROBOT_PATH.resolve():
-        folder = folder / source.stem
-    return folder / f"gaik-{objective}.json"
+    return arm_folder(robot, MODELS_DIR / "solutions") / f"gaik-{objective}.json"
 
 
 def _settings_record(robot: Robot, problem: ExactProblem, run: BoundRun) -> dict:
