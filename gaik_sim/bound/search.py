@@ -1,6 +1,6 @@
 """Branch and bound over cells of reach directions: states per point, the ring bound, refinement, its state.
 
-`BoundSearch(problem, objective, limit, settings)`; `step()` runs one iteration: every open cell of
+`BoundSearch(problem, limit, settings, reference)`; `step()` runs one iteration: every open cell of
 every point becomes states (`point_states`: per arm branch and omega piece, the enclosure of the arm
 joints over the cell and the point's tolerance ball), `ring.ring_bounds` gives the cheapest ring and
 the cheapest ring through each state; cells whose every ring costs more than `limit` are closed, and
@@ -30,7 +30,14 @@ from .wrist import (
     wrist_weights,
 )
 
-__all__ = ["CELL_FAMILIES", "BoundSearch", "CellFamily", "cell_slack", "node_costs"]
+__all__ = [
+    "CELL_FAMILIES",
+    "BoundSearch",
+    "CellFamily",
+    "cell_slack",
+    "node_costs",
+    "shift_multipliers",
+]
 
 
 @dataclass(frozen=True)
@@ -101,6 +108,21 @@ def cell_slack(lo, hi, radius, w, w_wrist, mode) -> np.ndarray:
     return slack
 
 
+def shift_multipliers(lo, hi, prev, nxt, w) -> np.ndarray:
+    """Multipliers (S, nj) of a point's states (lo, hi (S, nj) [rad]) for `ring.ring_bounds`: per joint w_i times
+    the mean of the signs of a reference cycle's move into the state (from prev (nj,) [rad], its configuration
+    at the point before) and out of it (to nxt, at the point after), a sign 0 where that neighbour's angle lies
+    in the state's interval. A joint that passes the point one way then costs the DP no interval slack there
+    (to first order); any multipliers with |lam_i| <= w_i keep the bound valid (the shifts of a ring's
+    segments cancel)."""
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+
+    def sign(d):
+        return np.where(np.abs(d) > half, np.sign(d), 0.0)
+
+    return 0.5 * np.asarray(w)[: lo.shape[1]] * (sign(mid - prev) + sign(nxt - mid))
+
+
 def node_costs(problem: ExactProblem, distance_m: np.ndarray) -> np.ndarray:
     """FF_combined's node cost of states (S,): their distance bound [m] in the unit D is weighted in,
     rounded down (one rounding, within 2^-53 relative)."""
@@ -111,8 +133,20 @@ class BoundSearch:
     """The branch and bound; `cells` (per point, (K, 4) or (K, 6): its family's) is its whole state besides the
     counters. ModelError where the arm lacks what the family of cells needs."""
 
-    def __init__(self, problem: ExactProblem, limit: float, settings: BoundSettings | None = None):
+    def __init__(
+        self,
+        problem: ExactProblem,
+        limit: float,
+        settings: BoundSettings | None = None,
+        reference: np.ndarray | None = None,
+    ):
         settings = BoundSettings() if settings is None else settings
+        # the cycle (N, 6) [rad] the multipliers follow (`shift_multipliers`), with settings.shift
+        if settings.shift and reference is None:
+            raise ValueError("settings.shift needs a reference cycle (N, 6) for its multipliers")
+        if settings.shift and problem.objective == "time":
+            raise ValueError("settings.shift shifts the sums (A, E, FF_combined), not T's max")
+        self.reference = None if reference is None else np.asarray(reference, dtype=float)
         self.problem, self.limit, self.settings = problem, float(limit), settings
         self.family = CELL_FAMILIES[settings.cells]
         missing = self.family.needs(problem.robot)
@@ -151,6 +185,11 @@ class BoundSearch:
             np.concatenate([cached[5], c + n0]),
         )
 
+    def _multipliers(self, j: int, st) -> np.ndarray:
+        """`shift_multipliers` of point j's states st, from the reference cycle's neighbours of j."""
+        q, nj = self.reference, st[0].shape[1]
+        return shift_multipliers(st[0], st[1], q[j - 1, :nj], q[(j + 1) % len(q), :nj], self.w)
+
     def step(self) -> None:
         """One iteration: states, ring bound, close cells above the limit, split the lowest open cells."""
         prob, s = self.problem, self.settings
@@ -161,9 +200,16 @@ class BoundSearch:
             node = (node_costs(prob, st[4]),) if self.mode == 2 else ()
             states.append((*st[:4], *node))
             cell_of.append(c)
-        ring, through = ring_bounds(states, self.w, self.w_wrist, self.mode, self.limit)
-        # Rounding of the DP's sums: at most N + 8 roundings of non-negative terms, far below 1e-12 relative.
-        ring_valid = ring * (1 - 1e-12) - 1e-12 if np.isfinite(ring) else np.inf
+        lam, scale = None, 0.0
+        if s.shift:
+            lam = [self._multipliers(j, st) for j, st in enumerate(states)]
+            scale = sum(
+                float(np.max(np.abs(m) @ np.ones(m.shape[1]), initial=0.0)) for m in lam
+            ) * max(float(np.max(np.abs(np.concatenate([st[0], st[1]])))) for st in states)
+        ring, through = ring_bounds(states, self.w, self.w_wrist, self.mode, self.limit, lam=lam)
+        # Rounding of the DP's sums: at most N + 8 roundings of non-negative terms, far below 1e-12 relative;
+        # the shifted terms' are of their size (scale: the multipliers times the joints' largest |q|).
+        ring_valid = ring * (1 - 1e-12) - 1e-12 * (1 + scale) if np.isfinite(ring) else np.inf
         self.last_ring = ring_valid
         self.bound = max(self.bound, min(ring_valid, self.limit))
         self.states_per_point = [len(st[0]) for st in states]

@@ -30,7 +30,9 @@ class BoundSettings:
     psi = s c - beta about 3 x on a whole cell, c and beta moving together; the hull of parts less), and
     ball_subcells x ball_subcells at a point whose ball is cut into boxes (its width is then mostly the
     boxes': the parts multiply their count). cells: the family of cells (`CELL_FAMILY_NAMES`); wrist cells
-    start as a grid of boxes no wider than wrist_width_rad and cut a cell into subcells^3 parts."""
+    start as a grid of boxes no wider than wrist_width_rad and cut a cell into subcells^3 parts. shift: the
+    sums' pair costs shifted by multipliers that follow the best known cycle (`search.shift_multipliers`,
+    `ring`; not T's max)."""
 
     lat_cells: int = 12
     lon_cells: int = 24
@@ -43,6 +45,7 @@ class BoundSettings:
     slack_weight: float = 0.0
     cells: str = "direction"
     wrist_width_rad: float = 1.0
+    shift: bool = False
 
     def __post_init__(self):
         if self.cells not in CELL_FAMILY_NAMES or not self.wrist_width_rad > 0:
@@ -72,21 +75,25 @@ class BoundSettings:
         d = asdict(self)
         if self.cells == "direction":
             del d["cells"], d["wrist_width_rad"]
+        if not self.shift:
+            del d["shift"]
         return d
 
 
 def default_settings(objective: str, robot=None) -> BoundSettings:
     """The settings `bound-cycle` runs with on `robot` (None: the paper's arm): reach-direction cells for an
-    arm with the paper's layout, wrist cells for any other. FF_combined weighs P9's distance, which its
-    boxes bound (about their diagonal below the true one), so it cuts P9's ball 10 x finer (p_side_factor
-    0.1)."""
+    arm with the paper's layout, wrist cells for any other; the sums' costs shifted. FF_combined weighs P9's
+    distance, which its boxes bound (about their diagonal below the true one), so it cuts P9's ball 10 x
+    finer (p_side_factor 0.1)."""
     if robot is not None and robot.paper_lengths_m is None:
         return wrist_settings(objective)
     if objective == "combined":
-        return BoundSettings(p_side_factor=0.1)
+        return BoundSettings(p_side_factor=0.1, shift=True)
     if objective == "time":
         return BoundSettings(p_side_factor=0.5, ball_subcells=2, slack_weight=1.0)
-    return BoundSettings()
+    if objective == "angle":  # shifted, P9's slack decides: its boxes as T's
+        return BoundSettings(p_side_factor=0.5, ball_subcells=2, shift=True)
+    return BoundSettings(shift=True)
 
 
 def wrist_settings(objective: str) -> BoundSettings:
@@ -99,4 +106,5 @@ def wrist_settings(objective: str) -> BoundSettings:
         ball_subcells=2,
         p_side_factor=0.1 if objective == "combined" else 0.5,
         slack_weight=1.0 if objective == "time" else 0.0,
+        shift=objective != "time",
     )

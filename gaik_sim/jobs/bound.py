@@ -256,7 +256,7 @@ def bound_cycle(
     sol = load_solution(solution_file(robot, run.objective, solution), robot)
     problem = ExactProblem(robot, points_m, run.objective, slack_m=run.slack_m)
     best = best_known(problem, solution, sol)
-    search = BoundSearch(problem, best[0], run.settings_for(robot))
+    search = BoundSearch(problem, best[0], run.settings_for(robot), reference=sol.joints_rad)
     record = _settings_record(robot, problem, run)
     elapsed, history = {"wall_s": 0.0, "cpu_s": 0.0}, []
     if resume:

@@ -364,7 +364,7 @@ def test_dp_step_equals_the_dense_min_plus_bit_for_bit(rng, mode):
         F[rng.random((na, S)) < 0.3] = np.inf
         cost = np.array(
             [
-                [_cost_of(X[a : a + 1], Y[b : b + 1], w, ww, mode) for b in range(nb)]
+                [_cost_of(X[a : a + 1], Y[b : b + 1], w, ww, mode, -1, 1.0) for b in range(nb)]
                 for a in range(na)
             ]
         )
@@ -376,11 +376,13 @@ def test_dp_step_equals_the_dense_min_plus_bit_for_bit(rng, mode):
             dense = np.min(F[:, None, :] + cost[:, :, None], axis=0)  # (nb, S)
             dense[dense >= (cut - rest)[:, None]] = np.inf
             for mu in slopes:
-                got = _step(F, X, Y, w, ww, mode, cut, rest, mu)
+                got = _step(F, X, Y, w, ww, mode, cut, rest, mu, -1, 1.0, 0.0)
                 assert np.array_equal(got, dense), (na, nb, S, cut, mu)
             # the partial-cost scan of the sums' exact passes: equal here (a partial sum it keeps at a
             # rounding tie could only be lower)
-            assert np.array_equal(_scan(F, X, Y, w, ww, mode, cut, rest), dense), (na, nb, S, cut)
+            assert np.array_equal(
+                _scan(F, X, Y, w, ww, mode, cut, rest, -1, 1.0, 0.0, 0.0), dense
+            ), (na, nb, S, cut)
 
 
 def _exhaustive_grid_optimum(robot, prob, wrists):
@@ -420,7 +422,9 @@ def test_bound_on_a_reduced_instance_is_below_its_optima_and_close(robot, points
     for _ in range(10):
         search.step()
     best = min(_exhaustive_grid_optimum(robot, prob, wrists), search.best_fitness)
-    bound = BoundSearch(prob, best, default_settings(objective))
+    bound = BoundSearch(
+        prob, best, default_settings(objective), reference=search.best_x.reshape(3, 6)
+    )
     for _ in range(6):
         bound.step()
         assert bound.bound <= best
@@ -433,14 +437,9 @@ def bounds(robot, points):
     out = {}
     for objective in BOUND_OBJECTIVES:
         prob = ExactProblem(robot, points, objective)
-        best = float(
-            prob.evaluate(
-                load_solution(
-                    MODELS_DIR / "solutions" / f"gaik-{objective}.json", robot
-                ).joints_rad.reshape(1, -1)
-            )[0]
-        )
-        search = BoundSearch(prob, best, default_settings(objective))
+        q = load_solution(MODELS_DIR / "solutions" / f"gaik-{objective}.json", robot).joints_rad
+        best = float(prob.evaluate(q.reshape(1, -1))[0])
+        search = BoundSearch(prob, best, default_settings(objective), reference=q)
         for _ in range(2):
             search.step()
         out[objective] = (prob, search)

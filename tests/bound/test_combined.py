@@ -192,7 +192,9 @@ def test_bound_on_a_reduced_instance_with_p9_is_below_its_optima(robot, points):
     for _ in range(10):
         search.step()
     best = min(float(ring.min()), search.best_fitness)
-    bound = BoundSearch(prob, best, default_settings("combined"))
+    bound = BoundSearch(
+        prob, best, default_settings("combined"), reference=search.best_x.reshape(3, 6)
+    )
     for _ in range(6):
         bound.step()
         assert bound.bound <= best

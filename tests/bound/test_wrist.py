@@ -202,12 +202,12 @@ def test_every_cell_family_runs_the_bound_below_the_committed_cycle(family, robo
     sol = load_solution(MODELS_DIR / "solutions" / "gaik-energy.json", robot)
     best = float(prob.evaluate(sol.joints_rad.reshape(1, -1))[0])
     settings = wrist_settings("energy") if family == "wrist" else default_settings("energy")
-    search = BoundSearch(prob, best, settings)
+    search = BoundSearch(prob, best, settings, reference=sol.joints_rad)
     for _ in range(2):
         search.step()
     assert 0 < search.bound <= best
     assert all(c.shape[1] == CELL_FAMILIES[family].width for c in search.cells)
-    again = BoundSearch(prob, best, settings)
+    again = BoundSearch(prob, best, settings, reference=sol.joints_rad)
     again.load_state_dict(search.state_dict())
     again.step()
     search.step()
@@ -246,7 +246,9 @@ def test_bound_on_another_arm_never_exceeds_its_feasible_cycles(name, rng):
     for objective in ("angle",) if name == "ur10e" else ("time", "angle", "energy", "combined"):
         prob = ExactProblem(robot, points, objective)
         best = float(prob.evaluate(committed[objective].reshape(1, -1))[0])
-        search = BoundSearch(prob, best, default_settings(objective, robot))
+        search = BoundSearch(
+            prob, best, default_settings(objective, robot), reference=committed[objective]
+        )
         assert search.settings.cells == "wrist"
         for _ in range(1 if name == "ur10e" else 3):
             search.step()
