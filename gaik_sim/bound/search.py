@@ -108,19 +108,28 @@ def cell_slack(lo, hi, radius, w, w_wrist, mode) -> np.ndarray:
     return slack
 
 
-def shift_multipliers(lo, hi, prev, nxt, w) -> np.ndarray:
+def shift_multipliers(lo, hi, prev, nxt, w, lower, upper) -> np.ndarray:
     """Multipliers (S, nj) of a point's states (lo, hi (S, nj) [rad]) for `ring.ring_bounds`: per joint w_i times
-    the mean of the signs of a reference cycle's move into the state (from prev (nj,) [rad], its configuration
-    at the point before) and out of it (to nxt, at the point after), a sign 0 where that neighbour's angle lies
-    in the state's interval. A joint that passes the point one way then costs the DP no interval slack there
-    (to first order); any multipliers with |lam_i| <= w_i keep the bound valid (the shifts of a ring's
-    segments cancel)."""
+    the mean of two signed factors, one per neighbour of the point in a reference cycle (prev, nxt (nj,) [rad]:
+    its configurations at the points before and after), each the sign of the move from that neighbour into
+    the state (out of it, to nxt) scaled by clip(|d| / h - 1, 0, 1) (d the move from the neighbour's turn
+    nearest the state within the joint's range lower..upper (nj,) [rad], h the state's half-width): full once
+    the neighbour lies two half-widths away, 0 where it lies in the interval. A joint that passes the point
+    one way then costs the DP no interval slack there (to first order); any multipliers with
+    |lam_i| <= w_i keep the bound valid (the shifts of a ring's segments cancel)."""
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    turns = 2 * np.pi * np.arange(-2, 3)[:, None]
 
-    def sign(d):
-        return np.where(np.abs(d) > half, np.sign(d), 0.0)
+    def factor(q):
+        ends = q[None] + turns  # (5, nj): the neighbour at each turn, inf outside the range
+        ends = np.where((ends >= lower) & (ends <= upper), ends, np.inf)
+        d = mid[:, None, :] - ends[None]
+        d = np.take_along_axis(d, np.argmin(np.abs(d), axis=1)[:, None], axis=1)[:, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            scale = np.clip(np.where(half > 0, np.abs(d) / half - 1.0, np.inf), 0.0, 1.0)
+        return np.sign(d) * np.where(d == 0, 0.0, scale)
 
-    return 0.5 * np.asarray(w)[: lo.shape[1]] * (sign(mid - prev) + sign(nxt - mid))
+    return 0.5 * np.asarray(w)[: lo.shape[1]] * (factor(prev) - factor(nxt))
 
 
 def node_costs(problem: ExactProblem, distance_m: np.ndarray) -> np.ndarray:
@@ -187,8 +196,16 @@ class BoundSearch:
 
     def _multipliers(self, j: int, st) -> np.ndarray:
         """`shift_multipliers` of point j's states st, from the reference cycle's neighbours of j."""
-        q, nj = self.reference, st[0].shape[1]
-        return shift_multipliers(st[0], st[1], q[j - 1, :nj], q[(j + 1) % len(q), :nj], self.w)
+        q, nj, robot = self.reference, st[0].shape[1], self.problem.robot
+        return shift_multipliers(
+            st[0],
+            st[1],
+            q[j - 1, :nj],
+            q[(j + 1) % len(q), :nj],
+            self.w,
+            robot.lower_rad[:nj],
+            robot.upper_rad[:nj],
+        )
 
     def step(self) -> None:
         """One iteration: states, ring bound, close cells above the limit, split the lowest open cells."""
@@ -207,6 +224,12 @@ class BoundSearch:
                 float(np.max(np.abs(m) @ np.ones(m.shape[1]), initial=0.0)) for m in lam
             ) * max(float(np.max(np.abs(np.concatenate([st[0], st[1]])))) for st in states)
         ring, through = ring_bounds(states, self.w, self.w_wrist, self.mode, self.limit, lam=lam)
+        if lam is not None and (self.iteration == 0 or ring < self.bound):
+            # coarse cells: multipliers that fit none of their rings yet may lower a ring below the unshifted
+            # one (the UR10e's first: -2.75 against 1.96 rad), so both are taken while the shifted one lags
+            plain, through0 = ring_bounds(states, self.w, self.w_wrist, self.mode, self.limit)
+            ring = max(ring, plain)
+            through = [np.maximum(a, b) for a, b in zip(through, through0, strict=True)]
         # Rounding of the DP's sums: at most N + 8 roundings of non-negative terms, far below 1e-12 relative;
         # the shifted terms' are of their size (scale: the multipliers times the joints' largest |q|).
         ring_valid = ring * (1 - 1e-12) - 1e-12 * (1 + scale) if np.isfinite(ring) else np.inf

@@ -89,11 +89,11 @@ def default_settings(objective: str, robot=None) -> BoundSettings:
         return wrist_settings(objective)
     if objective == "combined":
         return BoundSettings(p_side_factor=0.1, shift=True)
+    # P9's boxes half the cell's side and its parts 2 x 2: once the rest is tight its slack decides
+    fine = {"p_side_factor": 0.5, "ball_subcells": 2}
     if objective == "time":
-        return BoundSettings(p_side_factor=0.5, ball_subcells=2, slack_weight=1.0)
-    if objective == "angle":  # shifted, P9's slack decides: its boxes as T's
-        return BoundSettings(p_side_factor=0.5, ball_subcells=2, shift=True)
-    return BoundSettings(shift=True)
+        return BoundSettings(**fine, slack_weight=1.0)
+    return BoundSettings(**fine, shift=True)
 
 
 def wrist_settings(objective: str) -> BoundSettings:

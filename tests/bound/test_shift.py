@@ -229,22 +229,25 @@ def test_shifted_dp_step_equals_the_dense_min_plus_bit_for_bit(rng, mode):
 
 def test_multipliers_follow_the_reference_and_stay_within_the_weights(rng):
     """A joint the reference moves one way through the point gets its full weight in that direction, one that
-    reverses 0, one whose neighbour lies in the interval half of it; none exceeds its weight."""
-    w = np.array([2.0, 1.0, 0.5])
-    lo, hi = np.array([[0.0, 0.0, 0.0]]), np.array([[0.1, 0.1, 0.1]])
-    lam = shift_multipliers(lo, hi, np.array([-1.0, -1.0, 0.05]), np.array([1.0, -1.0, 1.0]), w)
-    np.testing.assert_allclose(lam[0], [2.0, 0.0, 0.25])
+    turns back 0, one whose neighbour lies in the interval half of it, one whose neighbour lies 1.5 half-widths
+    away a quarter; a joint of more than a turn compares with the neighbour's nearest turn in its range; none
+    exceeds its weight."""
+    w = np.array([2.0, 1.0, 0.5, 0.8, 1.0])
+    lo, hi = np.zeros((1, 5)), np.full((1, 5), 0.1)
+    lower, upper = np.full(5, -np.pi), np.array([np.pi] * 4 + [4 * np.pi])
+    prev = np.array(
+        [-1.0, -1.0, 0.05, -0.025, 2 * np.pi + 0.5]
+    )  # joint 5: its turn below is nearer
+    nxt = np.array([1.0, -1.0, 1.0, 1.0, 2 * np.pi - 0.5])
+    lam = shift_multipliers(lo, hi, prev, nxt, w, lower, upper)
+    np.testing.assert_allclose(lam[0], [2.0, 0.0, 0.25, 0.8 * 0.5 * 1.5, -1.0])
     many = shift_multipliers(
-        rng.uniform(-1, 0, (500, 3)),
-        rng.uniform(0, 1, (500, 3)),
-        rng.normal(size=3),
-        rng.normal(size=3),
-        w,
-    )
-    assert np.all(np.abs(many) <= w) and len(np.unique(many)) > 3
+        rng.uniform(-1, 0, (500, 5)), rng.uniform(0, 1, (500, 5)), rng.normal(size=5),
+        rng.normal(size=5), w, lower, upper,
+    )  # fmt: skip
+    assert np.all(np.abs(many) <= w) and len(np.unique(many)) > 10
 
 
-@pytest.mark.parametrize("mode", MODES)
 def test_the_step_floor_is_attained_where_the_shifts_meet(mode):
     """The scan stops on F + floor >= its row's top, so the floor must hold every pair cost: it does, and equals the
     cost of two equal states whose multipliers (w and -w) both pull to one end (the shifts' least, no gap)."""
