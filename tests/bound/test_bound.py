@@ -260,13 +260,18 @@ def test_pair_cost_never_exceeds_a_segment_of_two_configurations_it_holds(
         assert lb <= relaxed + 1e-9
 
 
-def _brute_ring(states, w, ww, mode):
-    """Every ring: its segments' pair costs (node costs zeroed) plus each chosen state's node cost once."""
+def _brute_ring(states, w, ww, mode, lam=None):
+    """Every ring: its segments' pair costs (node costs zeroed; shifted by the multipliers lam, if any, in the
+    ring's direction) plus each chosen state's node cost once."""
     N = len(states)
     best, through = np.inf, [np.full(len(s[0]), np.inf) for s in states]
     for combo in itertools.product(*[range(len(s[0])) for s in states]):
         pick = [[x[combo[j]] for x in states[j][:4]] + [0.0] * (mode == 2) for j in range(N)]
-        cost = sum(pair_cost(pick[j], pick[(j + 1) % N], w, ww, mode) for j in range(N))
+        m = [None] * N if lam is None else [lam[j][combo[j]] for j in range(N)]
+        cost = sum(
+            pair_cost(pick[j], pick[(j + 1) % N], w, ww, mode, m[j], m[(j + 1) % N])
+            for j in range(N)
+        )
         if mode == 2:
             cost += sum(states[j][4][combo[j]] for j in range(N))
         best = min(best, cost)
@@ -276,9 +281,13 @@ def _brute_ring(states, w, ww, mode):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("mode", [0, 1, 2, 3])
-def test_ring_bounds_are_exact_against_brute_force(rng, mode):
-    """Mode 2 (FF_combined) with node costs: the ring counts each point's once, also closed by groups."""
+@pytest.mark.parametrize(
+    "mode,shifted",
+    [(0, False), (1, False), (2, False), (3, False), (0, True), (2, True), (3, True)],
+)
+def test_ring_bounds_are_exact_against_brute_force(rng, mode, shifted):
+    """Mode 2 (FF_combined) with node costs: the ring counts each point's once, also closed by groups; the sums
+    also with multipliers (|lam_i| <= w_i, the shift's sign flipping with the pass's direction)."""
 
     def random_states(k):
         lo = rng.uniform(-1, 1, (k, 3))
@@ -298,19 +307,20 @@ def test_ring_bounds_are_exact_against_brute_force(rng, mode):
         ww = MODE3_WW
     for sizes in ((3, 4, 2), (4, 3, 5, 2)):
         states = [random_states(k) for k in sizes]
-        best, through = _brute_ring(states, w, ww, mode)
-        ring, got = ring_bounds(states, w, ww, mode)
+        lam = [rng.uniform(-1, 1, (k, 3)) * w[:3] for k in sizes] if shifted else None
+        best, through = _brute_ring(states, w, ww, mode, lam)
+        ring, got = ring_bounds(states, w, ww, mode, lam=lam)
         assert ring == pytest.approx(best, abs=1e-12)
         for j in range(len(sizes)):
             np.testing.assert_allclose(got[j], through[j], atol=1e-12)
         # pruning keeps what is below
-        limited, got_lim = ring_bounds(states, w, ww, mode, limit=best + 0.05)
+        limited, got_lim = ring_bounds(states, w, ww, mode, limit=best + 0.05, lam=lam)
         assert limited == pytest.approx(best, abs=1e-12)
         for j in range(len(sizes)):
             below = through[j] <= best + 0.05
             np.testing.assert_allclose(got_lim[j][below], through[j][below], atol=1e-12)
         # closure relaxed: never above
-        grouped, got_grp = ring_bounds(states, w, ww, mode, max_starts=1)
+        grouped, got_grp = ring_bounds(states, w, ww, mode, max_starts=1, lam=lam)
         assert grouped <= best + 1e-12 and all(
             np.all(g <= t + 1e-12) for g, t in zip(got_grp, through, strict=False)
         )

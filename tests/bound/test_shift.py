@@ -3,8 +3,6 @@ segment's shifted cost, the shifts of a ring sum to zero, and the DP stays exact
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import pytest
 
@@ -146,49 +144,6 @@ def test_the_shifted_ring_is_below_every_ring_of_configurations_the_states_hold(
             assert ring <= total + 1e-12
 
 
-def _brute(states, lam, w, ww, mode):
-    N = len(states)
-    best, through = np.inf, [np.full(len(s[0]), np.inf) for s in states]
-    for combo in itertools.product(*[range(len(s[0])) for s in states]):
-        pick = [[x[combo[j]] for x in states[j][:4]] + [0.0] * (mode == 2) for j in range(N)]
-        cost = sum(
-            pair_cost(
-                pick[j], pick[(j + 1) % N], w, ww, mode, lam[j][combo[j]],
-                lam[(j + 1) % N][combo[(j + 1) % N]],
-            )
-            for j in range(N)
-        )  # fmt: skip
-        if mode == 2:
-            cost += sum(states[j][4][combo[j]] for j in range(N))
-        best = min(best, cost)
-        for j in range(N):
-            through[j][combo[j]] = min(through[j][combo[j]], cost)
-    return best, through
-
-
-@pytest.mark.parametrize("mode", MODES)
-def test_shifted_ring_bounds_are_exact_against_brute_force(rng, mode):
-    """Forward and backward passes (the shift's sign flips with the direction), pruning by a limit and the
-    closure by groups, against every ring of oriented shifted pair costs."""
-    w, ww = _weights(mode)
-    for sizes in ((3, 4, 2), (4, 3, 5, 2)):
-        states = [_states(rng, k, mode) for k in sizes]
-        lam = [_multipliers(rng, k, mode) for k in sizes]
-        best, through = _brute(states, lam, w, ww, mode)
-        ring, got = ring_bounds(states, w, ww, mode, lam=lam)
-        assert ring == pytest.approx(best, abs=1e-12)
-        for j in range(len(sizes)):
-            np.testing.assert_allclose(got[j], through[j], atol=1e-12)
-        limited, got_lim = ring_bounds(states, w, ww, mode, limit=best + 0.05, lam=lam)
-        assert limited == pytest.approx(best, abs=1e-12)
-        for j in range(len(sizes)):
-            below = through[j] <= best + 0.05
-            np.testing.assert_allclose(got_lim[j][below], through[j][below], atol=1e-12)
-        grouped, got_grp = ring_bounds(states, w, ww, mode, max_starts=1, lam=lam)
-        assert grouped <= best + 1e-12
-        assert all(np.all(g <= t + 1e-12) for g, t in zip(got_grp, through, strict=True))
-
-
 @pytest.mark.parametrize("mode", MODES)
 def test_shifted_dp_step_equals_the_dense_min_plus_bit_for_bit(rng, mode):
     """`_step` (any valid slope) and `_scan` with multipliers, both directions, against the dense min-plus."""
@@ -248,6 +203,7 @@ def test_multipliers_follow_the_reference_and_stay_within_the_weights(rng):
     assert np.all(np.abs(many) <= w) and len(np.unique(many)) > 10
 
 
+@pytest.mark.parametrize("mode", MODES)
 def test_the_step_floor_is_attained_where_the_shifts_meet(mode):
     """The scan stops on F + floor >= its row's top, so the floor must hold every pair cost: it does, and equals the
     cost of two equal states whose multipliers (w and -w) both pull to one end (the shifts' least, no gap)."""
