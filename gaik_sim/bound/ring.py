@@ -175,8 +175,9 @@ def _step(F, X, Y, w, ww, mode, cut, rest_b, mu, L0, sg, lowest):
     where mu_i > 0 and (hi_b, lo_a) where mu_i < 0; it splits into a part of a and one of b, so
     F[a, s] + cost >= key[a, s] + off[b] with key = F - (a's part). Per s the a are visited in increasing
     key and the scan stops once key + off reaches the entry plus 1e-12 of the terms' size (far above the
-    rounding of those few sums). Each pair's cost is computed once per b, in full. The cost is symmetric,
-    so the backward pass swaps X and Y."""
+    rounding of those few sums). Each pair's cost is computed once per b, in full. The unshifted cost is
+    symmetric, so the backward pass swaps X and Y; shifted costs (multipliers from column L0) flip the shifts'
+    sign with it (sg = -1). A b whose threshold is at most `lowest` (a lower bound of every entry) is skipped."""
     na, S = F.shape
     nb = Y.shape[0]
     out = np.full((nb, S), np.inf)
@@ -258,7 +259,8 @@ def _step(F, X, Y, w, ww, mode, cut, rest_b, mu, L0, sg, lowest):
 @numba.njit(cache=True)
 def _scan(F, X, Y, w, ww, mode, cut, rest_b, L0, sg, floor, lowest):
     """The same step as `_step`, with the a visited in increasing min_s F[a, s] and one row for all s: once
-    that reaches the row's largest entry no later a improves it (costs >= 0). Where the states of a
+    that plus floor (a lower bound of every pair cost: 0 unshifted) reaches the row's largest entry no later
+    a improves it. Where the states of a
     point spread wide (A, E, FF_combined), the sweep's linear bound is loose and this order prunes more."""
     na, S = F.shape
     nb = Y.shape[0]
@@ -438,7 +440,7 @@ def ring_bounds(states, w, w_wrist, mode, limit=np.inf, max_starts=64, lam=None)
     B = [None] * (N + 1)
     B[N] = F[0]
     for k in range(N - 1, -1, -1):
-        # The backward step is the forward one with the sides swapped: the pair cost is symmetric.
+        # The backward step is the forward one with the sides swapped (symmetric costs; the shifts' sign flips).
         sh = _shift(Q[k + 1], Q[k], nj, L0, -1.0)
         B[k] = _exact_step(B[k + 1], Q[k + 1], Q[k], w, ww, mode, cut, f[k][idx[k]], sh)
     through[start][idx[0]] = B[0][np.arange(len(group)), group]

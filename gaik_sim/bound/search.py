@@ -127,7 +127,7 @@ def shift_multipliers(lo, hi, prev, nxt, w, lower, upper) -> np.ndarray:
         d = np.take_along_axis(d, np.argmin(np.abs(d), axis=1)[:, None], axis=1)[:, 0]
         with np.errstate(divide="ignore", invalid="ignore"):
             scale = np.clip(np.where(half > 0, np.abs(d) / half - 1.0, np.inf), 0.0, 1.0)
-        return np.sign(d) * np.where(d == 0, 0.0, scale)
+        return np.sign(d) * scale
 
     return 0.5 * np.asarray(w)[: lo.shape[1]] * (factor(prev) - factor(nxt))
 
